@@ -1,0 +1,64 @@
+use crate::{JacobianSink, ModelError};
+
+/// What a force reads: positions, velocities, time and masses of all particles.
+#[derive(Debug, Clone, Copy)]
+pub struct Snapshot<'a> {
+    /// Positions (m), flat `3n`.
+    pub x: &'a [f64],
+    /// Velocities (m/s), flat `3n`.
+    pub v: &'a [f64],
+    /// Time (s).
+    pub t: f64,
+    /// Masses (kg), `n`; infinite for pinned particles.
+    pub mass: &'a [f64],
+}
+
+/// A force acting on some particles: a small composable piece of a scene.
+///
+/// Contract for implementors: `add_jacobian` must report the same sequence of blocks
+/// (same calls, same `(i, j)` in the same order) for every state of a given system, so
+/// the sparse solver can reuse its pattern and slot map; report zero blocks rather than
+/// skipping them.
+pub trait Force: Send + Sync {
+    /// Short name of the force kind ("spring", "gravity", ...).
+    fn name(&self) -> &'static str;
+
+    /// Check parameters and particle indices against a system of `n` particles.
+    fn validate(&self, n: usize) -> Result<(), ModelError>;
+
+    /// Check a configuration for degenerate geometry (e.g. coincident spring ends).
+    fn validate_positions(&self, _x: &[f64]) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Add this force's contribution to `f` (N, flat `3n`).
+    fn add_forces(&self, s: &Snapshot, f: &mut [f64]);
+
+    /// Add the Jacobian blocks `dF/dx` and `dF/dv` (3x3 per particle pair) to `sink`.
+    fn add_jacobian(&self, _s: &Snapshot, _sink: &mut dyn JacobianSink) {}
+
+    /// Potential energy (J) of this force; 0 for forces without one (damping, drag).
+    fn potential_energy(&self, _s: &Snapshot) -> f64 {
+        0.0
+    }
+
+    /// True when the force cannot add energy (gravity, springs, damping, drag).
+    fn is_passive(&self) -> bool {
+        true
+    }
+
+    /// True when the force depends on velocities.
+    fn depends_on_velocity(&self) -> bool {
+        false
+    }
+
+    /// Springs `(i, j, k)` this force contributes (for stability analysis); empty otherwise.
+    fn spring_stiffnesses(&self) -> Vec<(usize, usize, f64)> {
+        Vec::new()
+    }
+
+    /// Dampers `(i, j, c)` along springs this force contributes (for stability analysis).
+    fn damper_coefficients(&self) -> Vec<(usize, usize, f64)> {
+        Vec::new()
+    }
+}

@@ -1,0 +1,50 @@
+use super::check_param;
+use crate::{Force, JacobianSink, ModelError, Snapshot, Wrt};
+use nalgebra::Matrix3;
+
+/// Drag `f_i = -c v_i` on every free particle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drag {
+    /// Coefficient (kg/s).
+    pub c: f64,
+}
+
+impl Drag {
+    /// Drag with coefficient `c` (kg/s).
+    pub fn new(c: f64) -> Self {
+        Self { c }
+    }
+}
+
+impl Force for Drag {
+    fn name(&self) -> &'static str {
+        "drag"
+    }
+
+    fn validate(&self, _n: usize) -> Result<(), ModelError> {
+        check_param("drag", 0, "c (kg/s)", self.c)
+    }
+
+    fn add_forces(&self, s: &Snapshot, f: &mut [f64]) {
+        for (i, &m) in s.mass.iter().enumerate() {
+            if m.is_finite() {
+                for k in 0..3 {
+                    f[3 * i + k] -= self.c * s.v[3 * i + k];
+                }
+            }
+        }
+    }
+
+    fn add_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
+        let block = Matrix3::identity() * -self.c;
+        for (i, &m) in s.mass.iter().enumerate() {
+            if m.is_finite() {
+                sink.add_block(Wrt::Velocity, i, i, &block);
+            }
+        }
+    }
+
+    fn depends_on_velocity(&self) -> bool {
+        true
+    }
+}

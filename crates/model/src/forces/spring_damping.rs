@@ -1,0 +1,100 @@
+use super::{add3, check_pair, check_param, vec3};
+use crate::{Force, JacobianSink, ModelError, Snapshot, Wrt};
+use nalgebra::Matrix3;
+
+/// One damper along the line between particles `i` and `j`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DampedPair {
+    /// First particle.
+    pub i: usize,
+    /// Second particle.
+    pub j: usize,
+    /// Coefficient (kg/s).
+    pub c: f64,
+}
+
+impl DampedPair {
+    /// A damper `i`-`j` with coefficient `c` (kg/s).
+    pub fn new(i: usize, j: usize, c: f64) -> Self {
+        Self { i, j, c }
+    }
+}
+
+/// Spring damping along each spring: `f_i = -c ((v_i - v_j) . d^) d^`, `f_j = -f_i`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringDamping {
+    /// The dampers.
+    pub dampers: Vec<DampedPair>,
+}
+
+impl SpringDamping {
+    /// A force made of these dampers.
+    pub fn new(dampers: Vec<DampedPair>) -> Self {
+        Self { dampers }
+    }
+}
+
+impl Force for SpringDamping {
+    fn name(&self) -> &'static str {
+        "spring-damping"
+    }
+
+    fn validate(&self, n: usize) -> Result<(), ModelError> {
+        for (idx, p) in self.dampers.iter().enumerate() {
+            check_pair("damper", idx, p.i, p.j, n)?;
+            check_param("damper", idx, "c (kg/s)", p.c)?;
+        }
+        Ok(())
+    }
+
+    fn add_forces(&self, st: &Snapshot, f: &mut [f64]) {
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            if l == 0.0 {
+                continue; // direction undefined: no damping force
+            }
+            let u = d / l;
+            let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
+            let fi = -p.c * vr.dot(&u) * u;
+            add3(f, p.i, &fi);
+            add3(f, p.j, &-fi);
+        }
+    }
+
+    fn add_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            let (bx, bv) = if l == 0.0 {
+                (Matrix3::zeros(), Matrix3::zeros())
+            } else {
+                let u = d / l;
+                let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
+                let proj = Matrix3::identity() - u * u.transpose();
+                // d f_i / d x_i = -c/l [u (P v_r)^T + (u . v_r) P]   (P = I - u u^T)
+                let bx = (u * (proj * vr).transpose() + proj * vr.dot(&u)) * (-p.c / l);
+                // d f_i / d v_i = -c u u^T
+                let bv = u * u.transpose() * -p.c;
+                (bx, bv)
+            };
+            let (nbx, nbv) = (-bx, -bv);
+            sink.add_block(Wrt::Position, p.i, p.i, &bx);
+            sink.add_block(Wrt::Position, p.i, p.j, &nbx);
+            sink.add_block(Wrt::Position, p.j, p.i, &nbx);
+            sink.add_block(Wrt::Position, p.j, p.j, &bx);
+            sink.add_block(Wrt::Velocity, p.i, p.i, &bv);
+            sink.add_block(Wrt::Velocity, p.i, p.j, &nbv);
+            sink.add_block(Wrt::Velocity, p.j, p.i, &nbv);
+            sink.add_block(Wrt::Velocity, p.j, p.j, &bv);
+        }
+    }
+
+    fn depends_on_velocity(&self) -> bool {
+        true
+    }
+
+    fn damper_coefficients(&self) -> Vec<(usize, usize, f64)> {
+        self.dampers.iter().map(|p| (p.i, p.j, p.c)).collect()
+    }
+}

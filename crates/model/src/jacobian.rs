@@ -1,0 +1,62 @@
+use nalgebra::Matrix3;
+
+/// Which derivative a Jacobian block is: with respect to positions or velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Wrt {
+    /// `dF/dx` (N/m), the stiffness.
+    Position,
+    /// `dF/dv` (N s/m), the damping.
+    Velocity,
+}
+
+/// Receives 3x3 Jacobian blocks: `block` = d F_i / d (x or v)_j.
+pub trait JacobianSink {
+    /// Add `block` to the (i, j) block of `dF/dx` or `dF/dv`.
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>);
+}
+
+/// Dense `3n x 3n` Jacobians, for tests and small systems.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseJacobian {
+    /// Dimension `3n`.
+    pub dim: usize,
+    /// `dF/dx`, row-major.
+    pub dfdx: Vec<f64>,
+    /// `dF/dv`, row-major.
+    pub dfdv: Vec<f64>,
+}
+
+impl DenseJacobian {
+    /// Zero Jacobians for `n` particles.
+    pub fn zeros(n: usize) -> Self {
+        let dim = 3 * n;
+        Self {
+            dim,
+            dfdx: vec![0.0; dim * dim],
+            dfdv: vec![0.0; dim * dim],
+        }
+    }
+
+    /// Entry (r, c) of `dF/dx` or `dF/dv`.
+    pub fn get(&self, wrt: Wrt, r: usize, c: usize) -> f64 {
+        match wrt {
+            Wrt::Position => self.dfdx[r * self.dim + c],
+            Wrt::Velocity => self.dfdv[r * self.dim + c],
+        }
+    }
+}
+
+impl JacobianSink for DenseJacobian {
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        let dim = self.dim;
+        let m = match wrt {
+            Wrt::Position => &mut self.dfdx,
+            Wrt::Velocity => &mut self.dfdv,
+        };
+        for a in 0..3 {
+            for b in 0..3 {
+                m[(3 * i + a) * dim + 3 * j + b] += block[(a, b)];
+            }
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Forces against finite differences, conservation of momentum, and bad input.
+use proptest::prelude::*;
+use timestep_model::*;
+
+fn snapshot<'a>(x: &'a [f64], v: &'a [f64], mass: &'a [f64]) -> Snapshot<'a> {
+    Snapshot { x, v, t: 0.0, mass }
+}
+
+/// Three particles in general position, keeping every pair at least 0.2 m apart.
+fn configuration() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
+    (
+        prop::collection::vec(-1.0f64..1.0, 9),
+        prop::collection::vec(-2.0f64..2.0, 9),
+    )
+        .prop_filter("particles too close", |(x, _)| {
+            (0..3).all(|i| {
+                (0..i).all(|j| {
+                    let d: f64 = (0..3).map(|k| (x[3 * i + k] - x[3 * j + k]).powi(2)).sum();
+                    d.sqrt() > 0.2
+                })
+            })
+        })
+}
+
+fn forces_under_test() -> Vec<Box<dyn Force>> {
+    vec![
+        Box::new(SpringForce::new(vec![
+            Spring::new(0, 1, 7.0, 0.6),
+            Spring::new(1, 2, 3.0, 0.0),
+            Spring::new(2, 0, 50.0, 1.3),
+        ])),
+        Box::new(SpringDamping::new(vec![
+            DampedPair::new(0, 1, 0.7),
+            DampedPair::new(2, 1, 2.0),
+        ])),
+        Box::new(Drag::new(0.3)),
+        Box::new(Gravity::standard()),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn jacobians_match_central_differences((x, v) in configuration()) {
+        let mass = [1.0, 0.5, 2.0];
+        for force in forces_under_test() {
+            let check = check_force_jacobian(force.as_ref(), &snapshot(&x, &v, &mass), 1e-6);
+            prop_assert!(check.max_error() < 1e-6, "{}: {:?}", force.name(), check);
+        }
+    }
+
+    #[test]
+    fn internal_forces_conserve_momentum((x, v) in configuration()) {
+        let mass = [1.0, 0.5, 2.0];
+        for force in forces_under_test().into_iter().take(2) {
+            let mut f = vec![0.0; 9];
+            force.add_forces(&snapshot(&x, &v, &mass), &mut f);
+            let scale: f64 = f.iter().map(|a| a.abs()).fold(1.0, f64::max);
+            for k in 0..3 {
+                let sum = f[k] + f[3 + k] + f[6 + k];
+                prop_assert!(sum.abs() <= 1e-14 * scale, "{}: sum {sum}", force.name());
+            }
+        }
+    }
+
+    #[test]
+    fn spring_potential_is_minus_the_integral_of_force((x, _v) in configuration()) {
+        // F = -grad U: compare the force with central differences of the potential energy.
+        let mass = [1.0, 0.5, 2.0];
+        let zero = [0.0; 9];
+        let force = &forces_under_test()[0];
+        let mut f = vec![0.0; 9];
+        force.add_forces(&snapshot(&x, &zero, &mass), &mut f);
+        let h = 1e-6;
+        for c in 0..9 {
+            let mut xp = x.clone();
+            xp[c] += h;
+            let mut xm = x.clone();
+            xm[c] -= h;
+            let du = (force.potential_energy(&snapshot(&xp, &zero, &mass))
+                - force.potential_energy(&snapshot(&xm, &zero, &mass))) / (2.0 * h);
+            prop_assert!((f[c] + du).abs() < 1e-5 * (1.0 + f[c].abs()));
+        }
+    }
+}
+
+#[test]
+fn gravity_ignores_pinned_particles_and_weighs_free_ones() {
+    let p = Particles::new(vec![2.0, 3.0], &[0]).unwrap();
+    let mut sys = System::new(p);
+    sys.add_force(Gravity::standard()).unwrap();
+    let s = State::at_rest(vec![0.0, 0.0, 0.0, 0.0, 2.0, 0.0]).unwrap();
+    let mut f = vec![0.0; 6];
+    sys.forces(&s, &mut f);
+    assert_eq!(f, vec![0.0, 0.0, 0.0, 0.0, -9.81 * 3.0, 0.0]);
+    assert!((sys.potential_energy(&s) - 3.0 * 9.81 * 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn linear_spring_is_defined_at_zero_separation() {
+    let spring = SpringForce::new(vec![Spring::new(0, 1, 4.0, 0.0)]);
+    let x = [0.5; 6];
+    let v = [0.0; 6];
+    let mass = [1.0, 1.0];
+    let mut f = vec![0.0; 6];
+    spring.add_forces(&snapshot(&x, &v, &mass), &mut f);
+    assert!(f.iter().all(|&a| a == 0.0));
+    let check = check_force_jacobian(&spring, &snapshot(&x, &v, &mass), 1e-6);
+    assert!(check.max_error() < 1e-9);
+}
+
+#[test]
+fn coincident_ends_with_rest_length_give_zero_force_not_nan() {
+    let spring = SpringForce::new(vec![Spring::new(0, 1, 4.0, 1.0)]);
+    let x = [0.5; 6];
+    let v = [1.0; 6];
+    let mass = [1.0, 1.0];
+    let mut f = vec![0.0; 6];
+    spring.add_forces(&snapshot(&x, &v, &mass), &mut f);
+    SpringDamping::new(vec![DampedPair::new(0, 1, 1.0)])
+        .add_forces(&snapshot(&x, &v, &mass), &mut f);
+    assert!(f.iter().all(|&a| a == 0.0));
+    assert!(matches!(
+        spring.validate_positions(&x),
+        Err(ModelError::CoincidentEnds { index: 0, .. })
+    ));
+}
+
+#[test]
+fn bad_models_are_typed_errors() {
+    assert!(matches!(
+        Particles::new(vec![1.0, 0.0], &[]),
+        Err(ModelError::InvalidMass { index: 1, .. })
+    ));
+    assert!(matches!(
+        Particles::new(vec![1.0, -2.0], &[]),
+        Err(ModelError::InvalidMass { index: 1, .. })
+    ));
+    assert!(matches!(
+        Particles::new(vec![1.0, f64::NAN], &[]),
+        Err(ModelError::InvalidMass { index: 1, .. })
+    ));
+    // A pinned particle's mass is irrelevant: zero is accepted there.
+    assert!(Particles::new(vec![0.0, 1.0], &[0]).is_ok());
+    assert!(matches!(
+        Particles::new(vec![1.0], &[3]),
+        Err(ModelError::IndexOutOfRange { index: 3, .. })
+    ));
+    assert_eq!(Particles::new(vec![], &[]), Err(ModelError::Empty));
+
+    let mut sys = System::new(Particles::new(vec![1.0, 1.0], &[]).unwrap());
+    assert!(matches!(
+        sys.add_force(SpringForce::new(vec![Spring::new(0, 2, 1.0, 1.0)])),
+        Err(ModelError::IndexOutOfRange {
+            index: 2,
+            count: 2,
+            ..
+        })
+    ));
+    assert!(matches!(
+        sys.add_force(SpringForce::new(vec![Spring::new(1, 1, 1.0, 1.0)])),
+        Err(ModelError::SelfSpring { particle: 1, .. })
+    ));
+    assert!(matches!(
+        sys.add_force(SpringForce::new(vec![Spring::new(
+            0,
+            1,
+            f64::INFINITY,
+            1.0
+        )])),
+        Err(ModelError::InvalidParameter {
+            field: "k (N/m)",
+            ..
+        })
+    ));
+    assert!(matches!(
+        sys.add_force(Drag::new(-1.0)),
+        Err(ModelError::InvalidParameter { what: "drag", .. })
+    ));
+    sys.add_force(SpringForce::new(vec![Spring::new(0, 1, 1.0, 1.0)]))
+        .unwrap();
+    let coincident = State::at_rest(vec![0.0; 6]).unwrap();
+    assert!(matches!(
+        sys.validate_state(&coincident),
+        Err(ModelError::CoincidentEnds { .. })
+    ));
+    let short = State::at_rest(vec![0.0; 3]).unwrap();
+    assert!(matches!(
+        sys.validate_state(&short),
+        Err(ModelError::DimensionMismatch {
+            expected: 6,
+            found: 3,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn energy_and_momentum_of_a_moving_pair() {
+    let mut sys = System::new(Particles::new(vec![1.0, 2.0], &[]).unwrap());
+    sys.add_force(SpringForce::new(vec![Spring::new(0, 1, 10.0, 1.0)]))
+        .unwrap();
+    let s = State::new(
+        vec![0.0, 0.0, 0.0, 1.5, 0.0, 0.0],
+        vec![1.0, 0.0, 0.0, 0.0, -1.0, 0.0],
+    )
+    .unwrap();
+    assert!((sys.kinetic_energy(&s) - 1.5).abs() < 1e-15);
+    assert!((sys.potential_energy(&s) - 0.5 * 10.0 * 0.25).abs() < 1e-15);
+    assert_eq!(sys.momentum(&s), [1.0, -2.0, 0.0]);
+}
