@@ -1,1 +1,37 @@
-//! placeholder
+//! Time integrators for particle systems: explicit Runge-Kutta tableaus, symplectic
+//! methods and (with `timestep-newton`) implicit methods, all behind one [`Integrator`] trait.
+//!
+//! ```
+//! use timestep_integrators::by_name;
+//! use timestep_model::{Particles, Spring, SpringForce, State, System};
+//! // The `oscillator` scene: p0 pinned, p1 (1 kg) on a linear spring k = 1.
+//! let mut system = System::new(Particles::new(vec![1.0, 1.0], &[0]).unwrap());
+//! system.add_force(SpringForce::new(vec![Spring::new(0, 1, 1.0, 0.0)])).unwrap();
+//! let mut state = State::at_rest(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0]).unwrap();
+//! let mut stepper = by_name("rk4").unwrap().init(&system).unwrap();
+//! for _ in 0..100 {
+//!     stepper.step(&system, &mut state, 0.01).unwrap();
+//! }
+//! assert!((state.x[3] - 1.0f64.cos()).abs() < 1e-9); // x1(t) = cos t
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+mod explicit_rk;
+mod method;
+mod ode;
+mod registry;
+mod simulation;
+mod symplectic_euler;
+mod tableau;
+mod velocity_verlet;
+
+pub use error::{IntegratorError, StepError};
+pub use explicit_rk::{ExplicitRk, RkCache};
+pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
+pub use ode::{OdeSystem, ParticleOde};
+pub use registry::{by_name, method_names, registry};
+pub use simulation::{simulate, step_count, RunOptions, RunSummary, ENERGY_RISE_FACTOR};
+pub use symplectic_euler::SymplecticEuler;
+pub use tableau::ButcherTableau;
+pub use velocity_verlet::VelocityVerlet;

@@ -1,0 +1,112 @@
+use crate::{IntegratorError, StepError};
+use timestep_model::{State, System};
+
+/// How a method treats the equations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MethodKind {
+    /// Explicit: the new state from evaluations at known states.
+    Explicit,
+    /// Symplectic explicit (partitioned): preserves phase-space area on Hamiltonian systems.
+    Symplectic,
+    /// Implicit: solves a (non)linear system each step.
+    Implicit,
+}
+
+impl MethodKind {
+    /// Lower-case name ("explicit", "symplectic", "implicit").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MethodKind::Explicit => "explicit",
+            MethodKind::Symplectic => "symplectic",
+            MethodKind::Implicit => "implicit",
+        }
+    }
+}
+
+/// What a method is: its CLI name, order, kind and a one-line description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MethodInfo {
+    /// CLI name, e.g. `rk4`.
+    pub name: &'static str,
+    /// Order of accuracy (global error ~ dt^order).
+    pub order: u32,
+    /// Explicit, symplectic or implicit.
+    pub kind: MethodKind,
+    /// One-line description.
+    pub description: &'static str,
+    /// True when the method also steps any first-order system `y' = f(t, y)`.
+    pub first_order_form: bool,
+}
+
+/// Counts of the work a stepper has done since it was set up.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EvalStats {
+    /// Force (right-hand side) evaluations.
+    pub force_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobian_evals: u64,
+    /// Numeric matrix factorizations.
+    pub factorizations: u64,
+    /// Newton iterations over all steps.
+    pub newton_iterations: u64,
+    /// Steps whose solve failed and were retried as two half steps.
+    pub rejected_steps: u64,
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// Newton iterations in this step (0 for explicit methods).
+    pub newton_iterations: u32,
+    /// Solves of this step that failed and were retried as half steps.
+    pub rejected_steps: u32,
+}
+
+/// A method: an algorithm with its options; `init` builds the buffers to step one system.
+pub trait Integrator: Send + Sync {
+    /// Name, order, kind, description.
+    fn info(&self) -> MethodInfo;
+
+    /// Order of accuracy.
+    fn order(&self) -> u32 {
+        self.info().order
+    }
+
+    /// Allocate everything needed to step `system`; `step` then allocates nothing.
+    fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError>;
+}
+
+/// A method set up for one system: its buffers (and history, for multistep methods).
+pub trait Stepper: Send {
+    /// Advance `state` by `dt` seconds. On error the state is unchanged.
+    fn step(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, StepError>;
+
+    /// Work counted since set-up.
+    fn stats(&self) -> EvalStats;
+
+    /// Forget history (cached evaluations, previous steps) after the state was changed from outside.
+    fn reset(&mut self) {}
+}
+
+/// Check the arguments common to every step.
+pub(crate) fn check_step(system: &System, state: &State, dt: f64) -> Result<(), StepError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(StepError::InvalidDt { dt });
+    }
+    let dof = system.dof();
+    for (what, len) in [("positions", state.x.len()), ("velocities", state.v.len())] {
+        if len != dof {
+            return Err(StepError::DimensionMismatch {
+                what,
+                expected: dof,
+                found: len,
+            });
+        }
+    }
+    Ok(())
+}
