@@ -1,0 +1,33 @@
+//! Newton-Raphson for nonlinear systems `r(u) = 0` with a fixed-pattern sparse Jacobian.
+//!
+//! The crate knows nothing about particles or physics: a problem implements
+//! [`NonlinearProblem`] (dimension, a [`SparsePattern`] declared once, residual, Jacobian values in
+//! slot order, optionally a merit function), and [`NewtonSolver`] drives a damped Newton iteration
+//! with a backtracking Armijo line search. Linear systems are solved by [`LinearSolver`]: faer's
+//! sparse Cholesky (`LL^T`, falling back to `LDL^T` then LU for indefinite symmetric matrices) or
+//! LU for general matrices, with the symbolic analysis done once and numeric factorizations and
+//! solves that do not allocate after warm-up.
+//!
+//! See `docs/newton.md` in the workspace for the algorithm, tolerances and fallback order.
+#![warn(missing_docs)]
+
+mod error;
+mod linear;
+mod newton;
+mod pattern;
+
+pub use error::NewtonError;
+pub use linear::{
+    FactorizationKind, LinearSolver, LinearSolverStats, MatrixKind, LDLT_PIVOT_TOL,
+    LU_PIVOT_TOL_PER_DIM,
+};
+pub use newton::{
+    NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,
+    NonlinearProblem, Termination,
+};
+pub use pattern::SparsePattern;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

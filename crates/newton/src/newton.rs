@@ -1,0 +1,482 @@
+//! Newton-Raphson with a backtracking Armijo line search on a fixed-pattern sparse Jacobian.
+
+use crate::{FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern};
+
+/// A nonlinear system `r(u) = 0` with a fixed-pattern sparse Jacobian `J = dr/du`.
+pub trait NonlinearProblem {
+    /// Number of unknowns (and of residual components).
+    fn dim(&self) -> usize;
+    /// The fixed sparsity pattern of `J`, declared once (full symmetric pattern for SPD kinds).
+    fn jacobian_pattern(&self) -> &SparsePattern;
+    /// Which factorization the Jacobian gets.
+    fn matrix_kind(&self) -> MatrixKind;
+    /// Writes `r(u)` into `r` (length `dim`).
+    fn residual(&mut self, u: &[f64], r: &mut [f64]);
+    /// Writes `J(u)` values in the pattern's slot order (`values` has length nnz; the solver zeroes it first).
+    fn jacobian(&mut self, u: &[f64], values: &mut [f64]);
+    /// Optional merit function for the line search (e.g. an incremental potential whose gradient is `r`); `None` => `0.5 |r|^2`.
+    ///
+    /// `r` is the residual already evaluated at `u`.
+    fn merit(&mut self, _u: &[f64], _r: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+/// Newton solver settings. Norms are Euclidean 2-norms over all unknowns, in the problem's units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    /// Absolute residual tolerance: converged when `|r|_2 <= abs_tol`. Units of `r`; `>= 0`; default `1e-10`.
+    pub abs_tol: f64,
+    /// Relative residual tolerance: converged when `|r|_2 <= rel_tol * |r0|_2`. Dimensionless, `[0, 1)`; default `1e-10`.
+    pub rel_tol: f64,
+    /// Step tolerance: stop with `StepTolerance` when a full Newton step has `|du|_2 <= step_tol * (1 + |u|_2)`. Dimensionless; `>= 0`; default `1e-12`.
+    pub step_tol: f64,
+    /// Maximum Newton iterations (Jacobian factorizations); default `20`.
+    pub max_iters: usize,
+    /// Enable the backtracking Armijo line search; when `false` full steps are taken (only non-finite trials are cut). Default `true`.
+    pub line_search: bool,
+    /// Armijo sufficient-decrease constant `c1` in `(0, 1)`; larger demands more decrease. Default `1e-4`.
+    pub armijo_c1: f64,
+    /// Maximum step halvings per iteration; after that the smallest step is taken anyway. Default `10`.
+    pub max_backtracks: usize,
+    /// Divergence guard: stop with `Diverged` when `|r| > divergence_factor * |r0|`. Dimensionless, `> 1`; default `1e8`.
+    pub divergence_factor: f64,
+}
+
+impl Default for NewtonOptions {
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8`.
+    fn default() -> Self {
+        Self {
+            abs_tol: 1e-10,
+            rel_tol: 1e-10,
+            step_tol: 1e-12,
+            max_iters: 20,
+            line_search: true,
+            armijo_c1: 1e-4,
+            max_backtracks: 10,
+            divergence_factor: 1e8,
+        }
+    }
+}
+
+/// Why the Newton iteration stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Termination {
+    /// The residual met `abs_tol` or `rel_tol`.
+    Converged,
+    /// A full Newton step was below `step_tol`; success only if the residual is also small (see `solve`).
+    StepTolerance,
+    /// `max_iters` iterations were performed without convergence.
+    MaxIters,
+    /// The residual exceeded `divergence_factor * |r0|`.
+    Diverged,
+    /// Stopped by an error (singular or non-finite Jacobian, non-finite residual, dimension mismatch).
+    Failed,
+}
+
+/// Iteration state passed to a [`NewtonObserver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonState {
+    /// Iteration number (0 = initial guess).
+    pub iter: usize,
+    /// Residual 2-norm after this iteration.
+    pub residual: f64,
+    /// Residual 2-norm before this iteration (equals `residual` at iteration 0).
+    pub prev_residual: f64,
+    /// Accepted line-search step length `t` in `(0, 1]` (1 at iteration 0).
+    pub step_length: f64,
+    /// Line-search halvings in this iteration.
+    pub cuts: usize,
+}
+
+/// Per-solve report; its `Vec` is reused across solves (cleared, capacity kept) so `solve` does not allocate after warm-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewtonReport {
+    /// Newton iterations performed (Jacobian evaluations).
+    pub iterations: usize,
+    /// Residual 2-norm at the initial guess and after each accepted iteration.
+    pub residual_history: Vec<f64>,
+    /// Successful Jacobian factorizations in this solve.
+    pub factorizations: usize,
+    /// Total line-search halvings in this solve.
+    pub line_search_cuts: usize,
+    /// Iterations where no step length met the Armijo condition and the smallest step was taken anyway.
+    pub line_search_failures: usize,
+    /// Why the iteration stopped.
+    pub termination: Termination,
+    /// Factorization used at the last iteration (`None` if none succeeded).
+    pub factorization_kind: Option<FactorizationKind>,
+    /// Iterations in this solve whose factorization was not `LL^T` (an SPD fallback or a General LU).
+    pub non_llt_factorizations: usize,
+}
+
+impl NewtonReport {
+    fn new(capacity: usize) -> Self {
+        Self {
+            iterations: 0,
+            residual_history: Vec::with_capacity(capacity),
+            factorizations: 0,
+            line_search_cuts: 0,
+            line_search_failures: 0,
+            termination: Termination::Failed,
+            factorization_kind: None,
+            non_llt_factorizations: 0,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.iterations = 0;
+        self.residual_history.clear();
+        self.factorizations = 0;
+        self.line_search_cuts = 0;
+        self.line_search_failures = 0;
+        self.termination = Termination::Failed;
+        self.factorization_kind = None;
+        self.non_llt_factorizations = 0;
+    }
+
+    /// Residual 2-norm at the initial guess (NaN before any solve).
+    pub fn initial_residual(&self) -> f64 {
+        self.residual_history.first().copied().unwrap_or(f64::NAN)
+    }
+
+    /// Residual 2-norm at the final iterate (NaN before any solve).
+    pub fn final_residual(&self) -> f64 {
+        self.residual_history.last().copied().unwrap_or(f64::NAN)
+    }
+}
+
+/// Observer called at the initial guess, after each iteration and at the end (e.g. for `--verbose`).
+pub trait NewtonObserver {
+    /// Called with iteration 0 (initial guess) and after every accepted iteration.
+    fn observe_iter(&mut self, state: &NewtonState);
+    /// Called once when the solve ends, successfully or not.
+    fn observe_final(&mut self, _report: &NewtonReport) {}
+}
+
+/// Observer that does nothing (used by [`NewtonSolver::solve`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl NewtonObserver for NoObserver {
+    fn observe_iter(&mut self, _state: &NewtonState) {}
+}
+
+/// Preallocated vectors of a [`NewtonSolver`].
+#[derive(Debug, Clone)]
+struct NewtonWorkspace {
+    r: Vec<f64>,
+    r_trial: Vec<f64>,
+    du: Vec<f64>,
+    u_trial: Vec<f64>,
+    jac_values: Vec<f64>,
+}
+
+/// Newton-Raphson solver owning its options, workspace, linear solver and last report.
+///
+/// ```
+/// use timestep_newton::*;
+/// /// r_i(u) = u_i^3 + u_i - c_i (diagonal Jacobian 3 u_i^2 + 1)
+/// struct Cubic { pattern: SparsePattern, c: Vec<f64> }
+/// impl NonlinearProblem for Cubic {
+///     fn dim(&self) -> usize { self.c.len() }
+///     fn jacobian_pattern(&self) -> &SparsePattern { &self.pattern }
+///     fn matrix_kind(&self) -> MatrixKind { MatrixKind::SymmetricPositiveDefinite }
+///     fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+///         for i in 0..u.len() { r[i] = u[i].powi(3) + u[i] - self.c[i]; }
+///     }
+///     fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
+///         for i in 0..u.len() { v[self.pattern.slot(i, i).unwrap()] = 3.0 * u[i] * u[i] + 1.0; }
+///     }
+/// }
+/// let n = 3;
+/// let diag: Vec<_> = (0..n).map(|i| (i, i)).collect();
+/// let mut p = Cubic { pattern: SparsePattern::from_entries(n, &diag)?, c: vec![2.0, 10.0, 30.0] };
+/// let mut solver = NewtonSolver::new(&p, NewtonOptions::default())?;
+/// let mut u = vec![0.0; n];
+/// let report = solver.solve(&mut p, &mut u)?;
+/// assert_eq!(report.termination, Termination::Converged);
+/// assert!((u[0] - 1.0).abs() < 1e-10 && (u[1] - 2.0).abs() < 1e-10 && (u[2] - 3.0).abs() < 1e-10);
+/// # Ok::<(), NewtonError>(())
+/// ```
+#[derive(Debug)]
+pub struct NewtonSolver {
+    options: NewtonOptions,
+    ws: NewtonWorkspace,
+    linear: LinearSolver,
+    report: NewtonReport,
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl NewtonSolver {
+    /// Builds the solver for `problem`'s dimension and Jacobian pattern (runs the symbolic analysis).
+    pub fn new<P: NonlinearProblem + ?Sized>(
+        problem: &P,
+        options: NewtonOptions,
+    ) -> Result<Self, NewtonError> {
+        let n = problem.dim();
+        let pattern = problem.jacobian_pattern();
+        if pattern.dim() != n {
+            return Err(NewtonError::DimensionMismatch {
+                what: "Jacobian pattern dimension",
+                expected: n,
+                found: pattern.dim(),
+            });
+        }
+        let linear = LinearSolver::new(pattern, problem.matrix_kind())?;
+        let report = NewtonReport::new(options.max_iters + 1);
+        Ok(Self {
+            options,
+            ws: NewtonWorkspace {
+                r: vec![0.0; n],
+                r_trial: vec![0.0; n],
+                du: vec![0.0; n],
+                u_trial: vec![0.0; n],
+                jac_values: vec![0.0; pattern.nnz()],
+            },
+            linear,
+            report,
+        })
+    }
+
+    /// Solves in place from the initial guess `u`. `Ok(&report)` only if converged; else `Err`.
+    ///
+    /// Success means `Converged`, or `StepTolerance` with a small residual:
+    /// `|r| <= max(sqrt(abs_tol), sqrt(rel_tol) * |r0|)`. On every error `u` holds the last
+    /// finite iterate (never NaN) and [`report`](Self::report) describes the attempt.
+    pub fn solve<P: NonlinearProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        u: &mut [f64],
+    ) -> Result<&NewtonReport, NewtonError> {
+        self.solve_observed(problem, u, &mut NoObserver)
+    }
+
+    /// Like [`solve`](Self::solve), calling `observer` at the initial guess, each iteration and the end.
+    pub fn solve_observed<P: NonlinearProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        u: &mut [f64],
+        observer: &mut dyn NewtonObserver,
+    ) -> Result<&NewtonReport, NewtonError> {
+        self.report.reset();
+        // `run` sets Converged/StepTolerance/MaxIters/Diverged itself; any other exit stays `Failed`.
+        let result = self.run(problem, u, observer);
+        observer.observe_final(&self.report);
+        result.map(|()| &self.report)
+    }
+
+    fn check_dims<P: NonlinearProblem + ?Sized>(
+        &self,
+        problem: &P,
+        u: &[f64],
+    ) -> Result<(), NewtonError> {
+        let n = self.ws.r.len();
+        let checks = [
+            ("problem dimension", problem.dim()),
+            ("initial guess u", u.len()),
+            (
+                "Jacobian pattern dimension",
+                problem.jacobian_pattern().dim(),
+            ),
+        ];
+        for (what, found) in checks {
+            if found != n {
+                return Err(NewtonError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    found,
+                });
+            }
+        }
+        let nnz = problem.jacobian_pattern().nnz();
+        if nnz != self.ws.jac_values.len() {
+            return Err(NewtonError::DimensionMismatch {
+                what: "Jacobian pattern nnz",
+                expected: self.ws.jac_values.len(),
+                found: nnz,
+            });
+        }
+        Ok(())
+    }
+
+    fn run<P: NonlinearProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        u: &mut [f64],
+        observer: &mut dyn NewtonObserver,
+    ) -> Result<(), NewtonError> {
+        self.check_dims(problem, u)?;
+        let opts = self.options;
+        let ws = &mut self.ws;
+        let report = &mut self.report;
+
+        problem.residual(u, &mut ws.r);
+        let r0 = norm(&ws.r);
+        if !r0.is_finite() {
+            return Err(NewtonError::NonFiniteResidual { iter: 0 });
+        }
+        report.residual_history.push(r0);
+        observer.observe_iter(&NewtonState {
+            iter: 0,
+            residual: r0,
+            prev_residual: r0,
+            step_length: 1.0,
+            cuts: 0,
+        });
+        if r0 <= opts.abs_tol {
+            report.termination = Termination::Converged;
+            return Ok(());
+        }
+        let mut res = r0;
+        // Merit at the current iterate: the problem's if it provides one, else 0.5 |r|^2.
+        let mut custom_merit = problem.merit(u, &ws.r).filter(|m| m.is_finite());
+
+        for k in 1..=opts.max_iters {
+            report.iterations = k;
+            ws.jac_values.fill(0.0);
+            problem.jacobian(u, &mut ws.jac_values);
+            let kind = self
+                .linear
+                .factorize(&ws.jac_values)
+                .map_err(|e| e.at_iter(k))?;
+            report.factorizations += 1;
+            report.factorization_kind = Some(kind);
+            if kind != FactorizationKind::Llt {
+                report.non_llt_factorizations += 1;
+            }
+            for (d, r) in ws.du.iter_mut().zip(&ws.r) {
+                *d = -r;
+            }
+            self.linear
+                .solve_in_place(&mut ws.du)
+                .map_err(|e| e.at_iter(k))?;
+
+            // Armijo slope phi'(0) along du. For 0.5|r|^2 with J du = -r it is -|r|^2. For a custom
+            // merit phi with grad phi = r (an incremental potential) it is r.du; if that is not a
+            // descent direction (indefinite J), this iteration uses 0.5|r|^2 instead.
+            let r_sq = res * res;
+            let (use_custom, m0, slope) = match custom_merit {
+                Some(m) => {
+                    let s = dot(&ws.r, &ws.du);
+                    if s < 0.0 {
+                        (true, m, s)
+                    } else {
+                        (false, 0.5 * r_sq, -r_sq)
+                    }
+                }
+                None => (false, 0.5 * r_sq, -r_sq),
+            };
+
+            let mut t = 1.0f64;
+            let mut cuts = 0usize;
+            let mut trial_merit = f64::NAN;
+            loop {
+                for ((ut, &ui), &di) in ws.u_trial.iter_mut().zip(u.iter()).zip(&ws.du) {
+                    *ut = ui + t * di;
+                }
+                problem.residual(&ws.u_trial, &mut ws.r_trial);
+                let rt = norm(&ws.r_trial);
+                let finite = rt.is_finite();
+                if finite {
+                    trial_merit = if use_custom {
+                        problem.merit(&ws.u_trial, &ws.r_trial).unwrap_or(f64::NAN)
+                    } else {
+                        0.5 * rt * rt
+                    };
+                    if !opts.line_search
+                        || (trial_merit.is_finite()
+                            && trial_merit <= m0 + opts.armijo_c1 * t * slope)
+                    {
+                        break;
+                    }
+                }
+                if cuts >= opts.max_backtracks {
+                    if finite {
+                        // No acceptable step: take the smallest one anyway and count it.
+                        report.line_search_failures += 1;
+                        break;
+                    }
+                    return Err(NewtonError::NonFiniteResidual { iter: k });
+                }
+                t *= 0.5;
+                cuts += 1;
+                report.line_search_cuts += 1;
+            }
+
+            u.copy_from_slice(&ws.u_trial);
+            core::mem::swap(&mut ws.r, &mut ws.r_trial);
+            let prev = res;
+            res = norm(&ws.r);
+            custom_merit = if use_custom {
+                Some(trial_merit).filter(|m| m.is_finite())
+            } else {
+                problem.merit(u, &ws.r).filter(|m| m.is_finite())
+            };
+            report.residual_history.push(res);
+            observer.observe_iter(&NewtonState {
+                iter: k,
+                residual: res,
+                prev_residual: prev,
+                step_length: t,
+                cuts,
+            });
+
+            if res <= opts.abs_tol || res <= opts.rel_tol * r0 {
+                report.termination = Termination::Converged;
+                return Ok(());
+            }
+            if res > opts.divergence_factor * r0 {
+                report.termination = Termination::Diverged;
+                return Err(NewtonError::Diverged {
+                    iters: k,
+                    residual: res,
+                });
+            }
+            if cuts == 0 && norm(&ws.du) <= opts.step_tol * (1.0 + norm(u)) {
+                report.termination = Termination::StepTolerance;
+                let small = opts.abs_tol.sqrt().max(opts.rel_tol.sqrt() * r0);
+                return if res <= small {
+                    Ok(())
+                } else {
+                    Err(NewtonError::NotConverged {
+                        iters: k,
+                        residual: res,
+                    })
+                };
+            }
+        }
+        report.termination = Termination::MaxIters;
+        Err(NewtonError::NotConverged {
+            iters: report.iterations,
+            residual: res,
+        })
+    }
+
+    /// The last report (also after a failed solve).
+    pub fn report(&self) -> &NewtonReport {
+        &self.report
+    }
+
+    /// The linear solver (for its statistics and flop counts).
+    pub fn linear_solver(&self) -> &LinearSolver {
+        &self.linear
+    }
+
+    /// The current options.
+    pub fn options(&self) -> &NewtonOptions {
+        &self.options
+    }
+
+    /// Mutable options (takes effect at the next solve; raising `max_iters` may allocate once).
+    pub fn options_mut(&mut self) -> &mut NewtonOptions {
+        &mut self.options
+    }
+}

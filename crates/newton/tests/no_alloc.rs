@@ -1,0 +1,242 @@
+//! After one warm-up, `LinearSolver::factorize` + `solve_in_place` and `NewtonSolver::solve`
+//! perform zero heap allocations (counted by a global allocator, per thread).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use timestep_newton::*;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // `try_with` so allocations during thread teardown never panic.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations made by `f` on this thread.
+fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCS.with(|c| c.get());
+    let r = f();
+    (ALLOCS.with(|c| c.get()) - before, r)
+}
+
+/// 7-point stencil on an m^3 grid with diagonal `diag`; full symmetric pattern.
+fn grid(m: usize, diag: f64) -> (SparsePattern, Vec<f64>) {
+    let idx = |x: usize, y: usize, z: usize| x + m * (y + m * z);
+    let n = m * m * m;
+    let mut e = Vec::new();
+    for z in 0..m {
+        for y in 0..m {
+            for x in 0..m {
+                let i = idx(x, y, z);
+                e.push((i, i));
+                for (ok, j) in [
+                    (x > 0, i.wrapping_sub(1)),
+                    (y > 0, i.wrapping_sub(m)),
+                    (z > 0, i.wrapping_sub(m * m)),
+                ] {
+                    if ok {
+                        e.push((i, j));
+                        e.push((j, i));
+                    }
+                }
+            }
+        }
+    }
+    let p = SparsePattern::from_entries(n, &e).unwrap();
+    let mut v = vec![-1.0; p.nnz()];
+    for i in 0..n {
+        v[p.slot(i, i).unwrap()] = diag;
+    }
+    (p, v)
+}
+
+fn factor_solve(ls: &mut LinearSolver, v: &[f64], b: &mut [f64]) -> FactorizationKind {
+    let kind = ls.factorize(v).unwrap();
+    ls.solve_in_place(b).unwrap();
+    kind
+}
+
+fn check_linear(m: usize, diag: f64, kind: MatrixKind, expect: FactorizationKind) {
+    let (p, v) = grid(m, diag);
+    let n = p.dim();
+    let mut ls = LinearSolver::new(&p, kind).unwrap();
+    let mut b = vec![1.0; n];
+    assert_eq!(factor_solve(&mut ls, &v, &mut b), expect); // warm-up
+    let mut v2 = v.clone();
+    let (count, ()) = allocations(|| {
+        for k in 0..5 {
+            for (x, y) in v2.iter_mut().zip(&v) {
+                *x = y * (1.0 + 0.01 * k as f64);
+            }
+            b.fill(1.0);
+            assert_eq!(factor_solve(&mut ls, &v2, &mut b), expect);
+        }
+    });
+    assert_eq!(
+        count, 0,
+        "m={m} diag={diag} {kind:?} -> {expect:?}: {count} allocations"
+    );
+}
+
+/// r_i = u_i^3 + s u_i + k (L u)_i - c_i on a grid with stencil L; SPD (s > 0) or General.
+struct GridProblem {
+    pattern: SparsePattern,
+    lap: Vec<f64>,
+    c: Vec<f64>,
+    s: f64,
+    kind: MatrixKind,
+    tmp: Vec<f64>,
+}
+
+impl NonlinearProblem for GridProblem {
+    fn dim(&self) -> usize {
+        self.c.len()
+    }
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+    fn matrix_kind(&self) -> MatrixKind {
+        self.kind
+    }
+    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+        self.pattern.mul_vec(&self.lap, u, &mut self.tmp);
+        for i in 0..u.len() {
+            r[i] = u[i].powi(3) + self.s * u[i] + self.tmp[i] - self.c[i];
+        }
+    }
+    fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
+        v.copy_from_slice(&self.lap);
+        for (i, ui) in u.iter().enumerate() {
+            v[self.pattern.slot(i, i).unwrap()] += 3.0 * ui * ui + self.s;
+        }
+    }
+}
+
+fn check_newton(m: usize, kind: MatrixKind, s: f64) {
+    let (pattern, lap) = grid(m, 6.0);
+    let n = pattern.dim();
+    let mut lap = lap;
+    if kind == MatrixKind::General {
+        // Make the Jacobian non-symmetric: scale the lower triangle.
+        for j in 0..n {
+            let range = pattern.col_ptr()[j]..pattern.col_ptr()[j + 1];
+            for (v, &row) in lap[range.clone()].iter_mut().zip(&pattern.row_idx()[range]) {
+                if row > j {
+                    *v *= 0.5;
+                }
+            }
+        }
+    }
+    let c: Vec<f64> = (0..n).map(|i| ((i % 7) as f64) - 3.0).collect();
+    let mut prob = GridProblem {
+        pattern,
+        lap,
+        c,
+        s,
+        kind,
+        tmp: vec![0.0; n],
+    };
+    let mut solver = NewtonSolver::new(&prob, NewtonOptions::default()).unwrap();
+    let mut u = vec![0.0; n];
+    solver.solve(&mut prob, &mut u).unwrap(); // warm-up
+    let mut obs = NoObserver;
+    let (count, iters) = allocations(|| {
+        let mut iters = 0;
+        for k in 0..3 {
+            u.fill(0.1 * k as f64 - 0.5);
+            iters += solver.solve(&mut prob, &mut u).unwrap().iterations;
+            u.fill(1.0);
+            iters += solver
+                .solve_observed(&mut prob, &mut u, &mut obs)
+                .unwrap()
+                .iterations;
+        }
+        iters
+    });
+    assert!(iters >= 6, "solves did real work: {iters} iterations");
+    assert_eq!(
+        count, 0,
+        "NewtonSolver::solve m={m} {kind:?}: {count} allocations"
+    );
+
+    // A failing solve (iteration limit) does not allocate either.
+    solver.options_mut().max_iters = 1;
+    u.fill(5.0);
+    let (count, res) = allocations(|| solver.solve(&mut prob, &mut u).map(|_| ()));
+    assert!(matches!(res, Err(NewtonError::NotConverged { .. })));
+    assert_eq!(count, 0, "failed solve allocated {count} times");
+}
+
+#[test]
+fn no_allocations_after_warm_up() {
+    // The counter works: one Vec is one allocation, a warm-up-free LinearSolver::new allocates.
+    assert_eq!(allocations(|| std::hint::black_box(vec![1u8; 10])).0, 1);
+    let (p, _) = grid(12, 7.0);
+    let (count, ls) = allocations(|| LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite));
+    assert!(count > 0);
+    assert_eq!(
+        ls.unwrap().cholesky_is_supernodal(),
+        Some(true),
+        "12^3 grid exercises supernodal"
+    );
+
+    // Simplicial Cholesky (small), supernodal Cholesky (12^3 = 1728 unknowns).
+    check_linear(
+        4,
+        7.0,
+        MatrixKind::SymmetricPositiveDefinite,
+        FactorizationKind::Llt,
+    );
+    check_linear(
+        12,
+        7.0,
+        MatrixKind::SymmetricPositiveDefinite,
+        FactorizationKind::Llt,
+    );
+    // Indefinite: LLT fails, LDLT succeeds (simplicial and supernodal).
+    check_linear(
+        4,
+        2.5,
+        MatrixKind::SymmetricPositiveDefinite,
+        FactorizationKind::Ldlt,
+    );
+    check_linear(
+        12,
+        2.5,
+        MatrixKind::SymmetricPositiveDefinite,
+        FactorizationKind::Ldlt,
+    );
+    // General LU.
+    check_linear(4, 7.0, MatrixKind::General, FactorizationKind::Lu);
+    check_linear(12, 7.0, MatrixKind::General, FactorizationKind::Lu);
+
+    check_newton(4, MatrixKind::SymmetricPositiveDefinite, 1.0);
+    check_newton(10, MatrixKind::SymmetricPositiveDefinite, 1.0);
+    check_newton(6, MatrixKind::General, 1.0);
+}
