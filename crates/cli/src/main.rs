@@ -1,1 +1,39 @@
-fn main() {}
+//! `timestep`: run scenes, list methods, measure convergence.
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+mod convergence;
+mod methods;
+mod output;
+mod run;
+
+/// Time integration for physics-based animation.
+#[derive(Parser, Debug)]
+#[command(name = "timestep", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scene with one method to t_end.
+    Run(run::RunArgs),
+    /// List every method with its order, kind and description.
+    Methods(methods::MethodsArgs),
+    /// Measure the observed order of a method on a scene (dt = 2^-4 ... 2^-8 s).
+    Convergence(convergence::ConvergenceArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result: Result<()> = match cli.command {
+        Command::Run(args) => run::run(&args),
+        Command::Methods(args) => methods::methods(&args),
+        Command::Convergence(args) => convergence::convergence(&args),
+    };
+    if let Err(err) = result {
+        eprintln!("error: {err:#}");
+        std::process::exit(2);
+    }
+}

@@ -18,6 +18,7 @@
 
 mod error;
 mod explicit_rk;
+mod implicit;
 mod method;
 mod ode;
 mod registry;
@@ -28,10 +29,13 @@ mod velocity_verlet;
 
 pub use error::{IntegratorError, StepError};
 pub use explicit_rk::{ExplicitRk, RkCache};
+pub use implicit::{implicit_newton_options, ImplicitOptions};
+pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, method_names, registry};
 pub use simulation::{simulate, step_count, RunOptions, RunSummary, ENERGY_RISE_FACTOR};
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::ButcherTableau;
+pub use timestep_newton::NewtonOptions;
 pub use velocity_verlet::VelocityVerlet;

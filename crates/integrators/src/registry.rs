@@ -1,4 +1,7 @@
-use crate::{ExplicitRk, Integrator, IntegratorError, SymplecticEuler, VelocityVerlet};
+use crate::{
+    BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, Integrator, IntegratorError,
+    LinearizedBackwardEuler, SymplecticEuler, VelocityVerlet,
+};
 
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.
 /// A new method appears in the CLI by being added here.
@@ -10,6 +13,10 @@ pub fn registry() -> Vec<Box<dyn Integrator>> {
         Box::new(ExplicitRk::midpoint()),
         Box::new(ExplicitRk::rk4()),
         Box::new(VelocityVerlet),
+        Box::new(BackwardEuler::default()),
+        Box::new(LinearizedBackwardEuler::default()),
+        Box::new(ImplicitMidpoint::default()),
+        Box::new(Bdf2::default()),
     ]
 }
 

@@ -22,6 +22,10 @@ fn observed_orders_match_theory() {
         ("midpoint", 2.0),
         ("velocity-verlet", 2.0),
         ("rk4", 4.0),
+        ("backward-euler", 1.0),
+        ("linearized-backward-euler", 1.0),
+        ("implicit-midpoint", 2.0),
+        ("bdf2", 2.0),
     ] {
         let observed = order_of(name);
         assert!(

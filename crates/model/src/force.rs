@@ -47,6 +47,12 @@ pub trait Force: Send + Sync {
         true
     }
 
+    /// True when this force's `dF/dx` and `dF/dv` are symmetric matrices (so the implicit
+    /// system can use Cholesky). The safe default is `false`.
+    fn jacobian_is_symmetric(&self) -> bool {
+        false
+    }
+
     /// True when the force depends on velocities.
     fn depends_on_velocity(&self) -> bool {
         false

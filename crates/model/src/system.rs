@@ -64,6 +64,11 @@ impl System {
         self.forces.iter().all(|f| f.is_passive())
     }
 
+    /// True when every force reports symmetric Jacobian blocks.
+    pub fn jacobian_is_symmetric(&self) -> bool {
+        self.forces.iter().all(|f| f.jacobian_is_symmetric())
+    }
+
     /// True when some force depends on velocities.
     pub fn depends_on_velocity(&self) -> bool {
         self.forces.iter().any(|f| f.depends_on_velocity())

@@ -41,10 +41,14 @@ pub struct NewtonOptions {
     pub max_backtracks: usize,
     /// Divergence guard: stop with `Diverged` when `|r| > divergence_factor * |r0|`. Dimensionless, `> 1`; default `1e8`.
     pub divergence_factor: f64,
+    /// Iterations always performed before the residual tests can stop the solve (0 or 1 in
+    /// practice). 1 makes a linear problem solved exactly even when `|r0| <= abs_tol`,
+    /// which matters when the unknowns are tiny compared with `abs_tol`. Default `0`.
+    pub min_iters: usize,
 }
 
 impl Default for NewtonOptions {
-    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8`.
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0`.
     fn default() -> Self {
         Self {
             abs_tol: 1e-10,
@@ -55,6 +59,7 @@ impl Default for NewtonOptions {
             armijo_c1: 1e-4,
             max_backtracks: 10,
             divergence_factor: 1e8,
+            min_iters: 0,
         }
     }
 }
@@ -331,7 +336,7 @@ impl NewtonSolver {
             step_length: 1.0,
             cuts: 0,
         });
-        if r0 <= opts.abs_tol {
+        if r0 <= opts.abs_tol && opts.min_iters == 0 || r0 == 0.0 {
             report.termination = Termination::Converged;
             return Ok(());
         }
@@ -429,7 +434,7 @@ impl NewtonSolver {
                 cuts,
             });
 
-            if res <= opts.abs_tol || res <= opts.rel_tol * r0 {
+            if k >= opts.min_iters && (res <= opts.abs_tol || res <= opts.rel_tol * r0) {
                 report.termination = Termination::Converged;
                 return Ok(());
             }

@@ -17,6 +17,10 @@ impl Drag {
 }
 
 impl Force for Drag {
+    fn jacobian_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn name(&self) -> &'static str {
         "drag"
     }

@@ -24,6 +24,10 @@ impl Gravity {
 }
 
 impl Force for Gravity {
+    fn jacobian_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn name(&self) -> &'static str {
         "gravity"
     }

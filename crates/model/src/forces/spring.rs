@@ -68,6 +68,10 @@ impl SpringForce {
 }
 
 impl Force for SpringForce {
+    fn jacobian_is_symmetric(&self) -> bool {
+        true
+    }
+
     fn name(&self) -> &'static str {
         "spring"
     }

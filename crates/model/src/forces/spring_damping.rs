@@ -35,6 +35,11 @@ impl SpringDamping {
 }
 
 impl Force for SpringDamping {
+    // dF/dx = -c/l [u (P v_r)^T + (u . v_r) P] is not symmetric when the ends move apart.
+    fn jacobian_is_symmetric(&self) -> bool {
+        false
+    }
+
     fn name(&self) -> &'static str {
         "spring-damping"
     }

@@ -1,0 +1,233 @@
+//! `timestep run`: one scene, one method, to t_end.
+use crate::output::TrajectoryWriter;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+use timestep_integrators::{by_name, simulate, RunOptions, RunSummary};
+use timestep_scenes::Scene;
+
+/// Arguments of `timestep run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
+    #[arg(long)]
+    scene: String,
+    /// Method name (see `timestep methods`).
+    #[arg(long)]
+    method: String,
+    /// Time step (s); defaults to the scene file's `dt` if it has one.
+    #[arg(long)]
+    dt: Option<f64>,
+    /// End time (s); defaults to the scene's t_end.
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
+    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write every K-th step to --out (the first and last are always written).
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The JSON result of a run. Wall-clock fields end in `seconds`.
+#[derive(Serialize)]
+pub struct RunJson {
+    pub scene: String,
+    pub method: String,
+    pub dt: f64,
+    pub steps: usize,
+    pub t_end: f64,
+    pub diverged: bool,
+    pub diverged_step: Option<usize>,
+    pub diverged_time: Option<f64>,
+    pub non_finite: bool,
+    pub failure: Option<String>,
+    pub passive: bool,
+    pub energy_scale: Option<f64>,
+    pub energy_initial: f64,
+    pub energy_final: f64,
+    pub energy_max: f64,
+    pub newton_iterations: u64,
+    pub rejected_steps: u64,
+    pub force_evals: u64,
+    pub factorizations: u64,
+    pub seconds: f64,
+    pub final_x: Vec<f64>,
+    pub final_v: Vec<f64>,
+}
+
+/// Check a positive finite number given on the command line.
+pub fn positive(flag: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        bail!("{flag} must be a positive finite number of seconds, got {value}")
+    }
+}
+
+/// Load a scene by name or path, with context naming the flag.
+pub fn load_scene(name: &str) -> Result<Scene> {
+    timestep_scenes::load(name).with_context(|| format!("--scene {name}"))
+}
+
+/// Run `scene` with `method` and return the JSON result (and write `out` if given).
+pub fn execute(
+    scene: &Scene,
+    method: &str,
+    dt: f64,
+    t_end: f64,
+    mut writer: Option<(&mut TrajectoryWriter, usize)>,
+    progress: bool,
+) -> Result<RunJson> {
+    let integrator = by_name(method).context("--method")?;
+    let system = &scene.system;
+    system
+        .validate_state(&scene.initial)
+        .context("initial state")?;
+    let mut stepper = integrator
+        .init(system)
+        .with_context(|| format!("setting up {method} for {}", scene.name))?;
+    let mut state = scene.initial.clone();
+    let passive = system.is_passive();
+    let energy_scale = passive.then(|| scene.energy_scale());
+    let options = RunOptions {
+        dt,
+        t_end,
+        energy_scale,
+    };
+    let planned = timestep_integrators::step_count(t_end, dt);
+    let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
+        .then(|| indicatif::ProgressBar::new(planned as u64));
+    let start = Instant::now();
+    let summary: RunSummary = simulate(
+        system,
+        stepper.as_mut(),
+        &mut state,
+        &options,
+        &mut |k, s| {
+            if let Some((w, every)) = writer.as_mut() {
+                if k % *every == 0 || k == planned {
+                    w.write(k, s, system.total_energy(s));
+                }
+            }
+            if let Some(b) = &bar {
+                if k % 1000 == 0 {
+                    b.set_position(k as u64);
+                }
+            }
+        },
+    )?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some((w, every)) = writer {
+        // The last finite state, if the run stopped early and it was not written yet.
+        if summary.steps < planned && summary.steps % every != 0 {
+            w.write(summary.steps, &state, summary.energy_final);
+        }
+    }
+    let stats = stepper.stats();
+    Ok(RunJson {
+        scene: scene.name.clone(),
+        method: method.to_string(),
+        dt,
+        steps: summary.steps,
+        t_end,
+        diverged: summary.diverged(),
+        diverged_step: summary.diverged_step,
+        diverged_time: summary.diverged_time,
+        non_finite: summary.non_finite,
+        failure: summary.failure.as_ref().map(|e| e.to_string()),
+        passive,
+        energy_scale,
+        energy_initial: summary.energy_initial,
+        energy_final: summary.energy_final,
+        energy_max: summary.energy_max,
+        newton_iterations: summary.newton_iterations,
+        rejected_steps: summary.rejected_steps,
+        force_evals: stats.force_evals,
+        factorizations: stats.factorizations,
+        seconds,
+        final_x: state.x,
+        final_v: state.v,
+    })
+}
+
+/// `timestep run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    if args.every == 0 {
+        bail!("--every must be a whole number >= 1, got 0");
+    }
+    let scene = load_scene(&args.scene)?;
+    let dt = match args.dt.or(scene.dt) {
+        Some(dt) => positive("--dt", dt)?,
+        None => bail!(
+            "--dt is required: scene '{}' gives no default dt",
+            scene.name
+        ),
+    };
+    let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
+    by_name(&args.method).context("--method")?;
+    let mut writer = match &args.out {
+        Some(path) => Some(TrajectoryWriter::create(
+            path,
+            scene.system.particle_count(),
+        )?),
+        None => None,
+    };
+    let result = execute(
+        &scene,
+        &args.method,
+        dt,
+        t_end,
+        writer.as_mut().map(|w| (w, args.every)),
+        !args.json,
+    )?;
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        print_summary(&result);
+    }
+    Ok(())
+}
+
+fn print_summary(r: &RunJson) {
+    println!(
+        "scene {}  method {}  dt {} s  t_end {} s",
+        r.scene, r.method, r.dt, r.t_end
+    );
+    println!("steps {}  wall time {:.3} s", r.steps, r.seconds);
+    println!(
+        "energy: initial {:.6e} J  final {:.6e} J  max {:.6e} J",
+        r.energy_initial, r.energy_final, r.energy_max
+    );
+    if r.newton_iterations > 0 || r.rejected_steps > 0 {
+        println!(
+            "newton iterations {}  rejected steps {}",
+            r.newton_iterations, r.rejected_steps
+        );
+    }
+    match (r.diverged_step, r.diverged_time) {
+        (Some(k), Some(t)) => {
+            let why = if let Some(f) = &r.failure {
+                format!("an implicit step failed: {f}")
+            } else if r.non_finite {
+                "the state became non-finite (run stopped)".into()
+            } else {
+                "energy rose by more than 10x the scene's energy scale".into()
+            };
+            println!("DIVERGED at step {k} (t = {t} s): {why}");
+        }
+        _ => println!("stable: no divergence"),
+    }
+}

@@ -1,0 +1,264 @@
+//! Assembly of `M - alpha dF/dv - beta dF/dx` on the free degrees of freedom, into the slots of
+//! a fixed sparse pattern (see docs/implicit.md).
+use timestep_model::{JacobianSink, Matrix3, System, Wrt};
+use timestep_newton::{NewtonError, SparsePattern};
+
+const NO_SLOT: u32 = u32::MAX;
+
+/// One block the forces report, and where its three columns start in the values array.
+#[derive(Debug, Clone, Copy)]
+struct Emission {
+    wrt: Wrt,
+    i: u32,
+    j: u32,
+    /// Slot of entry (3 fi, 3 fj + c) for c = 0..3; rows 3 fi + 1, + 2 follow it.
+    slots: [u32; 3],
+    /// Slots of the transposed block (j, i), used when symmetrizing.
+    slots_t: [u32; 3],
+}
+
+/// Maps particles to free unknowns and force blocks to matrix slots, built once per system.
+#[derive(Debug, Clone)]
+pub(crate) struct Assembler {
+    pattern: SparsePattern,
+    /// Free index of each particle, `NO_SLOT` when pinned.
+    free_of: Vec<u32>,
+    /// Particle of each free index.
+    pub(crate) free_particles: Vec<usize>,
+    /// Diagonal slot of each free unknown.
+    diag_slots: Vec<u32>,
+    /// Mass of each free unknown (kg).
+    pub(crate) mass: Vec<f64>,
+    emissions: Vec<Emission>,
+    /// Replace the tangent by its symmetric part (Baraff & Witkin 1998 drop the asymmetric damping term).
+    symmetrize: bool,
+}
+
+/// Records the sequence of blocks the forces report.
+struct Recorder(Vec<(Wrt, usize, usize)>);
+
+impl JacobianSink for Recorder {
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, _block: &Matrix3<f64>) {
+        self.0.push((wrt, i, j));
+    }
+}
+
+impl Assembler {
+    /// Discover the block pattern of `system` (the same for every state, by the `Force` contract).
+    pub(crate) fn new(system: &System, symmetrize: bool) -> Result<Self, NewtonError> {
+        let particles = system.particles();
+        let n = particles.len();
+        let mut free_of = vec![NO_SLOT; n];
+        let mut free_particles = Vec::new();
+        for (i, slot) in free_of.iter_mut().enumerate() {
+            if !particles.is_pinned(i) {
+                *slot = free_particles.len() as u32;
+                free_particles.push(i);
+            }
+        }
+        let mass: Vec<f64> = free_particles
+            .iter()
+            .flat_map(|&p| [particles.masses()[p]; 3])
+            .collect();
+        let zeros = vec![0.0; system.dof()];
+        let mut recorder = Recorder(Vec::new());
+        system.jacobian_at(&zeros, &zeros, 0.0, &mut recorder);
+
+        let dim = 3 * free_particles.len();
+        let mut entries: Vec<(usize, usize)> = (0..dim).map(|d| (d, d)).collect();
+        for &(_, i, j) in &recorder.0 {
+            let (fi, fj) = (free_of[i], free_of[j]);
+            if fi == NO_SLOT || fj == NO_SLOT {
+                continue;
+            }
+            for (a, b) in [(fi, fj), (fj, fi)] {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        entries.push((3 * a as usize + r, 3 * b as usize + c));
+                    }
+                }
+            }
+        }
+        let pattern = SparsePattern::from_entries(dim, &entries)?;
+        let block_slots = |a: u32, b: u32| -> [u32; 3] {
+            if a == NO_SLOT || b == NO_SLOT {
+                return [NO_SLOT; 3];
+            }
+            std::array::from_fn(|c| {
+                let s = pattern
+                    .slot(3 * a as usize, 3 * b as usize + c)
+                    .expect("block is in the pattern");
+                debug_assert_eq!(
+                    pattern.slot(3 * a as usize + 2, 3 * b as usize + c),
+                    Some(s + 2)
+                );
+                s as u32
+            })
+        };
+        let emissions = recorder
+            .0
+            .iter()
+            .map(|&(wrt, i, j)| Emission {
+                wrt,
+                i: i as u32,
+                j: j as u32,
+                slots: block_slots(free_of[i], free_of[j]),
+                slots_t: block_slots(free_of[j], free_of[i]),
+            })
+            .collect();
+        let diag_slots = (0..dim)
+            .map(|d| pattern.slot(d, d).expect("diagonal is in the pattern") as u32)
+            .collect();
+        Ok(Self {
+            pattern,
+            free_of,
+            free_particles,
+            diag_slots,
+            mass,
+            emissions,
+            symmetrize,
+        })
+    }
+
+    /// The sparsity pattern on the free unknowns.
+    pub(crate) fn pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+
+    /// Number of free unknowns (3 per free particle).
+    pub(crate) fn dim(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// Write `M - alpha dF/dv - beta dF/dx` at `(x, v, t)` into `values` (zeroed first).
+    /// With `kv = Some((v, out))` also accumulates the exact `dF/dx v` into `out` (full `3n`).
+    /// A force that reports a block outside the pattern breaks the `Force` contract: the
+    /// values are then poisoned with NaN so the solver reports a non-finite Jacobian.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(
+        &self,
+        system: &System,
+        x: &[f64],
+        v: &[f64],
+        t: f64,
+        alpha: f64,
+        beta: f64,
+        values: &mut [f64],
+        kv: Option<(&[f64], &mut [f64])>,
+    ) {
+        values.fill(0.0);
+        for (d, &s) in self.diag_slots.iter().enumerate() {
+            values[s as usize] = self.mass[d];
+        }
+        let mut sink = AssemblySink {
+            asm: self,
+            values,
+            coef_x: -beta,
+            coef_v: -alpha,
+            next: 0,
+            outside_pattern: false,
+            kv,
+        };
+        system.jacobian_at(x, v, t, &mut sink);
+        if sink.outside_pattern {
+            values.fill(f64::NAN);
+        }
+    }
+
+    /// Gather the free entries of a full `3n` array into `out` (3 per free particle).
+    pub(crate) fn gather(&self, full: &[f64], out: &mut [f64]) {
+        for (f, &p) in self.free_particles.iter().enumerate() {
+            out[3 * f..3 * f + 3].copy_from_slice(&full[3 * p..3 * p + 3]);
+        }
+    }
+
+    /// Scatter free entries into a full `3n` array (pinned entries untouched).
+    pub(crate) fn scatter(&self, free: &[f64], full: &mut [f64]) {
+        for (f, &p) in self.free_particles.iter().enumerate() {
+            full[3 * p..3 * p + 3].copy_from_slice(&free[3 * f..3 * f + 3]);
+        }
+    }
+
+    fn lookup(&self, i: usize, j: usize) -> Option<[u32; 3]> {
+        let (fi, fj) = (self.free_of[i], self.free_of[j]);
+        if fi == NO_SLOT || fj == NO_SLOT {
+            return Some([NO_SLOT; 3]);
+        }
+        let mut out = [0; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = self.pattern.slot(3 * fi as usize, 3 * fj as usize + c)? as u32;
+        }
+        Some(out)
+    }
+}
+
+struct AssemblySink<'a> {
+    asm: &'a Assembler,
+    values: &'a mut [f64],
+    coef_x: f64,
+    coef_v: f64,
+    next: usize,
+    outside_pattern: bool,
+    kv: Option<(&'a [f64], &'a mut [f64])>,
+}
+
+impl AssemblySink<'_> {
+    #[inline]
+    fn write(&mut self, slots: [u32; 3], block: &Matrix3<f64>, coef: f64, transpose: bool) {
+        if slots[0] == NO_SLOT {
+            return;
+        }
+        for (c, &s) in slots.iter().enumerate() {
+            let s = s as usize;
+            for r in 0..3 {
+                let b = if transpose {
+                    block[(c, r)]
+                } else {
+                    block[(r, c)]
+                };
+                self.values[s + r] += coef * b;
+            }
+        }
+    }
+}
+
+impl JacobianSink for AssemblySink<'_> {
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        let e = self.next;
+        self.next += 1;
+        if wrt == Wrt::Position {
+            if let Some((v, out)) = self.kv.as_mut() {
+                for r in 0..3 {
+                    let mut acc = 0.0;
+                    for c in 0..3 {
+                        acc += block[(r, c)] * v[3 * j + c];
+                    }
+                    out[3 * i + r] += acc;
+                }
+            }
+        }
+        let coef = match wrt {
+            Wrt::Position => self.coef_x,
+            Wrt::Velocity => self.coef_v,
+        };
+        let (slots, slots_t) = match self.asm.emissions.get(e) {
+            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
+                (em.slots, em.slots_t)
+            }
+            _ => match (self.asm.lookup(i, j), self.asm.lookup(j, i)) {
+                (Some(a), Some(b)) => (a, b),
+                _ => {
+                    self.outside_pattern = true;
+                    return;
+                }
+            },
+        };
+        if self.asm.symmetrize {
+            // Symmetric part: B/2 at (i, j) and B^T/2 at (j, i).
+            self.write(slots, block, 0.5 * coef, false);
+            self.write(slots_t, block, 0.5 * coef, true);
+        } else {
+            self.write(slots, block, coef, false);
+        }
+    }
+}

@@ -1,0 +1,355 @@
+//! Backward Euler, implicit midpoint and BDF2: one stage equation each, solved by Newton,
+//! retried as two half steps when Newton fails.
+use super::assembly::Assembler;
+use super::{matrix_kind, StageBuffers, StageCoefficients, StageProblem};
+use crate::method::check_step;
+use crate::{
+    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
+};
+use timestep_model::{ModelError, State, System};
+use timestep_newton::{MatrixKind, NewtonError, NewtonOptions, NewtonSolver};
+
+/// Newton settings the implicit methods use unless told otherwise: residual in N s
+/// (momentum), absolute 1e-11, relative 1e-10, at least one and up to 25 iterations with
+/// line search (the one iteration makes linear problems exact however small the state).
+pub fn implicit_newton_options() -> NewtonOptions {
+    NewtonOptions {
+        abs_tol: 1e-11,
+        rel_tol: 1e-10,
+        step_tol: 1e-13,
+        max_iters: 25,
+        min_iters: 1,
+        ..NewtonOptions::default()
+    }
+}
+
+/// Which stage equation a step solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Scheme {
+    BackwardEuler,
+    ImplicitMidpoint,
+    Bdf2,
+}
+
+/// Options shared by the Newton-based implicit methods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImplicitOptions {
+    /// Newton settings (see [`implicit_newton_options`]).
+    pub newton: NewtonOptions,
+    /// How many times a failed step may be halved (depth of the half-step retries); default 6.
+    pub max_halvings: u32,
+    /// Use the symmetric part of the tangent (drops the asymmetric spring-damping term, so
+    /// Cholesky applies; Newton then converges linearly). Default false: the exact tangent.
+    pub symmetric_tangent: bool,
+}
+
+impl Default for ImplicitOptions {
+    fn default() -> Self {
+        Self {
+            newton: implicit_newton_options(),
+            max_halvings: 6,
+            symmetric_tangent: false,
+        }
+    }
+}
+
+macro_rules! implicit_method {
+    ($(#[$doc:meta])* $name:ident, $scheme:expr, $info:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, Default, PartialEq)]
+        pub struct $name {
+            /// Solver options.
+            pub options: ImplicitOptions,
+        }
+
+        impl Integrator for $name {
+            fn info(&self) -> MethodInfo {
+                $info
+            }
+
+            fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
+                Ok(Box::new(ImplicitStepper::new(system, $scheme, self.options)?))
+            }
+        }
+    };
+}
+
+implicit_method!(
+    /// Backward Euler in velocity form: `M (v' - v) = dt F(x + dt v', v', t + dt)`, `x' = x + dt v'`.
+    BackwardEuler,
+    Scheme::BackwardEuler,
+    MethodInfo {
+        name: "backward-euler",
+        order: 1,
+        kind: MethodKind::Implicit,
+        description: "full Newton on M (v' - v) = dt F(x + dt v', v'): order 1, L-stable, damps",
+        first_order_form: false,
+    }
+);
+
+implicit_method!(
+    /// Implicit midpoint: `v' = v + dt a((x + x')/2, (v + v')/2)`, `x' = x + dt (v + v')/2`.
+    ImplicitMidpoint,
+    Scheme::ImplicitMidpoint,
+    MethodInfo {
+        name: "implicit-midpoint",
+        order: 2,
+        kind: MethodKind::Implicit,
+        description: "Newton on the midpoint rule: order 2, symplectic, A-stable (linear theory only)",
+        first_order_form: false,
+    }
+);
+
+implicit_method!(
+    /// BDF2: `v' = (4v - v_prev)/3 + (2 dt/3) a(x', v')`, `x' = (4x - x_prev)/3 + (2 dt/3) v'`,
+    /// started (and restarted after a change of step) by one backward Euler step.
+    Bdf2,
+    Scheme::Bdf2,
+    MethodInfo {
+        name: "bdf2",
+        order: 2,
+        kind: MethodKind::Implicit,
+        description: "two-step backward differentiation, Newton solve: order 2, L-stable",
+        first_order_form: false,
+    }
+);
+
+/// An implicit method set up for one system.
+struct ImplicitStepper {
+    scheme: Scheme,
+    asm: Assembler,
+    kind: MatrixKind,
+    buf: StageBuffers,
+    solver: NewtonSolver,
+    max_halvings: u32,
+    /// Free unknowns (new velocity).
+    w: Vec<f64>,
+    /// State at the start of the step, restored when the step fails for good.
+    backup: State,
+    /// BDF2 history: the state one step back and that step's size.
+    prev_x: Vec<f64>,
+    prev_v: Vec<f64>,
+    prev_dt: f64,
+    /// Time of the state the history leads to (NaN: no history).
+    history_t: f64,
+    stats: EvalStats,
+}
+
+impl ImplicitStepper {
+    fn new(
+        system: &System,
+        scheme: Scheme,
+        options: ImplicitOptions,
+    ) -> Result<Self, IntegratorError> {
+        let free = system.particles().free_count();
+        if free == 0 {
+            return Err(ModelError::AllPinned {
+                count: system.particle_count(),
+            }
+            .into());
+        }
+        let asm = Assembler::new(system, options.symmetric_tangent)
+            .map_err(|e| IntegratorError::Solver(e.to_string()))?;
+        let kind = matrix_kind(system, options.symmetric_tangent);
+        let dof = system.dof();
+        let mut buf = StageBuffers::new(dof, asm.dim());
+        let problem = StageProblem {
+            system,
+            asm: &asm,
+            buf: &mut buf,
+            coef: StageCoefficients {
+                a: 0.0,
+                b: 0.0,
+                c: 1.0,
+                t: 0.0,
+            },
+            kind,
+        };
+        let solver = NewtonSolver::new(&problem, options.newton)
+            .map_err(|e| IntegratorError::Solver(e.to_string()))?;
+        let dim = asm.dim();
+        Ok(Self {
+            scheme,
+            asm,
+            kind,
+            buf,
+            solver,
+            max_halvings: options.max_halvings,
+            w: vec![0.0; dim],
+            backup: State {
+                x: vec![0.0; dof],
+                v: vec![0.0; dof],
+                t: 0.0,
+            },
+            prev_x: vec![0.0; dof],
+            prev_v: vec![0.0; dof],
+            prev_dt: f64::NAN,
+            history_t: f64::NAN,
+            stats: EvalStats::default(),
+        })
+    }
+
+    /// One attempt at a step of size `h` with `scheme`; the state changes only on success.
+    fn attempt(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        h: f64,
+        scheme: Scheme,
+    ) -> Result<u32, NewtonError> {
+        let b = &mut self.buf;
+        let coef = match scheme {
+            Scheme::BackwardEuler => {
+                b.x_hat.copy_from_slice(&state.x);
+                b.v_off.fill(0.0);
+                self.asm.gather(&state.v, &mut b.v_hat_free);
+                StageCoefficients {
+                    a: h,
+                    b: h,
+                    c: 1.0,
+                    t: state.t + h,
+                }
+            }
+            Scheme::ImplicitMidpoint => {
+                // Midpoint arguments: x + h (v + w)/4 and (v + w)/2.
+                for k in 0..state.x.len() {
+                    b.x_hat[k] = state.x[k] + 0.25 * h * state.v[k];
+                    b.v_off[k] = 0.5 * state.v[k];
+                }
+                self.asm.gather(&state.v, &mut b.v_hat_free);
+                StageCoefficients {
+                    a: h,
+                    b: 0.25 * h,
+                    c: 0.5,
+                    t: state.t + 0.5 * h,
+                }
+            }
+            Scheme::Bdf2 => {
+                for k in 0..state.x.len() {
+                    b.x_hat[k] = (4.0 * state.x[k] - self.prev_x[k]) / 3.0;
+                    b.v_off[k] = (4.0 * state.v[k] - self.prev_v[k]) / 3.0; // v_hat, gathered below
+                }
+                self.asm.gather(&b.v_off, &mut b.v_hat_free);
+                b.v_off.fill(0.0);
+                let g = 2.0 * h / 3.0;
+                StageCoefficients {
+                    a: g,
+                    b: g,
+                    c: 1.0,
+                    t: state.t + h,
+                }
+            }
+        };
+        self.asm.gather(&state.v, &mut self.w);
+        let mut problem = StageProblem {
+            system,
+            asm: &self.asm,
+            buf: &mut self.buf,
+            coef,
+            kind: self.kind,
+        };
+        let result = self.solver.solve(&mut problem, &mut self.w).map(|_| ());
+        let report = self.solver.report();
+        self.stats.newton_iterations += report.iterations as u64;
+        self.stats.jacobian_evals += report.iterations as u64;
+        self.stats.factorizations += report.factorizations as u64;
+        self.stats.force_evals +=
+            report.residual_history.len() as u64 + report.line_search_cuts as u64;
+        let iters = report.iterations as u32;
+        result?;
+        // Accept: history first (BDF2), then the new state on the free particles.
+        self.prev_x.copy_from_slice(&state.x);
+        self.prev_v.copy_from_slice(&state.v);
+        self.prev_dt = h;
+        let b = &self.buf;
+        for (f, &p) in self.asm.free_particles.iter().enumerate() {
+            for k in 0..3 {
+                let (d, q) = (3 * f + k, 3 * p + k);
+                let w = self.w[d];
+                state.x[q] = match scheme {
+                    Scheme::ImplicitMidpoint => state.x[q] + 0.5 * h * (state.v[q] + w),
+                    _ => b.x_hat[q] + coef.b * w,
+                };
+                state.v[q] = w;
+            }
+        }
+        state.t += h;
+        self.history_t = state.t;
+        Ok(iters)
+    }
+
+    /// Advance by `h`, halving on failure down to `max_halvings` levels.
+    fn advance(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        h: f64,
+        depth: u32,
+        report: &mut StepReport,
+    ) -> Result<(), NewtonError> {
+        let scheme = match self.scheme {
+            Scheme::Bdf2 if self.history_t == state.t && self.prev_dt == h => Scheme::Bdf2,
+            Scheme::Bdf2 => Scheme::BackwardEuler,
+            s => s,
+        };
+        match self.attempt(system, state, h, scheme) {
+            Ok(iters) => {
+                report.newton_iterations += iters;
+                Ok(())
+            }
+            Err(_) if depth < self.max_halvings => {
+                report.rejected_steps += 1;
+                self.stats.rejected_steps += 1;
+                self.advance(system, state, 0.5 * h, depth + 1, report)?;
+                self.advance(system, state, 0.5 * h, depth + 1, report)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+impl Stepper for ImplicitStepper {
+    fn step(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        check_step(system, state, dt)?;
+        if system.dof() != self.prev_x.len() {
+            return Err(StepError::DimensionMismatch {
+                what: "system (the stepper was set up for another one)",
+                expected: self.prev_x.len(),
+                found: system.dof(),
+            });
+        }
+        self.backup.clone_from(state);
+        let mut report = StepReport::default();
+        let t_end = state.t + dt;
+        match self.advance(system, state, dt, 0, &mut report) {
+            Ok(()) => {
+                state.t = t_end;
+                self.history_t = t_end;
+                Ok(report)
+            }
+            Err(e) => {
+                state.clone_from(&self.backup);
+                self.history_t = f64::NAN;
+                Err(StepError::SolveFailed {
+                    t: state.t,
+                    dt,
+                    retries: report.rejected_steps as usize,
+                    reason: e.to_string(),
+                })
+            }
+        }
+    }
+
+    fn stats(&self) -> EvalStats {
+        self.stats
+    }
+
+    fn reset(&mut self) {
+        self.history_t = f64::NAN;
+    }
+}

@@ -1,0 +1,184 @@
+//! Linearized backward Euler (Baraff & Witkin 1998): one linear solve per step.
+use super::assembly::Assembler;
+use super::matrix_kind;
+use crate::method::check_step;
+use crate::{
+    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
+};
+use timestep_model::{ModelError, State, System};
+use timestep_newton::{LinearSolver, NewtonError};
+
+/// `(M - dt D - dt^2 K) dv = dt (F + dt K v)` with `F, K = dF/dx, D = dF/dv` at `(x, v)`,
+/// then `v' = v + dv`, `x' = x + dt v'` (Baraff & Witkin 1998, eq. 18).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearizedBackwardEuler {
+    /// Use the symmetric part of the tangent in the matrix, as Baraff & Witkin do for the
+    /// asymmetric damping term, so Cholesky applies. Default true.
+    pub symmetric_tangent: bool,
+    /// How many times a step whose linear solve fails may be halved; default 6.
+    pub max_halvings: u32,
+}
+
+impl Default for LinearizedBackwardEuler {
+    fn default() -> Self {
+        Self {
+            symmetric_tangent: true,
+            max_halvings: 6,
+        }
+    }
+}
+
+impl Integrator for LinearizedBackwardEuler {
+    fn info(&self) -> MethodInfo {
+        MethodInfo {
+            name: "linearized-backward-euler",
+            order: 1,
+            kind: MethodKind::Implicit,
+            description: "Baraff-Witkin: one linear solve per step with F, K, D at (x, v); order 1",
+            first_order_form: false,
+        }
+    }
+
+    fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
+        if system.particles().free_count() == 0 {
+            return Err(ModelError::AllPinned {
+                count: system.particle_count(),
+            }
+            .into());
+        }
+        let solver_error = |e: NewtonError| IntegratorError::Solver(e.to_string());
+        let asm = Assembler::new(system, self.symmetric_tangent).map_err(solver_error)?;
+        let solver = LinearSolver::new(asm.pattern(), matrix_kind(system, self.symmetric_tangent))
+            .map_err(solver_error)?;
+        let (dof, dim) = (system.dof(), asm.dim());
+        Ok(Box::new(LinearizedStepper {
+            values: vec![0.0; asm.pattern().nnz()],
+            asm,
+            solver,
+            max_halvings: self.max_halvings,
+            f: vec![0.0; dof],
+            kv: vec![0.0; dof],
+            rhs: vec![0.0; dim],
+            backup: State {
+                x: vec![0.0; dof],
+                v: vec![0.0; dof],
+                t: 0.0,
+            },
+            stats: EvalStats::default(),
+        }))
+    }
+}
+
+/// Linearized backward Euler set up for one system.
+pub(crate) struct LinearizedStepper {
+    asm: Assembler,
+    solver: LinearSolver,
+    values: Vec<f64>,
+    max_halvings: u32,
+    f: Vec<f64>,
+    kv: Vec<f64>,
+    rhs: Vec<f64>,
+    backup: State,
+    stats: EvalStats,
+}
+
+impl LinearizedStepper {
+    /// One linear solve; the state changes only on success.
+    fn attempt(&mut self, system: &System, state: &mut State, h: f64) -> Result<(), NewtonError> {
+        system.forces_at(&state.x, &state.v, state.t, &mut self.f);
+        self.kv.fill(0.0);
+        self.asm.assemble(
+            system,
+            &state.x,
+            &state.v,
+            state.t,
+            h,
+            h * h,
+            &mut self.values,
+            Some((&state.v, &mut self.kv)),
+        );
+        self.stats.force_evals += 1;
+        self.stats.jacobian_evals += 1;
+        for (fi, &p) in self.asm.free_particles.iter().enumerate() {
+            for k in 0..3 {
+                let q = 3 * p + k;
+                self.rhs[3 * fi + k] = h * (self.f[q] + h * self.kv[q]);
+            }
+        }
+        if self.rhs.iter().any(|r| !r.is_finite()) {
+            return Err(NewtonError::NonFiniteResidual { iter: 0 });
+        }
+        self.solver.factorize(&self.values)?;
+        self.stats.factorizations += 1;
+        self.solver.solve_in_place(&mut self.rhs)?;
+        for (fi, &p) in self.asm.free_particles.iter().enumerate() {
+            for k in 0..3 {
+                let q = 3 * p + k;
+                state.v[q] += self.rhs[3 * fi + k];
+                state.x[q] += h * state.v[q];
+            }
+        }
+        state.t += h;
+        Ok(())
+    }
+
+    fn advance(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        h: f64,
+        depth: u32,
+        report: &mut StepReport,
+    ) -> Result<(), NewtonError> {
+        match self.attempt(system, state, h) {
+            Ok(()) => Ok(()),
+            Err(_) if depth < self.max_halvings => {
+                report.rejected_steps += 1;
+                self.stats.rejected_steps += 1;
+                self.advance(system, state, 0.5 * h, depth + 1, report)?;
+                self.advance(system, state, 0.5 * h, depth + 1, report)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+impl Stepper for LinearizedStepper {
+    fn step(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        check_step(system, state, dt)?;
+        if system.dof() != self.f.len() {
+            return Err(StepError::DimensionMismatch {
+                what: "system (the stepper was set up for another one)",
+                expected: self.f.len(),
+                found: system.dof(),
+            });
+        }
+        self.backup.clone_from(state);
+        let mut report = StepReport::default();
+        let t_end = state.t + dt;
+        match self.advance(system, state, dt, 0, &mut report) {
+            Ok(()) => {
+                state.t = t_end;
+                Ok(report)
+            }
+            Err(e) => {
+                state.clone_from(&self.backup);
+                Err(StepError::SolveFailed {
+                    t: state.t,
+                    dt,
+                    retries: report.rejected_steps as usize,
+                    reason: e.to_string(),
+                })
+            }
+        }
+    }
+
+    fn stats(&self) -> EvalStats {
+        self.stats
+    }
+}

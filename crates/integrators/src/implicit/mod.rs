@@ -1,0 +1,248 @@
+//! Implicit methods in velocity form on the free degrees of freedom (docs/implicit.md).
+//!
+//! Backward Euler, implicit midpoint and BDF2 all solve one stage equation for the new
+//! velocity `w` of the free particles:
+//!   `r(w) = M (w - v_hat) - a F(x_hat + b w, c w + v_off, t*) = 0`,
+//!   `J(w) = M - a c dF/dv - a b dF/dx`,
+//! with `(v_hat, x_hat, v_off, a, b, c, t*)` set by the method.
+
+pub(crate) mod assembly;
+mod backward_euler;
+mod linearized_backward_euler;
+
+pub use backward_euler::{
+    implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions,
+};
+pub use linearized_backward_euler::LinearizedBackwardEuler;
+
+use assembly::Assembler;
+use timestep_model::System;
+use timestep_newton::{MatrixKind, NonlinearProblem, SparsePattern};
+
+/// Coefficients of one stage equation (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StageCoefficients {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+    pub t: f64,
+}
+
+/// Buffers of a stage solve, full `3n` arrays unless noted.
+#[derive(Debug, Clone)]
+pub(crate) struct StageBuffers {
+    /// `x_hat`.
+    pub x_hat: Vec<f64>,
+    /// `v_hat` on the free unknowns.
+    pub v_hat_free: Vec<f64>,
+    /// `v_off`.
+    pub v_off: Vec<f64>,
+    /// Scratch: position and velocity arguments of F, and F itself.
+    pub x_arg: Vec<f64>,
+    pub v_arg: Vec<f64>,
+    pub f: Vec<f64>,
+    /// Scratch full new velocity.
+    pub w_full: Vec<f64>,
+}
+
+impl StageBuffers {
+    pub(crate) fn new(dof: usize, free: usize) -> Self {
+        Self {
+            x_hat: vec![0.0; dof],
+            v_hat_free: vec![0.0; free],
+            v_off: vec![0.0; dof],
+            x_arg: vec![0.0; dof],
+            v_arg: vec![0.0; dof],
+            f: vec![0.0; dof],
+            w_full: vec![0.0; dof],
+        }
+    }
+}
+
+/// The stage equation as a [`NonlinearProblem`] for the Newton solver.
+pub(crate) struct StageProblem<'a> {
+    pub system: &'a System,
+    pub asm: &'a Assembler,
+    pub buf: &'a mut StageBuffers,
+    pub coef: StageCoefficients,
+    pub kind: MatrixKind,
+}
+
+impl StageProblem<'_> {
+    /// Fill `x_arg = x_hat + b w`, `v_arg = c w + v_off` from the free unknowns `w`.
+    fn arguments(&mut self, w: &[f64]) {
+        let b = &mut *self.buf;
+        self.asm.scatter(w, &mut b.w_full);
+        for k in 0..b.x_arg.len() {
+            b.x_arg[k] = b.x_hat[k] + self.coef.b * b.w_full[k];
+            b.v_arg[k] = self.coef.c * b.w_full[k] + b.v_off[k];
+        }
+    }
+}
+
+impl NonlinearProblem for StageProblem<'_> {
+    fn dim(&self) -> usize {
+        self.asm.dim()
+    }
+
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        self.asm.pattern()
+    }
+
+    fn matrix_kind(&self) -> MatrixKind {
+        self.kind
+    }
+
+    fn residual(&mut self, w: &[f64], r: &mut [f64]) {
+        self.arguments(w);
+        let b = &mut *self.buf;
+        self.system
+            .forces_at(&b.x_arg, &b.v_arg, self.coef.t, &mut b.f);
+        for (fi, &p) in self.asm.free_particles.iter().enumerate() {
+            for k in 0..3 {
+                let d = 3 * fi + k;
+                r[d] = self.asm.mass[d] * (w[d] - b.v_hat_free[d]) - self.coef.a * b.f[3 * p + k];
+            }
+        }
+    }
+
+    fn jacobian(&mut self, w: &[f64], values: &mut [f64]) {
+        self.arguments(w);
+        let c = self.coef;
+        self.asm.assemble(
+            self.system,
+            &self.buf.x_arg,
+            &self.buf.v_arg,
+            c.t,
+            c.a * c.c,
+            c.a * c.b,
+            values,
+            None,
+        );
+    }
+}
+
+/// The matrix kind for a system: Cholesky when the tangent is symmetric (or symmetrized).
+pub(crate) fn matrix_kind(system: &System, symmetrize: bool) -> MatrixKind {
+    if symmetrize || system.jacobian_is_symmetric() {
+        MatrixKind::SymmetricPositiveDefinite
+    } else {
+        MatrixKind::General
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use timestep_model::{
+        DampedPair, Drag, Gravity, Particles, Spring, SpringDamping, SpringForce, State,
+    };
+    use timestep_newton::NonlinearProblem;
+
+    /// A damped, dragged chain of 4 (p0 pinned) in a bent, moving configuration.
+    fn chain() -> (System, State) {
+        let mut system = System::new(Particles::new(vec![0.3, 0.5, 0.7, 0.2], &[0]).unwrap());
+        let springs: Vec<Spring> = (0..3)
+            .map(|i| Spring::new(i, i + 1, 50.0 + 10.0 * i as f64, 0.4))
+            .collect();
+        system.add_force(SpringForce::new(springs)).unwrap();
+        system
+            .add_force(SpringDamping::new(
+                (0..3).map(|i| DampedPair::new(i, i + 1, 0.8)).collect(),
+            ))
+            .unwrap();
+        system.add_force(Drag::new(0.2)).unwrap();
+        system.add_force(Gravity::standard()).unwrap();
+        let x = vec![0.0, 0.0, 0.0, 0.5, 0.1, 0.0, 0.8, -0.3, 0.2, 1.1, -0.2, 0.5];
+        let v = vec![
+            0.0, 0.0, 0.0, 0.3, -1.0, 0.2, -0.5, 0.4, 1.0, 0.9, 0.1, -0.7,
+        ];
+        (system, State::new(x, v).unwrap())
+    }
+
+    /// Dense copy of pattern values.
+    fn dense(asm: &Assembler, values: &[f64]) -> Vec<Vec<f64>> {
+        let p = asm.pattern();
+        let n = p.dim();
+        let mut m = vec![vec![0.0; n]; n];
+        let col_of = |s: usize| p.col_ptr().partition_point(|&c| c <= s) - 1;
+        for (s, &row) in p.row_idx().iter().enumerate() {
+            m[row][col_of(s)] = values[s];
+        }
+        m
+    }
+
+    #[test]
+    fn assembled_stage_jacobian_equals_finite_differences_of_the_residual() {
+        let (system, state) = chain();
+        let asm = Assembler::new(&system, false).unwrap();
+        let mut buf = StageBuffers::new(system.dof(), asm.dim());
+        // Implicit-midpoint-like coefficients exercise a, b and c at once.
+        let h = 0.05;
+        for k in 0..system.dof() {
+            buf.x_hat[k] = state.x[k] + 0.25 * h * state.v[k];
+            buf.v_off[k] = 0.5 * state.v[k];
+        }
+        asm.gather(&state.v, &mut buf.v_hat_free);
+        let mut problem = StageProblem {
+            system: &system,
+            asm: &asm,
+            buf: &mut buf,
+            coef: StageCoefficients {
+                a: h,
+                b: 0.25 * h,
+                c: 0.5,
+                t: 0.3,
+            },
+            kind: MatrixKind::General,
+        };
+        let n = problem.dim();
+        let mut w = vec![0.0; n];
+        asm.gather(&state.v, &mut w);
+        for (k, wk) in w.iter_mut().enumerate() {
+            *wk += 0.1 * (k as f64).sin();
+        }
+        let mut values = vec![0.0; asm.pattern().nnz()];
+        problem.jacobian(&w, &mut values);
+        let jac = dense(&asm, &values);
+        let eps = 1e-6;
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        let mut worst = 0.0f64;
+        for c in 0..n {
+            let mut wp = w.clone();
+            wp[c] += eps;
+            problem.residual(&wp, &mut rp);
+            let mut wm = w.clone();
+            wm[c] -= eps;
+            problem.residual(&wm, &mut rm);
+            for r in 0..n {
+                let fd = (rp[r] - rm[r]) / (2.0 * eps);
+                worst = worst.max((fd - jac[r][c]).abs());
+            }
+        }
+        assert!(worst < 1e-7, "max |J - J_fd| = {worst}");
+    }
+
+    #[test]
+    fn symmetrized_tangent_is_the_symmetric_part_of_the_exact_one() {
+        let (system, state) = chain();
+        let exact = Assembler::new(&system, false).unwrap();
+        let sym = Assembler::new(&system, true).unwrap();
+        let mut ve = vec![0.0; exact.pattern().nnz()];
+        let mut vs = vec![0.0; sym.pattern().nnz()];
+        exact.assemble(&system, &state.x, &state.v, 0.0, 0.1, 0.01, &mut ve, None);
+        sym.assemble(&system, &state.x, &state.v, 0.0, 0.1, 0.01, &mut vs, None);
+        let (e, s) = (dense(&exact, &ve), dense(&sym, &vs));
+        let mut asym = 0.0f64;
+        for r in 0..e.len() {
+            for c in 0..e.len() {
+                assert!((s[r][c] - 0.5 * (e[r][c] + e[c][r])).abs() < 1e-13);
+                asym = asym.max((e[r][c] - e[c][r]).abs());
+            }
+        }
+        assert!(
+            asym > 1e-6,
+            "the damped chain's exact tangent should be asymmetric"
+        );
+    }
+}
