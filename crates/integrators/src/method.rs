@@ -51,6 +51,8 @@ pub struct EvalStats {
     pub newton_iterations: u64,
     /// Steps whose solve failed and were retried as two half steps.
     pub rejected_steps: u64,
+    /// Cholesky factorizations that found the matrix indefinite and fell back to LDL^T or LU.
+    pub cholesky_fallbacks: u64,
 }
 
 /// What one step did.

@@ -17,9 +17,24 @@ struct Emission {
     slots_t: [u32; 3],
 }
 
-/// Maps particles to free unknowns and force blocks to matrix slots, built once per system.
+/// Assembles the implicit-step matrix `M - alpha dF/dv - beta dF/dx` on the free degrees of
+/// freedom: maps particles to unknowns and force blocks to matrix slots, built once per system.
+///
+/// ```
+/// use timestep_integrators::TangentAssembler;
+/// use timestep_model::{Particles, Spring, SpringForce, System};
+/// let mut system = System::new(Particles::new(vec![1.0, 2.0], &[0]).unwrap());
+/// system.add_force(SpringForce::new(vec![Spring::new(0, 1, 10.0, 0.0)])).unwrap();
+/// let asm = TangentAssembler::new(&system, false).unwrap();
+/// assert_eq!(asm.dim(), 3); // the pinned particle is eliminated
+/// let mut values = vec![0.0; asm.pattern().nnz()];
+/// let (x, v) = ([0.0; 6], [0.0; 6]);
+/// asm.assemble(&system, &x, &v, 0.0, 0.1, 0.01, &mut values, None);
+/// // Diagonal: m + dt^2 k = 2 + 0.01 * 10.
+/// assert!((values[asm.pattern().slot(0, 0).unwrap()] - 2.1).abs() < 1e-15);
+/// ```
 #[derive(Debug, Clone)]
-pub(crate) struct Assembler {
+pub struct TangentAssembler {
     pattern: SparsePattern,
     /// Free index of each particle, `NO_SLOT` when pinned.
     free_of: Vec<u32>,
@@ -43,9 +58,10 @@ impl JacobianSink for Recorder {
     }
 }
 
-impl Assembler {
+impl TangentAssembler {
+    /// Set up for `system`; `symmetrize` uses the symmetric part of the tangent.
     /// Discover the block pattern of `system` (the same for every state, by the `Force` contract).
-    pub(crate) fn new(system: &System, symmetrize: bool) -> Result<Self, NewtonError> {
+    pub fn new(system: &System, symmetrize: bool) -> Result<Self, NewtonError> {
         let particles = system.particles();
         let n = particles.len();
         let mut free_of = vec![NO_SLOT; n];
@@ -121,12 +137,12 @@ impl Assembler {
     }
 
     /// The sparsity pattern on the free unknowns.
-    pub(crate) fn pattern(&self) -> &SparsePattern {
+    pub fn pattern(&self) -> &SparsePattern {
         &self.pattern
     }
 
     /// Number of free unknowns (3 per free particle).
-    pub(crate) fn dim(&self) -> usize {
+    pub fn dim(&self) -> usize {
         self.mass.len()
     }
 
@@ -135,7 +151,7 @@ impl Assembler {
     /// A force that reports a block outside the pattern breaks the `Force` contract: the
     /// values are then poisoned with NaN so the solver reports a non-finite Jacobian.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn assemble(
+    pub fn assemble(
         &self,
         system: &System,
         x: &[f64],
@@ -166,14 +182,14 @@ impl Assembler {
     }
 
     /// Gather the free entries of a full `3n` array into `out` (3 per free particle).
-    pub(crate) fn gather(&self, full: &[f64], out: &mut [f64]) {
+    pub fn gather(&self, full: &[f64], out: &mut [f64]) {
         for (f, &p) in self.free_particles.iter().enumerate() {
             out[3 * f..3 * f + 3].copy_from_slice(&full[3 * p..3 * p + 3]);
         }
     }
 
     /// Scatter free entries into a full `3n` array (pinned entries untouched).
-    pub(crate) fn scatter(&self, free: &[f64], full: &mut [f64]) {
+    pub fn scatter(&self, free: &[f64], full: &mut [f64]) {
         for (f, &p) in self.free_particles.iter().enumerate() {
             full[3 * p..3 * p + 3].copy_from_slice(&free[3 * f..3 * f + 3]);
         }
@@ -193,7 +209,7 @@ impl Assembler {
 }
 
 struct AssemblySink<'a> {
-    asm: &'a Assembler,
+    asm: &'a TangentAssembler,
     values: &'a mut [f64],
     coef_x: f64,
     coef_v: f64,

@@ -1,6 +1,6 @@
 //! Backward Euler, implicit midpoint and BDF2: one stage equation each, solved by Newton,
 //! retried as two half steps when Newton fails.
-use super::assembly::Assembler;
+use super::assembly::TangentAssembler;
 use super::{matrix_kind, StageBuffers, StageCoefficients, StageProblem};
 use crate::method::check_step;
 use crate::{
@@ -117,7 +117,7 @@ implicit_method!(
 /// An implicit method set up for one system.
 struct ImplicitStepper {
     scheme: Scheme,
-    asm: Assembler,
+    asm: TangentAssembler,
     kind: MatrixKind,
     buf: StageBuffers,
     solver: NewtonSolver,
@@ -148,7 +148,7 @@ impl ImplicitStepper {
             }
             .into());
         }
-        let asm = Assembler::new(system, options.symmetric_tangent)
+        let asm = TangentAssembler::new(system, options.symmetric_tangent)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
         let kind = matrix_kind(system, options.symmetric_tangent);
         let dof = system.dof();
@@ -346,7 +346,10 @@ impl Stepper for ImplicitStepper {
     }
 
     fn stats(&self) -> EvalStats {
-        self.stats
+        EvalStats {
+            cholesky_fallbacks: self.solver.linear_solver().stats().llt_failures as u64,
+            ..self.stats
+        }
     }
 
     fn reset(&mut self) {

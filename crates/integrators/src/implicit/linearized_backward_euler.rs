@@ -1,5 +1,5 @@
 //! Linearized backward Euler (Baraff & Witkin 1998): one linear solve per step.
-use super::assembly::Assembler;
+use super::assembly::TangentAssembler;
 use super::matrix_kind;
 use crate::method::check_step;
 use crate::{
@@ -47,7 +47,7 @@ impl Integrator for LinearizedBackwardEuler {
             .into());
         }
         let solver_error = |e: NewtonError| IntegratorError::Solver(e.to_string());
-        let asm = Assembler::new(system, self.symmetric_tangent).map_err(solver_error)?;
+        let asm = TangentAssembler::new(system, self.symmetric_tangent).map_err(solver_error)?;
         let solver = LinearSolver::new(asm.pattern(), matrix_kind(system, self.symmetric_tangent))
             .map_err(solver_error)?;
         let (dof, dim) = (system.dof(), asm.dim());
@@ -71,7 +71,7 @@ impl Integrator for LinearizedBackwardEuler {
 
 /// Linearized backward Euler set up for one system.
 pub(crate) struct LinearizedStepper {
-    asm: Assembler,
+    asm: TangentAssembler,
     solver: LinearSolver,
     values: Vec<f64>,
     max_halvings: u32,
@@ -179,6 +179,9 @@ impl Stepper for LinearizedStepper {
     }
 
     fn stats(&self) -> EvalStats {
-        self.stats
+        EvalStats {
+            cholesky_fallbacks: self.solver.stats().llt_failures as u64,
+            ..self.stats
+        }
     }
 }

@@ -6,7 +6,7 @@
 //!   `J(w) = M - a c dF/dv - a b dF/dx`,
 //! with `(v_hat, x_hat, v_off, a, b, c, t*)` set by the method.
 
-pub(crate) mod assembly;
+mod assembly;
 mod backward_euler;
 mod linearized_backward_euler;
 
@@ -15,7 +15,7 @@ pub use backward_euler::{
 };
 pub use linearized_backward_euler::LinearizedBackwardEuler;
 
-use assembly::Assembler;
+pub use assembly::TangentAssembler;
 use timestep_model::System;
 use timestep_newton::{MatrixKind, NonlinearProblem, SparsePattern};
 
@@ -62,7 +62,7 @@ impl StageBuffers {
 /// The stage equation as a [`NonlinearProblem`] for the Newton solver.
 pub(crate) struct StageProblem<'a> {
     pub system: &'a System,
-    pub asm: &'a Assembler,
+    pub asm: &'a TangentAssembler,
     pub buf: &'a mut StageBuffers,
     pub coef: StageCoefficients,
     pub kind: MatrixKind,
@@ -161,7 +161,7 @@ mod tests {
     }
 
     /// Dense copy of pattern values.
-    fn dense(asm: &Assembler, values: &[f64]) -> Vec<Vec<f64>> {
+    fn dense(asm: &TangentAssembler, values: &[f64]) -> Vec<Vec<f64>> {
         let p = asm.pattern();
         let n = p.dim();
         let mut m = vec![vec![0.0; n]; n];
@@ -175,7 +175,7 @@ mod tests {
     #[test]
     fn assembled_stage_jacobian_equals_finite_differences_of_the_residual() {
         let (system, state) = chain();
-        let asm = Assembler::new(&system, false).unwrap();
+        let asm = TangentAssembler::new(&system, false).unwrap();
         let mut buf = StageBuffers::new(system.dof(), asm.dim());
         // Implicit-midpoint-like coefficients exercise a, b and c at once.
         let h = 0.05;
@@ -226,8 +226,8 @@ mod tests {
     #[test]
     fn symmetrized_tangent_is_the_symmetric_part_of_the_exact_one() {
         let (system, state) = chain();
-        let exact = Assembler::new(&system, false).unwrap();
-        let sym = Assembler::new(&system, true).unwrap();
+        let exact = TangentAssembler::new(&system, false).unwrap();
+        let sym = TangentAssembler::new(&system, true).unwrap();
         let mut ve = vec![0.0; exact.pattern().nnz()];
         let mut vs = vec![0.0; sym.pattern().nnz()];
         exact.assemble(&system, &state.x, &state.v, 0.0, 0.1, 0.01, &mut ve, None);
