@@ -93,6 +93,18 @@ pub trait Stepper: Send {
 
     /// Forget history (cached evaluations, previous steps) after the state was changed from outside.
     fn reset(&mut self) {}
+
+    /// Steps of history a multistep method uses (0 for one-step methods, 1 for BDF2).
+    fn history_len(&self) -> usize {
+        0
+    }
+
+    /// Give a multistep method the state one step back, taken with step `dt`, so that the
+    /// next step from a state at `previous.t + dt` uses it (stability probes use this).
+    /// Returns false (and does nothing) for one-step methods.
+    fn set_previous(&mut self, _previous: &State, _dt: f64) -> bool {
+        false
+    }
 }
 
 /// Check the arguments common to every step.

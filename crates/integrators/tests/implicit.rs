@@ -89,3 +89,35 @@ fn bdf2_is_exact_after_its_start_on_a_constant_force() {
         assert!((state.v[1] + 9.81 * t).abs() < 1.0 * dt * 9.81);
     }
 }
+
+#[test]
+fn bdf2_with_given_history_takes_a_true_two_step_step() {
+    // From exact history on the oscillator, one BDF2 step has local error O(dt^3);
+    // a backward Euler start step only O(dt^2).
+    let dt = 0.01;
+    let (system, _) = oscillator(1.0, 0.0, 1.0);
+    let exact = |t: f64| timestep_model::State {
+        x: vec![0.0, 0.0, 0.0, t.cos(), 0.0, 0.0],
+        v: vec![0.0, 0.0, 0.0, -t.sin(), 0.0, 0.0],
+        t,
+    };
+    let mut stepper = by_name("bdf2").unwrap().init(&system).unwrap();
+    assert_eq!(stepper.history_len(), 1);
+    assert!(stepper.set_previous(&exact(0.0), dt));
+    let mut state = exact(dt);
+    stepper.step(&system, &mut state, dt).unwrap();
+    let two_step_error = (state.x[3] - (2.0 * dt).cos()).abs();
+    let mut fresh = by_name("bdf2").unwrap().init(&system).unwrap();
+    let mut state = exact(dt);
+    fresh.step(&system, &mut state, dt).unwrap();
+    let start_error = (state.x[3] - (2.0 * dt).cos()).abs();
+    assert!(
+        two_step_error < 1e-6 && start_error > 1e-5,
+        "{two_step_error} vs {start_error}"
+    );
+    assert!(!by_name("rk4")
+        .unwrap()
+        .init(&system)
+        .unwrap()
+        .set_previous(&exact(0.0), dt));
+}

@@ -355,4 +355,19 @@ impl Stepper for ImplicitStepper {
     fn reset(&mut self) {
         self.history_t = f64::NAN;
     }
+
+    fn history_len(&self) -> usize {
+        usize::from(self.scheme == Scheme::Bdf2)
+    }
+
+    fn set_previous(&mut self, previous: &State, dt: f64) -> bool {
+        if self.scheme != Scheme::Bdf2 || previous.x.len() != self.prev_x.len() {
+            return false;
+        }
+        self.prev_x.copy_from_slice(&previous.x);
+        self.prev_v.copy_from_slice(&previous.v);
+        self.prev_dt = dt;
+        self.history_t = previous.t + dt;
+        true
+    }
 }
