@@ -19,10 +19,10 @@ pub struct RunArgs {
     #[arg(long)]
     method: String,
     /// Time step (s); defaults to the scene file's `dt` if it has one.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     dt: Option<f64>,
     /// End time (s); defaults to the scene's t_end.
-    #[arg(long = "t-end")]
+    #[arg(long = "t-end", allow_negative_numbers = true)]
     t_end: Option<f64>,
     /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines).
     #[arg(long)]

@@ -1,0 +1,6 @@
+//! The `timestep` command line: one test binary, modules by command.
+mod util;
+
+mod convergence;
+mod methods;
+mod run;

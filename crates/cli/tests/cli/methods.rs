@@ -1,0 +1,32 @@
+//! `timestep methods`.
+use crate::util::*;
+
+#[test]
+fn every_method_is_listed_with_order_and_kind() {
+    let j = timestep(&["methods", "--json"]).json();
+    let list = j.as_array().unwrap();
+    let expect = [
+        ("forward-euler", 1, "explicit"),
+        ("symplectic-euler", 1, "symplectic"),
+        ("heun", 2, "explicit"),
+        ("midpoint", 2, "explicit"),
+        ("rk4", 4, "explicit"),
+        ("velocity-verlet", 2, "symplectic"),
+        ("backward-euler", 1, "implicit"),
+        ("linearized-backward-euler", 1, "implicit"),
+        ("implicit-midpoint", 2, "implicit"),
+        ("bdf2", 2, "implicit"),
+    ];
+    assert_eq!(list.len(), expect.len());
+    for (name, order, kind) in expect {
+        let m = list
+            .iter()
+            .find(|m| m["name"] == name)
+            .unwrap_or_else(|| panic!("{name} missing"));
+        assert_eq!(m["order"], order, "{name}");
+        assert_eq!(m["kind"], kind, "{name}");
+        assert!(!m["description"].as_str().unwrap().is_empty());
+    }
+    let table = timestep(&["methods"]).ok();
+    assert!(table.contains("linearized-backward-euler"));
+}

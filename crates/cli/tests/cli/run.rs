@@ -1,0 +1,319 @@
+//! `timestep run`.
+use crate::util::*;
+
+const JSON_FIELDS: [&str; 13] = [
+    "scene",
+    "method",
+    "dt",
+    "steps",
+    "t_end",
+    "diverged",
+    "diverged_step",
+    "diverged_time",
+    "energy_initial",
+    "energy_final",
+    "energy_max",
+    "final_x",
+    "final_v",
+];
+
+#[test]
+fn json_has_the_contract_fields_and_the_known_answer() {
+    let j = timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.01",
+        "--json",
+    ])
+    .json();
+    for f in JSON_FIELDS {
+        assert!(j.get(f).is_some(), "missing {f}: {j}");
+    }
+    assert_eq!(j["steps"], 1000);
+    assert_eq!(j["diverged"], false);
+    assert!(j["diverged_step"].is_null() && j["diverged_time"].is_null());
+    let x = j["final_x"].as_array().unwrap();
+    assert_eq!(x.len(), 6);
+    assert!((x[3].as_f64().unwrap() - 10f64.cos()).abs() < 1e-8);
+    assert!((j["energy_final"].as_f64().unwrap() - 0.5).abs() < 1e-8);
+}
+
+#[test]
+fn steps_round_up_and_the_last_step_lands_on_t_end() {
+    let j = timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "heun",
+        "--dt",
+        "0.3",
+        "--t-end",
+        "1",
+        "--json",
+    ])
+    .json();
+    assert_eq!(j["steps"], 4); // ceil(1 / 0.3 - 1e-9)
+    let j = timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "heun",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "1",
+        "--json",
+    ])
+    .json();
+    assert_eq!(j["steps"], 10); // 1 / 0.1 = 10.000000000000002 is not 11 steps
+}
+
+#[test]
+fn divergence_is_a_result_with_finite_numbers() {
+    // Forward Euler on pendulum at 0.05 s: blows up; the run still exits 0 with finite fields.
+    let j = timestep(&[
+        "run",
+        "--scene",
+        "pendulum",
+        "--method",
+        "forward-euler",
+        "--dt",
+        "0.05",
+        "--json",
+    ])
+    .json();
+    assert_eq!(j["diverged"], true);
+    assert!(j["diverged_step"].as_u64().unwrap() >= 1);
+    assert!(j["diverged_time"].as_f64().unwrap() > 0.0);
+    for f in ["energy_initial", "energy_final", "energy_max"] {
+        assert!(
+            j[f].as_f64().is_some(),
+            "{f} is not a finite number: {}",
+            j[f]
+        );
+    }
+    for v in j["final_x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(j["final_v"].as_array().unwrap())
+    {
+        assert!(v.as_f64().is_some(), "non-finite in final state");
+    }
+    let text = timestep(&[
+        "run",
+        "--scene",
+        "pendulum",
+        "--method",
+        "forward-euler",
+        "--dt",
+        "0.05",
+    ])
+    .ok();
+    assert!(text.contains("DIVERGED at step"), "{text}");
+}
+
+#[test]
+fn trajectory_files_in_csv_and_json_lines() {
+    let dir = temp_dir("trajectory");
+    let csv = dir.join("traj.csv");
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "symplectic-euler",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "1",
+        "--out",
+        csv.to_str().unwrap(),
+        "--every",
+        "3",
+    ])
+    .ok();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // Header, steps 0, 3, 6, 9 and the last step 10.
+    assert_eq!(lines.len(), 6, "{text}");
+    assert!(lines[0].starts_with("step,t,energy,x0_x"));
+    assert_eq!(lines[0].split(',').count(), 3 + 12);
+    assert!(lines[5].starts_with("10,1,"));
+    let jsonl = dir.join("traj.jsonl");
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.25",
+        "--t-end",
+        "1",
+        "--out",
+        jsonl.to_str().unwrap(),
+    ])
+    .ok();
+    let text = std::fs::read_to_string(&jsonl).unwrap();
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 5);
+    assert_eq!(rows[4]["t"], 1.0);
+    assert_eq!(rows[4]["x"].as_array().unwrap().len(), 6);
+    assert!(
+        !dir.join("traj.jsonl.tmp").exists(),
+        "temporary file left behind"
+    );
+}
+
+#[test]
+fn scene_files_run_like_builtins() {
+    let file = scenes_dir().join("pendulum.toml");
+    let a = timestep(&[
+        "run",
+        "--scene",
+        file.to_str().unwrap(),
+        "--method",
+        "backward-euler",
+        "--dt",
+        "0.05",
+        "--json",
+    ])
+    .json();
+    let b = timestep(&[
+        "run",
+        "--scene",
+        "pendulum",
+        "--method",
+        "backward-euler",
+        "--dt",
+        "0.05",
+        "--json",
+    ])
+    .json();
+    assert_eq!(a["final_x"], b["final_x"]);
+    assert_eq!(a["final_v"], b["final_v"]);
+}
+
+#[test]
+fn implicit_runs_report_newton_work() {
+    let j = timestep(&[
+        "run",
+        "--scene",
+        "pendulum",
+        "--method",
+        "backward-euler",
+        "--dt",
+        "0.05",
+        "--json",
+    ])
+    .json();
+    assert_eq!(j["diverged"], false);
+    assert!(j["newton_iterations"].as_u64().unwrap() >= 100); // at least one per step
+    assert_eq!(j["rejected_steps"], 0);
+}
+
+#[test]
+fn bad_input_exits_nonzero_naming_the_problem() {
+    timestep(&[
+        "run", "--scene", "nowhere", "--method", "rk4", "--dt", "0.1",
+    ])
+    .fails_with(&["--scene nowhere"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk5",
+        "--dt",
+        "0.1",
+    ])
+    .fails_with(&["unknown method 'rk5'", "forward-euler", "bdf2"]);
+    for dt in ["0", "-1", "nan", "inf"] {
+        timestep(&[
+            "run",
+            "--scene",
+            "oscillator",
+            "--method",
+            "rk4",
+            "--dt",
+            dt,
+        ])
+        .fails_with(&["--dt"]);
+    }
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "-2",
+    ])
+    .fails_with(&["--t-end"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--every",
+        "0",
+    ])
+    .fails_with(&["--every"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--every",
+        "x",
+    ])
+    .fails_with(&["--every"]);
+    timestep(&["run", "--scene", "oscillator", "--method", "rk4"])
+        .fails_with(&["--dt is required"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--out",
+        "/nonexistent-dir/x.csv",
+    ])
+    .fails_with(&["--out /nonexistent-dir/x.csv"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--out",
+        "x.parquet",
+    ])
+    .fails_with(&["unknown extension", ".csv"]);
+    timestep(&[
+        "run", "--scene", "chain-1", "--method", "rk4", "--dt", "0.1",
+    ])
+    .fails_with(&["chain"]);
+}

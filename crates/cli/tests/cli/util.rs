@@ -1,0 +1,90 @@
+//! Running the `timestep` binary, failing loudly with everything needed to reproduce.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A finished `timestep` run.
+pub struct Run {
+    pub args: Vec<String>,
+    pub output: Output,
+}
+
+impl Run {
+    pub fn stdout(&self) -> String {
+        String::from_utf8_lossy(&self.output.stdout).into_owned()
+    }
+
+    pub fn stderr(&self) -> String {
+        String::from_utf8_lossy(&self.output.stderr).into_owned()
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "command: timestep {}\nstatus: {}\nstdout:\n{}\nstderr:\n{}",
+            self.args.join(" "),
+            self.output.status,
+            self.stdout(),
+            self.stderr()
+        )
+    }
+
+    /// Assert success and return stdout.
+    pub fn ok(&self) -> String {
+        assert!(
+            self.output.status.success(),
+            "expected success\n{}",
+            self.describe()
+        );
+        self.stdout()
+    }
+
+    /// Assert failure whose stderr contains every needle; return stderr.
+    pub fn fails_with(&self, needles: &[&str]) -> String {
+        assert!(
+            !self.output.status.success(),
+            "expected failure\n{}",
+            self.describe()
+        );
+        let err = self.stderr();
+        for n in needles {
+            assert!(err.contains(n), "stderr lacks {n:?}\n{}", self.describe());
+        }
+        err
+    }
+
+    /// Parse stdout as JSON after asserting success.
+    pub fn json(&self) -> serde_json::Value {
+        let out = self.ok();
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("bad JSON ({e})\n{}", self.describe()))
+    }
+}
+
+/// Run `timestep` with `args` in `cwd` (default: a fresh temp dir).
+pub fn timestep_in(cwd: &Path, args: &[&str]) -> Run {
+    let output = Command::new(env!("CARGO_BIN_EXE_timestep"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("spawn timestep");
+    Run {
+        args: args.iter().map(|s| s.to_string()).collect(),
+        output,
+    }
+}
+
+/// Run `timestep` with `args` from the crate directory.
+pub fn timestep(args: &[&str]) -> Run {
+    timestep_in(Path::new(env!("CARGO_MANIFEST_DIR")), args)
+}
+
+/// A fresh empty directory under the target dir for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The shipped scenes folder.
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
