@@ -16,6 +16,11 @@
 //! ```
 #![warn(missing_docs)]
 
+/// The workspace README's library example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;
+
 mod error;
 mod explicit_rk;
 mod implicit;
