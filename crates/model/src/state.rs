@@ -1,7 +1,7 @@
 use crate::ModelError;
 
 /// Positions and velocities of `n` particles (flat, `3n` each) at time `t` (s).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct State {
     /// Positions (m), `x[3 i + k]` is coordinate `k` of particle `i`.
@@ -10,6 +10,23 @@ pub struct State {
     pub v: Vec<f64>,
     /// Time (s).
     pub t: f64,
+}
+
+impl Clone for State {
+    fn clone(&self) -> Self {
+        Self {
+            x: self.x.clone(),
+            v: self.v.clone(),
+            t: self.t,
+        }
+    }
+
+    /// Reuses the buffers: no allocation when the lengths match (integrators rely on it).
+    fn clone_from(&mut self, source: &Self) {
+        self.x.clone_from(&source.x);
+        self.v.clone_from(&source.v);
+        self.t = source.t;
+    }
 }
 
 impl State {
