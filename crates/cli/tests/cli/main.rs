@@ -2,5 +2,6 @@
 mod util;
 
 mod convergence;
+mod errors;
 mod methods;
 mod run;

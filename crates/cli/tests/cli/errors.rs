@@ -1,0 +1,178 @@
+//! The catalogue of bad input (docs/errors.md): each class, its exact message, exit code 2.
+use crate::util::*;
+
+/// A valid two-particle scene; each case edits one line of it.
+const BASE: &str = "name = \"two\"
+t_end = 1.0
+[[particles]]
+position = [0.0, 0.0, 0.0]
+mass = 1.0
+pinned = true
+[[particles]]
+position = [1.0, 0.0, 0.0]
+mass = 1.0
+[[springs]]
+particles = [0, 1]
+k = 10.0
+";
+
+/// (class, replace this, with this) on BASE, then the message the user sees.
+const FILE_CASES: &[(&str, &str, &str, &str)] = &[
+    ("malformed TOML", "[[springs]]", "[[springs]", "bad.toml:10:11: unclosed array table, expected `]`"),
+    ("unknown key", "k = 10.0", "k = 10.0\nstifness = 3", "unknown key `springs[0].stifness` (valid keys there: particles, k, rest_length, damping)"),
+    ("missing field", "position = [1.0, 0.0, 0.0]\n", "", "bad.toml:7:1: missing field `position`"),
+    ("wrong type", "k = 10.0", "k = \"stiff\"", "bad.toml:12:5: invalid type: string \"stiff\", expected f64"),
+    ("non-finite number", "k = 10.0", "k = inf", "springs[0].k: must be a finite number >= 0 N/m, got inf"),
+    ("non-finite mass", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = nan", "particles[1].mass: must be a finite number > 0 kg, got NaN"),
+    ("negative mass", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = -2.0", "particles[1].mass: must be a finite number > 0 kg, got -2"),
+    ("zero mass on a free particle", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = 0.0", "particles[1].mass: must be a finite number > 0 kg, got 0"),
+    ("negative stiffness", "k = 10.0", "k = -10.0", "springs[0].k: must be a finite number >= 0 N/m, got -10"),
+    ("negative damping", "k = 10.0", "k = 10.0\ndamping = -0.5", "springs[0].damping: must be a finite number >= 0 kg/s, got -0.5"),
+    ("dt <= 0 in a file", "t_end = 1.0", "t_end = 1.0\ndt = 0.0", "dt: must be a finite number > 0 s, got 0"),
+    ("t_end <= 0 in a file", "t_end = 1.0", "t_end = -1.0", "t_end: must be a finite number > 0 s, got -1"),
+    ("index out of range", "particles = [0, 1]", "particles = [0, 5]", "springs[0].particles: particle index 5 is out of range (the scene has 2 particles, indices 0..=1)"),
+    ("spring from a particle to itself", "particles = [0, 1]", "particles = [1, 1]", "springs[0].particles: joins particle 1 to itself"),
+    ("duplicate spring", "k = 10.0\n", "k = 10.0\n[[springs]]\nparticles = [1, 0]\nk = 3.0\n", "springs[1] joins particles 1 and 0, like springs[0]: each pair may have one spring"),
+    ("all particles pinned", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = 1.0\npinned = true", "all 2 particles are pinned: nothing can move"),
+    ("unknown force kind", "k = 10.0\n", "k = 10.0\n[[forces]]\nkind = \"wind\"\n", "unknown force kind `wind`: valid kinds are drag, gravity"),
+];
+
+#[test]
+fn every_bad_scene_file_gets_its_message() {
+    let dir = temp_dir("errors");
+    for &(class, from, to, message) in FILE_CASES {
+        assert!(BASE.contains(from), "{class}: fixture does not apply");
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, BASE.replacen(from, to, 1)).unwrap();
+        let run = timestep_in(
+            &dir,
+            &[
+                "run", "--scene", "bad.toml", "--method", "rk4", "--dt", "0.1",
+            ],
+        );
+        assert_eq!(run.output.status.code(), Some(2), "{class}");
+        run.fails_with(&["error: --scene bad.toml: ", message]);
+    }
+}
+
+#[test]
+fn the_coincident_spring_case_names_both_ends() {
+    // BASE's spring has rest length = initial distance; make it explicit and overlap the ends.
+    let dir = temp_dir("coincident");
+    let text = BASE
+        .replace("k = 10.0", "k = 10.0\nrest_length = 1.0")
+        .replace("[1.0, 0.0, 0.0]", "[0.0, 0.0, 0.0]");
+    std::fs::write(dir.join("c.toml"), text).unwrap();
+    timestep_in(&dir, &["run", "--scene", "c.toml", "--method", "rk4", "--dt", "0.1"]).fails_with(&[
+        "springs[0].rest_length: is 1 m > 0 but the ends, particles 0 and 1, coincide at [0, 0, 0] m",
+    ]);
+}
+
+#[test]
+fn empty_scenes_generators_and_names() {
+    let dir = temp_dir("empty");
+    std::fs::write(
+        dir.join("e.toml"),
+        "name = \"e\"\nt_end = 1.0\nparticles = []\n",
+    )
+    .unwrap();
+    timestep_in(
+        &dir,
+        &["run", "--scene", "e.toml", "--method", "rk4", "--dt", "0.1"],
+    )
+    .fails_with(&["the scene has no particles (`particles` is empty)"]);
+    timestep(&[
+        "run", "--scene", "chain-1", "--method", "rk4", "--dt", "0.1",
+    ])
+    .fails_with(&["chain-1: n must be at least 2, got 1"]);
+    timestep(&[
+        "run", "--scene", "cloth-2", "--method", "rk4", "--dt", "0.1",
+    ])
+    .fails_with(&["cloth-2: n must be at least 3, got 2"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "cloth-100000",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+    ])
+    .fails_with(&[
+        "the scene would need about 8959872000256 bytes, more than the limit of 4294967296 bytes",
+    ]);
+    timestep(&["run", "--scene", "spaghetti", "--method", "rk4", "--dt", "0.1"])
+        .fails_with(&["unknown scene `spaghetti`: valid scenes are oscillator, damped-oscillator, pendulum, chain-N (N >= 2), cloth-N (N >= 3)"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "missing.toml",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+    ])
+    .fails_with(&["missing.toml"]);
+}
+
+#[test]
+fn bad_flags() {
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk5",
+        "--dt",
+        "0.1",
+    ])
+    .fails_with(&[
+        "--method: unknown method 'rk5'; valid methods: forward-euler, symplectic-euler",
+    ]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0",
+    ])
+    .fails_with(&["--dt must be a positive finite number of seconds, got 0"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--every",
+        "0",
+    ])
+    .fails_with(&["--every must be a whole number >= 1, got 0"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--out",
+        "/nonexistent-dir/x.csv",
+    ])
+    .fails_with(&["--out /nonexistent-dir/x.csv: cannot write /nonexistent-dir/x.csv.tmp"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--out",
+        "x.parquet",
+    ])
+    .fails_with(&["--out x.parquet: unknown extension \"parquet\"; valid: .csv, .jsonl, .json"]);
+}
