@@ -2,6 +2,7 @@
 mod util;
 
 mod convergence;
+mod determinism;
 mod errors;
 mod methods;
 mod run;
