@@ -5,8 +5,9 @@
 //! slot order, optionally a merit function), and [`NewtonSolver`] drives a damped Newton iteration
 //! with a backtracking Armijo line search. Linear systems are solved by [`LinearSolver`]: faer's
 //! sparse Cholesky (`LL^T`, falling back to `LDL^T` then LU for indefinite symmetric matrices) or
-//! LU for general matrices, with the symbolic analysis done once and numeric factorizations and
-//! solves that do not allocate after warm-up.
+//! LU (simplicial or supernodal) for general matrices, with the symbolic analysis done once and
+//! numeric factorizations and solves that do not allocate after warm-up (except a constant number
+//! of small allocations per supernodal LU factorization, made inside faer).
 //!
 //! See `docs/newton.md` in the workspace for the algorithm, tolerances and fallback order.
 #![warn(missing_docs)]

@@ -1,5 +1,20 @@
 //! After one warm-up, `LinearSolver::factorize` + `solve_in_place` and `NewtonSolver::solve`
 //! perform zero heap allocations (counted by a global allocator, per thread).
+//!
+//! Exception, faer's **supernodal LU** (`MatrixKind::General` and the LU fallback on patterns where
+//! the analysis picks it, e.g. cloth-16 and larger): in faer 0.24.4,
+//! `sparse::linalg::lu::supernodal::factorize_supernodal_numeric_lu` allocates on every call and
+//! offers no way to pass that memory in:
+//! * one `Vec` of per-supernode contribution slots (`contrib_work`, length = number of supernodes);
+//! * for every supernode that has a Schur-complement (contribution) block, three buffers: the
+//!   block values (`Vec<f64>`), its active-column counters (`Vec<usize>`) and its active-entry
+//!   mask (`MatU8::with_dims`). Each is freed once its parent supernodes have consumed it.
+//!
+//! Everything else it uses (the L/U storage, the row/column compression lists, the permutation
+//! arrays) is kept and reused across calls. So the count per factorization is
+//! `1 + 3 * (supernodes with a contribution block)`: fixed by the supernodal structure (and the
+//! pivot sequence), **constant** from call to call, never growing; `solve_in_place` stays at zero.
+//! `check_supernodal_lu` asserts exactly that.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -102,6 +117,48 @@ fn check_linear(m: usize, diag: f64, kind: MatrixKind, expect: FactorizationKind
         count, 0,
         "m={m} diag={diag} {kind:?} -> {expect:?}: {count} allocations"
     );
+}
+
+/// Cloth-like matrix (see `tests/cloth.rs`).
+#[allow(dead_code)]
+mod cloth {
+    use timestep_newton::SparsePattern;
+    include!("common/cloth_matrix.rs");
+    pub fn build(m: usize, asym: f64) -> (SparsePattern, Vec<f64>) {
+        cloth_matrix(m, asym)
+    }
+}
+
+/// Supernodal LU: per `factorize` a constant, nonzero number of allocations (see the module doc),
+/// the same on every call after warm-up; `solve_in_place` allocates nothing. Returns the count.
+fn check_supernodal_lu(p: &SparsePattern, v: &[f64]) -> usize {
+    let n = p.dim();
+    let mut ls = LinearSolver::new(p, MatrixKind::General).unwrap();
+    assert_eq!(ls.lu_is_supernodal(), Some(true), "n = {n} goes supernodal");
+    let mut b = vec![1.0; n];
+    assert_eq!(factor_solve(&mut ls, v, &mut b), FactorizationKind::Lu); // warm-up
+    let mut v2 = v.to_vec();
+    let mut per_call = Vec::new();
+    for k in 0..5 {
+        for (x, y) in v2.iter_mut().zip(v) {
+            *x = y * (1.0 + 0.01 * k as f64);
+        }
+        let (count, kind) = allocations(|| ls.factorize(&v2).unwrap());
+        assert_eq!(kind, FactorizationKind::Lu);
+        per_call.push(count);
+        b.fill(1.0);
+        let (count, ()) = allocations(|| ls.solve_in_place(&mut b).unwrap());
+        assert_eq!(count, 0, "supernodal LU solve allocated {count} times");
+    }
+    assert!(
+        per_call[0] > 0 && (per_call[0] - 1) % 3 == 0,
+        "faer 0.24.4 supernodal LU: 1 + 3 k allocations per call, got {per_call:?}"
+    );
+    assert!(
+        per_call.iter().all(|&c| c == per_call[0]),
+        "n = {n}: allocations per supernodal LU factorization not constant: {per_call:?}"
+    );
+    per_call[0]
 }
 
 /// r_i = u_i^3 + s u_i + k (L u)_i - c_i on a grid with stencil L; SPD (s > 0) or General.
@@ -232,9 +289,22 @@ fn no_allocations_after_warm_up() {
         MatrixKind::SymmetricPositiveDefinite,
         FactorizationKind::Ldlt,
     );
-    // General LU.
+    // General LU: simplicial (small) is allocation-free.
+    let (p, _) = grid(4, 7.0);
+    let ls = LinearSolver::new(&p, MatrixKind::General).unwrap();
+    assert_eq!(ls.lu_is_supernodal(), Some(false));
     check_linear(4, 7.0, MatrixKind::General, FactorizationKind::Lu);
-    check_linear(12, 7.0, MatrixKind::General, FactorizationKind::Lu);
+    // Supernodal LU (12^3 grid, cloth-16, nonsymmetric cloth-16): constant count per call.
+    let (p, v) = grid(12, 7.0);
+    let c_grid = check_supernodal_lu(&p, &v);
+    let (p, v) = cloth::build(16, 0.0);
+    let c_cloth = check_supernodal_lu(&p, &v);
+    let (p, v) = cloth::build(16, 0.5);
+    let c_cloth_asym = check_supernodal_lu(&p, &v);
+    eprintln!(
+        "allocations per supernodal LU factorization: grid-12^3 {c_grid}, cloth-16 {c_cloth}, \
+         nonsymmetric cloth-16 {c_cloth_asym}"
+    );
 
     check_newton(4, MatrixKind::SymmetricPositiveDefinite, 1.0);
     check_newton(10, MatrixKind::SymmetricPositiveDefinite, 1.0);
