@@ -1,11 +1,13 @@
-//! `timestep`: run scenes, list methods, measure convergence.
+//! `timestep`: run scenes, list methods, measure convergence and stability.
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod convergence;
+mod dt_limit;
 mod methods;
 mod output;
 mod run;
+mod stability;
 
 /// Time integration for physics-based animation.
 #[derive(Parser, Debug)]
@@ -23,6 +25,10 @@ enum Command {
     Methods(methods::MethodsArgs),
     /// Measure the observed order of a method on a scene (dt = 2^-4 ... 2^-8 s).
     Convergence(convergence::ConvergenceArgs),
+    /// Stability regions and boundary intercepts of the methods (SVG plots with --out).
+    Stability(stability::StabilityArgs),
+    /// The largest stable dt of a scene per method, predicted and measured.
+    DtLimit(dt_limit::DtLimitArgs),
 }
 
 fn main() {
@@ -31,6 +37,8 @@ fn main() {
         Command::Run(args) => run::run(&args),
         Command::Methods(args) => methods::methods(&args),
         Command::Convergence(args) => convergence::convergence(&args),
+        Command::Stability(args) => stability::stability(&args),
+        Command::DtLimit(args) => dt_limit::dt_limit(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

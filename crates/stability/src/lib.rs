@@ -1,1 +1,46 @@
-//! placeholder
+//! Stability of the time integrators: regions and boundary intercepts probed through each
+//! method's own step code, and the stable dt of a scene, predicted from its fastest mode and
+//! measured by bisection on the nonlinear scene. Method and criteria: `docs/stability.md`.
+//!
+//! ```
+//! use timestep_integrators::by_name;
+//! use timestep_stability::{intercepts, Limit};
+//! let rk4 = by_name("rk4").unwrap();
+//! let i = intercepts(rk4.as_ref()).unwrap();
+//! let imag = i.imag_limit.value().unwrap();
+//! assert!((imag - 8f64.sqrt()).abs() < 1e-9); // |R(iy)| <= 1 up to 2 sqrt 2
+//! let be = by_name("backward-euler").unwrap();
+//! assert_eq!(intercepts(be.as_ref()).unwrap().oscillator_wdt_limit, Limit::Infinite);
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+mod limits;
+mod measure;
+mod modal;
+mod plot;
+mod probe;
+mod region;
+
+pub use error::StabilityError;
+pub use limits::{
+    axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,
+};
+pub use measure::{
+    check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, DtLimitReport,
+    Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+};
+pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
+pub use plot::{plot_method, plot_overlay, MethodRegions, PlotWindow};
+pub use probe::{
+    amplification, amplification_kc, analytic_r, first_order_method, method_history,
+    oscillator_radius, oscillator_system, probed_r, spectral_radius_2x2, Amplification,
+    ScalarTestOde, STABLE_TOL,
+};
+pub use region::{
+    complex_radius, complex_region, contour, oscillator_region, ComplexRadius, RegionGrid,
+};
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

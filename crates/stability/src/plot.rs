@@ -1,0 +1,308 @@
+//! SVG plots of the regions (plotters, SVG backend).
+use crate::region::{complex_region, oscillator_region, RegionGrid};
+use crate::StabilityError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use timestep_integrators::Integrator;
+
+/// The windows the regions are sampled and drawn on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlotWindow {
+    /// `Re z` range of the complex plane.
+    pub re: (f64, f64),
+    /// `Im z` range of the complex plane.
+    pub im: (f64, f64),
+    /// `w dt` range of the damped-oscillator plane.
+    pub wdt: (f64, f64),
+    /// `zeta` range of the damped-oscillator plane.
+    pub zeta: (f64, f64),
+    /// Grid points per axis (default 161).
+    pub points: usize,
+}
+
+impl Default for PlotWindow {
+    fn default() -> Self {
+        Self {
+            re: (-5.0, 3.0),
+            im: (-4.0, 4.0),
+            wdt: (0.0, 4.0),
+            zeta: (0.0, 1.0),
+            points: 161,
+        }
+    }
+}
+
+/// One method's sampled regions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodRegions {
+    /// Method name.
+    pub name: String,
+    /// Region in the complex `z = lambda dt` plane (none for partitioned methods).
+    pub complex: Option<RegionGrid>,
+    /// Region in the damped-oscillator `(w dt, zeta)` plane.
+    pub oscillator: RegionGrid,
+}
+
+impl MethodRegions {
+    /// Sample both regions of `method` on `window`.
+    pub fn compute(method: &dyn Integrator, window: &PlotWindow) -> Result<Self, StabilityError> {
+        let n = window.points;
+        Ok(Self {
+            name: method.info().name.to_string(),
+            complex: complex_region(method, window.re, window.im, n, n)?,
+            oscillator: oscillator_region(method, window.wdt, window.zeta, n, n / 2 + 1)?,
+        })
+    }
+}
+
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// Horizontal runs of stable grid points as rectangles (compact SVG).
+fn stable_runs(grid: &RegionGrid) -> Vec<[(f64, f64); 2]> {
+    let (nx, ny) = (grid.xs.len(), grid.ys.len());
+    let dx = (grid.xs[nx - 1] - grid.xs[0]) / (nx - 1) as f64;
+    let dy = (grid.ys[ny - 1] - grid.ys[0]) / (ny - 1) as f64;
+    let clamp_x = |x: f64| x.clamp(grid.xs[0], grid.xs[nx - 1]);
+    let clamp_y = |y: f64| y.clamp(grid.ys[0], grid.ys[ny - 1]);
+    let mut out = Vec::new();
+    for j in 0..ny {
+        let mut i = 0;
+        while i < nx {
+            if grid.at(i, j) <= 1.0 + crate::STABLE_TOL {
+                let start = i;
+                while i < nx && grid.at(i, j) <= 1.0 + crate::STABLE_TOL {
+                    i += 1;
+                }
+                let (y0, y1) = (
+                    clamp_y(grid.ys[j] - dy / 2.0),
+                    clamp_y(grid.ys[j] + dy / 2.0),
+                );
+                let (x0, x1) = (
+                    clamp_x(grid.xs[start] - dx / 2.0),
+                    clamp_x(grid.xs[i - 1] + dx / 2.0),
+                );
+                out.push([(x0, y0), (x1, y1)]);
+            } else {
+                i += 1;
+            }
+        }
+    }
+    out
+}
+
+struct Layer<'a> {
+    name: &'a str,
+    grid: &'a RegionGrid,
+    color: RGBColor,
+    fill: bool,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn panel(
+    area: &Area,
+    title: &str,
+    layers: &[Layer],
+    x: (f64, f64),
+    y: (f64, f64),
+    x_desc: &str,
+    y_desc: &str,
+    legend: bool,
+) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(44)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(|x| e(&x))?;
+    for layer in layers.iter().filter(|l| l.fill) {
+        let style = layer.color.mix(0.3).filled();
+        chart
+            .draw_series(
+                stable_runs(layer.grid)
+                    .into_iter()
+                    .map(|r| Rectangle::new(r, style)),
+            )
+            .map_err(|x| e(&x))?;
+    }
+    let grey = RGBColor(160, 160, 160);
+    if x.0 < 0.0 && x.1 > 0.0 {
+        chart
+            .draw_series(LineSeries::new([(0.0, y.0), (0.0, y.1)], grey))
+            .map_err(|x| e(&x))?;
+    }
+    if y.0 < 0.0 && y.1 > 0.0 {
+        chart
+            .draw_series(LineSeries::new([(x.0, 0.0), (x.1, 0.0)], grey))
+            .map_err(|x| e(&x))?;
+    }
+    for layer in layers {
+        let style = layer.color.stroke_width(2);
+        let mut labelled = false;
+        for line in layer.grid.boundary() {
+            let anno = chart
+                .draw_series(LineSeries::new(line, style))
+                .map_err(|x| e(&x))?;
+            if legend && !labelled {
+                let c = layer.color;
+                anno.label(layer.name)
+                    .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 18, py)], c));
+                labelled = true;
+            }
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.85))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    Ok(())
+}
+
+fn plot_error(path: &Path, reason: String) -> StabilityError {
+    StabilityError::Plot {
+        path: path.display().to_string(),
+        reason,
+    }
+}
+
+/// Write one method's regions to an SVG: the complex plane (if it has one) beside the
+/// damped-oscillator plane, stable points shaded and the boundary `|amplification| = 1` drawn.
+pub fn plot_method(
+    path: &Path,
+    regions: &MethodRegions,
+    window: &PlotWindow,
+) -> Result<(), StabilityError> {
+    let color = PALETTE[0];
+    let root = SVGBackend::new(path, (1000, 460)).into_drawing_area();
+    root.fill(&WHITE)
+        .map_err(|x| plot_error(path, x.to_string()))?;
+    let (left, right) = root.split_horizontally(500);
+    if let Some(grid) = &regions.complex {
+        let layer = Layer {
+            name: &regions.name,
+            grid,
+            color,
+            fill: true,
+        };
+        panel(
+            &left,
+            &format!("{}: |R(z)| <= 1, z = lambda dt", regions.name),
+            &[layer],
+            window.re,
+            window.im,
+            "Re z",
+            "Im z",
+            false,
+        )
+        .map_err(|r| plot_error(path, r))?;
+    } else {
+        left.draw(&Text::new(
+            format!("{}: partitioned, no first-order form", regions.name),
+            (40, 220),
+            ("sans-serif", 18),
+        ))
+        .map_err(|x| plot_error(path, x.to_string()))?;
+    }
+    let layer = Layer {
+        name: &regions.name,
+        grid: &regions.oscillator,
+        color,
+        fill: true,
+    };
+    panel(
+        &right,
+        &format!("{}: damped oscillator, rho <= 1", regions.name),
+        &[layer],
+        window.wdt,
+        window.zeta,
+        "w dt",
+        "zeta",
+        false,
+    )
+    .map_err(|r| plot_error(path, r))?;
+    root.present().map_err(|x| plot_error(path, x.to_string()))
+}
+
+/// Write the boundaries of several methods' regions over each other to one SVG.
+pub fn plot_overlay(
+    path: &Path,
+    methods: &[MethodRegions],
+    window: &PlotWindow,
+) -> Result<(), StabilityError> {
+    let root = SVGBackend::new(path, (1200, 560)).into_drawing_area();
+    root.fill(&WHITE)
+        .map_err(|x| plot_error(path, x.to_string()))?;
+    let (left, right) = root.split_horizontally(600);
+    let complex: Vec<Layer> = methods
+        .iter()
+        .enumerate()
+        .filter_map(|(k, m)| {
+            m.complex.as_ref().map(|grid| Layer {
+                name: &m.name,
+                grid,
+                color: PALETTE[k % PALETTE.len()],
+                fill: false,
+            })
+        })
+        .collect();
+    panel(
+        &left,
+        "stability boundaries, z = lambda dt",
+        &complex,
+        window.re,
+        window.im,
+        "Re z",
+        "Im z",
+        true,
+    )
+    .map_err(|r| plot_error(path, r))?;
+    let osc: Vec<Layer> = methods
+        .iter()
+        .enumerate()
+        .map(|(k, m)| Layer {
+            name: &m.name,
+            grid: &m.oscillator,
+            color: PALETTE[k % PALETTE.len()],
+            fill: false,
+        })
+        .collect();
+    panel(
+        &right,
+        "damped oscillator boundaries",
+        &osc,
+        window.wdt,
+        window.zeta,
+        "w dt",
+        "zeta",
+        true,
+    )
+    .map_err(|r| plot_error(path, r))?;
+    root.present().map_err(|x| plot_error(path, x.to_string()))
+}
