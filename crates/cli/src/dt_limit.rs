@@ -17,6 +17,9 @@ pub struct DtLimitArgs {
     /// Method name (see `timestep methods`), or `all`.
     #[arg(long, default_value = "all")]
     method: String,
+    /// Horizon of each classification run in periods of the fastest mode (at least t_end).
+    #[arg(long, default_value_t = MeasureOptions::default().periods)]
+    periods: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -117,6 +120,13 @@ pub fn dt_limit(args: &DtLimitArgs) -> Result<()> {
         .validate_state(&scene.initial)
         .context("initial state")?;
     let methods = select_methods(&args.method)?;
+    if !(args.periods.is_finite() && args.periods > 0.0) {
+        anyhow::bail!("--periods must be a positive number, got {}", args.periods);
+    }
+    let options = MeasureOptions {
+        periods: args.periods,
+        ..MeasureOptions::default()
+    };
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_message(format!("bisecting {} method(s)", methods.len()));
@@ -132,7 +142,7 @@ pub fn dt_limit(args: &DtLimitArgs) -> Result<()> {
             ));
         }
     };
-    let report = dt_limits(&scene, &methods, &MeasureOptions::default(), &on_run)
+    let report = dt_limits(&scene, &methods, &options, &on_run)
         .with_context(|| format!("dt limits of {}", scene.name))?;
     if let Some(b) = bar {
         b.finish_and_clear();

@@ -73,7 +73,10 @@ fn stability_out_writes_plots_and_tables() {
     let dir = temp_dir("stability");
     let d = dir.to_str().unwrap();
     let table = ok(&["stability", "--method", "rk4", "--out", d]);
-    assert!(table.contains("| rk4 | explicit | -2.785293563 | 2.828427125 |"), "{table}");
+    assert!(
+        table.contains("| rk4 | explicit | -2.785293563 | 2.828427125 |"),
+        "{table}"
+    );
     for f in ["rk4.svg", "overlay.svg"] {
         let svg = std::fs::read_to_string(dir.join(f)).unwrap();
         assert!(svg.contains("<svg") && svg.contains("polyline"), "{f}");
@@ -132,7 +135,13 @@ fn dt_limit_json_on_the_oscillators() {
 
 #[test]
 fn dt_limit_table_names_what_limits_the_step() {
-    let table = ok(&["dt-limit", "--scene", "chain-16", "--method", "velocity-verlet"]);
+    let table = ok(&[
+        "dt-limit",
+        "--scene",
+        "chain-16",
+        "--method",
+        "velocity-verlet",
+    ]);
     assert!(table.contains("limiting springs:"), "{table}");
     assert!(table.contains("velocity-verlet"), "{table}");
     assert!(table.contains("Gershgorin"), "{table}");
