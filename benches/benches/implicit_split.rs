@@ -35,7 +35,8 @@ fn linearized_split(c: &mut Criterion) {
         let sc = scene(name);
         let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
         let system = &sc.system;
-        let asm = TangentAssembler::new(system, true).expect("assembler");
+        let asm = TangentAssembler::new(system, timestep_integrators::TangentMode::Symmetric)
+            .expect("assembler");
         let mut values = vec![0.0; asm.pattern().nnz()];
         let mut f = vec![0.0; system.dof()];
         let mut kv = vec![0.0; system.dof()];

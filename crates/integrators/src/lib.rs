@@ -34,7 +34,7 @@ mod velocity_verlet;
 
 pub use error::{IntegratorError, StepError};
 pub use explicit_rk::{ExplicitRk, RkCache};
-pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler};
+pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};

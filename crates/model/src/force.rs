@@ -37,6 +37,25 @@ pub trait Force: Send + Sync {
     /// Add the Jacobian blocks `dF/dx` and `dF/dv` (3x3 per particle pair) to `sink`.
     fn add_jacobian(&self, _s: &Snapshot, _sink: &mut dyn JacobianSink) {}
 
+    /// Jacobian blocks made negative semidefinite where the exact ones are not (e.g. the
+    /// transverse stiffness of a compressed spring), so `M - a D - b K` is positive definite.
+    /// Must report the same sequence of blocks as `add_jacobian`. Default: the exact blocks.
+    fn add_definite_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
+        self.add_jacobian(s, sink)
+    }
+
+    /// Rayleigh dissipation function `R(x, v)` (W) whose `-dR/dv` is this force's damping;
+    /// 0 for forces without damping.
+    fn dissipation(&self, _s: &Snapshot) -> f64 {
+        0.0
+    }
+
+    /// True when this force is `-dU/dx - dR/dv` of its `potential_energy` and `dissipation`,
+    /// so implicit solvers may use an incremental-potential merit. Default false.
+    fn is_variational(&self) -> bool {
+        false
+    }
+
     /// Potential energy (J) of this force; 0 for forces without one (damping, drag).
     fn potential_energy(&self, _s: &Snapshot) -> f64 {
         0.0

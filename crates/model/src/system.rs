@@ -160,6 +160,32 @@ impl System {
         }
     }
 
+    /// The negative-semidefinite approximations of the Jacobian blocks (same sequence as
+    /// [`jacobian_at`](Self::jacobian_at)); see [`Force::add_definite_jacobian`].
+    pub fn definite_jacobian_at(&self, x: &[f64], v: &[f64], t: f64, sink: &mut dyn JacobianSink) {
+        let s = self.snapshot_of(x, v, t);
+        for force in &self.forces {
+            force.add_definite_jacobian(&s, sink);
+        }
+    }
+
+    /// True when every force derives from its potential and dissipation functions.
+    pub fn is_variational(&self) -> bool {
+        self.forces.iter().all(|f| f.is_variational())
+    }
+
+    /// Potential energy (J) at raw `(x, v, t)`.
+    pub fn potential_energy_at(&self, x: &[f64], v: &[f64], t: f64) -> f64 {
+        let s = self.snapshot_of(x, v, t);
+        self.forces.iter().map(|f| f.potential_energy(&s)).sum()
+    }
+
+    /// Rayleigh dissipation (W) at raw `(x, v, t)`, summed over the forces.
+    pub fn dissipation_at(&self, x: &[f64], v: &[f64], t: f64) -> f64 {
+        let s = self.snapshot_of(x, v, t);
+        self.forces.iter().map(|f| f.dissipation(&s)).sum()
+    }
+
     /// Kinetic energy (J) of the free particles.
     pub fn kinetic_energy(&self, state: &State) -> f64 {
         let mut e = 0.0;

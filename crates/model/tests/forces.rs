@@ -210,3 +210,47 @@ fn energy_and_momentum_of_a_moving_pair() {
     assert!((sys.potential_energy(&s) - 0.5 * 10.0 * 0.25).abs() < 1e-15);
     assert_eq!(sys.momentum(&s), [1.0, -2.0, 0.0]);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn definite_spring_blocks_are_exact_when_stretched_and_never_positive(
+        d in prop::collection::vec(-1.0f64..1.0, 3),
+        probe in prop::collection::vec(-1.0f64..1.0, 3),
+        rest in 0.0f64..2.0,
+    ) {
+        let d = Vector3::new(d[0], d[1], d[2]);
+        prop_assume!(d.norm() > 1e-3);
+        let spring = Spring::new(0, 1, 30.0, rest);
+        let (_, exact) = spring.force_and_block(&d);
+        let definite = spring.definite_block(&d);
+        let p = Vector3::new(probe[0], probe[1], probe[2]);
+        // x^T B x <= 0 for every x: the stiffness never pushes outwards.
+        prop_assert!((p.transpose() * definite * p)[(0, 0)] <= 1e-12);
+        if d.norm() >= rest {
+            prop_assert!((exact - definite).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn damping_forces_are_minus_the_velocity_gradient_of_the_dissipation((x, v) in configuration()) {
+        let mass = [1.0, 0.5, 2.0];
+        let dampers: Vec<Box<dyn Force>> = vec![
+            Box::new(SpringDamping::new(vec![DampedPair::new(0, 1, 0.7), DampedPair::new(2, 1, 2.0)])),
+            Box::new(Drag::new(0.3)),
+        ];
+        for force in dampers {
+            let mut f = vec![0.0; 9];
+            force.add_forces(&snapshot(&x, &v, &mass), &mut f);
+            let h = 1e-6;
+            for c in 0..9 {
+                let (mut vp, mut vm) = (v.clone(), v.clone());
+                vp[c] += h;
+                vm[c] -= h;
+                let dr = (force.dissipation(&snapshot(&x, &vp, &mass)) - force.dissipation(&snapshot(&x, &vm, &mass))) / (2.0 * h);
+                prop_assert!((f[c] + dr).abs() < 1e-6 * (1.0 + f[c].abs()), "{}: {} vs {}", force.name(), f[c], -dr);
+            }
+        }
+    }
+}

@@ -2,6 +2,9 @@
 
 use crate::{FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern};
 
+/// Relative size below which a change of a custom merit is rounding noise (1e-12).
+const MERIT_RESOLUTION: f64 = 1e-12;
+
 /// A nonlinear system `r(u) = 0` with a fixed-pattern sparse Jacobian `J = dr/du`.
 pub trait NonlinearProblem {
     /// Number of unknowns (and of residual components).
@@ -396,7 +399,14 @@ impl NewtonSolver {
                     } else {
                         0.5 * rt * rt
                     };
+                    // Near a root a custom merit's decrease sinks below its rounding
+                    // (|dphi| ~ |r|^2 against phi ~ 1): there a smaller residual decides.
+                    let unresolved = use_custom
+                        && trial_merit.is_finite()
+                        && (trial_merit - m0).abs() <= MERIT_RESOLUTION * m0.abs()
+                        && rt < res;
                     if !opts.line_search
+                        || unresolved
                         || (trial_merit.is_finite()
                             && trial_merit <= m0 + opts.armijo_c1 * t * slope)
                     {

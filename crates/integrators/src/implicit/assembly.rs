@@ -21,11 +21,11 @@ struct Emission {
 /// freedom: maps particles to unknowns and force blocks to matrix slots, built once per system.
 ///
 /// ```
-/// use timestep_integrators::TangentAssembler;
+/// use timestep_integrators::{TangentAssembler, TangentMode};
 /// use timestep_model::{Particles, Spring, SpringForce, System};
 /// let mut system = System::new(Particles::new(vec![1.0, 2.0], &[0]).unwrap());
 /// system.add_force(SpringForce::new(vec![Spring::new(0, 1, 10.0, 0.0)])).unwrap();
-/// let asm = TangentAssembler::new(&system, false).unwrap();
+/// let asm = TangentAssembler::new(&system, TangentMode::Exact).unwrap();
 /// assert_eq!(asm.dim(), 3); // the pinned particle is eliminated
 /// let mut values = vec![0.0; asm.pattern().nnz()];
 /// let (x, v) = ([0.0; 6], [0.0; 6]);
@@ -45,8 +45,29 @@ pub struct TangentAssembler {
     /// Mass of each free unknown (kg).
     pub(crate) mass: Vec<f64>,
     emissions: Vec<Emission>,
-    /// Replace the tangent by its symmetric part (Baraff & Witkin 1998 drop the asymmetric damping term).
-    symmetrize: bool,
+    /// Which tangent to assemble.
+    mode: TangentMode,
+}
+
+/// Which Jacobian the implicit methods assemble (docs/methods.md, "The implicit methods").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TangentMode {
+    /// The exact `dF/dx`, `dF/dv`: Newton converges quadratically; LU when a force's tangent
+    /// is asymmetric (spring damping).
+    Exact,
+    /// The symmetric part of the exact tangent: Cholesky; indefinite under compression.
+    Symmetric,
+    /// Each force's negative-semidefinite approximation ([`timestep_model::Force::add_definite_jacobian`]),
+    /// symmetrized: the matrix is positive definite, Cholesky always applies and every Newton
+    /// step descends the incremental potential.
+    Definite,
+}
+
+impl TangentMode {
+    /// True when the assembled matrix is the symmetric part of what the forces report.
+    fn symmetrizes(self) -> bool {
+        self != TangentMode::Exact
+    }
 }
 
 /// Records the sequence of blocks the forces report.
@@ -59,9 +80,9 @@ impl JacobianSink for Recorder {
 }
 
 impl TangentAssembler {
-    /// Set up for `system`; `symmetrize` uses the symmetric part of the tangent.
-    /// Discover the block pattern of `system` (the same for every state, by the `Force` contract).
-    pub fn new(system: &System, symmetrize: bool) -> Result<Self, NewtonError> {
+    /// Set up for `system` with the tangent `mode`: discovers the block pattern (the same
+    /// for every state, by the `Force` contract).
+    pub fn new(system: &System, mode: TangentMode) -> Result<Self, NewtonError> {
         let particles = system.particles();
         let n = particles.len();
         let mut free_of = vec![NO_SLOT; n];
@@ -132,8 +153,13 @@ impl TangentAssembler {
             diag_slots,
             mass,
             emissions,
-            symmetrize,
+            mode,
         })
+    }
+
+    /// The tangent this assembler builds.
+    pub fn mode(&self) -> TangentMode {
+        self.mode
     }
 
     /// The sparsity pattern on the free unknowns.
@@ -175,7 +201,11 @@ impl TangentAssembler {
             outside_pattern: false,
             kv,
         };
-        system.jacobian_at(x, v, t, &mut sink);
+        if self.mode == TangentMode::Definite {
+            system.definite_jacobian_at(x, v, t, &mut sink);
+        } else {
+            system.jacobian_at(x, v, t, &mut sink);
+        }
         if sink.outside_pattern {
             values.fill(f64::NAN);
         }
@@ -269,7 +299,7 @@ impl JacobianSink for AssemblySink<'_> {
                 }
             },
         };
-        if self.asm.symmetrize {
+        if self.asm.mode.symmetrizes() {
             // Symmetric part: B/2 at (i, j) and B^T/2 at (j, i).
             self.write(slots, block, 0.5 * coef, false);
             self.write(slots_t, block, 0.5 * coef, true);

@@ -1,7 +1,7 @@
 //! Backward Euler, implicit midpoint and BDF2: one stage equation each, solved by Newton,
 //! retried as two half steps when Newton fails.
 use super::assembly::TangentAssembler;
-use super::{matrix_kind, StageBuffers, StageCoefficients, StageProblem};
+use super::{matrix_kind, StageBuffers, StageCoefficients, StageProblem, TangentMode};
 use crate::method::check_step;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
@@ -15,7 +15,7 @@ use timestep_newton::{MatrixKind, NewtonError, NewtonOptions, NewtonSolver};
 pub fn implicit_newton_options() -> NewtonOptions {
     NewtonOptions {
         abs_tol: 1e-11,
-        rel_tol: 1e-10,
+        rel_tol: 1e-8,
         step_tol: 1e-13,
         max_iters: 25,
         min_iters: 1,
@@ -38,9 +38,15 @@ pub struct ImplicitOptions {
     pub newton: NewtonOptions,
     /// How many times a failed step may be halved (depth of the half-step retries); default 6.
     pub max_halvings: u32,
-    /// Use the symmetric part of the tangent (drops the asymmetric spring-damping term, so
-    /// Cholesky applies; Newton then converges linearly). Default false: the exact tangent.
-    pub symmetric_tangent: bool,
+    /// Which tangent Newton uses. Default [`TangentMode::Symmetric`]: the symmetric part of
+    /// the exact tangent, so Cholesky applies (falling back to LDL^T or LU when compressed
+    /// springs make it indefinite); it equals the exact tangent unless spring damping is
+    /// present. `Exact` converges quadratically but needs LU with spring damping (about 4x
+    /// slower per step on cloth-32, see docs/benchmarks.md).
+    pub tangent: TangentMode,
+    /// Use the incremental potential as the line-search merit when every force is variational
+    /// (default true); otherwise, and when false, `|r|^2 / 2`.
+    pub energy_merit: bool,
 }
 
 impl Default for ImplicitOptions {
@@ -48,7 +54,8 @@ impl Default for ImplicitOptions {
         Self {
             newton: implicit_newton_options(),
             max_halvings: 6,
-            symmetric_tangent: false,
+            tangent: TangentMode::Symmetric,
+            energy_merit: true,
         }
     }
 }
@@ -119,6 +126,7 @@ struct ImplicitStepper {
     scheme: Scheme,
     asm: TangentAssembler,
     kind: MatrixKind,
+    energy_merit: bool,
     buf: StageBuffers,
     solver: NewtonSolver,
     max_halvings: u32,
@@ -148,9 +156,10 @@ impl ImplicitStepper {
             }
             .into());
         }
-        let asm = TangentAssembler::new(system, options.symmetric_tangent)
+        let asm = TangentAssembler::new(system, options.tangent)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
-        let kind = matrix_kind(system, options.symmetric_tangent);
+        let kind = matrix_kind(system, options.tangent);
+        let energy_merit = options.energy_merit && system.is_variational();
         let dof = system.dof();
         let mut buf = StageBuffers::new(dof, asm.dim());
         let problem = StageProblem {
@@ -164,6 +173,7 @@ impl ImplicitStepper {
                 t: 0.0,
             },
             kind,
+            energy_merit,
         };
         let solver = NewtonSolver::new(&problem, options.newton)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
@@ -172,6 +182,7 @@ impl ImplicitStepper {
             scheme,
             asm,
             kind,
+            energy_merit,
             buf,
             solver,
             max_halvings: options.max_halvings,
@@ -247,6 +258,7 @@ impl ImplicitStepper {
             buf: &mut self.buf,
             coef,
             kind: self.kind,
+            energy_merit: self.energy_merit,
         };
         let result = self.solver.solve(&mut problem, &mut self.w).map(|_| ());
         let report = self.solver.report();

@@ -1,6 +1,6 @@
 //! Linearized backward Euler (Baraff & Witkin 1998): one linear solve per step.
 use super::assembly::TangentAssembler;
-use super::matrix_kind;
+use super::{matrix_kind, TangentMode};
 use crate::method::check_step;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
@@ -12,9 +12,10 @@ use timestep_newton::{LinearSolver, NewtonError};
 /// then `v' = v + dv`, `x' = x + dt v'` (Baraff & Witkin 1998, eq. 18).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearizedBackwardEuler {
-    /// Use the symmetric part of the tangent in the matrix, as Baraff & Witkin do for the
-    /// asymmetric damping term, so Cholesky applies. Default true.
-    pub symmetric_tangent: bool,
+    /// Which tangent the matrix uses. Default [`TangentMode::Symmetric`]: the symmetric part
+    /// of the exact one, as Baraff & Witkin drop the asymmetric damping term, so Cholesky
+    /// applies. (The right-hand side's `K v` always uses the blocks the mode reports.)
+    pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
 }
@@ -22,7 +23,7 @@ pub struct LinearizedBackwardEuler {
 impl Default for LinearizedBackwardEuler {
     fn default() -> Self {
         Self {
-            symmetric_tangent: true,
+            tangent: TangentMode::Symmetric,
             max_halvings: 6,
         }
     }
@@ -47,8 +48,8 @@ impl Integrator for LinearizedBackwardEuler {
             .into());
         }
         let solver_error = |e: NewtonError| IntegratorError::Solver(e.to_string());
-        let asm = TangentAssembler::new(system, self.symmetric_tangent).map_err(solver_error)?;
-        let solver = LinearSolver::new(asm.pattern(), matrix_kind(system, self.symmetric_tangent))
+        let asm = TangentAssembler::new(system, self.tangent).map_err(solver_error)?;
+        let solver = LinearSolver::new(asm.pattern(), matrix_kind(system, self.tangent))
             .map_err(solver_error)?;
         let (dof, dim) = (system.dof(), asm.dim());
         Ok(Box::new(LinearizedStepper {

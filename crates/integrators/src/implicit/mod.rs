@@ -15,7 +15,7 @@ pub use backward_euler::{
 };
 pub use linearized_backward_euler::LinearizedBackwardEuler;
 
-pub use assembly::TangentAssembler;
+pub use assembly::{TangentAssembler, TangentMode};
 use timestep_model::System;
 use timestep_newton::{MatrixKind, NonlinearProblem, SparsePattern};
 
@@ -66,6 +66,8 @@ pub(crate) struct StageProblem<'a> {
     pub buf: &'a mut StageBuffers,
     pub coef: StageCoefficients,
     pub kind: MatrixKind,
+    /// Use the incremental potential as the line-search merit (variational systems only).
+    pub energy_merit: bool,
 }
 
 impl StageProblem<'_> {
@@ -106,6 +108,26 @@ impl NonlinearProblem for StageProblem<'_> {
         }
     }
 
+    /// Incremental potential `1/2 |w - v_hat|_M^2 + (a/b) U(x_hat + b w) + (a/c) R(.., c w + v_off)`,
+    /// whose gradient is the residual when forces are `-dU/dx - dR/dv` (exactly for
+    /// potentials and drag; up to the x-dependence of `R` for spring damping).
+    fn merit(&mut self, w: &[f64], _r: &[f64]) -> Option<f64> {
+        if !self.energy_merit {
+            return None;
+        }
+        self.arguments(w);
+        let c = self.coef;
+        let b = &*self.buf;
+        let mut kinetic = 0.0;
+        for (d, &wd) in w.iter().enumerate() {
+            let dv = wd - b.v_hat_free[d];
+            kinetic += 0.5 * self.asm.mass[d] * dv * dv;
+        }
+        let u = self.system.potential_energy_at(&b.x_arg, &b.v_arg, c.t);
+        let r = self.system.dissipation_at(&b.x_arg, &b.v_arg, c.t);
+        Some(kinetic + c.a / c.b * u + c.a / c.c * r)
+    }
+
     fn jacobian(&mut self, w: &[f64], values: &mut [f64]) {
         self.arguments(w);
         let c = self.coef;
@@ -123,8 +145,8 @@ impl NonlinearProblem for StageProblem<'_> {
 }
 
 /// The matrix kind for a system: Cholesky when the tangent is symmetric (or symmetrized).
-pub(crate) fn matrix_kind(system: &System, symmetrize: bool) -> MatrixKind {
-    if symmetrize || system.jacobian_is_symmetric() {
+pub(crate) fn matrix_kind(system: &System, mode: TangentMode) -> MatrixKind {
+    if mode != TangentMode::Exact || system.jacobian_is_symmetric() {
         MatrixKind::SymmetricPositiveDefinite
     } else {
         MatrixKind::General
@@ -175,7 +197,7 @@ mod tests {
     #[test]
     fn assembled_stage_jacobian_equals_finite_differences_of_the_residual() {
         let (system, state) = chain();
-        let asm = TangentAssembler::new(&system, false).unwrap();
+        let asm = TangentAssembler::new(&system, TangentMode::Exact).unwrap();
         let mut buf = StageBuffers::new(system.dof(), asm.dim());
         // Implicit-midpoint-like coefficients exercise a, b and c at once.
         let h = 0.05;
@@ -195,6 +217,7 @@ mod tests {
                 t: 0.3,
             },
             kind: MatrixKind::General,
+            energy_merit: false,
         };
         let n = problem.dim();
         let mut w = vec![0.0; n];
@@ -226,8 +249,8 @@ mod tests {
     #[test]
     fn symmetrized_tangent_is_the_symmetric_part_of_the_exact_one() {
         let (system, state) = chain();
-        let exact = TangentAssembler::new(&system, false).unwrap();
-        let sym = TangentAssembler::new(&system, true).unwrap();
+        let exact = TangentAssembler::new(&system, TangentMode::Exact).unwrap();
+        let sym = TangentAssembler::new(&system, TangentMode::Symmetric).unwrap();
         let mut ve = vec![0.0; exact.pattern().nnz()];
         let mut vs = vec![0.0; sym.pattern().nnz()];
         exact.assemble(&system, &state.x, &state.v, 0.0, 0.1, 0.01, &mut ve, None);

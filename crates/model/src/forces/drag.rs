@@ -21,6 +21,22 @@ impl Force for Drag {
         true
     }
 
+    fn is_variational(&self) -> bool {
+        true
+    }
+
+    // R = c/2 |v_i|^2 per free particle: F = -dR/dv.
+    fn dissipation(&self, s: &Snapshot) -> f64 {
+        let mut r = 0.0;
+        for (i, &m) in s.mass.iter().enumerate() {
+            if m.is_finite() {
+                let v = &s.v[3 * i..3 * i + 3];
+                r += 0.5 * self.c * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            }
+        }
+        r
+    }
+
     fn name(&self) -> &'static str {
         "drag"
     }

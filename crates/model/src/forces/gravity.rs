@@ -28,6 +28,10 @@ impl Force for Gravity {
         true
     }
 
+    fn is_variational(&self) -> bool {
+        true
+    }
+
     fn name(&self) -> &'static str {
         "gravity"
     }

@@ -53,6 +53,25 @@ impl Spring {
     }
 }
 
+impl Spring {
+    /// The block `-k [max(0, 1 - L/|d|) (I - d^ d^T) + d^ d^T]`: the exact block with the
+    /// transverse stiffness of a compressed spring clamped to zero (negative semidefinite).
+    #[inline]
+    pub fn definite_block(&self, d: &nalgebra::Vector3<f64>) -> Matrix3<f64> {
+        if self.rest_length == 0.0 {
+            return Matrix3::identity() * -self.k;
+        }
+        let l = d.norm();
+        if l <= COINCIDENT * self.rest_length {
+            return Matrix3::zeros();
+        }
+        let u = d / l;
+        let uu = u * u.transpose();
+        let transverse = (1.0 - self.rest_length / l).max(0.0);
+        ((Matrix3::identity() - uu) * transverse + uu) * -self.k
+    }
+}
+
 /// A set of Hookean springs with rest lengths (one force for many springs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpringForce {
@@ -70,6 +89,23 @@ impl SpringForce {
 impl Force for SpringForce {
     fn jacobian_is_symmetric(&self) -> bool {
         true
+    }
+
+    fn is_variational(&self) -> bool {
+        true
+    }
+
+    // Compressed springs (|d| < L) have a positive transverse stiffness: clamp it to 0.
+    fn add_definite_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
+        for s in &self.springs {
+            let d = vec3(st.x, s.i) - vec3(st.x, s.j);
+            let b = s.definite_block(&d);
+            let nb = -b;
+            sink.add_block(Wrt::Position, s.i, s.i, &b);
+            sink.add_block(Wrt::Position, s.i, s.j, &nb);
+            sink.add_block(Wrt::Position, s.j, s.i, &nb);
+            sink.add_block(Wrt::Position, s.j, s.j, &b);
+        }
     }
 
     fn name(&self) -> &'static str {

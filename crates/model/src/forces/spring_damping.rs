@@ -40,6 +40,51 @@ impl Force for SpringDamping {
         false
     }
 
+    // F = -dR/dv holds, but R depends on x through d^: the incremental potential of an
+    // implicit step would then differ from the residual's integral by h^2 dR/dx, enough to
+    // stall a line search near the root. So spring damping does not claim to be variational.
+    fn is_variational(&self) -> bool {
+        false
+    }
+
+    // R = c/2 ((v_i - v_j) . d^)^2 per damper: F = -dR/dv at fixed x.
+    fn dissipation(&self, st: &Snapshot) -> f64 {
+        let mut r = 0.0;
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            if l > 0.0 {
+                let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
+                r += 0.5 * p.c * (vr.dot(&d) / l).powi(2);
+            }
+        }
+        r
+    }
+
+    // Drops the asymmetric dF/dx term (as Baraff & Witkin 1998 do); dF/dv = -c u u^T is
+    // already negative semidefinite. The position blocks stay in the sequence as zeros.
+    fn add_definite_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
+        let zero = Matrix3::zeros();
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            let bv = if l == 0.0 {
+                zero
+            } else {
+                let u = d / l;
+                u * u.transpose() * -p.c
+            };
+            let nbv = -bv;
+            for (i, j) in [(p.i, p.i), (p.i, p.j), (p.j, p.i), (p.j, p.j)] {
+                sink.add_block(Wrt::Position, i, j, &zero);
+            }
+            sink.add_block(Wrt::Velocity, p.i, p.i, &bv);
+            sink.add_block(Wrt::Velocity, p.i, p.j, &nbv);
+            sink.add_block(Wrt::Velocity, p.j, p.i, &nbv);
+            sink.add_block(Wrt::Velocity, p.j, p.j, &bv);
+        }
+    }
+
     fn name(&self) -> &'static str {
         "spring-damping"
     }
