@@ -1,4 +1,6 @@
 //! `timestep`: run scenes, list methods, measure convergence and stability.
+#![warn(missing_docs)]
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 

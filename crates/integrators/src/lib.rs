@@ -19,6 +19,11 @@
 /// The workspace README's library example, run as a doctest.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
+struct WorkspaceReadmeDoctests;
+
+/// The crate README's example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
 mod error;
