@@ -179,6 +179,8 @@ pub struct LinearSolver {
     mem_req: StackReq,
     mem: MemBuffer,
     last: Option<FactorizationKind>,
+    /// Set after the first failed LL^T: later SPD factorizations start at LDL^T.
+    ldlt_first: bool,
     stats: LinearSolverStats,
 }
 
@@ -220,6 +222,7 @@ impl LinearSolver {
             mem_req: StackReq::EMPTY,
             mem: MemBuffer::new(StackReq::EMPTY),
             last: None,
+            ldlt_first: false,
             stats: LinearSolverStats::default(),
         };
         match kind {
@@ -434,6 +437,7 @@ impl LinearSolver {
     /// candidate, a pivot `|u_jj| <= n eps max|A|`, or non-finite factors). The `iter` field of
     /// these errors is 0; the Newton solver fills in its iteration.
     pub fn factorize(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+        // (After one LL^T failure, SPD factorizations start at LDL^T: see `prefer_llt`.)
         self.last = None;
         let result = self.factorize_impl(values);
         match result {
@@ -472,10 +476,15 @@ impl LinearSolver {
             });
         }
         if self.kind == MatrixKind::SymmetricPositiveDefinite {
-            if self.try_llt(values) {
-                return Ok(FactorizationKind::Llt);
+            if !self.ldlt_first {
+                if self.try_llt(values) {
+                    return Ok(FactorizationKind::Llt);
+                }
+                self.stats.llt_failures += 1;
+                // Indefinite once (compressed springs): start at LDL^T from now on rather
+                // than paying for a failed LL^T on every call.
+                self.ldlt_first = true;
             }
-            self.stats.llt_failures += 1;
             if self.try_ldlt(values, max_abs) {
                 return Ok(FactorizationKind::Ldlt);
             }
@@ -735,6 +744,11 @@ impl LinearSolver {
         }
         self.stats.solves += 1;
         Ok(())
+    }
+
+    /// Try LL^T first again (after an indefinite matrix made the solver start at LDL^T).
+    pub fn prefer_llt(&mut self) {
+        self.ldlt_first = false;
     }
 
     /// Lifetime counters (factorizations, fallbacks, solves, symbolic analyses, last flop estimate).

@@ -308,3 +308,30 @@ fn non_finite_values_rejected() {
         );
     }
 }
+
+#[test]
+fn after_an_indefinite_matrix_spd_factorizations_start_at_ldlt() {
+    // [[1, 2], [2, 1]] is indefinite: LL^T fails once, LDL^T solves it; the next
+    // factorization (even of an SPD matrix) goes straight to LDL^T until `prefer_llt`.
+    let pattern = SparsePattern::from_entries(2, &[(0, 0), (1, 0), (0, 1), (1, 1)]).unwrap();
+    let mut solver = LinearSolver::new(&pattern, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    assert_eq!(
+        solver.factorize(&[1.0, 2.0, 2.0, 1.0]).unwrap(),
+        FactorizationKind::Ldlt
+    );
+    assert_eq!(solver.stats().llt_failures, 1);
+    assert_eq!(
+        solver.factorize(&[4.0, 1.0, 1.0, 3.0]).unwrap(),
+        FactorizationKind::Ldlt
+    );
+    assert_eq!(solver.stats().llt_failures, 1);
+    let mut rhs = [1.0, 2.0];
+    solver.solve_in_place(&mut rhs).unwrap();
+    // [[4, 1], [1, 3]] x = (1, 2): x = (1/11, 7/11).
+    assert!((rhs[0] - 1.0 / 11.0).abs() < 1e-15 && (rhs[1] - 7.0 / 11.0).abs() < 1e-15);
+    solver.prefer_llt();
+    assert_eq!(
+        solver.factorize(&[4.0, 1.0, 1.0, 3.0]).unwrap(),
+        FactorizationKind::Llt
+    );
+}
