@@ -1,7 +1,8 @@
 use crate::ModelError;
 
 /// Positions and velocities of `n` particles (flat, `3n` each) at time `t` (s).
-#[derive(Debug, PartialEq)]
+/// `Default` is the empty state at t = 0.
+#[derive(Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct State {
     /// Positions (m), `x[3 i + k]` is coordinate `k` of particle `i`.

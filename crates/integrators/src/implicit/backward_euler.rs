@@ -1,8 +1,8 @@
 //! Backward Euler, implicit midpoint and BDF2: one stage equation each, solved by Newton,
 //! retried as two half steps when Newton fails.
 use super::assembly::TangentAssembler;
+use super::retry::{ImplicitAttempt, Retries};
 use super::{matrix_kind, StageBuffers, StageCoefficients, StageProblem, TangentMode};
-use crate::method::check_step;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
@@ -129,11 +129,9 @@ struct ImplicitStepper {
     energy_merit: bool,
     buf: StageBuffers,
     solver: NewtonSolver,
-    max_halvings: u32,
+    retries: Retries,
     /// Free unknowns (new velocity).
     w: Vec<f64>,
-    /// State at the start of the step, restored when the step fails for good.
-    backup: State,
     /// BDF2 history: the state one step back and that step's size.
     prev_x: Vec<f64>,
     prev_v: Vec<f64>,
@@ -185,13 +183,8 @@ impl ImplicitStepper {
             energy_merit,
             buf,
             solver,
-            max_halvings: options.max_halvings,
+            retries: Retries::new(options.max_halvings, dof),
             w: vec![0.0; dim],
-            backup: State {
-                x: vec![0.0; dof],
-                v: vec![0.0; dof],
-                t: 0.0,
-            },
             prev_x: vec![0.0; dof],
             prev_v: vec![0.0; dof],
             prev_dt: f64::NAN,
@@ -201,7 +194,7 @@ impl ImplicitStepper {
     }
 
     /// One attempt at a step of size `h` with `scheme`; the state changes only on success.
-    fn attempt(
+    fn attempt_with(
         &mut self,
         system: &System,
         state: &mut State,
@@ -289,34 +282,18 @@ impl ImplicitStepper {
         self.history_t = state.t;
         Ok(iters)
     }
+}
 
-    /// Advance by `h`, halving on failure down to `max_halvings` levels.
-    fn advance(
-        &mut self,
-        system: &System,
-        state: &mut State,
-        h: f64,
-        depth: u32,
-        report: &mut StepReport,
-    ) -> Result<(), NewtonError> {
+impl ImplicitAttempt for ImplicitStepper {
+    fn attempt(&mut self, system: &System, state: &mut State, h: f64) -> Result<u32, NewtonError> {
+        // BDF2 needs history for this very step size; otherwise (first step, after a
+        // retry, a shortened last step) it takes a backward Euler step.
         let scheme = match self.scheme {
             Scheme::Bdf2 if self.history_t == state.t && self.prev_dt == h => Scheme::Bdf2,
             Scheme::Bdf2 => Scheme::BackwardEuler,
             s => s,
         };
-        match self.attempt(system, state, h, scheme) {
-            Ok(iters) => {
-                report.newton_iterations += iters;
-                Ok(())
-            }
-            Err(_) if depth < self.max_halvings => {
-                report.rejected_steps += 1;
-                self.stats.rejected_steps += 1;
-                self.advance(system, state, 0.5 * h, depth + 1, report)?;
-                self.advance(system, state, 0.5 * h, depth + 1, report)
-            }
-            Err(e) => Err(e),
-        }
+        self.attempt_with(system, state, h, scheme)
     }
 }
 
@@ -327,39 +304,18 @@ impl Stepper for ImplicitStepper {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        check_step(system, state, dt)?;
-        if system.dof() != self.prev_x.len() {
-            return Err(StepError::DimensionMismatch {
-                what: "system (the stepper was set up for another one)",
-                expected: self.prev_x.len(),
-                found: system.dof(),
-            });
-        }
-        self.backup.clone_from(state);
-        let mut report = StepReport::default();
-        let t_end = state.t + dt;
-        match self.advance(system, state, dt, 0, &mut report) {
-            Ok(()) => {
-                state.t = t_end;
-                self.history_t = t_end;
-                Ok(report)
-            }
-            Err(e) => {
-                state.clone_from(&self.backup);
-                self.history_t = f64::NAN;
-                Err(StepError::SolveFailed {
-                    t: state.t,
-                    dt,
-                    retries: report.rejected_steps as usize,
-                    reason: e.to_string(),
-                })
-            }
-        }
+        // Taken out and put back (no allocation): the retries drive `self` as the attempt.
+        let mut retries = std::mem::take(&mut self.retries);
+        let result = retries.step(self, system, state, dt);
+        self.retries = retries;
+        self.history_t = if result.is_ok() { state.t } else { f64::NAN };
+        result
     }
 
     fn stats(&self) -> EvalStats {
         EvalStats {
             cholesky_fallbacks: self.solver.linear_solver().stats().llt_failures as u64,
+            rejected_steps: self.retries.total,
             ..self.stats
         }
     }

@@ -1,7 +1,7 @@
 //! Linearized backward Euler (Baraff & Witkin 1998): one linear solve per step.
 use super::assembly::TangentAssembler;
+use super::retry::{ImplicitAttempt, Retries};
 use super::{matrix_kind, TangentMode};
-use crate::method::check_step;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
@@ -56,15 +56,10 @@ impl Integrator for LinearizedBackwardEuler {
             values: vec![0.0; asm.pattern().nnz()],
             asm,
             solver,
-            max_halvings: self.max_halvings,
             f: vec![0.0; dof],
             kv: vec![0.0; dof],
             rhs: vec![0.0; dim],
-            backup: State {
-                x: vec![0.0; dof],
-                v: vec![0.0; dof],
-                t: 0.0,
-            },
+            retries: Retries::new(self.max_halvings, dof),
             stats: EvalStats::default(),
         }))
     }
@@ -75,17 +70,16 @@ pub(crate) struct LinearizedStepper {
     asm: TangentAssembler,
     solver: LinearSolver,
     values: Vec<f64>,
-    max_halvings: u32,
     f: Vec<f64>,
     kv: Vec<f64>,
     rhs: Vec<f64>,
-    backup: State,
+    retries: Retries,
     stats: EvalStats,
 }
 
-impl LinearizedStepper {
+impl ImplicitAttempt for LinearizedStepper {
     /// One linear solve; the state changes only on success.
-    fn attempt(&mut self, system: &System, state: &mut State, h: f64) -> Result<(), NewtonError> {
+    fn attempt(&mut self, system: &System, state: &mut State, h: f64) -> Result<u32, NewtonError> {
         system.forces_at(&state.x, &state.v, state.t, &mut self.f);
         self.kv.fill(0.0);
         self.asm.assemble(
@@ -120,27 +114,7 @@ impl LinearizedStepper {
             }
         }
         state.t += h;
-        Ok(())
-    }
-
-    fn advance(
-        &mut self,
-        system: &System,
-        state: &mut State,
-        h: f64,
-        depth: u32,
-        report: &mut StepReport,
-    ) -> Result<(), NewtonError> {
-        match self.attempt(system, state, h) {
-            Ok(()) => Ok(()),
-            Err(_) if depth < self.max_halvings => {
-                report.rejected_steps += 1;
-                self.stats.rejected_steps += 1;
-                self.advance(system, state, 0.5 * h, depth + 1, report)?;
-                self.advance(system, state, 0.5 * h, depth + 1, report)
-            }
-            Err(e) => Err(e),
-        }
+        Ok(0)
     }
 }
 
@@ -151,37 +125,17 @@ impl Stepper for LinearizedStepper {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        check_step(system, state, dt)?;
-        if system.dof() != self.f.len() {
-            return Err(StepError::DimensionMismatch {
-                what: "system (the stepper was set up for another one)",
-                expected: self.f.len(),
-                found: system.dof(),
-            });
-        }
-        self.backup.clone_from(state);
-        let mut report = StepReport::default();
-        let t_end = state.t + dt;
-        match self.advance(system, state, dt, 0, &mut report) {
-            Ok(()) => {
-                state.t = t_end;
-                Ok(report)
-            }
-            Err(e) => {
-                state.clone_from(&self.backup);
-                Err(StepError::SolveFailed {
-                    t: state.t,
-                    dt,
-                    retries: report.rejected_steps as usize,
-                    reason: e.to_string(),
-                })
-            }
-        }
+        // Taken out and put back (no allocation): the retries drive `self` as the attempt.
+        let mut retries = std::mem::take(&mut self.retries);
+        let result = retries.step(self, system, state, dt);
+        self.retries = retries;
+        result
     }
 
     fn stats(&self) -> EvalStats {
         EvalStats {
             cholesky_fallbacks: self.solver.stats().llt_failures as u64,
+            rejected_steps: self.retries.total,
             ..self.stats
         }
     }

@@ -9,6 +9,7 @@
 mod assembly;
 mod backward_euler;
 mod linearized_backward_euler;
+mod retry;
 
 pub use backward_euler::{
     implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions,
