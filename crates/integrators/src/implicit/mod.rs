@@ -248,6 +248,54 @@ mod tests {
     }
 
     #[test]
+    fn a_whole_scenes_backward_euler_jacobian_equals_finite_differences() {
+        // cloth-5 from the scene library, moving: every force of a standard scene at once.
+        let sc = timestep_scenes::builtin("cloth-5").unwrap();
+        let system = &sc.system;
+        let mut state = sc.initial.clone();
+        for (k, v) in state.v.iter_mut().enumerate() {
+            if !system.particles().is_pinned(k / 3) {
+                *v = 0.3 * ((k * 7) as f64).sin();
+            }
+        }
+        let asm = TangentAssembler::new(system, TangentMode::Exact).unwrap();
+        let mut buf = StageBuffers::new(system.dof(), asm.dim());
+        let h = 1.0 / 60.0;
+        buf.x_hat.copy_from_slice(&state.x);
+        asm.gather(&state.v, &mut buf.v_hat_free);
+        let mut problem = StageProblem {
+            system,
+            asm: &asm,
+            buf: &mut buf,
+            coef: StageCoefficients { a: h, b: h, c: 1.0, t: h },
+            kind: MatrixKind::General,
+            energy_merit: false,
+        };
+        let n = problem.dim();
+        let mut w = vec![0.0; n];
+        asm.gather(&state.v, &mut w);
+        let mut values = vec![0.0; asm.pattern().nnz()];
+        problem.jacobian(&w, &mut values);
+        let jac = dense(&asm, &values);
+        let eps = 1e-6;
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        let mut worst = 0.0f64;
+        for c in 0..n {
+            let mut wp = w.clone();
+            wp[c] += eps;
+            problem.residual(&wp, &mut rp);
+            let mut wm = w.clone();
+            wm[c] -= eps;
+            problem.residual(&wm, &mut rm);
+            for r in 0..n {
+                worst = worst.max(((rp[r] - rm[r]) / (2.0 * eps) - jac[r][c]).abs());
+            }
+        }
+        // Entries are O(m) = O(1/25 kg) plus dt^2 k = 1.4: compare to 1e-7 absolute.
+        assert!(worst < 1e-7, "max |J - J_fd| = {worst}");
+    }
+
+    #[test]
     fn symmetrized_tangent_is_the_symmetric_part_of_the_exact_one() {
         let (system, state) = chain();
         let exact = TangentAssembler::new(&system, TangentMode::Exact).unwrap();
