@@ -35,7 +35,7 @@ fn linearized_split(c: &mut Criterion) {
         let sc = scene(name);
         let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
         let system = &sc.system;
-        let asm = TangentAssembler::new(system, timestep_integrators::TangentMode::Symmetric)
+        let asm = TangentAssembler::new(system, timestep_integrators::TangentMode::Definite)
             .expect("assembler");
         let mut values = vec![0.0; asm.pattern().nnz()];
         let mut f = vec![0.0; system.dof()];

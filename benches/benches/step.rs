@@ -1,5 +1,6 @@
 //! Cost of one step of every method on cloth-16, each at a dt where it is stable
-//! (explicit and symplectic methods at 1e-4 s, implicit ones at 1/60 s).
+//! (explicit and symplectic methods at 1e-4 s, implicit ones at 1/60 s, implicit midpoint
+//! at 1/120 s).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 use timestep_benches::{scene, warmed_stepper};

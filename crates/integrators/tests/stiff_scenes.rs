@@ -1,6 +1,8 @@
 //! Stiff scenes where explicit methods fail and implicit ones hold (issue 3), and the
 //! implicit midpoint rule's failure on stiff nonlinear springs.
-use timestep_integrators::{by_name, simulate, RunOptions, RunSummary};
+use timestep_integrators::{
+    by_name, simulate, Integrator, LinearizedBackwardEuler, RunOptions, RunSummary, TangentMode,
+};
 use timestep_scenes::builtin;
 
 fn run(scene: &str, method: &str, dt: f64) -> RunSummary {
@@ -71,26 +73,76 @@ fn implicit_midpoint_is_bounded_on_pendulum_and_fine_cloth_but_not_coarse_cloth(
 #[test]
 fn a_compressed_cloth_with_an_indefinite_tangent_still_steps() {
     // Squeeze cloth-8 to 60% in x: compressed springs make dF/dx indefinite, so the
-    // LL^T of M - dt^2 K can fail at a large dt; the solver must fall back, not break.
+    // LL^T of M - dt^2 K fails at a large dt; the solver must fall back, not break.
     let mut sc = builtin("cloth-8").unwrap();
     for i in 0..sc.system.particle_count() {
         if !sc.system.particles().is_pinned(i) {
             sc.initial.x[3 * i] *= 0.6;
         }
     }
-    for method in ["backward-euler", "linearized-backward-euler", "bdf2"] {
-        let mut stepper = by_name(method).unwrap().init(&sc.system).unwrap();
+    let symmetric = LinearizedBackwardEuler {
+        tangent: TangentMode::Symmetric,
+        ..Default::default()
+    };
+    let methods: Vec<(Box<dyn Integrator>, bool)> = vec![
+        (by_name("backward-euler").unwrap(), false),
+        (by_name("bdf2").unwrap(), false),
+        (Box::new(symmetric), true),
+        // The default linearized method uses the definite tangent: Cholesky never fails.
+        (by_name("linearized-backward-euler").unwrap(), false),
+    ];
+    for (method, must_fall_back) in methods {
+        let name = method.info().name;
+        let mut stepper = method.init(&sc.system).unwrap();
         let mut state = sc.initial.clone();
         for _ in 0..20 {
             stepper.step(&sc.system, &mut state, 0.1).unwrap();
         }
-        assert!(state.is_finite(), "{method}");
-        if method == "linearized-backward-euler" {
-            // Its symmetrized tangent goes to Cholesky first: the fallback must have fired.
+        assert!(state.is_finite(), "{name}");
+        if must_fall_back {
             assert!(
                 stepper.stats().cholesky_fallbacks > 0,
-                "no indefinite tangent met"
+                "{name}: no indefinite tangent met"
             );
         }
+    }
+    let mut stepper = by_name("linearized-backward-euler")
+        .unwrap()
+        .init(&sc.system)
+        .unwrap();
+    let mut state = sc.initial.clone();
+    stepper.step(&sc.system, &mut state, 0.1).unwrap();
+    assert_eq!(stepper.stats().cholesky_fallbacks, 0);
+}
+
+#[test]
+fn the_definite_tangent_keeps_linearized_backward_euler_stable_on_large_cloths() {
+    // With the merely symmetrized tangent a near-singular indefinite matrix amplifies
+    // buckling modes: cloth-32 blows up at 1/60 s. The default definite tangent holds.
+    let sc = builtin("cloth-32").unwrap();
+    let opts = RunOptions {
+        dt: 1.0 / 60.0,
+        t_end: sc.t_end,
+        energy_scale: Some(sc.energy_scale()),
+    };
+    for (tangent, diverges) in [
+        (TangentMode::Symmetric, true),
+        (TangentMode::Definite, false),
+    ] {
+        let method = LinearizedBackwardEuler {
+            tangent,
+            ..Default::default()
+        };
+        let mut stepper = method.init(&sc.system).unwrap();
+        let mut state = sc.initial.clone();
+        let s = simulate(
+            &sc.system,
+            stepper.as_mut(),
+            &mut state,
+            &opts,
+            &mut |_, _| {},
+        )
+        .unwrap();
+        assert_eq!(s.diverged(), diverges, "{tangent:?}: {s:?}");
     }
 }

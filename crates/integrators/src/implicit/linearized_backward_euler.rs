@@ -12,9 +12,12 @@ use timestep_newton::{LinearSolver, NewtonError};
 /// then `v' = v + dv`, `x' = x + dt v'` (Baraff & Witkin 1998, eq. 18).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearizedBackwardEuler {
-    /// Which tangent the matrix uses. Default [`TangentMode::Symmetric`]: the symmetric part
-    /// of the exact one, as Baraff & Witkin drop the asymmetric damping term, so Cholesky
-    /// applies. (The right-hand side's `K v` always uses the blocks the mode reports.)
+    /// Which tangent `K`, `D` the step uses (matrix and `K v`). Default
+    /// [`TangentMode::Definite`]: compressed springs lose their transverse stiffness and spring
+    /// damping its asymmetric `dF/dx` term (Baraff & Witkin drop it too), so `M - dt D - dt^2 K`
+    /// stays positive definite. With the exact or merely symmetrized tangent a near-singular
+    /// indefinite matrix amplifies buckling modes: cloth-32 and cloth-64 blow up at dt = 1/60 s
+    /// (docs/methods.md).
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
@@ -23,7 +26,7 @@ pub struct LinearizedBackwardEuler {
 impl Default for LinearizedBackwardEuler {
     fn default() -> Self {
         Self {
-            tangent: TangentMode::Symmetric,
+            tangent: TangentMode::Definite,
             max_halvings: 6,
         }
     }

@@ -267,7 +267,12 @@ mod tests {
             system,
             asm: &asm,
             buf: &mut buf,
-            coef: StageCoefficients { a: h, b: h, c: 1.0, t: h },
+            coef: StageCoefficients {
+                a: h,
+                b: h,
+                c: 1.0,
+                t: h,
+            },
             kind: MatrixKind::General,
             energy_merit: false,
         };
