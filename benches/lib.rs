@@ -29,3 +29,34 @@ pub fn warmed_stepper(
     }
     (stepper, state)
 }
+
+/// Steps timed per restart: every `RESTART` steps the state goes back to the warm start
+/// (outside the timing), so a run never drifts past where the method is stable.
+pub const RESTART: usize = 50;
+
+/// Time `iters` steps of `stepper` for criterion's `iter_custom`, restarting from `start`
+/// every [`RESTART`] steps (the restart, and the history it drops, is not timed).
+pub fn time_steps(
+    stepper: &mut dyn Stepper,
+    system: &timestep_model::System,
+    start: &State,
+    state: &mut State,
+    taken: &mut usize,
+    dt: f64,
+    iters: u64,
+) -> std::time::Duration {
+    let mut total = std::time::Duration::ZERO;
+    for _ in 0..iters {
+        if taken.is_multiple_of(RESTART) {
+            state.clone_from(start);
+            stepper.reset();
+        }
+        let t0 = std::time::Instant::now();
+        stepper
+            .step(system, state, dt)
+            .unwrap_or_else(|e| panic!("benchmark step failed: {e}"));
+        total += t0.elapsed();
+        *taken += 1;
+    }
+    total
+}

@@ -3,7 +3,7 @@
 //! analysis, numeric factorization, solve.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
-use timestep_benches::{scene, warmed_stepper};
+use timestep_benches::{scene, time_steps, warmed_stepper};
 use timestep_integrators::TangentAssembler;
 use timestep_newton::{LinearSolver, MatrixKind};
 
@@ -17,9 +17,20 @@ fn implicit_steps(c: &mut Criterion) {
     for name in ["cloth-32", "cloth-64"] {
         let sc = scene(name);
         for method in ["linearized-backward-euler", "backward-euler"] {
-            let (mut stepper, mut state) = warmed_stepper(&sc, method, DT, 1);
+            let (mut stepper, start) = warmed_stepper(&sc, method, DT, 1);
+            let (mut state, mut taken) = (start.clone(), 0);
             group.bench_function(BenchmarkId::new(method, name), |b| {
-                b.iter(|| stepper.step(&sc.system, &mut state, DT).expect("step"))
+                b.iter_custom(|iters| {
+                    time_steps(
+                        stepper.as_mut(),
+                        &sc.system,
+                        &start,
+                        &mut state,
+                        &mut taken,
+                        DT,
+                        iters,
+                    )
+                })
             });
         }
     }

@@ -3,7 +3,7 @@
 //! at 1/120 s).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
-use timestep_benches::{scene, warmed_stepper};
+use timestep_benches::{scene, time_steps, warmed_stepper};
 use timestep_integrators::{registry, MethodKind};
 
 fn step_cost(c: &mut Criterion) {
@@ -14,17 +14,25 @@ fn step_cost(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for method in registry() {
         let info = method.info();
-        let dt = if info.kind == MethodKind::Implicit {
-            1.0 / 60.0
-        } else {
-            1e-4
+        // Implicit midpoint is not stable on cloth-16 at 1/60 s (docs/methods.md): 1/120 s.
+        let dt = match (info.kind, info.name) {
+            (_, "implicit-midpoint") => 1.0 / 120.0,
+            (MethodKind::Implicit, _) => 1.0 / 60.0,
+            _ => 1e-4,
         };
-        let (mut stepper, mut state) = warmed_stepper(&cloth, info.name, dt, 2);
+        let (mut stepper, start) = warmed_stepper(&cloth, info.name, dt, 2);
+        let (mut state, mut taken) = (start.clone(), 0);
         group.bench_function(BenchmarkId::new(info.name, dt), |b| {
-            b.iter(|| {
-                stepper
-                    .step(&cloth.system, &mut state, dt)
-                    .expect("stable step")
+            b.iter_custom(|iters| {
+                time_steps(
+                    stepper.as_mut(),
+                    &cloth.system,
+                    &start,
+                    &mut state,
+                    &mut taken,
+                    dt,
+                    iters,
+                )
             })
         });
     }

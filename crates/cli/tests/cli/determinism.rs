@@ -70,6 +70,13 @@ fn run_methods_and_convergence_are_deterministic() {
 }
 
 #[test]
+fn stability_and_dt_limit_are_deterministic_across_thread_counts() {
+    // dt-limit bisects methods in parallel (rayon): the result must not depend on it.
+    assert_deterministic(&["stability", "--method", "rk4", "--json"]);
+    assert_deterministic(&["dt-limit", "--scene", "damped-oscillator", "--json"]);
+}
+
+#[test]
 fn an_interrupted_run_leaves_no_file_under_the_final_name() {
     let dir = temp_dir("interrupted");
     let out = dir.join("traj.csv");

@@ -6,3 +6,4 @@ mod determinism;
 mod errors;
 mod methods;
 mod run;
+mod stability;

@@ -1,28 +1,15 @@
 //! `timestep stability` and `timestep dt-limit` (issue 4), run through the built binary.
+use crate::util::{temp_dir, timestep as run};
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn timestep(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_timestep"))
-        .args(args)
-        .output()
-        .expect("run timestep");
-    out
+    run(args).output
 }
 
 /// Run, require success, show everything on failure.
 fn ok(args: &[&str]) -> String {
-    let out = timestep(args);
-    assert!(
-        out.status.success(),
-        "timestep {}\nstatus {:?}\nstdout:\n{}\nstderr:\n{}",
-        args.join(" "),
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    run(args).ok()
 }
 
 fn json(args: &[&str]) -> Vec<Value> {
@@ -34,12 +21,6 @@ fn entry<'a>(list: &'a [Value], method: &str) -> &'a Value {
     list.iter()
         .find(|e| e["method"] == method)
         .unwrap_or_else(|| panic!("no {method} in {list:?}"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("timestep-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
 }
 
 #[test]
