@@ -102,17 +102,23 @@ impl TangentAssembler {
         system.jacobian_at(&zeros, &zeros, 0.0, &mut recorder);
 
         let dim = 3 * free_particles.len();
-        let mut entries: Vec<(usize, usize)> = (0..dim).map(|d| (d, d)).collect();
+        // Unique blocks first (forces report the same pair many times), then 9 entries each.
+        let mut blocks: Vec<(u32, u32)> =
+            (0..free_particles.len() as u32).map(|f| (f, f)).collect();
         for &(_, i, j) in &recorder.0 {
             let (fi, fj) = (free_of[i], free_of[j]);
-            if fi == NO_SLOT || fj == NO_SLOT {
-                continue;
+            if fi != NO_SLOT && fj != NO_SLOT {
+                blocks.push((fi, fj));
+                blocks.push((fj, fi));
             }
-            for (a, b) in [(fi, fj), (fj, fi)] {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        entries.push((3 * a as usize + r, 3 * b as usize + c));
-                    }
+        }
+        blocks.sort_unstable();
+        blocks.dedup();
+        let mut entries: Vec<(usize, usize)> = Vec::with_capacity(9 * blocks.len());
+        for &(a, b) in &blocks {
+            for r in 0..3 {
+                for c in 0..3 {
+                    entries.push((3 * a as usize + r, 3 * b as usize + c));
                 }
             }
         }
