@@ -223,97 +223,23 @@ fn implicit_runs_report_newton_work() {
 }
 
 #[test]
-fn bad_input_exits_nonzero_naming_the_problem() {
-    timestep(&[
-        "run", "--scene", "nowhere", "--method", "rk4", "--dt", "0.1",
-    ])
-    .fails_with(&["--scene nowhere"]);
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk5",
-        "--dt",
-        "0.1",
-    ])
-    .fails_with(&["unknown method 'rk5'", "forward-euler", "bdf2"]);
-    for dt in ["0", "-1", "nan", "inf"] {
-        timestep(&[
-            "run",
-            "--scene",
-            "oscillator",
-            "--method",
-            "rk4",
-            "--dt",
-            dt,
-        ])
-        .fails_with(&["--dt"]);
+fn bad_numbers_exit_nonzero_naming_the_flag() {
+    // The rest of the bad-input catalogue is in errors.rs.
+    let base = ["run", "--scene", "oscillator", "--method", "rk4"];
+    for (flag, extra) in [
+        ("--dt", ["--dt", "-1", "--every", "1"]),
+        ("--dt", ["--dt", "nan", "--every", "1"]),
+        ("--dt", ["--dt", "inf", "--every", "1"]),
+        ("--t-end", ["--dt", "0.1", "--t-end", "-2"]),
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(extra).collect();
+        timestep(&args).fails_with(&[flag, "must be a positive finite number of seconds"]);
     }
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk4",
-        "--dt",
-        "0.1",
-        "--t-end",
-        "-2",
-    ])
-    .fails_with(&["--t-end"]);
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk4",
-        "--dt",
-        "0.1",
-        "--every",
-        "0",
-    ])
-    .fails_with(&["--every"]);
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk4",
-        "--dt",
-        "0.1",
-        "--every",
-        "x",
-    ])
-    .fails_with(&["--every"]);
-    timestep(&["run", "--scene", "oscillator", "--method", "rk4"])
-        .fails_with(&["--dt is required"]);
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk4",
-        "--dt",
-        "0.1",
-        "--out",
-        "/nonexistent-dir/x.csv",
-    ])
-    .fails_with(&["--out /nonexistent-dir/x.csv"]);
-    timestep(&[
-        "run",
-        "--scene",
-        "oscillator",
-        "--method",
-        "rk4",
-        "--dt",
-        "0.1",
-        "--out",
-        "x.parquet",
-    ])
-    .fails_with(&["unknown extension", ".csv"]);
-    timestep(&[
-        "run", "--scene", "chain-1", "--method", "rk4", "--dt", "0.1",
-    ])
-    .fails_with(&["chain"]);
+    let args: Vec<&str> = base
+        .iter()
+        .copied()
+        .chain(["--dt", "0.1", "--every", "x"])
+        .collect();
+    timestep(&args).fails_with(&["--every"]);
+    timestep(&base).fails_with(&["--dt is required: scene 'oscillator' gives no default dt"]);
 }
