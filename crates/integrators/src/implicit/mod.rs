@@ -183,6 +183,25 @@ mod tests {
         (system, State::new(x, v).unwrap())
     }
 
+    /// Largest |J - J_fd| with central differences of step `eps` of the problem's residual.
+    fn max_fd_error(problem: &mut StageProblem, w: &[f64], jac: &[Vec<f64>], eps: f64) -> f64 {
+        let n = w.len();
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        let mut worst = 0.0f64;
+        for c in 0..n {
+            let mut wp = w.to_vec();
+            wp[c] += eps;
+            problem.residual(&wp, &mut rp);
+            let mut wm = w.to_vec();
+            wm[c] -= eps;
+            problem.residual(&wm, &mut rm);
+            for r in 0..n {
+                worst = worst.max(((rp[r] - rm[r]) / (2.0 * eps) - jac[r][c]).abs());
+            }
+        }
+        worst
+    }
+
     /// Dense copy of pattern values.
     fn dense(asm: &TangentAssembler, values: &[f64]) -> Vec<Vec<f64>> {
         let p = asm.pattern();
@@ -229,21 +248,7 @@ mod tests {
         let mut values = vec![0.0; asm.pattern().nnz()];
         problem.jacobian(&w, &mut values);
         let jac = dense(&asm, &values);
-        let eps = 1e-6;
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        let mut worst = 0.0f64;
-        for c in 0..n {
-            let mut wp = w.clone();
-            wp[c] += eps;
-            problem.residual(&wp, &mut rp);
-            let mut wm = w.clone();
-            wm[c] -= eps;
-            problem.residual(&wm, &mut rm);
-            for r in 0..n {
-                let fd = (rp[r] - rm[r]) / (2.0 * eps);
-                worst = worst.max((fd - jac[r][c]).abs());
-            }
-        }
+        let worst = max_fd_error(&mut problem, &w, &jac, 1e-6);
         assert!(worst < 1e-7, "max |J - J_fd| = {worst}");
     }
 
@@ -282,20 +287,7 @@ mod tests {
         let mut values = vec![0.0; asm.pattern().nnz()];
         problem.jacobian(&w, &mut values);
         let jac = dense(&asm, &values);
-        let eps = 1e-6;
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        let mut worst = 0.0f64;
-        for c in 0..n {
-            let mut wp = w.clone();
-            wp[c] += eps;
-            problem.residual(&wp, &mut rp);
-            let mut wm = w.clone();
-            wm[c] -= eps;
-            problem.residual(&wm, &mut rm);
-            for r in 0..n {
-                worst = worst.max(((rp[r] - rm[r]) / (2.0 * eps) - jac[r][c]).abs());
-            }
-        }
+        let worst = max_fd_error(&mut problem, &w, &jac, 1e-6);
         // Entries are O(m) = O(1/25 kg) plus dt^2 k = 1.4: compare to 1e-7 absolute.
         assert!(worst < 1e-7, "max |J - J_fd| = {worst}");
     }
