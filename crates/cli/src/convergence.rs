@@ -1,6 +1,6 @@
 //! `timestep convergence`: observed order from runs at dt = 2^-4 ... 2^-8 s.
 use crate::run::{execute, load_scene};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
 
@@ -67,7 +67,7 @@ pub fn fit_order(dts: &[f64], errors: &[Option<f64>]) -> Option<f64> {
 /// `timestep convergence`.
 pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
-    timestep_integrators::by_name(&args.method)?;
+    let method = timestep_integrators::by_name(&args.method).context("--method")?;
     let t_end = scene.t_end;
     let (reference, label) = match scene.known_answer {
         Some(answer) => (
@@ -75,7 +75,8 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
             format!("known answer at t = {t_end} s"),
         ),
         None => {
-            let r = execute(&scene, "rk4", REFERENCE_DT, t_end, None, false)?;
+            let rk4 = timestep_integrators::by_name("rk4")?;
+            let r = execute(&scene, rk4.as_ref(), REFERENCE_DT, t_end, None, false)?;
             if r.diverged {
                 bail!(
                     "the RK4 reference run at dt = {REFERENCE_DT} s diverged on {}",
@@ -87,7 +88,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
     };
     let mut errors = Vec::new();
     for &dt in &DTS {
-        let r = execute(&scene, &args.method, dt, t_end, None, false)?;
+        let r = execute(&scene, method.as_ref(), dt, t_end, None, false)?;
         errors.push((!r.diverged).then(|| max_distance(&r.final_x, &reference)));
     }
     let orders: Vec<Option<f64>> = errors

@@ -6,7 +6,9 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
-use timestep_integrators::{by_name, simulate, RunOptions, RunSummary};
+use timestep_integrators::{
+    by_name_with_tangent, simulate, Integrator, RunOptions, RunSummary, TangentMode,
+};
 use timestep_scenes::Scene;
 
 /// Arguments of `timestep run`.
@@ -33,6 +35,31 @@ pub struct RunArgs {
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     json: bool,
+    /// Tangent of an implicit method's linear systems: exact, symmetric or definite
+    /// (default: the method's own; see docs/methods.md).
+    #[arg(long, value_enum)]
+    tangent: Option<Tangent>,
+}
+
+/// The `--tangent` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Tangent {
+    /// The exact dF/dx, dF/dv (LU with spring damping).
+    Exact,
+    /// Its symmetric part (Cholesky).
+    Symmetric,
+    /// Negative-semidefinite approximation (always Cholesky).
+    Definite,
+}
+
+impl From<Tangent> for TangentMode {
+    fn from(t: Tangent) -> Self {
+        match t {
+            Tangent::Exact => TangentMode::Exact,
+            Tangent::Symmetric => TangentMode::Symmetric,
+            Tangent::Definite => TangentMode::Definite,
+        }
+    }
 }
 
 /// The JSON result of a run. Wall-clock fields end in `seconds`.
@@ -40,6 +67,8 @@ pub struct RunArgs {
 pub struct RunJson {
     pub scene: String,
     pub method: String,
+    /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
+    pub tangent: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -79,13 +108,13 @@ pub fn load_scene(name: &str) -> Result<Scene> {
 /// Run `scene` with `method` and return the JSON result (and write `out` if given).
 pub fn execute(
     scene: &Scene,
-    method: &str,
+    integrator: &dyn Integrator,
     dt: f64,
     t_end: f64,
     mut writer: Option<(&mut TrajectoryWriter, usize)>,
     progress: bool,
 ) -> Result<RunJson> {
-    let integrator = by_name(method).context("--method")?;
+    let method = integrator.info().name;
     let system = &scene.system;
     system
         .validate_state(&scene.initial)
@@ -137,6 +166,11 @@ pub fn execute(
     Ok(RunJson {
         scene: scene.name.clone(),
         method: method.to_string(),
+        tangent: integrator.tangent().map(|t| match t {
+            TangentMode::Exact => "exact",
+            TangentMode::Symmetric => "symmetric",
+            TangentMode::Definite => "definite",
+        }),
         dt,
         steps: summary.steps,
         t_end,
@@ -174,7 +208,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ),
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
-    by_name(&args.method).context("--method")?;
+    let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
+        .context("--method")?;
     let mut writer = match &args.out {
         Some(path) => Some(TrajectoryWriter::create(
             path,
@@ -184,7 +219,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let result = execute(
         &scene,
-        &args.method,
+        integrator.as_ref(),
         dt,
         t_end,
         writer.as_mut().map(|w| (w, args.every)),

@@ -12,6 +12,12 @@ pub enum IntegratorError {
         /// The valid names, comma-separated.
         valid: String,
     },
+    /// A tangent mode was given for a method that solves no linear system.
+    #[error("method '{name}' is explicit: a tangent applies to the implicit methods only (backward-euler, linearized-backward-euler, implicit-midpoint, bdf2)")]
+    NoTangent {
+        /// The method name.
+        name: String,
+    },
     /// A Butcher tableau's arrays do not fit together.
     #[error("Butcher tableau '{name}': {problem}")]
     BadTableau {

@@ -43,7 +43,7 @@ pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, T
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};
-pub use registry::{by_name, method_names, registry};
+pub use registry::{by_name, by_name_with_tangent, method_names, registry, registry_with_tangent};
 pub use simulation::{simulate, step_count, RunOptions, RunSummary, ENERGY_RISE_FACTOR};
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::ButcherTableau;

@@ -74,6 +74,11 @@ pub trait Integrator: Send + Sync {
         self.info().order
     }
 
+    /// The tangent an implicit method assembles (`None` for explicit methods).
+    fn tangent(&self) -> Option<crate::TangentMode> {
+        None
+    }
+
     /// Allocate everything needed to step `system`; `step` then allocates nothing.
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError>;
 }

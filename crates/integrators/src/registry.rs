@@ -1,11 +1,26 @@
 use crate::{
-    BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, Integrator, IntegratorError,
-    LinearizedBackwardEuler, SymplecticEuler, VelocityVerlet,
+    BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, ImplicitOptions, Integrator,
+    IntegratorError, LinearizedBackwardEuler, MethodKind, SymplecticEuler, TangentMode,
+    VelocityVerlet,
 };
 
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.
 /// A new method appears in the CLI by being added here.
 pub fn registry() -> Vec<Box<dyn Integrator>> {
+    registry_with_tangent(None)
+}
+
+/// The registry with the implicit methods set to `tangent` (their defaults when `None`).
+pub fn registry_with_tangent(tangent: Option<TangentMode>) -> Vec<Box<dyn Integrator>> {
+    let options = ImplicitOptions {
+        tangent: tangent.unwrap_or(ImplicitOptions::default().tangent),
+        ..ImplicitOptions::default()
+    };
+    let linearized = LinearizedBackwardEuler::default();
+    let linearized = LinearizedBackwardEuler {
+        tangent: tangent.unwrap_or(linearized.tangent),
+        ..linearized
+    };
     vec![
         Box::new(ExplicitRk::forward_euler()),
         Box::new(SymplecticEuler),
@@ -13,11 +28,30 @@ pub fn registry() -> Vec<Box<dyn Integrator>> {
         Box::new(ExplicitRk::midpoint()),
         Box::new(ExplicitRk::rk4()),
         Box::new(VelocityVerlet),
-        Box::new(BackwardEuler::default()),
-        Box::new(LinearizedBackwardEuler::default()),
-        Box::new(ImplicitMidpoint::default()),
-        Box::new(Bdf2::default()),
+        Box::new(BackwardEuler { options }),
+        Box::new(linearized),
+        Box::new(ImplicitMidpoint { options }),
+        Box::new(Bdf2 { options }),
     ]
+}
+
+/// The method with this CLI name, its tangent set when `tangent` is given (implicit
+/// methods only: an explicit method with a tangent is `IntegratorError::NoTangent`).
+pub fn by_name_with_tangent(
+    name: &str,
+    tangent: Option<TangentMode>,
+) -> Result<Box<dyn Integrator>, IntegratorError> {
+    let method = registry_with_tangent(tangent)
+        .into_iter()
+        .find(|m| m.info().name == name)
+        .ok_or_else(|| IntegratorError::UnknownMethod {
+            name: name.into(),
+            valid: method_names().join(", "),
+        })?;
+    if tangent.is_some() && method.info().kind != MethodKind::Implicit {
+        return Err(IntegratorError::NoTangent { name: name.into() });
+    }
+    Ok(method)
 }
 
 /// CLI names of every method.
@@ -27,11 +61,5 @@ pub fn method_names() -> Vec<&'static str> {
 
 /// The method with this CLI name.
 pub fn by_name(name: &str) -> Result<Box<dyn Integrator>, IntegratorError> {
-    registry()
-        .into_iter()
-        .find(|m| m.info().name == name)
-        .ok_or_else(|| IntegratorError::UnknownMethod {
-            name: name.into(),
-            valid: method_names().join(", "),
-        })
+    by_name_with_tangent(name, None)
 }

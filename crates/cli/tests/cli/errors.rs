@@ -116,6 +116,39 @@ fn empty_scenes_generators_and_names() {
 }
 
 #[test]
+fn bad_tangents() {
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--tangent",
+        "exact",
+    ])
+    .fails_with(&[
+        "--method: method 'rk4' is explicit: a tangent applies to the implicit methods only",
+    ]);
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "bdf2",
+        "--dt",
+        "0.1",
+        "--tangent",
+        "soft",
+    ])
+    .fails_with(&[
+        "invalid value 'soft' for '--tangent <TANGENT>'",
+        "exact, symmetric, definite",
+    ]);
+}
+
+#[test]
 fn bad_flags() {
     timestep(&[
         "run",

@@ -243,3 +243,53 @@ fn bad_numbers_exit_nonzero_naming_the_flag() {
     timestep(&args).fails_with(&["--every"]);
     timestep(&base).fails_with(&["--dt is required: scene 'oscillator' gives no default dt"]);
 }
+
+#[test]
+fn tangent_flag_picks_the_implicit_systems_tangent() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--scene",
+            "cloth-8",
+            "--method",
+            "backward-euler",
+            "--dt",
+            "0.02",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        timestep(&args).json()
+    };
+    let default = run(&[]);
+    let exact = run(&["--tangent", "exact"]);
+    assert_eq!(default["tangent"], "symmetric");
+    assert_eq!(exact["tangent"], "exact");
+    // Both converge to the same steps (the residual is exact either way) ...
+    for (a, b) in default["final_x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(exact["final_x"].as_array().unwrap())
+    {
+        assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-6);
+    }
+    // ... but the exact tangent converges in fewer Newton iterations.
+    assert!(exact["newton_iterations"].as_u64() < default["newton_iterations"].as_u64());
+    let lbe = timestep(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "linearized-backward-euler",
+        "--dt",
+        "0.02",
+        "--json",
+    ])
+    .json();
+    assert_eq!(lbe["tangent"], "definite");
+    let rk4 = timestep(&[
+        "run", "--scene", "cloth-8", "--method", "rk4", "--dt", "0.001", "--json",
+    ])
+    .json();
+    assert!(rk4["tangent"].is_null());
+}

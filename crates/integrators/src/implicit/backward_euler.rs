@@ -74,6 +74,10 @@ macro_rules! implicit_method {
                 $info
             }
 
+            fn tangent(&self) -> Option<TangentMode> {
+                Some(self.options.tangent)
+            }
+
             fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
                 Ok(Box::new(ImplicitStepper::new(system, $scheme, self.options)?))
             }

@@ -43,6 +43,10 @@ impl Integrator for LinearizedBackwardEuler {
         }
     }
 
+    fn tangent(&self) -> Option<TangentMode> {
+        Some(self.tangent)
+    }
+
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
         if system.particles().free_count() == 0 {
             return Err(ModelError::AllPinned {
