@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use timestep_integrators::{
-    by_name, method_names, simulate, BackwardEuler, ImplicitOptions, Integrator, RunOptions,
+    by_name, method_names, simulate, BackwardEuler, ImplicitOptions, RunOptions,
 };
 use timestep_model::{Force, JacobianSink, ModelError, Snapshot};
 use timestep_scenes::builtin;
@@ -71,26 +71,13 @@ fn a_force_that_turns_nan_stops_the_run_at_that_step_with_a_finite_state() {
 fn newton_failures_at_a_large_step_are_recovered_by_half_steps_and_reported() {
     // Two Newton iterations are too few for pendulum steps of 0.05 s: each failed step is
     // retried as two halves (recursively) and counted; the result is still a pendulum.
-    let sc = builtin("pendulum").unwrap();
-    let opts = RunOptions {
-        dt: 0.05,
-        t_end: 1.0,
-        energy_scale: Some(sc.energy_scale()),
-    };
+    let mut sc = builtin("pendulum").unwrap();
+    sc.t_end = 1.0;
     let mut starved = ImplicitOptions::default();
     starved.newton.max_iters = 2;
     let mut results = Vec::new();
     for method in [BackwardEuler { options: starved }, BackwardEuler::default()] {
-        let mut stepper = method.init(&sc.system).unwrap();
-        let mut state = sc.initial.clone();
-        let s = simulate(
-            &sc.system,
-            stepper.as_mut(),
-            &mut state,
-            &opts,
-            &mut |_, _| {},
-        )
-        .unwrap();
+        let (state, s) = run_scene(&sc, &method, 0.05);
         assert!(!s.diverged(), "{s:?}");
         results.push((s, state));
     }

@@ -1,32 +1,21 @@
 //! Stiff scenes where explicit methods fail and implicit ones hold (issue 3), and the
 //! implicit midpoint rule's failure on stiff nonlinear springs.
-use timestep_integrators::{
-    by_name, simulate, Integrator, LinearizedBackwardEuler, RunOptions, RunSummary, TangentMode,
-};
+mod common;
+use common::run_scene;
+use timestep_integrators::{by_name, Integrator, LinearizedBackwardEuler, RunSummary, TangentMode};
 use timestep_scenes::builtin;
 
 fn run(scene: &str, method: &str, dt: f64) -> RunSummary {
-    let sc = builtin(scene).unwrap();
-    let mut stepper = by_name(method).unwrap().init(&sc.system).unwrap();
-    let mut state = sc.initial.clone();
-    let opts = RunOptions {
+    let (state, summary) = run_scene(
+        &builtin(scene).unwrap(),
+        by_name(method).unwrap().as_ref(),
         dt,
-        t_end: sc.t_end,
-        energy_scale: Some(sc.energy_scale()),
-    };
-    let s = simulate(
-        &sc.system,
-        stepper.as_mut(),
-        &mut state,
-        &opts,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    );
     assert!(
         state.is_finite(),
         "{method} on {scene}: non-finite final state"
     );
-    s
+    summary
 }
 
 #[test]
@@ -120,11 +109,6 @@ fn the_definite_tangent_keeps_linearized_backward_euler_stable_on_large_cloths()
     // With the merely symmetrized tangent a near-singular indefinite matrix amplifies
     // buckling modes: cloth-32 blows up at 1/60 s. The default definite tangent holds.
     let sc = builtin("cloth-32").unwrap();
-    let opts = RunOptions {
-        dt: 1.0 / 60.0,
-        t_end: sc.t_end,
-        energy_scale: Some(sc.energy_scale()),
-    };
     for (tangent, diverges) in [
         (TangentMode::Symmetric, true),
         (TangentMode::Definite, false),
@@ -133,16 +117,7 @@ fn the_definite_tangent_keeps_linearized_backward_euler_stable_on_large_cloths()
             tangent,
             ..Default::default()
         };
-        let mut stepper = method.init(&sc.system).unwrap();
-        let mut state = sc.initial.clone();
-        let s = simulate(
-            &sc.system,
-            stepper.as_mut(),
-            &mut state,
-            &opts,
-            &mut |_, _| {},
-        )
-        .unwrap();
+        let (_, s) = run_scene(&sc, &method, 1.0 / 60.0);
         assert_eq!(s.diverged(), diverges, "{tangent:?}: {s:?}");
     }
 }

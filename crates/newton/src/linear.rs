@@ -196,6 +196,16 @@ impl core::fmt::Debug for LinearSolver {
     }
 }
 
+/// The `n x n` CSC pattern over borrowed column pointers and row indices (a free function,
+/// so the borrow stays on those fields while the factor buffers are borrowed mutably).
+fn square_pattern<'a>(
+    n: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+) -> SymbolicSparseColMatRef<'a, usize> {
+    SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
+}
+
 fn symbolic_err(_: faer::sparse::FaerError) -> NewtonError {
     NewtonError::SymbolicAnalysis {
         detail: "faer symbolic analysis failed (out of memory or index overflow)",
@@ -238,7 +248,7 @@ impl LinearSolver {
     }
 
     fn symbolic_matrix(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+        square_pattern(self.n, &self.col_ptr, &self.row_idx)
     }
 
     fn build_cholesky(&mut self) -> Result<(), NewtonError> {
@@ -286,8 +296,8 @@ impl LinearSolver {
             qr::column_counts_aat_scratch::<usize>(n, n),
             factorize_supernodal_symbolic_lu_scratch::<usize>(n, n),
         ]));
-        let a = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        let at = SymbolicSparseColMatRef::new_checked(n, n, &at_col_ptr, None, &at_row_idx);
+        let a = square_pattern(n, &self.col_ptr, &self.row_idx);
+        let at = square_pattern(n, &at_col_ptr, &at_row_idx);
         colamd::order(
             &mut col_perm_fwd,
             &mut col_perm_inv,
@@ -498,16 +508,7 @@ impl LinearSolver {
     }
 
     fn try_llt(&mut self, values: &[f64]) -> bool {
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(
-                self.n,
-                self.n,
-                &self.col_ptr,
-                None,
-                &self.row_idx,
-            ),
-            values,
-        );
+        let a = SparseColMatRef::new(square_pattern(self.n, &self.col_ptr, &self.row_idx), values);
         let chol = self
             .chol
             .as_mut()
@@ -534,16 +535,7 @@ impl LinearSolver {
     }
 
     fn try_ldlt(&mut self, values: &[f64], max_abs: f64) -> bool {
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(
-                self.n,
-                self.n,
-                &self.col_ptr,
-                None,
-                &self.row_idx,
-            ),
-            values,
-        );
+        let a = SparseColMatRef::new(square_pattern(self.n, &self.col_ptr, &self.row_idx), values);
         let chol = self
             .chol
             .as_mut()
@@ -587,10 +579,7 @@ impl LinearSolver {
 
     fn factorize_lu(&mut self, values: &[f64], max_abs: f64) -> Result<(), NewtonError> {
         let n = self.n;
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx),
-            values,
-        );
+        let a = SparseColMatRef::new(square_pattern(n, &self.col_ptr, &self.row_idx), values);
         let st = self
             .lu
             .as_mut()
@@ -616,13 +605,7 @@ impl LinearSolver {
                     *dst = values[src];
                 }
                 let at = SparseColMatRef::new(
-                    SymbolicSparseColMatRef::new_checked(
-                        n,
-                        n,
-                        &sn.at_col_ptr,
-                        None,
-                        &sn.at_row_idx,
-                    ),
+                    square_pattern(n, &sn.at_col_ptr, &sn.at_row_idx),
                     &sn.at_val[..],
                 );
                 factorize_supernodal_numeric_lu(
@@ -970,7 +953,7 @@ fn lu_flops_without_pivoting(
         col_ptr.push(row_idx.len());
     }
     let sym = factorize_symbolic_cholesky(
-        SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx),
+        square_pattern(n, &col_ptr, &row_idx),
         Side::Lower,
         SymmetricOrdering::Custom(q),
         CholeskySymbolicParams {

@@ -36,6 +36,30 @@ pub fn run_oscillator(method: &dyn Integrator, dt: f64, t_end: f64) -> (State, R
     (state, summary)
 }
 
+/// Run `method` on `scene` from its initial state to `t_end`, with the scene's energy scale.
+pub fn run_scene(
+    scene: &timestep_scenes::Scene,
+    method: &dyn Integrator,
+    dt: f64,
+) -> (State, RunSummary) {
+    let mut stepper = method.init(&scene.system).unwrap();
+    let mut state = scene.initial.clone();
+    let options = RunOptions {
+        dt,
+        t_end: scene.t_end,
+        energy_scale: Some(scene.energy_scale()),
+    };
+    let summary = simulate(
+        &scene.system,
+        stepper.as_mut(),
+        &mut state,
+        &options,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    (state, summary)
+}
+
 /// Least-squares slope of log(error) against log(dt).
 pub fn observed_order(dts: &[f64], errors: &[f64]) -> f64 {
     let xs: Vec<f64> = dts.iter().map(|d| d.ln()).collect();
