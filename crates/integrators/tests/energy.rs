@@ -22,32 +22,45 @@ fn forward_euler_energy_grows_by_exactly_one_plus_w_dt_squared_per_step() {
     }
 }
 
+/// Largest |E - E0| over 1e5 steps of `name` on the unit oscillator at `dt`.
+fn worst_energy_error(name: &str, dt: f64) -> f64 {
+    let (system, mut state) = oscillator(1.0, 0.0, 1.0);
+    let mut stepper = by_name(name).unwrap().init(&system).unwrap();
+    let opts = RunOptions {
+        dt,
+        t_end: 1e5 * dt,
+        energy_scale: Some(0.5),
+    };
+    let mut worst = 0.0f64;
+    let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {
+        worst = worst.max((system.total_energy(s) - 0.5).abs());
+    })
+    .unwrap();
+    assert_eq!(summary.steps, 100_000);
+    assert!(!summary.diverged(), "{name} flagged diverged");
+    worst
+}
+
 #[test]
 fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
     let dt = 0.5; // w dt = 0.5
-    for name in ["symplectic-euler", "velocity-verlet"] {
-        let (system, mut state) = oscillator(1.0, 0.0, 1.0);
-        let mut stepper = by_name(name).unwrap().init(&system).unwrap();
-        let opts = RunOptions {
-            dt,
-            t_end: 1e5 * dt,
-            energy_scale: Some(0.5),
-        };
-        let mut worst = 0.0f64;
-        let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {
-            worst = worst.max((system.total_energy(s) - 0.5).abs());
-        })
-        .unwrap();
-        assert_eq!(summary.steps, 100_000);
-        assert!(!summary.diverged(), "{name} flagged diverged");
-        // Symplectic Euler conserves H = E -+ (dt/2) w^2 x v exactly on this oscillator
-        // (velocity Verlet a closer shadow of E), and |w x v| <= E, so
-        // |E - E0| <= (w dt / 2) E0 / (1 - w dt / 2) = 1/6 J here: a bound, not a drift.
-        let bound = (0.5 * dt / 2.0) / (1.0 - dt / 2.0);
+                  // Each bound comes from the quadratic energy the method conserves exactly on this
+                  // oscillator, and each is approached (more than half reached: no slack hiding a bug).
+                  // Symplectic Euler conserves H = E -+ (dt/2) w^2 x v and |w x v| <= E, so
+                  // |E - E0| <= (w dt / 2) E0 / (1 - w dt / 2) = 1/6 J.
+                  // Velocity Verlet conserves H = (v^2 + (1 - q) w^2 x^2) / 2 with q = (w dt)^2 / 4, so
+                  // |E - E0| <= q E0 / (1 - q) = 1/30 J.
+    let q = dt * dt / 4.0;
+    for (name, bound) in [
+        ("symplectic-euler", (0.5 * dt / 2.0) / (1.0 - dt / 2.0)),
+        ("velocity-verlet", q * 0.5 / (1.0 - q)),
+    ] {
+        let worst = worst_energy_error(name, dt);
         assert!(
             worst <= bound * (1.0 + 1e-9),
             "{name}: energy error {worst} > {bound}"
         );
+        assert!(worst > 0.5 * bound, "{name}: {worst} far below {bound}");
     }
     let (system, mut state) = oscillator(1.0, 0.0, 1.0);
     let mut stepper = by_name("forward-euler").unwrap().init(&system).unwrap();
@@ -61,6 +74,42 @@ fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
     // E grows by 1.25 per step: 10 * 0.5 J above 0.5 J is passed at step ceil(ln 11 / ln 1.25) = 11.
     assert_eq!(summary.diverged_step, Some(11));
     assert!(summary.energy_final.is_finite() && summary.energy_max.is_finite());
+}
+
+#[test]
+fn velocity_verlet_conserves_its_shadow_energy_to_round_off_without_damping() {
+    // Symplectic behaviour without velocity-dependent forces: H = (v^2 + (1 - q) w^2 x^2) / 2,
+    // q = (w dt)^2 / 4, is an exact invariant of the leapfrog map (w = 2 here).
+    let (system, mut state) = oscillator(4.0, 0.0, 1.0);
+    let (w, dt) = (2.0, 0.3);
+    let q = (w * dt) * (w * dt) / 4.0;
+    let shadow =
+        |s: &timestep_model::State| 0.5 * (s.v[3].powi(2) + (1.0 - q) * w * w * s.x[3].powi(2));
+    let h0 = shadow(&state);
+    let mut stepper = by_name("velocity-verlet").unwrap().init(&system).unwrap();
+    for n in 0..10_000 {
+        stepper.step(&system, &mut state, dt).unwrap();
+        let h = shadow(&state);
+        assert!((h / h0 - 1.0).abs() < 1e-12, "step {n}: H/H0 = {}", h / h0);
+    }
+}
+
+#[test]
+fn velocity_verlet_evaluates_forces_once_per_step_without_damping_and_twice_with_it() {
+    let steps = 50;
+    for (drag, evals) in [(0.0, steps + 1), (0.1, 2 * steps)] {
+        let (system, mut state) = oscillator(1.0, drag, 1.0);
+        let mut stepper = by_name("velocity-verlet").unwrap().init(&system).unwrap();
+        for _ in 0..steps {
+            stepper.step(&system, &mut state, 0.1).unwrap();
+        }
+        assert_eq!(stepper.stats().force_evals, evals, "drag {drag}");
+        // A state changed from outside is not served from the cache.
+        state.x[3] += 1e-3;
+        stepper.step(&system, &mut state, 0.1).unwrap();
+        // Two evaluations either way: the opening one afresh, the closing one.
+        assert_eq!(stepper.stats().force_evals, evals + 2, "drag {drag}");
+    }
 }
 
 #[test]
