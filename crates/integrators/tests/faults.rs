@@ -141,30 +141,52 @@ fn velocity_verlet_energy_stays_within_its_shadow_bound_over_a_million_steps() {
     );
 }
 
-/// Release only: `cargo test --release -p timestep-integrators --test faults -- --ignored`.
+/// A million steps of each explicit method at w dt = 0.1 (about 2 s in the dev profile, so it
+/// runs with every `cargo test --workspace`).
 #[test]
-#[ignore]
 fn a_million_steps_of_every_explicit_method_end_bounded_or_reported() {
-    // Bounds for the bounded ones: RK4's |R(0.1 i)| < 1 only loses energy; symplectic
-    // Euler's shadow energy gives E <= E0 / (1 - w h / 2).
-    for (name, grows, bound) in [
-        ("forward-euler", true, f64::NAN),
-        ("heun", true, f64::NAN),
-        ("midpoint", true, f64::NAN),
-        ("rk4", false, 0.5),
-        ("symplectic-euler", false, 0.5 / (1.0 - 0.05)),
+    // On the unit oscillator forward Euler's step matrix is sqrt(1 + h^2) times a rotation and
+    // Heun's and midpoint's (1 - h^2/2) I + h A is sqrt(1 + h^4/4) times one, so the energy
+    // grows by exactly g = 1 + h^2 or 1 + h^4/4 per step and first exceeds E0 + 10 E0 at step
+    // ceil(ln 11 / ln g). Bounds for the bounded ones: RK4's |R(0.1 i)| < 1 only loses energy;
+    // symplectic Euler's shadow energy gives E <= E0 / (1 - w h / 2).
+    let h: f64 = 0.1;
+    let first_step_above = |g: f64| (11f64.ln() / g.ln()).ceil() as usize;
+    for (name, diverges_at, bound) in [
+        (
+            "forward-euler",
+            Some(first_step_above(1.0 + h * h)),
+            f64::NAN,
+        ),
+        (
+            "heun",
+            Some(first_step_above(1.0 + h.powi(4) / 4.0)),
+            f64::NAN,
+        ),
+        (
+            "midpoint",
+            Some(first_step_above(1.0 + h.powi(4) / 4.0)),
+            f64::NAN,
+        ),
+        ("rk4", None, 0.5),
+        ("symplectic-euler", None, 0.5 / (1.0 - 0.05)),
     ] {
         let (system, mut state) = oscillator(1.0, 0.0, 1.0);
         let mut stepper = by_name(name).unwrap().init(&system).unwrap();
         let opts = RunOptions {
-            dt: 0.1,
+            dt: h,
             t_end: 1e5,
             energy_scale: Some(0.5),
         };
         let s = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, _| {}).unwrap();
-        assert_eq!(s.diverged(), grows, "{name}: {s:?}");
+        assert_eq!(s.diverged_step, diverges_at, "{name}: {s:?}");
+        // Forward Euler's energy overflows after about ln(1e308) / ln(1.01) = 71 000 steps: the
+        // run stops there with the last finite state; every other run goes to t_end.
+        if name != "forward-euler" {
+            assert_eq!(s.steps, 1_000_000, "{name}");
+        }
         assert!(state.is_finite() && s.energy_max.is_finite(), "{name}");
-        if !grows {
+        if diverges_at.is_none() {
             assert!(
                 s.energy_max <= bound * (1.0 + 1e-9),
                 "{name}: {} > {bound}",
