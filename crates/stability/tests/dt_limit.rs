@@ -1,9 +1,15 @@
-//! The stable dt of a scene, predicted from its fastest mode and measured by bisection (issue 4).
+//! The stable dt of a scene, predicted from its fastest mode and measured by bisection
+//! (issue 4), each checked against an independent value (issue 11): closed forms and
+//! hand-written amplification matrices on the damped oscillator, a dense eigen-solve of the
+//! linearized chain and cloth.
+use nalgebra::{DMatrix, SymmetricEigen};
+use num_complex::Complex64;
 use timestep_integrators::{by_name, registry, Integrator};
+use timestep_model::{DenseJacobian, Wrt};
 use timestep_scenes::{builtin, Scene};
 use timestep_stability::{
-    analyse, check_run, horizon, method_dt_limit, predicted_dt, Limit, MeasureOptions,
-    MethodDtLimit,
+    analyse, check_run, horizon, method_dt_limit, oscillator_limit, predicted_dt, Limit,
+    MeasureOptions, MethodDtLimit,
 };
 
 fn limit(scene: &Scene, method: &dyn Integrator) -> MethodDtLimit {
@@ -34,11 +40,11 @@ fn assert_agree(scene: &Scene, method: &str, tol: f64) -> MethodDtLimit {
 }
 
 #[test]
-fn predicted_equals_measured_on_the_oscillators() {
+fn predicted_equals_measured_to_a_tenth_of_a_percent_on_the_oscillators() {
     for name in ["oscillator", "damped-oscillator"] {
         let scene = builtin(name).unwrap();
         for m in registry() {
-            let r = assert_agree(&scene, m.info().name, 0.01);
+            let r = assert_agree(&scene, m.info().name, 1e-3);
             if name == "oscillator" && ["forward-euler", "heun", "midpoint"].contains(&r.method) {
                 assert_eq!(r.dt_predicted, Limit::Finite(0.0), "{}", r.method);
             }
@@ -46,12 +52,235 @@ fn predicted_equals_measured_on_the_oscillators() {
     }
 }
 
+/// The first `s > 0` where `radius(s) > 1 + 1e-12`: a fine geometric scan (0.1% steps from
+/// 1e-3) and bisection to 1e-15; `None` when stable up to 1e4.
+fn first_crossing(radius: impl Fn(f64) -> f64) -> Option<f64> {
+    let unstable = |s: f64| radius(s) > 1.0 + 1e-12;
+    let mut lo = 1e-3;
+    assert!(!unstable(lo), "unstable at the smallest step");
+    while lo < 1e4 {
+        let hi = lo * 1.001;
+        if unstable(hi) {
+            let (mut a, mut b) = (lo, hi);
+            while b - a > 1e-15 * b {
+                let m = 0.5 * (a + b);
+                if unstable(m) {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Some(0.5 * (a + b));
+        }
+        lo = hi;
+    }
+    None
+}
+
+/// `|R(z)|` on the ray `z = s (-zeta + i sqrt(1 - zeta^2))` of the damped oscillator.
+fn on_ray(r: impl Fn(Complex64) -> Complex64, zeta: f64) -> impl Fn(f64) -> f64 {
+    move |s| r(Complex64::new(-zeta * s, s * (1.0 - zeta * zeta).sqrt())).norm()
+}
+
+/// Spectral radius of the real 2x2 matrix with columns `c0`, `c1` (trace/determinant roots).
+fn radius_2x2(c0: (f64, f64), c1: (f64, f64)) -> f64 {
+    let (tr, det) = (c0.0 + c1.1, c0.0 * c1.1 - c1.0 * c0.1);
+    let disc = tr * tr - 4.0 * det;
+    if disc < 0.0 {
+        det.sqrt()
+    } else {
+        (tr.abs() + disc.sqrt()) / 2.0
+    }
+}
+
+/// Velocity Verlet with the predicted closing velocity on `x'' = -k x - c x'`, dt = 1, as
+/// `docs/methods.md` writes it (not the crate's code).
+fn velocity_verlet_map(k: f64, c: f64, (x, v): (f64, f64)) -> (f64, f64) {
+    let a0 = -k * x - c * v;
+    let v_half = v + 0.5 * a0;
+    let x1 = x + v_half;
+    let v_pred = v + a0;
+    (x1, v_half + 0.5 * (-k * x1 - c * v_pred))
+}
+
+/// Independent stability limits in `w dt` on the damped oscillator with damping ratio `zeta`.
+fn theory_limit(method: &str, zeta: f64) -> Limit {
+    let heun = |z: Complex64| 1.0 + z + z * z / 2.0;
+    let rk4 = |z: Complex64| 1.0 + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0;
+    let finite = |s: Option<f64>| Limit::Finite(s.expect("a finite limit"));
+    match method {
+        // |1 + z|^2 = 1 - 2 zeta s + s^2 <= 1.
+        "forward-euler" => Limit::Finite(2.0 * zeta),
+        // Amplification [[1 - s^2, s (1 - 2 zeta s)]; ...]: trace 2 - s^2 - 2 zeta s, det
+        // 1 - 2 zeta s; the real root leaves the unit circle at -1 when s^2 + 2 zeta s = 4.
+        "symplectic-euler" => Limit::Finite(2.0 * ((1.0 + zeta * zeta).sqrt() - zeta)),
+        "heun" | "midpoint" => finite(first_crossing(on_ray(heun, zeta))),
+        "rk4" => finite(first_crossing(on_ray(rk4, zeta))),
+        "velocity-verlet" => finite(first_crossing(|s| {
+            let (k, c) = (s * s, 2.0 * zeta * s);
+            radius_2x2(
+                velocity_verlet_map(k, c, (1.0, 0.0)),
+                velocity_verlet_map(k, c, (0.0, 1.0)),
+            )
+        })),
+        // A-stable: |R| <= 1 on the whole closed left half-plane.
+        "backward-euler" | "linearized-backward-euler" | "implicit-midpoint" | "bdf2" => {
+            Limit::Infinite
+        }
+        other => panic!("no theory for {other}"),
+    }
+}
+
 #[test]
-fn predicted_equals_measured_within_10_percent_on_chain_and_cloth() {
+fn oscillator_limits_match_closed_forms_and_amplification_matrices() {
+    // 1.9025 at zeta = 0.05 for symplectic Euler (issue 11).
+    assert!((2.0 * ((1.0f64 + 0.0025).sqrt() - 0.05) - 1.902_498_4).abs() < 1e-7);
+    for zeta in [0.0, 0.05, 0.178, 0.5] {
+        for m in registry() {
+            let name = m.info().name;
+            if zeta == 0.0 && ["forward-euler", "heun", "midpoint"].contains(&name) {
+                // Unstable at every w dt > 0 on an undamped mode.
+                assert_eq!(
+                    oscillator_limit(m.as_ref(), 0.0).unwrap(),
+                    Limit::Finite(0.0)
+                );
+                continue;
+            }
+            let probed = oscillator_limit(m.as_ref(), zeta).unwrap();
+            match (theory_limit(name, zeta), probed) {
+                (Limit::Finite(t), Limit::Finite(p)) => assert!(
+                    (p / t - 1.0).abs() < 1e-9,
+                    "{name} at zeta {zeta}: probed {p}, theory {t}"
+                ),
+                (t, p) => assert_eq!(t, p, "{name} at zeta {zeta}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_damped_oscillator_scene_is_predicted_from_theory_and_measured_within_a_tenth_of_a_percent() {
+    let scene = builtin("damped-oscillator").unwrap();
+    for m in registry() {
+        let name = m.info().name;
+        let r = assert_agree(&scene, name, 1e-3);
+        // w = 1 rad/s, zeta = 0.05: the predicted dt is the theory's w dt.
+        match (theory_limit(name, 0.05), r.dt_predicted) {
+            (Limit::Finite(t), Limit::Finite(p)) => {
+                assert!((p / t - 1.0).abs() < 1e-9, "{name}: {p} vs {t}")
+            }
+            (t, p) => assert_eq!(t, p, "{name}"),
+        }
+    }
+}
+
+#[test]
+fn the_pendulum_prediction_is_its_axial_mode_through_the_undamped_limits() {
+    // w = sqrt(k / m) = 100 rad/s and no damping: dt = (w dt limit) / 100.
+    let scene = builtin("pendulum").unwrap();
+    let analysis = analyse(&scene).unwrap();
+    assert!((analysis.omega_max - 100.0).abs() < 1e-9);
+    assert_eq!(analysis.zeta, 0.0);
+    for (method, expected) in [
+        ("forward-euler", Limit::Finite(0.0)),
+        ("heun", Limit::Finite(0.0)),
+        ("midpoint", Limit::Finite(0.0)),
+        ("symplectic-euler", Limit::Finite(2e-2)),
+        ("velocity-verlet", Limit::Finite(2e-2)),
+        ("rk4", Limit::Finite(8f64.sqrt() / 100.0)),
+        ("backward-euler", Limit::Infinite),
+        ("linearized-backward-euler", Limit::Infinite),
+        ("implicit-midpoint", Limit::Infinite),
+        ("bdf2", Limit::Infinite),
+    ] {
+        let m = by_name(method).unwrap();
+        let p = predicted_dt(m.as_ref(), analysis.omega_max, analysis.zeta).unwrap();
+        match (expected, p) {
+            (Limit::Finite(e), Limit::Finite(p)) if e > 0.0 => {
+                assert!(
+                    (p / e - 1.0).abs() < 1e-9,
+                    "{method}: predicted {p}, theory {e}"
+                )
+            }
+            (e, p) => assert_eq!(e, p, "{method}"),
+        }
+    }
+    // The symplectic methods' measured limits sit on the prediction: the axial mode is
+    // the one that goes unstable (measured 1.997e-2 for both).
+    for method in ["symplectic-euler", "velocity-verlet"] {
+        assert_agree(&scene, method, 5e-3);
+    }
+}
+
+/// `w_max` and the Rayleigh damping ratio of the fastest mode from a dense eigen-solve of
+/// `M^-1/2 K M^-1/2` (`K = -dF/dx`, symmetric part, free unknowns), with the gap to the next
+/// eigenvalue (relative).
+fn dense_fastest_mode(scene: &Scene) -> (f64, f64, f64) {
+    let particles = scene.system.particles();
+    let n = particles.len();
+    let mut jac = DenseJacobian::zeros(n);
+    let s = &scene.initial;
+    scene.system.jacobian_at(&s.x, &s.v, s.t, &mut jac);
+    let free: Vec<usize> = (0..3 * n)
+        .filter(|&r| !particles.is_pinned(r / 3))
+        .collect();
+    let scale: Vec<f64> = free
+        .iter()
+        .map(|&r| 1.0 / particles.masses()[r / 3].sqrt())
+        .collect();
+    let normalized = |wrt: Wrt| {
+        DMatrix::from_fn(free.len(), free.len(), |a, b| {
+            let sym = -0.5 * (jac.get(wrt, free[a], free[b]) + jac.get(wrt, free[b], free[a]));
+            scale[a] * sym * scale[b]
+        })
+    };
+    let (k, c) = (normalized(Wrt::Position), normalized(Wrt::Velocity));
+    let eigen = SymmetricEigen::new(k);
+    let mut order: Vec<usize> = (0..free.len()).collect();
+    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    let (top, next) = (eigen.eigenvalues[order[0]], eigen.eigenvalues[order[1]]);
+    let u = eigen.eigenvectors.column(order[0]);
+    let w = top.sqrt();
+    let zeta = (u.transpose() * &c * u)[(0, 0)] / (2.0 * w * u.norm_squared());
+    (w, zeta, (top - next) / top)
+}
+
+#[test]
+fn chain_and_cloth_fastest_modes_match_a_dense_eigen_solve() {
+    for name in ["chain-16", "cloth-16"] {
+        let scene = builtin(name).unwrap();
+        let analysis = analyse(&scene).unwrap();
+        let (w, zeta, gap) = dense_fastest_mode(&scene);
+        // Lanczos stops at a residual below 1e-10 w^2, which bounds the eigenvalue error.
+        assert!(
+            (analysis.omega_max.powi(2) / (w * w) - 1.0).abs() < 1e-10,
+            "{name}: Lanczos w {} vs dense {w}",
+            analysis.omega_max
+        );
+        // The eigenvector error is residual / gap, so zeta agrees to about 1e-10 / gap.
+        assert!(gap > 1e-4, "{name}: degenerate fastest mode (gap {gap})");
+        assert!(
+            (analysis.zeta - zeta).abs() < 1e-8 / gap,
+            "{name}: zeta {} vs dense {zeta} (gap {gap})",
+            analysis.zeta
+        );
+        // The symplectic-Euler prediction is the closed form at the dense mode.
+        let se = by_name("symplectic-euler").unwrap();
+        let p = predicted_dt(se.as_ref(), analysis.omega_max, analysis.zeta)
+            .unwrap()
+            .value()
+            .unwrap();
+        let theory = 2.0 * ((1.0 + zeta * zeta).sqrt() - zeta) / w;
+        assert!((p / theory - 1.0).abs() < 1e-8, "{name}: {p} vs {theory}");
+    }
+}
+
+#[test]
+fn predicted_equals_measured_within_one_and_a_half_percent_on_chain_and_cloth() {
     for name in ["chain-16", "cloth-16"] {
         let scene = builtin(name).unwrap();
         for method in ["symplectic-euler", "velocity-verlet", "rk4"] {
-            assert_agree(&scene, method, 0.10);
+            assert_agree(&scene, method, 0.015);
         }
     }
 }
