@@ -1,7 +1,17 @@
-//! Random and mutated scene files: parsing never panics, and every scene that parses
-//! survives a few steps of every method (each step Ok or a typed error, never a panic).
+//! Fuzzing scenes through every method, in two halves.
+//!
+//! * **Valid scenes by construction** (`valid_scene`): particles, springs, pins and forces built
+//!   within the scene validator's rules, written as a TOML file. Each must parse, set up every
+//!   method, and after every step either be finite with its time advanced by exactly dt, or
+//!   return a typed error with the state bit-identical to before the step. Every run steps at
+//!   least 100 such scenes, each with springs, through every method (counted).
+//! * **Careless or hostile files** (`scene_text`, `mutated`): parsing never panics; a file that
+//!   parses is run with `simulate`, which returns a finite state, finite energies and the time
+//!   it reached, or a typed error.
 use proptest::prelude::*;
-use timestep_integrators::registry;
+use proptest::test_runner::{Config, TestRunner};
+use timestep_integrators::{registry, simulate, MethodKind, RunOptions, StepError};
+use timestep_model::State;
 use timestep_scenes::from_toml_str;
 
 /// Numbers a careless or hostile file might hold.
@@ -106,23 +116,280 @@ fn mutated() -> impl Strategy<Value = String> {
         })
 }
 
+/// A free or pinned particle of a valid scene.
+#[derive(Debug, Clone)]
+struct ValidParticle {
+    position: [f64; 3],
+    velocity: [f64; 3],
+    mass: f64,
+    pinned: bool,
+}
+
+/// A spring of a valid scene: distinct ends, one spring per pair.
+#[derive(Debug, Clone)]
+struct ValidSpring {
+    ends: (usize, usize),
+    k: f64,
+    /// `None`: the file omits it (rest length = initial distance).
+    rest_length: Option<f64>,
+    damping: Option<f64>,
+}
+
+/// A scene within the validator's rules, with at least one spring and one free particle.
+#[derive(Debug, Clone)]
+struct ValidScene {
+    particles: Vec<ValidParticle>,
+    springs: Vec<ValidSpring>,
+    gravity: Option<[f64; 3]>,
+    drag: Option<f64>,
+    dt: f64,
+}
+
+impl ValidScene {
+    fn toml(&self) -> String {
+        let mut s = format!("name = \"valid\"\nt_end = 1.0\ndt = {:?}\n", self.dt);
+        if let Some(g) = self.gravity {
+            s += &format!("gravity = [{:?}, {:?}, {:?}]\n", g[0], g[1], g[2]);
+        }
+        for p in &self.particles {
+            let (x, v) = (p.position, p.velocity);
+            s += &format!(
+                "[[particles]]\nposition = [{:?}, {:?}, {:?}]\nvelocity = [{:?}, {:?}, {:?}]\nmass = {:?}\npinned = {}\n",
+                x[0], x[1], x[2], v[0], v[1], v[2], p.mass, p.pinned
+            );
+        }
+        for sp in &self.springs {
+            s += &format!(
+                "[[springs]]\nparticles = [{}, {}]\nk = {:?}\n",
+                sp.ends.0, sp.ends.1, sp.k
+            );
+            if let Some(l) = sp.rest_length {
+                s += &format!("rest_length = {l:?}\n");
+            }
+            if let Some(c) = sp.damping {
+                s += &format!("damping = {c:?}\n");
+            }
+        }
+        if let Some(c) = self.drag {
+            s += &format!("[[forces]]\nkind = \"drag\"\nc = {c:?}\n");
+        }
+        s
+    }
+
+    fn has_velocity_forces(&self) -> bool {
+        self.drag.is_some_and(|c| c > 0.0)
+            || self
+                .springs
+                .iter()
+                .any(|s| s.damping.is_some_and(|c| c > 0.0))
+    }
+}
+
+fn valid_particle() -> impl Strategy<Value = ValidParticle> {
+    (
+        prop::array::uniform3(-0.2f64..0.2),
+        prop::array::uniform3(-1.0f64..1.0),
+        prop_oneof![0.01f64..0.1, 0.1f64..10.0],
+        prop::bool::weighted(0.3),
+    )
+        .prop_map(|(jitter, velocity, mass, pinned)| ValidParticle {
+            position: jitter,
+            velocity: if pinned { [0.0; 3] } else { velocity },
+            mass,
+            pinned,
+        })
+}
+
+fn valid_spring(ends: (usize, usize)) -> impl Strategy<Value = ValidSpring> {
+    (
+        prop_oneof![1 => Just(0.0), 10 => 1.0f64..1e4],
+        prop_oneof![2 => Just(None), 1 => Just(Some(0.0)), 3 => (0.05f64..2.0).prop_map(Some)],
+        prop_oneof![2 => Just(None), 1 => Just(Some(0.0)), 2 => (0.0f64..2.0).prop_map(Some)],
+    )
+        .prop_map(move |(k, rest_length, damping)| ValidSpring {
+            ends,
+            k,
+            rest_length,
+            damping,
+        })
+}
+
+/// 2 to 6 particles spaced 0.5 m apart along x (jittered by at most 0.2 m per axis, so no two
+/// coincide), at least one free; 1 to 8 distinct springs; optional gravity and drag.
+fn valid_scene() -> impl Strategy<Value = ValidScene> {
+    (2usize..=6)
+        .prop_flat_map(|n| {
+            let pairs: Vec<(usize, usize)> = (0..n)
+                .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+                .collect();
+            let most = pairs.len().min(8);
+            (
+                prop::collection::vec(valid_particle(), n),
+                prop::sample::subsequence(pairs, 1..=most)
+                    .prop_flat_map(|ends| ends.into_iter().map(valid_spring).collect::<Vec<_>>()),
+                prop::option::of(prop::array::uniform3(-10.0f64..10.0)),
+                prop::option::of(0.0f64..1.0),
+                prop_oneof![1e-3f64..1e-2, 1e-2f64..5e-2],
+            )
+        })
+        .prop_map(|(mut particles, springs, gravity, drag, dt)| {
+            for (i, p) in particles.iter_mut().enumerate() {
+                p.position[0] += 0.5 * i as f64;
+            }
+            if particles.iter().all(|p| p.pinned) {
+                particles[0].pinned = false;
+            }
+            ValidScene {
+                particles,
+                springs,
+                gravity,
+                drag,
+                dt,
+            }
+        })
+}
+
+fn bits(s: &State) -> (u64, Vec<u64>, Vec<u64>) {
+    let b = |a: &[f64]| a.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    (s.t.to_bits(), b(&s.x), b(&s.v))
+}
+
+/// Parse `scene`, set up every method and take `steps` steps of each; assert the step
+/// contract after every step. Returns the number of typed step errors.
+fn step_valid_scene(scene: &ValidScene, steps: usize) -> Result<usize, TestCaseError> {
+    let text = scene.toml();
+    let parsed = from_toml_str(&text, "valid.toml")
+        .map_err(|e| TestCaseError::fail(format!("a valid scene did not parse: {e}\n{text}")))?;
+    prop_assert!(parsed.system.validate_state(&parsed.initial).is_ok());
+    prop_assert_eq!(parsed.springs.len(), scene.springs.len());
+    prop_assert_eq!(
+        parsed.system.depends_on_velocity(),
+        scene.has_velocity_forces()
+    );
+    let dt = parsed.dt.unwrap();
+    let mut errors = 0;
+    for method in registry() {
+        let info = method.info();
+        // Nothing in docs/errors.md lets a valid scene with a free particle fail set-up.
+        let mut stepper = method
+            .init(&parsed.system)
+            .map_err(|e| TestCaseError::fail(format!("{}: init failed: {e}\n{text}", info.name)))?;
+        let mut state = parsed.initial.clone();
+        for k in 0..steps {
+            let before = state.clone();
+            match stepper.step(&parsed.system, &mut state, dt) {
+                Ok(_) => {
+                    prop_assert!(
+                        state.is_finite(),
+                        "{} step {}: non-finite\n{}",
+                        info.name,
+                        k,
+                        text
+                    );
+                    prop_assert_eq!(state.t, before.t + dt, "{} step {}", info.name, k);
+                }
+                Err(e) => {
+                    // Only the implicit solve may fail, and it must leave the state alone.
+                    prop_assert!(
+                        info.kind == MethodKind::Implicit
+                            && matches!(e, StepError::SolveFailed { .. }),
+                        "{} step {}: unexpected error {}",
+                        info.name,
+                        k,
+                        e
+                    );
+                    prop_assert_eq!(
+                        bits(&state),
+                        bits(&before),
+                        "{} changed the state on error",
+                        info.name
+                    );
+                    errors += 1;
+                    break;
+                }
+            }
+        }
+    }
+    Ok(errors)
+}
+
+#[test]
+fn at_least_100_valid_scenes_with_springs_step_through_every_method() {
+    let mut runner = TestRunner::new(Config {
+        cases: 120,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let stepped = std::cell::Cell::new(0usize);
+    let with_damping = std::cell::Cell::new(0usize);
+    runner
+        .run(&valid_scene(), |scene| {
+            step_valid_scene(&scene, 5)?;
+            stepped.set(stepped.get() + 1);
+            with_damping.set(with_damping.get() + usize::from(scene.has_velocity_forces()));
+            Ok(())
+        })
+        .unwrap();
+    assert!(
+        stepped.get() >= 100,
+        "only {} valid scenes stepped",
+        stepped.get()
+    );
+    assert!(
+        with_damping.get() >= 30,
+        "only {} with velocity-dependent forces",
+        with_damping.get()
+    );
+}
+
+/// Run a file that may be invalid: it parses or fails with a typed error (no panic); if it
+/// parses, every method set up on it runs to t_end (at most 20 steps) with `simulate`, which
+/// keeps the state finite and reports divergence instead of returning NaN.
 fn exercise(text: &str) {
     let Ok(scene) = from_toml_str(text, "fuzz.toml") else {
         return;
     };
-    if scene.system.validate_state(&scene.initial).is_err() {
-        return;
-    }
+    assert!(
+        scene.system.validate_state(&scene.initial).is_ok(),
+        "a parsed scene has an invalid state:\n{text}"
+    );
     let dt = scene.dt.unwrap_or(0.01);
+    let t_end = scene.t_end.min(20.0 * dt);
     for method in registry() {
-        let Ok(mut stepper) = method.init(&scene.system) else {
-            continue;
-        };
+        let name = method.info().name;
+        let mut stepper = method
+            .init(&scene.system)
+            .unwrap_or_else(|e| panic!("{name}: init failed on a parsed scene: {e}\n{text}"));
         let mut state = scene.initial.clone();
-        for _ in 0..3 {
-            if stepper.step(&scene.system, &mut state, dt).is_err() {
-                break;
-            }
+        let options = RunOptions {
+            dt,
+            t_end,
+            energy_scale: Some(scene.energy_scale()),
+        };
+        let summary = simulate(
+            &scene.system,
+            stepper.as_mut(),
+            &mut state,
+            &options,
+            &mut |_, _| {},
+        )
+        .unwrap_or_else(|e| panic!("{name}: simulate failed: {e}\n{text}"));
+        assert!(state.is_finite(), "{name}: non-finite state\n{text}");
+        // A finite state whose energy overflows (a velocity of 1e308 m/s) starts with an
+        // infinite energy; from a finite start the energies stay finite.
+        if summary.energy_initial.is_finite() {
+            assert!(
+                summary.energy_final.is_finite() && summary.energy_max.is_finite(),
+                "{name}\n{text}"
+            );
+        }
+        // `planned_steps` is 0 when dt exceeds the duration by more than 1e9 (step_count's
+        // round-off allowance): such a run does nothing (reported to the simulate owner).
+        if !summary.diverged() && summary.planned_steps > 0 {
+            assert_eq!(
+                state.t, t_end,
+                "{name}: stopped early without a reason\n{text}"
+            );
         }
     }
 }
@@ -131,40 +398,61 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(160))]
 
     #[test]
-    fn generated_scene_files_parse_or_fail_cleanly_and_step(text in scene_text()) {
+    fn generated_scene_files_parse_or_fail_cleanly_and_run(text in scene_text()) {
         exercise(&text);
     }
 
     #[test]
-    fn mutated_scene_files_parse_or_fail_cleanly_and_step(text in mutated()) {
+    fn mutated_scene_files_parse_or_fail_cleanly_and_run(text in mutated()) {
         exercise(&text);
     }
 }
 
 #[test]
-fn the_generator_reaches_valid_scenes() {
-    // Guard against a fuzzer that only ever exercises the parser's error paths.
-    let text = "name = \"ok\"\nt_end = 1.0\n[[particles]]\nposition = [0.0, 0.0, 0.0]\nmass = 1.0\npinned = true\n[[particles]]\nposition = [1.0, 0.0, 0.0]\nmass = 1.0\n[[springs]]\nparticles = [0, 1]\nk = 10.0\n";
-    let scene = from_toml_str(text, "ok.toml").unwrap();
-    assert_eq!(scene.system.particle_count(), 2);
-    exercise(text);
-}
-
-#[test]
-fn a_fair_share_of_generated_files_are_valid_scenes() {
-    // Guard against a fuzzer that only ever reaches the parser's error paths.
+fn the_generators_reach_what_they_are_for() {
     use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::deterministic();
+    // The valid generator: every scene parses and validates, with springs of every kind.
+    let (mut parsed, mut damped, mut pinned, mut natural, mut zero_rest, mut set_rest) =
+        (0, 0, 0, 0, 0, 0);
+    for _ in 0..300 {
+        let scene = valid_scene().new_tree(&mut runner).unwrap().current();
+        let text = scene.toml();
+        let s = from_toml_str(&text, "v.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert!(s.system.validate_state(&s.initial).is_ok(), "{text}");
+        assert!(!s.springs.is_empty());
+        parsed += 1;
+        damped += usize::from(scene.has_velocity_forces());
+        pinned += usize::from(scene.particles.iter().any(|p| p.pinned));
+        for sp in &scene.springs {
+            match sp.rest_length {
+                None => natural += 1,
+                Some(0.0) => zero_rest += 1,
+                Some(_) => set_rest += 1,
+            }
+        }
+    }
+    assert_eq!(parsed, 300);
+    for (what, count) in [("damped", damped), ("pinned", pinned)] {
+        assert!(count >= 60, "only {count} of 300 valid scenes {what}");
+    }
+    for (what, count) in [
+        ("natural", natural),
+        ("zero", zero_rest),
+        ("given", set_rest),
+    ] {
+        assert!(count >= 60, "only {count} springs with {what} rest length");
+    }
+    // The careless generator: both outcomes, so neither the parser's error paths nor the
+    // stepping of parsed files go unvisited.
     let valid = (0..500)
         .filter(|_| {
             let text = scene_text().new_tree(&mut runner).unwrap().current();
-            from_toml_str(&text, "f.toml")
-                .is_ok_and(|s| s.system.validate_state(&s.initial).is_ok())
+            from_toml_str(&text, "f.toml").is_ok()
         })
         .count();
     assert!(
-        valid >= 25,
-        "only {valid} of 500 generated files are valid scenes"
+        (25..=475).contains(&valid),
+        "{valid} of 500 careless files are valid scenes"
     );
 }
