@@ -8,9 +8,11 @@
 //! * **Careless or hostile files** (`scene_text`, `mutated`): parsing never panics; a file that
 //!   parses is run with `simulate`, which returns a finite state, finite energies and the time
 //!   it reached, or a typed error.
+mod common;
+use common::run_scene;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
-use timestep_integrators::{registry, simulate, MethodKind, RunOptions, StepError};
+use timestep_integrators::{registry, MethodKind, StepError};
 use timestep_model::State;
 use timestep_scenes::from_toml_str;
 
@@ -346,7 +348,7 @@ fn at_least_100_valid_scenes_with_springs_step_through_every_method() {
 /// parses, every method set up on it runs to t_end (at most 20 steps) with `simulate`, which
 /// keeps the state finite and reports divergence instead of returning NaN.
 fn exercise(text: &str) {
-    let Ok(scene) = from_toml_str(text, "fuzz.toml") else {
+    let Ok(mut scene) = from_toml_str(text, "fuzz.toml") else {
         return;
     };
     assert!(
@@ -354,26 +356,12 @@ fn exercise(text: &str) {
         "a parsed scene has an invalid state:\n{text}"
     );
     let dt = scene.dt.unwrap_or(0.01);
-    let t_end = scene.t_end.min(20.0 * dt);
+    scene.t_end = scene.t_end.min(20.0 * dt);
+    let t_end = scene.t_end;
     for method in registry() {
         let name = method.info().name;
-        let mut stepper = method
-            .init(&scene.system)
-            .unwrap_or_else(|e| panic!("{name}: init failed on a parsed scene: {e}\n{text}"));
-        let mut state = scene.initial.clone();
-        let options = RunOptions {
-            dt,
-            t_end,
-            energy_scale: Some(scene.energy_scale()),
-        };
-        let summary = simulate(
-            &scene.system,
-            stepper.as_mut(),
-            &mut state,
-            &options,
-            &mut |_, _| {},
-        )
-        .unwrap_or_else(|e| panic!("{name}: simulate failed: {e}\n{text}"));
+        // `run_scene` panics if set-up or `simulate` fails on this parsed scene.
+        let (state, summary) = run_scene(&scene, method.as_ref(), dt);
         assert!(state.is_finite(), "{name}: non-finite state\n{text}");
         // A finite state whose energy overflows (a velocity of 1e308 m/s) starts with an
         // infinite energy; from a finite start the energies stay finite.
