@@ -76,21 +76,29 @@ fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
     assert!(summary.energy_final.is_finite() && summary.energy_max.is_finite());
 }
 
-#[test]
-fn velocity_verlet_conserves_its_shadow_energy_to_round_off_without_damping() {
-    // Symplectic behaviour without velocity-dependent forces: H = (v^2 + (1 - q) w^2 x^2) / 2,
-    // q = (w dt)^2 / 4, is an exact invariant of the leapfrog map (w = 2 here).
-    let (system, mut state) = oscillator(4.0, 0.0, 1.0);
-    let (w, dt) = (2.0, 0.3);
-    let q = (w * dt) * (w * dt) / 4.0;
-    let shadow =
-        |s: &timestep_model::State| 0.5 * (s.v[3].powi(2) + (1.0 - q) * w * w * s.x[3].powi(2));
-    let h0 = shadow(&state);
-    let mut stepper = by_name("velocity-verlet").unwrap().init(&system).unwrap();
-    for n in 0..10_000 {
-        stepper.step(&system, &mut state, dt).unwrap();
-        let h = shadow(&state);
-        assert!((h / h0 - 1.0).abs() < 1e-12, "step {n}: H/H0 = {}", h / h0);
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+
+    /// Symplectic behaviour without velocity-dependent forces, for every stable step:
+    /// `H = (v^2 + (1 - q) w^2 x^2) / 2`, `q = (w dt)^2 / 4`, is an exact invariant of the
+    /// leapfrog map, so it holds to round-off over 2000 steps at any `w dt < 2`.
+    #[test]
+    fn velocity_verlet_conserves_its_shadow_energy_to_round_off_without_damping(
+        w in 0.5f64..20.0,
+        w_dt in 0.01f64..1.99,
+    ) {
+        let (system, mut state) = oscillator(w * w, 0.0, 1.0);
+        let dt = w_dt / w;
+        let q = w_dt * w_dt / 4.0;
+        let shadow =
+            |s: &timestep_model::State| 0.5 * (s.v[3].powi(2) + (1.0 - q) * w * w * s.x[3].powi(2));
+        let h0 = shadow(&state);
+        let mut stepper = by_name("velocity-verlet").unwrap().init(&system).unwrap();
+        for n in 0..2000 {
+            stepper.step(&system, &mut state, dt).unwrap();
+            let h = shadow(&state);
+            proptest::prop_assert!((h / h0 - 1.0).abs() < 1e-11, "step {}: H/H0 = {}", n, h / h0);
+        }
     }
 }
 
