@@ -33,8 +33,32 @@ enum Command {
     DtLimit(dt_limit::DtLimitArgs),
 }
 
+/// Help and version print as clap prints them; any other parse error becomes the one
+/// `error:` line on stderr, exit code 2, that every bad input gets (docs/errors.md).
+fn exit_on_parse_error(err: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(
+        err.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        err.exit();
+    }
+    let text = err.render().to_string();
+    let line: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .collect();
+    eprintln!("{}", line.join(" "));
+    std::process::exit(2);
+}
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|err| exit_on_parse_error(err));
     let result: Result<()> = match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Methods(args) => methods::methods(&args),

@@ -1,51 +1,131 @@
-//! Same input, same bits: JSON output is byte-identical across runs and rayon thread
-//! counts once wall-clock fields (`seconds`, `*_seconds`) are left out.
+//! Same input, same bits: stdout (JSON and text) and `--out` trajectory files are
+//! byte-identical across runs and rayon thread counts, once the wall-clock values (JSON
+//! fields `seconds` / `*_seconds`, the text summary's `wall time`) are cut out textually.
 use crate::util::*;
 use std::process::Command;
 
-/// Remove every `seconds` / `*_seconds` field, recursively.
-fn strip_seconds(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Object(map) => {
-            map.retain(|k, _| k != "seconds" && !k.ends_with("_seconds"));
-            map.values_mut().for_each(strip_seconds);
-        }
-        serde_json::Value::Array(items) => items.iter_mut().for_each(strip_seconds),
-        _ => {}
+/// Thread counts the doc promises (docs/reliability.md, "Determinism"); each twice.
+const THREADS: [&str; 3] = ["1", "2", "4"];
+
+/// Cut the value after every `"seconds":` / `"..._seconds":` key and after `wall time `
+/// in the text summary, keeping every other byte (key order, spacing, digits) as printed.
+pub fn strip_wall_clock(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    loop {
+        let json_key = rest.find("seconds\":").map(|i| i + "seconds\":".len());
+        let text_key = rest.find("wall time ").map(|i| i + "wall time ".len());
+        let cut = match (json_key, text_key) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => break,
+        };
+        out.push_str(&rest[..cut]);
+        out.push_str("<wall-clock>");
+        // The value: a number (JSON: digits, '.', 'e', '-', '+'; text: the same).
+        let value_len = rest[cut..]
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+')))
+            .unwrap_or(rest.len() - cut);
+        assert!(value_len > 0, "no number after a wall-clock key: {text}");
+        rest = &rest[cut + value_len..];
     }
+    out.push_str(rest);
+    out
 }
 
-fn json_with_threads(args: &[&str], threads: &str) -> String {
+/// Run `timestep args` in `cwd` with `RAYON_NUM_THREADS = threads`; return stdout bytes.
+fn stdout_with_threads(cwd: &std::path::Path, args: &[&str], threads: &str) -> Vec<u8> {
     let out = Command::new(env!("CARGO_BIN_EXE_timestep"))
         .args(args)
+        .current_dir(cwd)
         .env("RAYON_NUM_THREADS", threads)
         .output()
         .unwrap();
     assert!(
         out.status.success(),
-        "{args:?}: {}",
+        "{args:?} with {threads} threads: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    strip_seconds(&mut v);
-    v.to_string()
+    out.stdout
 }
 
-/// Assert byte-identical JSON over two runs at each of 1, 2 and 4 threads.
+/// Assert byte-identical stdout (wall clock cut out) over two runs at each of 1, 2, 4 threads.
 pub fn assert_deterministic(args: &[&str]) {
-    let first = json_with_threads(args, "1");
-    for threads in ["1", "2", "4"] {
-        assert_eq!(
-            first,
-            json_with_threads(args, threads),
-            "{args:?} differs with {threads} threads"
-        );
+    let cwd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let first = String::from_utf8(stdout_with_threads(cwd, args, "1")).unwrap();
+    assert!(!first.is_empty(), "{args:?} printed nothing");
+    let first = strip_wall_clock(&first);
+    for threads in THREADS {
+        for _ in 0..2 {
+            let again = String::from_utf8(stdout_with_threads(cwd, args, threads)).unwrap();
+            assert_eq!(
+                first,
+                strip_wall_clock(&again),
+                "{args:?} differs with {threads} threads"
+            );
+        }
+    }
+}
+
+/// Assert the `--out` file of `args` is byte-identical over two runs at each thread count.
+fn assert_trajectory_deterministic(name: &str, args: &[&str]) {
+    let dir = temp_dir(&format!("determinism-{name}"));
+    let mut full: Vec<&str> = args.to_vec();
+    full.extend(["--out", name]);
+    stdout_with_threads(&dir, &full, "1");
+    let first = std::fs::read(dir.join(name)).unwrap();
+    assert!(first.len() > 100, "{name}: almost empty trajectory");
+    for threads in THREADS {
+        for _ in 0..2 {
+            std::fs::remove_file(dir.join(name)).unwrap();
+            stdout_with_threads(&dir, &full, threads);
+            let again = std::fs::read(dir.join(name)).unwrap();
+            assert!(
+                first == again,
+                "{name} of {args:?} differs with {threads} threads"
+            );
+        }
     }
 }
 
 #[test]
-fn run_methods_and_convergence_are_deterministic() {
-    assert_deterministic(&[
+fn the_wall_clock_cut_removes_only_the_timing_values() {
+    let json = r#"{"a":1.5,"seconds":0.218214343,"setup_seconds":1e-5,"b":[2.0]}"#;
+    assert_eq!(
+        strip_wall_clock(json),
+        r#"{"a":1.5,"seconds":<wall-clock>,"setup_seconds":<wall-clock>,"b":[2.0]}"#
+    );
+    let text = "steps 50  wall time 0.223 s\nenergy 1.0 J";
+    assert_eq!(
+        strip_wall_clock(text),
+        "steps 50  wall time <wall-clock> s\nenergy 1.0 J"
+    );
+    // Anything else that differs still differs.
+    assert_ne!(
+        strip_wall_clock(r#"{"seconds":1,"x":1.0}"#),
+        strip_wall_clock(r#"{"seconds":2,"x":1.0000000000000002}"#)
+    );
+}
+
+#[test]
+fn run_json_and_text_are_byte_identical() {
+    for method in ["backward-euler", "bdf2", "linearized-backward-euler"] {
+        let json = [
+            "run", "--scene", "cloth-8", "--method", method, "--dt", "0.02", "--json",
+        ];
+        assert_deterministic(&json);
+        assert_deterministic(&json[..json.len() - 1]);
+    }
+    let rk4 = [
+        "run", "--scene", "chain-8", "--method", "rk4", "--dt", "0.001", "--json",
+    ];
+    assert_deterministic(&rk4);
+    assert_deterministic(&rk4[..rk4.len() - 1]);
+}
+
+#[test]
+fn trajectory_files_are_byte_identical() {
+    let args = [
         "run",
         "--scene",
         "cloth-8",
@@ -54,26 +134,37 @@ fn run_methods_and_convergence_are_deterministic() {
         "--dt",
         "0.02",
         "--json",
-    ]);
-    assert_deterministic(&[
-        "run", "--scene", "chain-8", "--method", "rk4", "--dt", "0.001", "--json",
-    ]);
-    assert_deterministic(&["methods", "--json"]);
-    assert_deterministic(&[
-        "convergence",
-        "--scene",
-        "oscillator",
-        "--method",
-        "heun",
-        "--json",
-    ]);
+    ];
+    assert_trajectory_deterministic("traj.csv", &args);
+    assert_trajectory_deterministic("traj.jsonl", &args);
 }
 
 #[test]
-fn stability_and_dt_limit_are_deterministic_across_thread_counts() {
-    // dt-limit bisects methods in parallel (rayon): the result must not depend on it.
+fn methods_and_convergence_are_byte_identical() {
+    assert_deterministic(&["methods", "--json"]);
+    assert_deterministic(&["methods"]);
+    let conv = [
+        "convergence",
+        "--scene",
+        "damped-oscillator",
+        "--method",
+        "bdf2",
+        "--json",
+    ];
+    assert_deterministic(&conv);
+    assert_deterministic(&conv[..conv.len() - 1]);
+}
+
+#[test]
+fn stability_and_dt_limit_are_byte_identical_across_thread_counts() {
+    // dt-limit bisects the methods in parallel (rayon): threads change who does which work,
+    // and the result must not depend on it.
     assert_deterministic(&["stability", "--method", "rk4", "--json"]);
-    assert_deterministic(&["dt-limit", "--scene", "damped-oscillator", "--json"]);
+    assert_deterministic(&["stability", "--method", "rk4"]);
+    for scene in ["damped-oscillator", "chain-8"] {
+        assert_deterministic(&["dt-limit", "--scene", scene, "--json"]);
+        assert_deterministic(&["dt-limit", "--scene", scene]);
+    }
 }
 
 #[test]

@@ -209,3 +209,85 @@ fn bad_flags() {
     ])
     .fails_with(&["--out x.parquet: unknown extension \"parquet\"; valid: .csv, .jsonl, .json"]);
 }
+
+#[test]
+fn non_finite_and_non_positive_numbers_on_the_command_line() {
+    // Class 24: NaN and inf parse as f64, so clap accepts them; `run` must refuse each.
+    let base = ["run", "--scene", "oscillator", "--method", "rk4"];
+    for (extra, message) in [
+        (
+            ["--dt", "nan"],
+            "--dt must be a positive finite number of seconds, got NaN",
+        ),
+        (
+            ["--dt", "inf"],
+            "--dt must be a positive finite number of seconds, got inf",
+        ),
+        (
+            ["--dt", "-0.1"],
+            "--dt must be a positive finite number of seconds, got -0.1",
+        ),
+        (
+            ["--t-end", "nan"],
+            "--t-end must be a positive finite number of seconds, got NaN",
+        ),
+        (
+            ["--t-end", "inf"],
+            "--t-end must be a positive finite number of seconds, got inf",
+        ),
+        (
+            ["--t-end", "-1e400"],
+            "--t-end must be a positive finite number of seconds, got -inf",
+        ),
+        (
+            ["--t-end", "0"],
+            "--t-end must be a positive finite number of seconds, got 0",
+        ),
+    ] {
+        let mut args: Vec<&str> = base.to_vec();
+        if extra[0] == "--t-end" {
+            args.extend(["--dt", "0.1"]);
+        }
+        args.extend(extra);
+        let err = timestep(&args).fails_with(&[message]);
+        assert_eq!(err, format!("error: {message}\n"));
+    }
+}
+
+#[test]
+fn parse_errors_from_clap_are_one_line_too() {
+    // Classes 25 and 30 are refused by clap itself; a missing flag likewise.
+    let base = [
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+    ];
+    for (extra, needles) in [
+        (&["--every", "x"][..], &["--every", "invalid digit"][..]),
+        (&["--every=-3"][..], &["--every"][..]),
+        (
+            &["--tangent", "soft"][..],
+            &[
+                "invalid value 'soft' for '--tangent <TANGENT>'",
+                "[possible values: exact, symmetric, definite]",
+            ][..],
+        ),
+        (
+            &["--speed", "2"][..],
+            &["unexpected argument '--speed'"][..],
+        ),
+    ] {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend(extra);
+        timestep(&args).fails_with(needles);
+    }
+    timestep(&["run", "--scene", "oscillator"]).fails_with(&["--method <METHOD>"]);
+    timestep(&["fly"]).fails_with(&["unrecognized subcommand 'fly'"]);
+    // Help is not an error: it goes to stdout with exit code 0.
+    let help = timestep(&["run", "--help"]);
+    assert!(help.ok().contains("--t-end"));
+}

@@ -274,7 +274,13 @@ fn tangent_flag_picks_the_implicit_systems_tangent() {
         assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-6);
     }
     // ... but the exact tangent converges in fewer Newton iterations.
-    assert!(exact["newton_iterations"].as_u64() < default["newton_iterations"].as_u64());
+    let iterations = |j: &serde_json::Value| j["newton_iterations"].as_u64().unwrap();
+    assert!(
+        iterations(&exact) < iterations(&default),
+        "exact {} vs symmetric {} Newton iterations",
+        iterations(&exact),
+        iterations(&default)
+    );
     let lbe = timestep(&[
         "run",
         "--scene",
@@ -292,4 +298,69 @@ fn tangent_flag_picks_the_implicit_systems_tangent() {
     ])
     .json();
     assert!(rk4["tangent"].is_null());
+}
+
+#[test]
+fn a_run_that_overflows_stops_at_the_last_finite_state() {
+    // Forward Euler on the unit oscillator multiplies x^2 + v^2 by exactly 1 + dt^2 per
+    // step, so E_n = 0.5 (1 + dt^2)^n: at dt = 10 the energy overflows f64 at the first
+    // n with 0.5 * 101^n > f64::MAX, and the run must stop at the step before it.
+    let dt = 10.0f64;
+    let last = (1..)
+        .take_while(|&n| (0.5 * (1.0 + dt * dt).powi(n)).is_finite())
+        .last()
+        .unwrap();
+    assert_eq!(last, 153); // 101^153 ~ 4.6e306, 101^154 ~ 4.6e308
+    let dir = temp_dir("overflow");
+    let args = [
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "forward-euler",
+        "--dt",
+        "10",
+        "--t-end",
+        "10000",
+        "--json",
+        "--out",
+        "traj.csv",
+    ];
+    let run = timestep_in(&dir, &args);
+    assert_eq!(
+        run.output.status.code(),
+        Some(0),
+        "divergence is a result, not an error"
+    );
+    let out = run.stdout();
+    for word in ["NaN", "nan", "inf", "Infinity"] {
+        assert!(!out.contains(word), "{word} in the JSON: {out}");
+    }
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["non_finite"], true);
+    assert_eq!(j["diverged"], true);
+    // The energy test fires first (E_1 = 50.5 J > 0.5 J + 10 * 0.5 J); the overflow stops the run.
+    assert_eq!(j["diverged_step"], 1);
+    assert_eq!(j["steps"], last);
+    assert!(j["failure"].is_null());
+    let x = j["final_x"][3].as_f64().unwrap();
+    let v = j["final_v"][3].as_f64().unwrap();
+    let expected = 0.5 * (1.0 + dt * dt).powi(last as i32);
+    let energy = j["energy_final"].as_f64().unwrap();
+    assert!(
+        ((energy - expected) / expected).abs() < 1e-12,
+        "{energy} vs {expected}"
+    );
+    assert!(((0.5 * (x * x + v * v) - expected) / expected).abs() < 1e-12);
+    assert_eq!(j["energy_max"], j["energy_final"]);
+    // The trajectory ends at the same last finite state, with no non-finite number.
+    let text = std::fs::read_to_string(dir.join("traj.csv")).unwrap();
+    let final_row = text.lines().last().unwrap();
+    assert!(
+        final_row.starts_with(&format!("{last},{},", last as f64 * dt)),
+        "{final_row}"
+    );
+    for cell in final_row.split(',') {
+        assert!(cell.parse::<f64>().unwrap().is_finite(), "{final_row}");
+    }
 }

@@ -37,14 +37,21 @@ impl Run {
         self.stdout()
     }
 
-    /// Assert failure whose stderr contains every needle; return stderr.
+    /// Assert the failure docs/errors.md promises for bad input (exit code 2, exactly one
+    /// line on stderr, starting `error: `) whose stderr contains every needle; return stderr.
     pub fn fails_with(&self, needles: &[&str]) -> String {
-        assert!(
-            !self.output.status.success(),
-            "expected failure\n{}",
+        assert_eq!(
+            self.output.status.code(),
+            Some(2),
+            "expected exit code 2\n{}",
             self.describe()
         );
         let err = self.stderr();
+        assert!(
+            err.starts_with("error: ") && err.ends_with('\n') && err.lines().count() == 1,
+            "expected one line on stderr starting `error: `\n{}",
+            self.describe()
+        );
         for n in needles {
             assert!(err.contains(n), "stderr lacks {n:?}\n{}", self.describe());
         }
