@@ -88,19 +88,57 @@ fn energy_drift_of_velocity_verlet_is_second_order() {
 
 #[test]
 fn bad_steps_are_errors_and_leave_the_state_alone() {
+    use timestep_integrators::{IntegratorError, StepError};
     let (system, mut state) = oscillator(1.0, 0.0, 1.0);
     for name in timestep_integrators::method_names() {
         let mut stepper = by_name(name).unwrap().init(&system).unwrap();
-        for dt in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let before = state.clone();
-            assert!(
-                stepper.step(&system, &mut state, dt).is_err(),
-                "{name} dt {dt}"
-            );
-            assert_eq!(before, state);
+        // Once from the initial state and once after a good step (BDF2 then has history).
+        for warm in [false, true] {
+            if warm {
+                stepper.step(&system, &mut state, 0.1).unwrap();
+            }
+            for dt in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let before = state.clone();
+                match stepper.step(&system, &mut state, dt) {
+                    Err(StepError::InvalidDt { dt: got }) => {
+                        assert_eq!(got.to_bits(), dt.to_bits(), "{name}: dt reported");
+                    }
+                    other => panic!("{name} dt {dt}: {other:?}"),
+                }
+                assert_eq!(before, state, "{name} dt {dt}: state changed");
+            }
         }
-        let mut short = timestep_model::State::at_rest(vec![0.0; 3]).unwrap();
-        assert!(stepper.step(&system, &mut short, 0.1).is_err());
+        for (what, mut bad) in [
+            (
+                "positions",
+                timestep_model::State::at_rest(vec![0.0; 3]).unwrap(),
+            ),
+            (
+                "velocities",
+                timestep_model::State {
+                    x: vec![0.0; 6],
+                    v: vec![0.0; 9],
+                    t: 0.0,
+                },
+            ),
+        ] {
+            let before = bad.clone();
+            match stepper.step(&system, &mut bad, 0.1) {
+                Err(StepError::DimensionMismatch {
+                    what: got,
+                    expected: 6,
+                    found,
+                }) => {
+                    assert_eq!(got, what, "{name}");
+                    assert_eq!(found, if what == "positions" { 3 } else { 9 }, "{name}");
+                }
+                other => panic!("{name} with bad {what}: {other:?}"),
+            }
+            assert_eq!(before, bad, "{name}: rejected state changed");
+        }
     }
-    assert!(by_name("leapfrog-ish").is_err());
+    assert!(matches!(
+        by_name("leapfrog-ish"),
+        Err(IntegratorError::UnknownMethod { name, .. }) if name == "leapfrog-ish"
+    ));
 }

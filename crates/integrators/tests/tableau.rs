@@ -53,16 +53,39 @@ fn tableaus_meet_their_order_conditions_and_no_higher() {
 
 #[test]
 fn malformed_tableaus_are_rejected() {
-    assert!(
-        ButcherTableau::new("x", vec![vec![], vec![0.5]], vec![1.0], vec![0.0, 0.5], 1).is_err()
-    );
-    assert!(ButcherTableau::new(
-        "x",
-        vec![vec![], vec![0.5]],
-        vec![0.0, 1.0],
-        vec![0.0, 0.7],
-        2
-    )
-    .is_err());
-    assert!(ButcherTableau::new("x", vec![vec![1.0]], vec![1.0], vec![0.0], 1).is_err());
+    use timestep_integrators::IntegratorError;
+    // Each malformed tableau is a BadTableau naming the tableau and what does not fit.
+    let cases: [(Result<ButcherTableau, IntegratorError>, &str); 4] = [
+        (
+            ButcherTableau::new("x", vec![vec![], vec![0.5]], vec![1.0], vec![0.0, 0.5], 1),
+            "1 weights but 2 nodes and 2 rows of a",
+        ),
+        (
+            ButcherTableau::new(
+                "x",
+                vec![vec![], vec![0.5]],
+                vec![0.0, 1.0],
+                vec![0.0, 0.7],
+                2,
+            ),
+            "c[1] = 0.7 but row 1 of a sums to 0.5",
+        ),
+        (
+            ButcherTableau::new("x", vec![vec![1.0]], vec![1.0], vec![0.0], 1),
+            "row 0 of a has 1 entries, expected 0",
+        ),
+        (
+            ButcherTableau::new("x", vec![], vec![], vec![], 1),
+            "no stages",
+        ),
+    ];
+    for (result, expected) in cases {
+        match result {
+            Err(IntegratorError::BadTableau { name, problem }) => {
+                assert_eq!((name.as_str(), problem.as_str()), ("x", expected));
+            }
+            Err(other) => panic!("{expected}: wrong error {other:?}"),
+            Ok(_) => panic!("{expected}: accepted"),
+        }
+    }
 }
