@@ -65,29 +65,97 @@ fn implicit_methods_stay_bounded_at_huge_w_dt() {
 }
 
 #[test]
-fn bdf2_is_exact_after_its_start_on_a_constant_force() {
-    // Under gravity alone x(t) = x0 + g t^2 / 2: BDF2 with exact history reproduces it,
-    // backward Euler's start step does not; the error after the start stays constant.
+fn bdf2_in_free_fall_has_exact_velocities_and_the_closed_form_position_error() {
+    // Under gravity alone (a = g) the stage equation is linear, so one Newton step solves
+    // it to round-off. The start step is backward Euler: v1 = g h, x1 = g h^2. After it,
+    // BDF2 reproduces v = g t exactly: (4 n - (n - 1)) / 3 g h + 2/3 g h = (n + 1) g h.
+    // The position error e_n = x_n - g t^2 / 2 then obeys e_(n+1) = (4 e_n - e_(n-1)) / 3
+    // (BDF2 is exact on quadratics), with e_0 = 0 and e_1 = E = g h^2 / 2: roots 1 and 1/3,
+    // so e_n = 1.5 E (1 - 3^-n) exactly.
     use timestep_model::{Gravity, Particles, State, System};
     let mut system = System::new(Particles::new(vec![2.0], &[]).unwrap());
     system.add_force(Gravity::standard()).unwrap();
+    let g = -9.81;
     let mut state = State::at_rest(vec![0.0; 3]).unwrap();
     let mut stepper = by_name("bdf2").unwrap().init(&system).unwrap();
-    let dt = 0.1;
-    stepper.step(&system, &mut state, dt).unwrap();
-    let start_error = state.x[1] - (-0.5 * 9.81 * dt * dt);
-    for k in 2..=20 {
-        stepper.step(&system, &mut state, dt).unwrap();
-        let t = k as f64 * dt;
-        let err = state.x[1] - (-0.5 * 9.81 * t * t);
-        // BDF2 is exact on quadratics: the start error propagates as a constant offset
-        // plus a geometric transient (root 1/3), no growth.
+    let h = 0.1;
+    let e1 = 0.5 * g * h * h;
+    for n in 1..=40 {
+        stepper.step(&system, &mut state, h).unwrap();
+        let t = n as f64 * h;
+        // Round-off: a few ulps of |v| ~ 40 m/s and |x| ~ 80 m, accumulated over 40 steps.
+        let v_err = state.v[1] - g * t;
+        assert!(v_err.abs() <= 1e-12, "step {n}: velocity error {v_err}");
+        let e = state.x[1] - 0.5 * g * t * t;
+        let closed_form = 1.5 * e1 * (1.0 - 3f64.powi(-n));
         assert!(
-            err.abs() <= 2.0 * start_error.abs() + 1e-12,
-            "step {k}: {err}"
+            (e - closed_form).abs() <= 1e-12,
+            "step {n}: position error {e}, closed form {closed_form}"
         );
-        assert!((state.v[1] + 9.81 * t).abs() < 1.0 * dt * 9.81);
+        assert_eq!([state.x[0], state.x[2], state.v[0], state.v[2]], [0.0; 4]);
     }
+}
+
+/// Adds NaN to every force once, at the first evaluation with stage time > `after` (s):
+/// the Newton solve of that step fails, and its half-step retry succeeds.
+struct NanOnce {
+    after: f64,
+    armed: std::sync::atomic::AtomicBool,
+}
+
+impl timestep_model::Force for NanOnce {
+    fn name(&self) -> &'static str {
+        "nan-once"
+    }
+    fn validate(&self, _n: usize) -> Result<(), timestep_model::ModelError> {
+        Ok(())
+    }
+    fn add_forces(&self, s: &timestep_model::Snapshot, f: &mut [f64]) {
+        use std::sync::atomic::Ordering;
+        if s.t > self.after && self.armed.swap(false, Ordering::Relaxed) {
+            f.iter_mut().for_each(|a| *a = f64::NAN);
+        }
+    }
+}
+
+#[test]
+fn bdf2_takes_a_backward_euler_step_after_a_retry_and_two_step_steps_otherwise() {
+    // A BDF2 step without history for its step size (the first step, the step after a
+    // half-step retry) is a backward Euler step: bit for bit what BackwardEuler computes
+    // from the same state. A step with history is a true two-step step, which differs.
+    let h = 0.1;
+    let (mut system, mut state) = oscillator(1.0, 0.0, 1.0);
+    system
+        .add_force(NanOnce {
+            after: 0.25,
+            armed: true.into(),
+        })
+        .unwrap();
+    let mut bdf2 = by_name("bdf2").unwrap().init(&system).unwrap();
+    let backward_euler = by_name("backward-euler").unwrap();
+    // Is BDF2's next step from `state` a backward Euler step (bit for bit)?
+    let next_is_backward_euler = |stepper: &mut Box<dyn timestep_integrators::Stepper>,
+                                  state: &mut timestep_model::State|
+     -> (bool, u32) {
+        let mut be_state = state.clone();
+        let mut be = backward_euler.init(&system).unwrap();
+        let report = stepper.step(&system, state, h).unwrap();
+        be.step(&system, &mut be_state, h).unwrap();
+        (*state == be_state, report.rejected_steps)
+    };
+    // Steps 1..=5 end at 0.1 ... 0.5 s; step 3 (stage time 0.3 s > 0.25 s) meets the NaN.
+    let expected = [
+        (true, 0),  // first step: no history
+        (false, 0), // history of the same size: BDF2 proper
+        (false, 1), // the NaN: retried as two halves (BE, then BDF2 at h/2)
+        (true, 0),  // after the retry the history has step h/2, not h: backward Euler
+        (false, 0), // history restored: BDF2 proper again
+    ];
+    for (k, &want) in expected.iter().enumerate() {
+        let got = next_is_backward_euler(&mut bdf2, &mut state);
+        assert_eq!(got, want, "step {}: (is backward Euler, retries)", k + 1);
+    }
+    assert_eq!(bdf2.stats().rejected_steps, 1);
 }
 
 #[test]

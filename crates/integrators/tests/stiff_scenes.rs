@@ -2,7 +2,10 @@
 //! implicit midpoint rule's failure on stiff nonlinear springs.
 mod common;
 use common::run_scene;
-use timestep_integrators::{by_name, Integrator, LinearizedBackwardEuler, RunSummary, TangentMode};
+use timestep_integrators::{
+    by_name, simulate, Integrator, LinearizedBackwardEuler, RunOptions, RunSummary, TangentMode,
+    ENERGY_RISE_FACTOR,
+};
 use timestep_scenes::builtin;
 
 fn run(scene: &str, method: &str, dt: f64) -> RunSummary {
@@ -53,10 +56,39 @@ fn implicit_midpoint_is_bounded_on_pendulum_and_fine_cloth_but_not_coarse_cloth(
     assert!(!s.diverged(), "pendulum: {s:?}");
     let s = run("cloth-16", "implicit-midpoint", 1.0 / 120.0);
     assert!(!s.diverged(), "cloth-16 at 1/120: {s:?}");
-    // At 1/60 a cloth that starts at rest gains hundreds to thousands of joules: reported.
-    let s = run("cloth-16", "implicit-midpoint", 1.0 / 60.0);
-    assert!(s.diverged(), "cloth-16 at 1/60 not reported: {s:?}");
-    assert!(s.energy_max > 100.0, "energy max {}", s.energy_max);
+    // At 1/60 the flipped stiff modes feed an exponential instability (the energy of a cloth
+    // that starts at rest doubles about every 0.1 s, from ~1e-3 J at 0.1 s): it crosses the
+    // divergence line (10x the energy scale, ~138 J) between steps 30 (0.5 s) and 75
+    // (1.25 s), and never comes back below it. Run 1.5 s so the window is inside the run.
+    let mut sc = builtin("cloth-16").unwrap();
+    sc.t_end = 1.5;
+    let method = by_name("implicit-midpoint").unwrap();
+    let mut stepper = method.init(&sc.system).unwrap();
+    let mut state = sc.initial.clone();
+    let line = sc.system.total_energy(&state) + ENERGY_RISE_FACTOR * sc.energy_scale();
+    let mut energies = Vec::new();
+    let options = RunOptions {
+        dt: 1.0 / 60.0,
+        t_end: sc.t_end,
+        energy_scale: Some(sc.energy_scale()),
+    };
+    let s = simulate(
+        &sc.system,
+        stepper.as_mut(),
+        &mut state,
+        &options,
+        &mut |_, st| {
+            energies.push(sc.system.total_energy(st));
+        },
+    )
+    .unwrap();
+    let k = s
+        .diverged_step
+        .expect("cloth-16 at 1/60 not reported diverged");
+    assert!((30..=75).contains(&k), "diverged at step {k}: {s:?}");
+    assert!(energies[k - 1] <= line && energies[k] > line, "step {k}");
+    assert!(s.energy_final > line, "the energy came back: {s:?}");
+    assert_eq!(s.steps, 90, "the run goes on to t_end");
 }
 
 #[test]
@@ -120,4 +152,52 @@ fn the_definite_tangent_keeps_linearized_backward_euler_stable_on_large_cloths()
         let (_, s) = run_scene(&sc, &method, 1.0 / 60.0);
         assert_eq!(s.diverged(), diverges, "{tangent:?}: {s:?}");
     }
+}
+
+#[test]
+fn linearized_backward_euler_is_stable_on_cloth_64_at_60_steps_per_second() {
+    // The claim of docs/methods.md and docs/benchmarks.md: with its default (definite)
+    // tangent, one linear solve per step keeps cloth-64 stable at dt = 1/60 s for the whole
+    // second (60 steps; about 3 s of CPU in the dev profile).
+    let sc = builtin("cloth-64").unwrap();
+    let dt = 1.0 / 60.0;
+    let (state, s) = run_scene(
+        &sc,
+        by_name("linearized-backward-euler").unwrap().as_ref(),
+        dt,
+    );
+    assert!(state.is_finite());
+    assert!(!s.diverged(), "{s:?}");
+    assert_eq!(s.steps, 60);
+    // Not exactly dissipative on nonlinear springs: the energy rises 0.026 J at most
+    // (0.2% of the energy scale, measured), far below the divergence line at 10x.
+    assert!(
+        s.energy_max <= s.energy_initial + 0.01 * sc.energy_scale(),
+        "gained energy: {s:?}"
+    );
+    // The cloth did move: it fell under gravity.
+    let moved = state
+        .x
+        .iter()
+        .zip(&sc.initial.x)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.1, "largest displacement {moved} m");
+    // The merely symmetrized tangent on the same cloth blows up within the first steps
+    // (docs/methods.md: at step 6): the test above is not vacuous at this dt.
+    let symmetric = LinearizedBackwardEuler {
+        tangent: TangentMode::Symmetric,
+        ..Default::default()
+    };
+    let mut stepper = symmetric.init(&sc.system).unwrap();
+    let mut state = sc.initial.clone();
+    let line = sc.system.total_energy(&state) + ENERGY_RISE_FACTOR * sc.energy_scale();
+    let blew_up = (1..=10).find(|_| {
+        stepper.step(&sc.system, &mut state, dt).unwrap();
+        !(sc.system.total_energy(&state) <= line)
+    });
+    assert!(
+        blew_up.is_some(),
+        "symmetric tangent held on cloth-64 for 10 steps"
+    );
 }
