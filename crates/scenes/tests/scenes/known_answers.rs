@@ -56,9 +56,26 @@ fn damped_answer_solves_the_ode_by_finite_differences() {
         let v = a.velocities(t)[3];
         assert!((v - d1).abs() < 1e-6, "t = {t}: v = {v}, dx/dt = {d1}");
     }
-    // The oscillation decays as e^(-t/20).
-    let peak = |t: f64| x1(a)(t).abs();
-    assert!(peak(0.0) > peak(2.0 * std::f64::consts::PI / (1.0 - 1.0 / 400.0_f64).sqrt()));
+}
+
+#[test]
+fn damped_answer_decays_as_e_to_the_minus_t_over_20() {
+    // x'' + 0.1 x' + x = 0: zeta = 0.05, x = e^(-t/20) (cos w_d t + sin(w_d t) / (20 w_d)),
+    // w_d = sqrt(1 - 1/400). At whole periods t_k = 2 pi k / w_d the sine vanishes and the
+    // cosine is 1, so x(t_k) = e^(-t_k/20) exactly; at half periods x = -e^(-t/20).
+    let a = KnownAnswer::DampedOscillator;
+    let w_d = (1.0 - 1.0 / 400.0f64).sqrt();
+    for k in 0..8 {
+        let t = std::f64::consts::PI * k as f64 / w_d;
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let envelope = sign * (-t / 20.0).exp();
+        let x = x1(a)(t);
+        // Round-off of cos/sin at t up to 25 s: a few ulps of t.
+        assert!(
+            (x - envelope).abs() <= 1e-14,
+            "t = {t}: x = {x}, e^(-t/20) = {envelope}"
+        );
+    }
 }
 
 #[test]
