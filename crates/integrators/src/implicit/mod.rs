@@ -314,4 +314,77 @@ mod tests {
             "the damped chain's exact tangent should be asymmetric"
         );
     }
+    /// Largest |d merit / dw - r| (central differences, step `eps`), relative to max |r|.
+    fn merit_gradient_error(problem: &mut StageProblem, w: &[f64], eps: f64) -> f64 {
+        let n = w.len();
+        let mut r = vec![0.0; n];
+        problem.residual(w, &mut r);
+        let scale = r.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let mut worst = 0.0f64;
+        for c in 0..n {
+            let (mut wp, mut wm) = (w.to_vec(), w.to_vec());
+            wp[c] += eps;
+            wm[c] -= eps;
+            let dphi =
+                (problem.merit(&wp, &r).unwrap() - problem.merit(&wm, &r).unwrap()) / (2.0 * eps);
+            worst = worst.max((dphi - r[c]).abs());
+        }
+        worst / scale
+    }
+
+    #[test]
+    fn the_incremental_potential_merit_has_the_residual_as_its_gradient() {
+        // docs/methods.md: for variational forces (springs, drag, gravity) the merit
+        // 1/2 |w - v_hat|_M^2 + (a/b) U(x_hat + b w) + (a/c) R(c w + v_off) has gradient
+        // exactly r(w), so Newton's line search minimizes it. Checked for the stage
+        // coefficients of backward Euler, implicit midpoint and BDF2.
+        let (damped, state) = chain();
+        let mut system = System::new(damped.particles().clone());
+        let springs: Vec<Spring> = (0..3)
+            .map(|i| Spring::new(i, i + 1, 50.0 + 10.0 * i as f64, 0.4))
+            .collect();
+        system.add_force(SpringForce::new(springs)).unwrap();
+        system.add_force(Drag::new(0.2)).unwrap();
+        system.add_force(Gravity::standard()).unwrap();
+        assert!(system.is_variational());
+        let h = 0.05;
+        for (name, a, b, c) in [
+            ("backward Euler", h, h, 1.0),
+            ("implicit midpoint", h, 0.25 * h, 0.5),
+            ("BDF2", 2.0 * h / 3.0, 2.0 * h / 3.0, 1.0),
+        ] {
+            for (sys, variational) in [(&system, true), (&damped, false)] {
+                let asm = TangentAssembler::new(sys, TangentMode::Exact).unwrap();
+                let mut buf = StageBuffers::new(sys.dof(), asm.dim());
+                for k in 0..sys.dof() {
+                    buf.x_hat[k] = state.x[k] + 0.3 * h * state.v[k];
+                    buf.v_off[k] = (1.0 - c) * state.v[k];
+                }
+                asm.gather(&state.v, &mut buf.v_hat_free);
+                let mut problem = StageProblem {
+                    system: sys,
+                    asm: &asm,
+                    buf: &mut buf,
+                    coef: StageCoefficients { a, b, c, t: 0.3 },
+                    kind: MatrixKind::General,
+                    energy_merit: true,
+                };
+                let mut w = vec![0.0; problem.dim()];
+                asm.gather(&state.v, &mut w);
+                for (k, wk) in w.iter_mut().enumerate() {
+                    *wk += 0.7 * (k as f64 * 1.3).sin();
+                }
+                let error = merit_gradient_error(&mut problem, &w, 1e-6);
+                if variational {
+                    // Central differences: O(eps^2) truncation plus round-off of phi / eps.
+                    assert!(error < 1e-7, "{name}: |grad phi - r| / |r| = {error}");
+                } else {
+                    // Spring damping's R depends on x: not a gradient system, which is why
+                    // such scenes use |r|^2 / 2 (is_variational() is false).
+                    assert!(!sys.is_variational());
+                    assert!(error > 1e-4, "{name}: spring damping looks variational");
+                }
+            }
+        }
+    }
 }
