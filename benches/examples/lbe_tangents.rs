@@ -1,13 +1,18 @@
 //! Linearized backward Euler with each tangent mode on cloth, chain and pendulum scenes:
 //! which runs diverge, and the cost per step.
 //!
-//! `cargo run --release -p timestep-benches --example lbe_tangents`
+//! `cargo run --release -p timestep-benches --example lbe_tangents` (the scenes of
+//! docs/benchmarks.md), or `-- SCENE...` for given scenes at dt = 1/60 s (CI: `cloth-8`).
 use timestep_benches::scene;
 use timestep_integrators::{
     simulate, Integrator, LinearizedBackwardEuler, RunOptions, TangentMode,
 };
 fn main() {
-    for (name, dt) in [
+    let given: Vec<(String, f64)> = std::env::args()
+        .skip(1)
+        .map(|name| (name, 1.0 / 60.0))
+        .collect();
+    let documented = [
         ("cloth-16", 1.0 / 60.0),
         ("cloth-16", 0.1),
         ("cloth-32", 1.0 / 60.0),
@@ -15,7 +20,15 @@ fn main() {
         ("pendulum", 0.5),
         ("pendulum", 0.05),
         ("chain-16", 0.1),
-    ] {
+    ]
+    .map(|(name, dt)| (name.to_string(), dt));
+    let runs = if given.is_empty() {
+        documented.to_vec()
+    } else {
+        given
+    };
+    for (name, dt) in runs {
+        let name = name.as_str();
         let sc = scene(name);
         for tangent in [
             TangentMode::Symmetric,
