@@ -34,6 +34,14 @@ pub trait Force: Send + Sync {
     /// Add this force's contribution to `f` (N, flat `3n`).
     fn add_forces(&self, s: &Snapshot, f: &mut [f64]);
 
+    /// Add this force's contribution to `f` and return its potential energy (J) at the same
+    /// snapshot, in one pass where the force can (springs, gravity). Must give the same bits
+    /// as `add_forces` followed by `potential_energy`, which is the default.
+    fn add_forces_and_potential(&self, s: &Snapshot, f: &mut [f64]) -> f64 {
+        self.add_forces(s, f);
+        self.potential_energy(s)
+    }
+
     /// Add the Jacobian blocks `dF/dx` and `dF/dv` (3x3 per particle pair) to `sink`.
     fn add_jacobian(&self, _s: &Snapshot, _sink: &mut dyn JacobianSink) {}
 

@@ -142,9 +142,42 @@ impl System {
         self.forces_at(&state.x, &state.v, state.t, f);
     }
 
+    /// Total force at raw `(x, v, t)` into `f` (overwritten), and the potential energy (J)
+    /// there, in one pass over the forces. The energy has the bits of
+    /// [`potential_energy_at`](Self::potential_energy_at), the forces those of
+    /// [`forces_at`](Self::forces_at).
+    pub fn forces_and_potential_at(&self, x: &[f64], v: &[f64], t: f64, f: &mut [f64]) -> f64 {
+        f.fill(0.0);
+        let s = self.snapshot_of(x, v, t);
+        let mut u = 0.0;
+        for force in &self.forces {
+            u += force.add_forces_and_potential(&s, f);
+        }
+        u
+    }
+
     /// Accelerations `M^-1 F` at raw `(x, v, t)` into `a` (overwritten); 0 on pinned particles.
     pub fn accelerations_at(&self, x: &[f64], v: &[f64], t: f64, a: &mut [f64]) {
         self.forces_at(x, v, t, a);
+        self.apply_inverse_mass(a);
+    }
+
+    /// Accelerations into `a` as [`accelerations_at`](Self::accelerations_at), and the
+    /// potential energy (J) at `(x, v, t)`, in one pass over the forces.
+    pub fn accelerations_and_potential_at(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        t: f64,
+        a: &mut [f64],
+    ) -> f64 {
+        let u = self.forces_and_potential_at(x, v, t, a);
+        self.apply_inverse_mass(a);
+        u
+    }
+
+    /// Forces to accelerations in place: `a_i *= 1 / m_i` (0 on pinned particles).
+    fn apply_inverse_mass(&self, a: &mut [f64]) {
         for (i, &w) in self.particles.inverse_masses().iter().enumerate() {
             for k in 0..3 {
                 a[3 * i + k] *= w;
@@ -174,10 +207,14 @@ impl System {
         self.forces.iter().all(|f| f.is_variational())
     }
 
-    /// Potential energy (J) at raw `(x, v, t)`.
+    /// Potential energy (J) at raw `(x, v, t)`, summed over the forces in order.
     pub fn potential_energy_at(&self, x: &[f64], v: &[f64], t: f64) -> f64 {
         let s = self.snapshot_of(x, v, t);
-        self.forces.iter().map(|f| f.potential_energy(&s)).sum()
+        let mut u = 0.0;
+        for force in &self.forces {
+            u += force.potential_energy(&s);
+        }
+        u
     }
 
     /// Rayleigh dissipation (W) at raw `(x, v, t)`, summed over the forces.
@@ -200,8 +237,7 @@ impl System {
 
     /// Potential energy (J) summed over the forces that have one.
     pub fn potential_energy(&self, state: &State) -> f64 {
-        let s = self.snapshot(state);
-        self.forces.iter().map(|f| f.potential_energy(&s)).sum()
+        self.potential_energy_at(&state.x, &state.v, state.t)
     }
 
     /// Kinetic plus potential energy (J).

@@ -85,6 +85,53 @@ proptest! {
     }
 }
 
+/// Forces and potential energy in one pass against the two passes, bit for bit: per force,
+/// and through `System` (pinned particle 0, the coincident configuration included).
+fn assert_one_pass_matches_two(x: &[f64], v: &[f64], mass: &[f64]) -> Result<(), TestCaseError> {
+    let s = snapshot(x, v, mass);
+    let mut system = System::new(Particles::new(mass.to_vec(), &[0]).unwrap());
+    for force in forces_under_test() {
+        let (mut f1, mut f2) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        let u1 = force.add_forces_and_potential(&s, &mut f1);
+        force.add_forces(&s, &mut f2);
+        let u2 = force.potential_energy(&s);
+        prop_assert_eq!(u1.to_bits(), u2.to_bits(), "{}: energy", force.name());
+        prop_assert!(
+            f1.iter().zip(&f2).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{}",
+            force.name()
+        );
+        system.add_boxed_force(force).unwrap();
+    }
+    let (mut a1, mut a2) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+    let u1 = system.accelerations_and_potential_at(x, v, 0.0, &mut a1);
+    system.accelerations_at(x, v, 0.0, &mut a2);
+    let u2 = system.potential_energy_at(x, v, 0.0);
+    prop_assert_eq!(u1.to_bits(), u2.to_bits());
+    prop_assert!(a1.iter().zip(&a2).all(|(a, b)| a.to_bits() == b.to_bits()));
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn forces_and_potential_in_one_pass_match_two_passes((x, v) in configuration()) {
+        assert_one_pass_matches_two(&x, &v, &[1.0, 0.5, 2.0])?;
+    }
+}
+
+#[test]
+fn one_pass_matches_two_at_coincident_ends() {
+    // Particles 0 and 1 coincide: the L > 0 spring has zero force but energy k L^2 / 2.
+    let x = [0.3, 0.2, 0.1, 0.3, 0.2, 0.1, 1.0, -1.0, 0.5];
+    let v = [0.0, 0.0, 0.0, 1.0, 2.0, 3.0, -1.0, 0.0, 1.0];
+    assert_one_pass_matches_two(&x, &v, &[1.0, 0.5, 2.0]).unwrap();
+    let spring = Spring::new(0, 1, 7.0, 0.6);
+    let (f, u) = spring.force_and_energy(&Vector3::zeros());
+    assert_eq!((f, u), (Vector3::zeros(), 0.5 * 7.0 * 0.36));
+}
+
 #[test]
 fn gravity_ignores_pinned_particles_and_weighs_free_ones() {
     let p = Particles::new(vec![2.0, 3.0], &[0]).unwrap();

@@ -23,6 +23,14 @@ impl Gravity {
     }
 }
 
+impl Gravity {
+    /// `m g . x_i` (J): minus particle `i`'s potential energy.
+    #[inline]
+    fn energy_factor(&self, x: &[f64], i: usize, m: f64) -> f64 {
+        m * (self.g.x * x[3 * i] + self.g.y * x[3 * i + 1] + self.g.z * x[3 * i + 2])
+    }
+}
+
 impl Force for Gravity {
     fn jacobian_is_symmetric(&self) -> bool {
         true
@@ -62,10 +70,18 @@ impl Force for Gravity {
         let mut u = 0.0;
         for (i, &m) in s.mass.iter().enumerate() {
             if m.is_finite() {
-                u -= m
-                    * (self.g.x * s.x[3 * i]
-                        + self.g.y * s.x[3 * i + 1]
-                        + self.g.z * s.x[3 * i + 2]);
+                u -= self.energy_factor(s.x, i, m);
+            }
+        }
+        u
+    }
+
+    fn add_forces_and_potential(&self, s: &Snapshot, f: &mut [f64]) -> f64 {
+        let mut u = 0.0;
+        for (i, &m) in s.mass.iter().enumerate() {
+            if m.is_finite() {
+                add3(f, i, &(self.g * m));
+                u -= self.energy_factor(s.x, i, m);
             }
         }
         u

@@ -54,6 +54,35 @@ impl Spring {
 }
 
 impl Spring {
+    /// Force on `i` and the spring's energy `U = k/2 (|d| - L)^2` (J; `k/2 |d|^2` for L = 0)
+    /// for separation `d = x_i - x_j`, in one pass; the force has the bits of
+    /// [`force_and_block`](Self::force_and_block), the energy those of [`energy`](Self::energy).
+    #[inline]
+    pub fn force_and_energy(&self, d: &nalgebra::Vector3<f64>) -> (nalgebra::Vector3<f64>, f64) {
+        if self.rest_length == 0.0 {
+            return (-self.k * d, 0.5 * self.k * d.norm_squared());
+        }
+        let l = d.norm();
+        let e = l - self.rest_length;
+        let energy = 0.5 * self.k * (e * e);
+        if l <= COINCIDENT * self.rest_length {
+            return (nalgebra::Vector3::zeros(), energy);
+        }
+        let u = d / l;
+        (-self.k * e * u, energy)
+    }
+
+    /// The spring's energy `U = k/2 (|d| - L)^2` (J; `k/2 |d|^2` for L = 0).
+    #[inline]
+    pub fn energy(&self, d: &nalgebra::Vector3<f64>) -> f64 {
+        if self.rest_length == 0.0 {
+            0.5 * self.k * d.norm_squared()
+        } else {
+            let e = d.norm() - self.rest_length;
+            0.5 * self.k * (e * e)
+        }
+    }
+
     /// The block `-k [max(0, 1 - L/|d|) (I - d^ d^T) + d^ d^T]`: the exact block with the
     /// transverse stiffness of a compressed spring clamped to zero (negative semidefinite).
     #[inline]
@@ -147,6 +176,18 @@ impl Force for SpringForce {
         }
     }
 
+    fn add_forces_and_potential(&self, st: &Snapshot, f: &mut [f64]) -> f64 {
+        let mut u = 0.0;
+        for s in &self.springs {
+            let d = vec3(st.x, s.i) - vec3(st.x, s.j);
+            let (fi, e) = s.force_and_energy(&d);
+            add3(f, s.i, &fi);
+            add3(f, s.j, &-fi);
+            u += e;
+        }
+        u
+    }
+
     fn add_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
@@ -160,19 +201,11 @@ impl Force for SpringForce {
     }
 
     fn potential_energy(&self, st: &Snapshot) -> f64 {
-        self.springs
-            .iter()
-            .map(|s| {
-                let d = vec3(st.x, s.i) - vec3(st.x, s.j);
-                let stretch = if s.rest_length == 0.0 {
-                    d.norm_squared()
-                } else {
-                    let e = d.norm() - s.rest_length;
-                    e * e
-                };
-                0.5 * s.k * stretch
-            })
-            .sum()
+        let mut u = 0.0;
+        for s in &self.springs {
+            u += s.energy(&(vec3(st.x, s.i) - vec3(st.x, s.j)));
+        }
+        u
     }
 
     fn spring_stiffnesses(&self) -> Vec<(usize, usize, f64)> {
