@@ -32,6 +32,7 @@ fn main() {
                 dt,
                 t_end: sc.t_end,
                 energy_scale: Some(sc.energy_scale()),
+                max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
             };
             let t0 = std::time::Instant::now();
             let r = simulate(&sc.system, st.as_mut(), &mut s, &o, &mut |_, _| {}).unwrap();

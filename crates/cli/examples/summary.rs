@@ -15,6 +15,7 @@ fn main() -> anyhow::Result<()> {
         dt,
         t_end: scene.t_end,
         energy_scale: Some(scene.energy_scale()),
+        max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
     };
     let summary = simulate(
         &scene.system,

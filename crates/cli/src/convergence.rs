@@ -16,6 +16,8 @@ pub struct ConvergenceArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// The sweep's step sizes: 2^-4 ... 2^-8 s.
@@ -69,6 +71,20 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
     let method = timestep_integrators::by_name(&args.method).context("--method")?;
     let t_end = scene.t_end;
+    let max_steps = args.work.max_steps;
+    // The whole sweep's work, counted before the first run.
+    let reference_dt = scene.known_answer.is_none().then_some(REFERENCE_DT);
+    let mut total = 0usize;
+    for dt in reference_dt.iter().chain(&DTS) {
+        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, max_steps)?;
+        total = total.saturating_add(steps);
+    }
+    if total > max_steps {
+        bail!(
+            "the sweep needs {total} steps in all ({} runs to t_end = {t_end} s), more than --max-steps {max_steps}; raise --max-steps",
+            DTS.len() + reference_dt.iter().count()
+        );
+    }
     let (reference, label) = match scene.known_answer {
         Some(answer) => (
             answer.positions(t_end),
@@ -76,7 +92,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         ),
         None => {
             let rk4 = timestep_integrators::by_name("rk4")?;
-            let r = execute(&scene, rk4.as_ref(), REFERENCE_DT, t_end, None, false)?;
+            let r = execute(&scene, rk4.as_ref(), REFERENCE_DT, t_end, None, false, max_steps)?;
             if r.diverged {
                 bail!(
                     "the RK4 reference run at dt = {REFERENCE_DT} s diverged on {}",
@@ -88,7 +104,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
     };
     let mut errors = Vec::new();
     for &dt in &DTS {
-        let r = execute(&scene, method.as_ref(), dt, t_end, None, false)?;
+        let r = execute(&scene, method.as_ref(), dt, t_end, None, false, max_steps)?;
         errors.push((!r.diverged).then(|| max_distance(&r.final_x, &reference)));
     }
     let orders: Vec<Option<f64>> = errors

@@ -6,7 +6,9 @@ use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
 use std::io::IsTerminal;
-use timestep_stability::{dt_limits, DtLimitReport, Limit, MeasureOptions, RunCheck};
+use timestep_stability::{
+    dt_limits, DtLimitReport, Limit, MeasureOptions, RunCheck, StabilityError,
+};
 
 /// Arguments of `timestep dt-limit`.
 #[derive(Args, Debug)]
@@ -23,6 +25,8 @@ pub struct DtLimitArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// How many springs and particles are named as limiting.
@@ -125,6 +129,7 @@ pub fn dt_limit(args: &DtLimitArgs) -> Result<()> {
     }
     let options = MeasureOptions {
         periods: args.periods,
+        max_search_steps: args.work.max_steps,
         ..MeasureOptions::default()
     };
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -142,11 +147,18 @@ pub fn dt_limit(args: &DtLimitArgs) -> Result<()> {
             ));
         }
     };
-    let report = dt_limits(&scene, &methods, &options, &on_run)
-        .with_context(|| format!("dt limits of {}", scene.name))?;
+    let result = dt_limits(&scene, &methods, &options, &on_run);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let report = match result {
+        Err(StabilityError::TooManySteps { steps, limit, .. }) => anyhow::bail!(
+            "dt limits of {}: the search may take up to {} steps, more than --max-steps {limit}; lower --periods or raise --max-steps",
+            scene.name,
+            timestep_integrators::readable_number(steps)
+        ),
+        r => r.with_context(|| format!("dt limits of {}", scene.name))?,
+    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&to_json(&report))?);
     } else {

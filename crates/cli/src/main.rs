@@ -10,6 +10,7 @@ mod methods;
 mod output;
 mod run;
 mod stability;
+mod work;
 
 /// Time integration for physics-based animation.
 #[derive(Parser, Debug)]

@@ -39,6 +39,8 @@ pub struct RunArgs {
     /// (default: the method's own; see docs/methods.md).
     #[arg(long, value_enum)]
     tangent: Option<Tangent>,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// The `--tangent` choices.
@@ -113,9 +115,11 @@ pub fn execute(
     t_end: f64,
     mut writer: Option<(&mut TrajectoryWriter, usize)>,
     progress: bool,
+    max_steps: usize,
 ) -> Result<RunJson> {
     let method = integrator.info().name;
     let system = &scene.system;
+    let planned = crate::work::run_steps(scene.initial.t, t_end, dt, max_steps)?;
     system
         .validate_state(&scene.initial)
         .context("initial state")?;
@@ -126,11 +130,9 @@ pub fn execute(
     let passive = system.is_passive();
     let energy_scale = passive.then(|| scene.energy_scale());
     let options = RunOptions {
-        dt,
-        t_end,
-        energy_scale,
+        max_steps,
+        ..RunOptions::new(dt, t_end, energy_scale)
     };
-    let planned = timestep_integrators::step_count(t_end, dt);
     let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
         .then(|| indicatif::ProgressBar::new(planned as u64));
     let start = Instant::now();
@@ -208,6 +210,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ),
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
+    crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
     let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
         .context("--method")?;
     let mut writer = match &args.out {
@@ -224,6 +227,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         t_end,
         writer.as_mut().map(|w| (w, args.every)),
         !args.json,
+        args.work.max_steps,
     )?;
     if let Some(w) = writer {
         w.finish()?;

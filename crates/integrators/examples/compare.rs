@@ -20,6 +20,7 @@ fn main() {
             dt: 0.1,
             t_end: 10.0,
             energy_scale: Some(0.5),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let summary = simulate(
             &system,

@@ -37,11 +37,28 @@ pub enum IntegratorError {
 /// Why a step failed; the state is left as it was before the step.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StepError {
-    /// The time step is not a positive finite number.
-    #[error("time step dt must be a positive finite number of seconds, got {dt}")]
+    /// The time step is not a positive finite number, or is too small to advance time
+    /// (`t + dt == t` in f64) at a time the run reaches.
+    #[error("{}", invalid_dt_message(*.dt, *.at_time))]
     InvalidDt {
         /// The offending dt.
         dt: f64,
+        /// A time (s) the run reaches where `t + dt == t`; `None` when dt is not positive and finite.
+        at_time: Option<f64>,
+    },
+    /// A run would take more steps than its limit (`RunOptions::max_steps`).
+    #[error("the run needs {} steps of dt = {} s from t = {} s to t_end = {} s, more than the limit of {limit} steps (max_steps)", readable_number(*.steps), readable_number(*.dt), readable_number(*.t_start), readable_number(*.t_end))]
+    TooManySteps {
+        /// Steps the run needs, `ceil((t_end - t_start) / dt)` (a float: it may exceed any integer type).
+        steps: f64,
+        /// The limit.
+        limit: usize,
+        /// Step (s).
+        dt: f64,
+        /// Start time (s).
+        t_start: f64,
+        /// End time (s).
+        t_end: f64,
     },
     /// The state does not fit the system the stepper was set up for.
     #[error("{what}: expected length {expected}, found {found}")]
@@ -67,4 +84,25 @@ pub enum StepError {
         /// The last solver error.
         reason: String,
     },
+}
+
+fn invalid_dt_message(dt: f64, at_time: Option<f64>) -> String {
+    match at_time {
+        None => format!("time step dt must be a positive finite number of seconds, got {dt}"),
+        Some(t) => format!(
+            "time step dt = {} s is too small to advance time at t = {} s (t + dt == t in f64)",
+            readable_number(dt),
+            readable_number(t)
+        ),
+    }
+}
+
+/// A number as Rust prints it when `1e-4 <= |x| < 1e15` (or 0), else in scientific notation
+/// (`1e-300`, not three hundred zeros): for messages that quote dt, t and step counts.
+pub fn readable_number(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

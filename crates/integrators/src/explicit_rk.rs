@@ -75,6 +75,8 @@ impl ExplicitRk {
     }
 
     /// One step of `y' = f(t, y)` from `(t, y)` to `t + dt`, in place, allocation-free.
+    /// Returns the potential energy at the start `(t, y)` if the system reports one with its
+    /// first evaluation ([`OdeSystem::rhs_and_potential`]).
     ///
     /// `k_i = f(t + c_i dt, y + dt sum_j a_ij k_j)`, `y' = y + dt sum_i b_i k_i`.
     pub fn step_ode(
@@ -84,8 +86,10 @@ impl ExplicitRk {
         t: f64,
         y: &mut [f64],
         dt: f64,
-    ) {
+    ) -> Option<f64> {
         let tab = &self.tableau;
+        // An explicit tableau's first stage is f(t, y) itself (c_1 = 0, no a_1j).
+        let mut potential = None;
         for i in 0..tab.stages() {
             cache.stage.copy_from_slice(y);
             for (j, &aij) in tab.a[i].iter().enumerate() {
@@ -97,7 +101,11 @@ impl ExplicitRk {
                 }
             }
             let (_, rest) = cache.k.split_at_mut(i);
-            ode.rhs(t + tab.c[i] * dt, &cache.stage, &mut rest[0]);
+            if i == 0 && tab.c[0] == 0.0 {
+                potential = ode.rhs_and_potential(t, &cache.stage, &mut rest[0]);
+            } else {
+                ode.rhs(t + tab.c[i] * dt, &cache.stage, &mut rest[0]);
+            }
             cache.rhs_evals += 1;
         }
         for (i, &bi) in tab.b.iter().enumerate() {
@@ -107,6 +115,7 @@ impl ExplicitRk {
                 }
             }
         }
+        potential
     }
 }
 
@@ -148,7 +157,7 @@ impl Stepper for RkStepper {
         let n = system.dof();
         self.y[..n].copy_from_slice(&state.x);
         self.y[n..].copy_from_slice(&state.v);
-        self.rk.step_ode(
+        let potential = self.rk.step_ode(
             &mut self.cache,
             &ParticleOde { system },
             state.t,
@@ -158,7 +167,10 @@ impl Stepper for RkStepper {
         state.x.copy_from_slice(&self.y[..n]);
         state.v.copy_from_slice(&self.y[n..]);
         state.t += dt;
-        Ok(StepReport::default())
+        Ok(StepReport {
+            start_potential_energy: potential,
+            ..StepReport::default()
+        })
     }
 
     fn stats(&self) -> EvalStats {

@@ -37,14 +37,17 @@ mod symplectic_euler;
 mod tableau;
 mod velocity_verlet;
 
-pub use error::{IntegratorError, StepError};
+pub use error::{readable_number, IntegratorError, StepError};
 pub use explicit_rk::{ExplicitRk, RkCache};
 pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, by_name_with_tangent, method_names, registry, registry_with_tangent};
-pub use simulation::{simulate, step_count, RunOptions, RunSummary, ENERGY_RISE_FACTOR};
+pub use simulation::{
+    planned_steps, simulate, step_count, RunOptions, RunSummary, DEFAULT_MAX_STEPS,
+    ENERGY_RISE_FACTOR,
+};
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::ButcherTableau;
 pub use timestep_newton::NewtonOptions;

@@ -56,12 +56,16 @@ pub struct EvalStats {
 }
 
 /// What one step did.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepReport {
     /// Newton iterations in this step (0 for explicit methods).
     pub newton_iterations: u32,
     /// Solves of this step that failed and were retried as half steps.
     pub rejected_steps: u32,
+    /// Potential energy (J) of the state the step started from, when the step computed it
+    /// in the same pass as its first forces (bit-identical to `System::potential_energy`);
+    /// `simulate` then needs no second pass over the springs for its divergence test.
+    pub start_potential_energy: Option<f64>,
 }
 
 /// A method: an algorithm with its options; `init` builds the buffers to step one system.
@@ -115,7 +119,7 @@ pub trait Stepper: Send {
 /// Check the arguments common to every step.
 pub(crate) fn check_step(system: &System, state: &State, dt: f64) -> Result<(), StepError> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(StepError::InvalidDt { dt });
+        return Err(StepError::InvalidDt { dt, at_time: None });
     }
     let dof = system.dof();
     for (what, len) in [("positions", state.x.len()), ("velocities", state.v.len())] {

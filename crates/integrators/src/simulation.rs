@@ -11,10 +11,29 @@ pub struct RunOptions {
     /// Energy scale (J) of the divergence test on passive systems: diverged when
     /// `E - E0 > 10 * energy_scale`. `None` disables the energy test (non-passive systems).
     pub energy_scale: Option<f64>,
+    /// Most steps the run may take (default [`DEFAULT_MAX_STEPS`]); a run that needs more is
+    /// refused before its first step with [`StepError::TooManySteps`].
+    pub max_steps: usize,
+}
+
+impl RunOptions {
+    /// Options for a run with step `dt` (s) to `t_end` (s), at most [`DEFAULT_MAX_STEPS`] steps.
+    pub fn new(dt: f64, t_end: f64, energy_scale: Option<f64>) -> Self {
+        Self {
+            dt,
+            t_end,
+            energy_scale,
+            max_steps: DEFAULT_MAX_STEPS,
+        }
+    }
 }
 
 /// Factor on the energy scale above which a passive run counts as diverged.
 pub const ENERGY_RISE_FACTOR: f64 = 10.0;
+
+/// Default most steps of one run: 1e9, more than any standard scene needs at its smallest
+/// sensible dt (cloth-128 at 1e-6 s for 1 s is 1e6 steps), and few enough to refuse a typo.
+pub const DEFAULT_MAX_STEPS: usize = 1_000_000_000;
 
 /// The outcome of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,11 +74,96 @@ pub fn step_count(duration: f64, dt: f64) -> usize {
     (duration / dt - 1e-9).ceil().max(0.0) as usize
 }
 
+/// The steps of a run from `t_start` to `t_end` with step `dt`, checked before any work:
+/// dt must be positive and finite and advance time (`t + dt != t`) at both ends, and the
+/// count `ceil((t_end - t_start) / dt - 1e-9)` must not exceed `max_steps`.
+pub fn planned_steps(
+    t_start: f64,
+    t_end: f64,
+    dt: f64,
+    max_steps: usize,
+) -> Result<usize, StepError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(StepError::InvalidDt { dt, at_time: None });
+    }
+    if t_end.is_nan() || t_end <= t_start {
+        return Ok(0);
+    }
+    // Spacing of f64 grows with |t|: if dt advances the larger end, it advances every time
+    // in between. (Checked at both ends for negative start times.)
+    for t in [t_start, t_end] {
+        if t.is_finite() && t + dt == t {
+            return Err(StepError::InvalidDt {
+                dt,
+                at_time: Some(t),
+            });
+        }
+    }
+    let steps = ((t_end - t_start) / dt - 1e-9).ceil().max(0.0);
+    if steps.is_nan() || steps > max_steps as f64 {
+        return Err(StepError::TooManySteps {
+            steps,
+            limit: max_steps,
+            dt,
+            t_start,
+            t_end,
+        });
+    }
+    Ok(steps as usize)
+}
+
+/// A step taken and checked for finiteness whose energy is not known yet: the energy of a
+/// state comes with the next step's first force evaluation (one pass over the springs).
+struct Pending {
+    /// The step (1-based).
+    k: usize,
+    /// `diverged_time` if its energy turns out non-finite: start time plus the step taken.
+    time_if_non_finite: f64,
+}
+
+/// Close step `p.k`, whose state is `s` with total energy `energy`: the summary's
+/// energies and the divergence test, then `observe`. False when the energy is not finite
+/// (the caller then rolls back to the state before `s`).
+fn close_step(
+    summary: &mut RunSummary,
+    p: &Pending,
+    s: &State,
+    energy: f64,
+    energy_scale: Option<f64>,
+    observe: &mut dyn FnMut(usize, &State),
+) -> bool {
+    if !energy.is_finite() {
+        summary.non_finite = true;
+        summary.diverged_step.get_or_insert(p.k);
+        summary.diverged_time.get_or_insert(p.time_if_non_finite);
+        return false;
+    }
+    summary.steps = p.k;
+    summary.energy_final = energy;
+    summary.energy_max = summary.energy_max.max(energy);
+    if let Some(scale) = energy_scale {
+        if summary.diverged_step.is_none() && energy - summary.energy_initial > ENERGY_RISE_FACTOR * scale {
+            summary.diverged_step = Some(p.k);
+            summary.diverged_time = Some(s.t);
+        }
+    }
+    observe(p.k, s);
+    true
+}
+
 /// Run `stepper` from `state` to `options.t_end`, the last step shortened to land on it.
 ///
-/// Calls `observe(step, state)` after every step (step 0 is the initial state). A run that
-/// becomes non-finite stops and leaves `state` at the last finite state; a run that only
-/// gains energy is marked diverged at its first such step and goes on to `t_end`.
+/// Refuses before the first step a dt that is not positive, finite and able to advance time
+/// (`InvalidDt`) and a run longer than `options.max_steps` (`TooManySteps`). Calls
+/// `observe(step, state)` for every accepted state (step 0 is the initial state), in order.
+/// A run that becomes non-finite (state or energy) stops and leaves `state` at the last
+/// finite state; a run that only gains energy is marked diverged at its first such step and
+/// goes on to `t_end`.
+///
+/// The energy of step `k`'s state is taken from step `k + 1`'s report
+/// ([`StepReport::start_potential_energy`](crate::StepReport)) when the stepper computes it
+/// with its forces, so there is no second pass over the springs; the step is closed
+/// (energy test, `observe`) one step late, with the same results as testing at once.
 pub fn simulate(
     system: &System,
     stepper: &mut dyn Stepper,
@@ -71,11 +175,9 @@ pub fn simulate(
         dt,
         t_end,
         energy_scale,
+        max_steps,
     } = *options;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(StepError::InvalidDt { dt });
-    }
-    let planned = step_count(t_end - state.t, dt);
+    let planned = planned_steps(state.t, t_end, dt, max_steps)?;
     let e0 = system.total_energy(state);
     let mut summary = RunSummary {
         steps: 0,
@@ -91,47 +193,66 @@ pub fn simulate(
         failure: None,
     };
     observe(0, state);
-    let mut last_good = state.clone();
+    // `before` is the state before the current step, `older` the one before that: a step
+    // whose energy, known one step late, is non-finite rolls back to `older`.
+    let mut before = state.clone();
+    let mut older = state.clone();
+    let mut pending: Option<Pending> = None;
     for k in 1..=planned {
         let h = if k == planned { t_end - state.t } else { dt };
         if h <= 0.0 {
             break;
         }
-        last_good.clone_from(state);
-        match stepper.step(system, state, h) {
+        std::mem::swap(&mut older, &mut before);
+        before.clone_from(state);
+        let result = stepper.step(system, state, h);
+        if let Some(p) = pending.take() {
+            let potential = match &result {
+                Ok(report) => report.start_potential_energy,
+                Err(_) => None,
+            };
+            let energy = match potential {
+                Some(u) => system.kinetic_energy(&before) + u,
+                None => system.total_energy(&before),
+            };
+            if !close_step(&mut summary, &p, &before, energy, energy_scale, observe) {
+                state.clone_from(&older);
+                return Ok(summary);
+            }
+        }
+        match result {
             Ok(report) => {
                 summary.newton_iterations += u64::from(report.newton_iterations);
                 summary.rejected_steps += u64::from(report.rejected_steps);
             }
             Err(err) => {
-                state.clone_from(&last_good);
+                state.clone_from(&before);
                 summary.diverged_step.get_or_insert(k);
-                summary.diverged_time.get_or_insert(last_good.t + h);
+                summary.diverged_time.get_or_insert(before.t + h);
                 summary.failure = Some(err);
-                break;
+                return Ok(summary);
             }
         }
         if k == planned {
             state.t = t_end;
         }
-        let energy = system.total_energy(state);
-        if !state.is_finite() || !energy.is_finite() {
-            state.clone_from(&last_good);
+        if !state.is_finite() {
+            state.clone_from(&before);
             summary.non_finite = true;
             summary.diverged_step.get_or_insert(k);
-            summary.diverged_time.get_or_insert(last_good.t + h);
-            break;
+            summary.diverged_time.get_or_insert(before.t + h);
+            return Ok(summary);
         }
-        summary.steps = k;
-        summary.energy_final = energy;
-        summary.energy_max = summary.energy_max.max(energy);
-        if let Some(scale) = energy_scale {
-            if summary.diverged_step.is_none() && energy - e0 > ENERGY_RISE_FACTOR * scale {
-                summary.diverged_step = Some(k);
-                summary.diverged_time = Some(state.t);
-            }
+        pending = Some(Pending {
+            k,
+            time_if_non_finite: before.t + h,
+        });
+    }
+    if let Some(p) = pending {
+        let energy = system.total_energy(state);
+        if !close_step(&mut summary, &p, state, energy, energy_scale, observe) {
+            state.clone_from(&before);
         }
-        observe(k, state);
     }
     Ok(summary)
 }

@@ -41,14 +41,17 @@ impl Stepper for SymplecticEulerStepper {
         dt: f64,
     ) -> Result<StepReport, StepError> {
         check_step(system, state, dt)?;
-        system.accelerations_at(&state.x, &state.v, state.t, &mut self.a);
+        let potential = system.accelerations_and_potential_at(&state.x, &state.v, state.t, &mut self.a);
         self.evals += 1;
         for ((x, v), a) in state.x.iter_mut().zip(state.v.iter_mut()).zip(&self.a) {
             *v += dt * a;
             *x += dt * *v;
         }
         state.t += dt;
-        Ok(StepReport::default())
+        Ok(StepReport {
+            start_potential_energy: Some(potential),
+            ..StepReport::default()
+        })
     }
 
     fn stats(&self) -> EvalStats {

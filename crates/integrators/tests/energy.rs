@@ -32,6 +32,7 @@ fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
             dt,
             t_end: 1e5 * dt,
             energy_scale: Some(0.5),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let mut worst = 0.0f64;
         let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {
@@ -55,6 +56,7 @@ fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
         dt,
         t_end: 1e5 * dt,
         energy_scale: Some(0.5),
+        max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
     };
     let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, _| {}).unwrap();
     assert!(summary.diverged(), "forward Euler not flagged");
@@ -74,6 +76,7 @@ fn energy_drift_of_velocity_verlet_is_second_order() {
             dt,
             t_end: 200.0,
             energy_scale: Some(0.5),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let mut worst = 0.0f64;
         simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {

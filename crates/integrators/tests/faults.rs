@@ -36,6 +36,7 @@ fn a_force_that_turns_nan_stops_the_run_at_that_step_with_a_finite_state() {
             dt: 0.1,
             t_end: 2.0,
             energy_scale: Some(0.5),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let mut observed_non_finite = false;
         let s = simulate(
@@ -118,6 +119,7 @@ fn velocity_verlet_energy_stays_within_its_shadow_bound_over_a_million_steps() {
         dt: h,
         t_end: 1e6 * h,
         energy_scale: Some(0.5),
+        max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
     };
     let mut worst = 0.0f64;
     let s = simulate(
@@ -160,6 +162,7 @@ fn a_million_steps_of_every_explicit_method_end_bounded_or_reported() {
             dt: 0.1,
             t_end: 1e5,
             energy_scale: Some(0.5),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let s = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, _| {}).unwrap();
         assert_eq!(s.diverged(), grows, "{name}: {s:?}");

@@ -68,6 +68,7 @@ fn the_simulate_loop_allocates_only_at_set_up() {
             dt: 1e-4,
             t_end: steps as f64 * 1e-4,
             energy_scale: Some(scene.energy_scale()),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         };
         let before = allocations();
         simulate(

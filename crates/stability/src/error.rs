@@ -32,6 +32,19 @@ pub enum StabilityError {
         /// Scene name.
         scene: String,
     },
+    /// The dt-limit searches would ask for more steps than their limit
+    /// (`MeasureOptions::max_search_steps`), counted before any run.
+    #[error("the dt-limit search of {methods} method(s) on {scene} may take up to {} steps, more than the limit of {limit} steps", timestep_integrators::readable_number(*.steps))]
+    TooManySteps {
+        /// Scene name.
+        scene: String,
+        /// Methods searched.
+        methods: usize,
+        /// The bound on the steps of all searches ([`search_step_bound`](crate::search_step_bound), summed).
+        steps: f64,
+        /// The limit.
+        limit: usize,
+    },
     /// Writing a plot failed.
     #[error("plot {path}: {reason}")]
     Plot {

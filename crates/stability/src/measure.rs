@@ -36,6 +36,11 @@ pub struct MeasureOptions {
     /// calls unconditionally stable, whose failures are nonlinear spikes (default 10, the
     /// divergence rule of `simulate`).
     pub bounded_rise: f64,
+    /// Most steps the searches of one [`dt_limits`] call may ask for in total, counted
+    /// before any run by [`search_step_bound`] (default 1e9,
+    /// [`DEFAULT_MAX_STEPS`](timestep_integrators::DEFAULT_MAX_STEPS)); more is
+    /// [`StabilityError::TooManySteps`].
+    pub max_search_steps: usize,
 }
 
 impl Default for MeasureOptions {
@@ -51,6 +56,7 @@ impl Default for MeasureOptions {
             bracket: 1.25,
             blowup: 1e6,
             bounded_rise: timestep_integrators::ENERGY_RISE_FACTOR,
+            max_search_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         }
     }
 }
@@ -123,8 +129,7 @@ pub fn check_run(
     let mut stepper = method.init(system)?;
     let mut state = scene.initial.clone();
     let windows = options.windows.max(2);
-    // At least 4 steps per window, so that every run gets the same growth test.
-    let planned = ((horizon / dt - 1e-9).ceil().max(1.0) as usize)
+    let planned = (requested_steps(horizon, dt, options) as usize)
         .min(options.max_steps)
         .max(4 * windows);
     let e0 = system.total_energy(&state);
@@ -178,6 +183,97 @@ pub fn check_run(
     Ok(check)
 }
 
+/// Steps a classification run of `horizon` seconds at `dt` asks for, before the cap
+/// `max_steps`: `ceil(horizon / dt)`, at least 4 per window (so every run gets the same
+/// growth test).
+fn requested_steps(horizon: f64, dt: f64, options: &MeasureOptions) -> f64 {
+    (horizon / dt - 1e-9)
+        .ceil()
+        .max(1.0)
+        .max(4.0 * options.windows.max(2) as f64)
+}
+
+/// Where a search starts, how far it may go and how it judges runs.
+struct SearchPlan {
+    /// Horizon of each run (s).
+    horizon: f64,
+    /// Smallest dt tried; unstable there is a limit of 0.
+    floor: f64,
+    /// First dt tried.
+    start: f64,
+    /// Largest dt tried; stable there is "inf".
+    ceiling: f64,
+    /// Factor between bracketing runs.
+    step: f64,
+    /// Energy rise (in energy scales) that ends a run as unstable.
+    rise: f64,
+}
+
+fn search_plan(
+    scene: &Scene,
+    predicted: Limit,
+    omega_max: f64,
+    options: &MeasureOptions,
+) -> SearchPlan {
+    let t_inf = scene.t_end / 10.0;
+    // Below the floor a method counts as unstable at every dt (limit 0): w_max dt = floor_wdt
+    // for methods predicted unstable everywhere, else 1/16 of the prediction.
+    let floor = match predicted {
+        Limit::Finite(p) if p > 0.0 => p / 16.0,
+        _ if omega_max > 0.0 => options.floor_wdt / omega_max,
+        _ => t_inf * 1e-4,
+    };
+    // Linear theory says unconditionally stable: any failure is a nonlinear spike, judged by
+    // the divergence rule of `simulate`; otherwise bounded orbits may swing the energy far.
+    let rise = match predicted {
+        Limit::Infinite | Limit::NotApplicable => options.bounded_rise,
+        Limit::Finite(_) => options.blowup,
+    };
+    let finite_prediction = matches!(predicted, Limit::Finite(p) if p > 0.0);
+    let start = match predicted {
+        Limit::Finite(p) if p > 0.0 => p,
+        Limit::Finite(_) if omega_max > 0.0 => 1.0 / omega_max,
+        _ => t_inf,
+    };
+    // Unconditionally stable in theory: "inf" only if a run at t_end / 10 stays bounded.
+    // Otherwise search upwards until 100x the start (or t_end / 10) before calling it "inf".
+    let ceiling = match predicted {
+        Limit::Infinite | Limit::NotApplicable => t_inf,
+        _ => (100.0 * start).max(t_inf),
+    };
+    SearchPlan {
+        horizon: horizon(scene, omega_max, options),
+        floor,
+        start,
+        ceiling,
+        step: if finite_prediction {
+            options.bracket
+        } else {
+            2.0
+        },
+        rise,
+    }
+}
+
+/// Most steps [`measure_limit`] can ask for, counted before any run: its most runs
+/// (bracketing up to the ceiling or down to the floor, then bisection to `rel_width`) times
+/// the steps of a run at the smallest dt it tries, before the per-run cap `max_steps`.
+pub fn search_step_bound(
+    scene: &Scene,
+    predicted: Limit,
+    omega_max: f64,
+    options: &MeasureOptions,
+) -> f64 {
+    let p = search_plan(scene, predicted, omega_max, options);
+    let ln_step = p.step.ln();
+    let up = ((p.ceiling / p.start).ln() / ln_step).ceil().max(0.0) + 1.0;
+    let down = ((p.start / p.floor).ln() / ln_step).floor().max(0.0) + 1.0;
+    // Each bisection halves ln(hi / lo), which starts at most ln(step).
+    let bisect = (ln_step / options.rel_width.ln_1p()).log2().ceil().max(0.0);
+    let runs = 1.0 + up.max(down) + bisect;
+    runs * requested_steps(p.horizon, p.floor.min(p.start), options)
+}
+
 /// A measured limit and how it was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
@@ -202,21 +298,14 @@ pub fn measure_limit(
     on_run: &(dyn Fn(&str, &RunCheck) + Sync),
 ) -> Result<Measured, StabilityError> {
     let name = method.info().name;
-    let h = horizon(scene, omega_max, options);
-    let t_inf = scene.t_end / 10.0;
-    // Below the floor a method counts as unstable at every dt (limit 0): w_max dt = floor_wdt
-    // for methods predicted unstable everywhere, else 1/16 of the prediction.
-    let floor = match predicted {
-        Limit::Finite(p) if p > 0.0 => p / 16.0,
-        _ if omega_max > 0.0 => options.floor_wdt / omega_max,
-        _ => t_inf * 1e-4,
-    };
-    // Linear theory says unconditionally stable: any failure is a nonlinear spike, judged by
-    // the divergence rule of `simulate`; otherwise bounded orbits may swing the energy far.
-    let rise = match predicted {
-        Limit::Infinite | Limit::NotApplicable => options.bounded_rise,
-        Limit::Finite(_) => options.blowup,
-    };
+    let SearchPlan {
+        horizon: h,
+        floor,
+        start,
+        ceiling,
+        step,
+        rise,
+    } = search_plan(scene, predicted, omega_max, options);
     let mut runs = 0;
     let mut unstable: Option<(f64, Instability)> = None;
     let mut test = |dt: f64| -> Result<bool, StabilityError> {
@@ -233,21 +322,7 @@ pub fn measure_limit(
             }
         }
     };
-    let f = options.bracket;
     // Find a bracket [lo, hi]: lo stable, hi unstable.
-    let finite_prediction = matches!(predicted, Limit::Finite(p) if p > 0.0);
-    let start = match predicted {
-        Limit::Finite(p) if p > 0.0 => p,
-        Limit::Finite(_) if omega_max > 0.0 => 1.0 / omega_max,
-        _ => t_inf,
-    };
-    // Unconditionally stable in theory: "inf" only if a run at t_end / 10 stays bounded.
-    // Otherwise search upwards until 100x the start (or t_end / 10) before calling it "inf".
-    let ceiling = match predicted {
-        Limit::Infinite | Limit::NotApplicable => t_inf,
-        _ => (100.0 * start).max(t_inf),
-    };
-    let step = if finite_prediction { f } else { 2.0 };
     let infinite = |stable_dt: f64, unstable: Option<(f64, Instability)>, runs: usize| Measured {
         limit: Limit::Infinite,
         stable_dt: Some(stable_dt),
@@ -399,6 +474,20 @@ pub fn dt_limits(
     on_run: &(dyn Fn(&str, &RunCheck) + Sync),
 ) -> Result<DtLimitReport, StabilityError> {
     let analysis = analyse(scene)?;
+    // The work of every search, counted before the first run.
+    let mut steps = 0.0;
+    for m in methods {
+        let predicted = predicted_dt(m.as_ref(), analysis.omega_max, analysis.zeta)?;
+        steps += search_step_bound(scene, predicted, analysis.omega_max, options);
+    }
+    if steps.is_nan() || steps > options.max_search_steps as f64 {
+        return Err(StabilityError::TooManySteps {
+            scene: scene.name.clone(),
+            methods: methods.len(),
+            steps,
+            limit: options.max_search_steps,
+        });
+    }
     #[allow(clippy::borrowed_box)]
     let one =
         |m: &Box<dyn Integrator>| method_dt_limit(scene, &analysis, m.as_ref(), options, on_run);

@@ -24,6 +24,7 @@ pub fn run_oscillator(method: &dyn Integrator, dt: f64, t_end: f64) -> (State, R
         dt,
         t_end,
         energy_scale: Some(0.5),
+        max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
     };
     let summary = simulate(
         &system,
@@ -48,6 +49,7 @@ pub fn run_scene(
         dt,
         t_end: scene.t_end,
         energy_scale: Some(scene.energy_scale()),
+        max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
     };
     let summary = simulate(
         &scene.system,
