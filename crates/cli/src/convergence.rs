@@ -92,7 +92,15 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         ),
         None => {
             let rk4 = timestep_integrators::by_name("rk4")?;
-            let r = execute(&scene, rk4.as_ref(), REFERENCE_DT, t_end, None, false, max_steps)?;
+            let r = execute(
+                &scene,
+                rk4.as_ref(),
+                REFERENCE_DT,
+                t_end,
+                None,
+                false,
+                max_steps,
+            )?;
             if r.diverged {
                 bail!(
                     "the RK4 reference run at dt = {REFERENCE_DT} s diverged on {}",

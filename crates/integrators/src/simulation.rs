@@ -142,7 +142,9 @@ fn close_step(
     summary.energy_final = energy;
     summary.energy_max = summary.energy_max.max(energy);
     if let Some(scale) = energy_scale {
-        if summary.diverged_step.is_none() && energy - summary.energy_initial > ENERGY_RISE_FACTOR * scale {
+        if summary.diverged_step.is_none()
+            && energy - summary.energy_initial > ENERGY_RISE_FACTOR * scale
+        {
             summary.diverged_step = Some(p.k);
             summary.diverged_time = Some(s.t);
         }

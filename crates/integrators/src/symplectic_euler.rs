@@ -41,7 +41,8 @@ impl Stepper for SymplecticEulerStepper {
         dt: f64,
     ) -> Result<StepReport, StepError> {
         check_step(system, state, dt)?;
-        let potential = system.accelerations_and_potential_at(&state.x, &state.v, state.t, &mut self.a);
+        let potential =
+            system.accelerations_and_potential_at(&state.x, &state.v, state.t, &mut self.a);
         self.evals += 1;
         for ((x, v), a) in state.x.iter_mut().zip(state.v.iter_mut()).zip(&self.a) {
             *v += dt * a;

@@ -28,8 +28,7 @@ pub use limits::{
 };
 pub use measure::{
     check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, search_step_bound,
-    DtLimitReport,
-    Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+    DtLimitReport, Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
 pub use plot::{plot_method, plot_overlay, MethodRegions, PlotWindow};
