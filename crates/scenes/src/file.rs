@@ -318,6 +318,22 @@ fn convert(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         (false, true) => convert_generator(raw, dt, &ck),
         (true, false) => convert_explicit(raw, dt, &ck),
     }
+    .and_then(|scene| check_dt_advances(scene, &ck))
+}
+
+/// A file's `dt` must advance time at its `t_end` (`t_end + dt != t_end` in f64): else
+/// time would stand still before the end and the run could never finish.
+fn check_dt_advances(scene: Scene, ck: &Checker) -> Result<Scene, SceneError> {
+    match scene.dt {
+        Some(dt) if scene.t_end + dt == scene.t_end => Err(ck.invalid(
+            "dt",
+            format!(
+                "{dt:e} s is too small to advance time at t_end = {:e} s (t_end + dt == t_end)",
+                scene.t_end
+            ),
+        )),
+        _ => Ok(scene),
+    }
 }
 
 fn convert_generator(raw: RawScene, dt: Option<f64>, ck: &Checker) -> Result<Scene, SceneError> {

@@ -535,3 +535,19 @@ fn unknown_names_and_missing_files() {
         other => panic!("expected Io, got {other:?}"),
     }
 }
+
+#[test]
+fn a_dt_that_cannot_advance_time_at_t_end_is_refused() {
+    // t_end + dt == t_end in f64: time would stand still before the end.
+    for (t_end, dt) in [("1e300", "0.1"), ("1.0", "1e-17"), ("10.0", "5e-324")] {
+        let text = two_particles(&format!("dt = {dt}"), "mass = 1.0", "k = 1.0")
+            .replace("t_end = 1.0", &format!("t_end = {t_end}"));
+        let msg = assert_invalid(&text, "dt");
+        assert!(msg.contains("too small to advance time at t_end"), "{msg}");
+    }
+    let e = parse_err("dt = 0.1\n[generator]\nkind = \"chain\"\nn = 4\nt_end = 1e300\n");
+    assert_eq!(invalid_field(&e), "dt", "{e}");
+    // The smallest dt that still advances 1.0 is accepted: 1 + 2^-52 != 1.
+    let text = two_particles("dt = 2.220446049250313e-16", "mass = 1.0", "k = 1.0");
+    assert_eq!(parse(&text).unwrap().dt, Some(f64::EPSILON));
+}
