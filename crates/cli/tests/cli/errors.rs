@@ -35,6 +35,7 @@ const FILE_CASES: &[(&str, &str, &str, &str)] = &[
     ("duplicate spring", "k = 10.0\n", "k = 10.0\n[[springs]]\nparticles = [1, 0]\nk = 3.0\n", "springs[1] joins particles 1 and 0, like springs[0]: each pair may have one spring"),
     ("all particles pinned", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = 1.0\npinned = true", "all 2 particles are pinned: nothing can move"),
     ("unknown force kind", "k = 10.0\n", "k = 10.0\n[[forces]]\nkind = \"wind\"\n", "unknown force kind `wind`: valid kinds are drag, gravity"),
+    ("dt too small to advance time in a file", "t_end = 1.0", "t_end = 1e300\ndt = 0.1", "dt: 1e-1 s is too small to advance time at t_end = 1e300 s (t_end + dt == t_end)"),
 ];
 
 #[test]
@@ -208,4 +209,77 @@ fn bad_flags() {
         "x.parquet",
     ])
     .fails_with(&["--out x.parquet: unknown extension \"parquet\"; valid: .csv, .jsonl, .json"]);
+}
+
+/// Every work-bound case is refused before any work: well within this.
+const WORK_BOUND_LIMIT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Run `args`, expecting exit code 2 and exactly one stderr line containing `message`.
+fn refused_at_once(args: &[&str], message: &str) {
+    let run = timestep_within(WORK_BOUND_LIMIT, args);
+    assert_eq!(run.output.status.code(), Some(2), "{args:?}");
+    let err = run.fails_with(&["error: ", message]);
+    assert_eq!(err.lines().count(), 1, "one line on stderr: {err}");
+}
+
+#[test]
+fn a_dt_that_cannot_advance_time_is_refused_at_once() {
+    let run = ["run", "--scene", "oscillator", "--method", "rk4"];
+    for (extra, message) in [
+        (&["--dt", "1e-300"][..], "--dt: time step dt = 1e-300 s is too small to advance time at t = 10 s (t + dt == t in f64)"),
+        (&["--dt", "0.1", "--t-end", "1e300"][..], "--dt: time step dt = 0.1 s is too small to advance time at t = 1e300 s"),
+        (&["--dt", "5e-324"][..], "--dt: time step dt = 5e-324 s is too small to advance time at t = 10 s"),
+    ] {
+        refused_at_once(&[&run[..], extra].concat(), message);
+    }
+}
+
+#[test]
+fn work_over_max_steps_is_refused_at_once_naming_count_and_flag() {
+    let run = ["run", "--scene", "oscillator", "--method", "rk4"];
+    refused_at_once(
+        &[&run[..], &["--dt", "1e-9"]].concat(),
+        "the run needs 10000000000 steps (dt = 1e-9 s to t_end = 10 s), more than --max-steps 1000000000; raise --max-steps or use a larger --dt",
+    );
+    refused_at_once(
+        &[&run[..], &["--dt", "0.01", "--max-steps", "999"]].concat(),
+        "the run needs 1000 steps (dt = 0.01 s to t_end = 10 s), more than --max-steps 999",
+    );
+    // At the limit, in either notation, the run goes ahead.
+    for limit in ["1000", "1e3"] {
+        let j = timestep_within(
+            WORK_BOUND_LIMIT,
+            &[&run[..], &["--dt", "0.01", "--max-steps", limit, "--json"]].concat(),
+        )
+        .json();
+        assert_eq!(j["steps"], 1000);
+    }
+    // A bad limit is refused by clap (its usual three-line message), naming the flag.
+    for bad in ["0", "1.5", "1e400", "lots"] {
+        let r = timestep_within(
+            WORK_BOUND_LIMIT,
+            &[&run[..], &["--dt", "0.01", "--max-steps", bad]].concat(),
+        );
+        assert_eq!(r.output.status.code(), Some(2), "{bad}");
+        r.fails_with(&[&format!("invalid value '{bad}' for '--max-steps <MAX_STEPS>': must be a whole number >= 1, got {bad}")]);
+    }
+    // A sweep counts all its runs: 160 + 320 + 640 + 1280 + 2560 = 4960 steps on oscillator.
+    refused_at_once(
+        &["convergence", "--scene", "oscillator", "--method", "rk4", "--max-steps", "4000"],
+        "the sweep needs 4960 steps in all (5 runs to t_end = 10 s), more than --max-steps 4000; raise --max-steps",
+    );
+    // A dt-limit search counts its most runs at its smallest dt before the first run.
+    // At least one run of 1e9 periods at w dt = 1/8 (the floor): 1e9 * 2 pi * 8 = 5e10 steps.
+    let args = ["dt-limit", "--scene", "chain-16", "--periods", "1e9"];
+    refused_at_once(
+        &args,
+        "more than --max-steps 1000000000; lower --periods or raise --max-steps",
+    );
+    let err = timestep_within(WORK_BOUND_LIMIT, &args).stderr();
+    let count: f64 = err
+        .strip_prefix("error: dt limits of chain-16: the search may take up to ")
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no step count in {err}"));
+    assert!(count > 5e10, "{err}");
 }
