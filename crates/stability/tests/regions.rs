@@ -200,3 +200,79 @@ fn forward_euler_boundary_is_the_unit_circle_around_minus_one() {
         assert!((r - 1.0).abs() < 5e-3, "({x}, {y}) at radius {r}");
     }
 }
+
+/// Closed forms of `|R|` on the damped oscillator ray `z = s (-zeta + i sqrt(1 - zeta^2))`:
+/// backward Euler `R = 1 / (1 - z)`, implicit midpoint `R = (1 + z/2) / (1 - z/2)`, BDF2 the
+/// larger root of `(3/2 - z) mu^2 - 2 mu + 1/2`.
+fn z_on_ray(s: f64, zeta: f64) -> Complex64 {
+    Complex64::new(-zeta * s, s * (1.0 - zeta * zeta).sqrt())
+}
+
+fn bdf2_radius(z: Complex64) -> f64 {
+    let (a2, a1, a0) = (1.5 - z, Complex64::new(-2.0, 0.0), Complex64::new(0.5, 0.0));
+    let disc = (a1 * a1 - 4.0 * a2 * a0).sqrt();
+    ((-a1 + disc) / (2.0 * a2))
+        .norm()
+        .max(((-a1 - disc) / (2.0 * a2)).norm())
+}
+
+#[test]
+fn backward_euler_and_bdf2_are_l_stable_and_implicit_midpoint_is_not() {
+    let be = by_name("backward-euler").unwrap();
+    let lbe = by_name("linearized-backward-euler").unwrap();
+    let bdf2 = by_name("bdf2").unwrap();
+    let im = by_name("implicit-midpoint").unwrap();
+    for zeta in [0.0, 0.3, 0.7] {
+        let mut previous = (f64::INFINITY, f64::INFINITY);
+        for s in [1e1, 1e2, 1e3, 1e4, 1e5] {
+            let z = z_on_ray(s, zeta);
+            let r_be = oscillator_radius(be.as_ref(), s, zeta).unwrap();
+            let r_lbe = oscillator_radius(lbe.as_ref(), s, zeta).unwrap();
+            let r_bdf2 = oscillator_radius(bdf2.as_ref(), s, zeta).unwrap();
+            let r_im = oscillator_radius(im.as_ref(), s, zeta).unwrap();
+            let be_exact = 1.0 / (1.0 - z).norm();
+            let im_exact = ((1.0 + z / 2.0) / (1.0 - z / 2.0)).norm();
+            let bdf2_exact = bdf2_radius(z);
+            for (name, probed, exact) in [
+                ("backward-euler", r_be, be_exact),
+                ("linearized-backward-euler", r_lbe, be_exact),
+                ("bdf2", r_bdf2, bdf2_exact),
+                ("implicit-midpoint", r_im, im_exact),
+            ] {
+                assert!(
+                    (probed - exact).abs() <= 1e-9 * exact,
+                    "{name} at w dt {s}, zeta {zeta}: probed {probed}, exact {exact}"
+                );
+            }
+            // |R| -> 0: backward Euler like 1 / (w dt), BDF2 like 1 / sqrt(2 w dt).
+            assert!(r_be <= 1.0 / s, "backward Euler {r_be} at {s}");
+            assert!(r_bdf2 <= 1.05 / (2.0 * s).sqrt(), "BDF2 {r_bdf2} at {s}");
+            assert!(r_be < previous.0 && r_bdf2 < previous.1, "not decreasing at {s}");
+            previous = (r_be, r_bdf2);
+            // Implicit midpoint: |R|^2 = (1 - zeta s + s^2/4) / (1 + zeta s + s^2/4) -> 1.
+            assert!(1.0 - r_im <= 2.0 * zeta / s + 1e-12, "implicit midpoint {r_im} at {s}");
+            if zeta == 0.0 {
+                assert!((r_im - 1.0).abs() < 1e-9, "implicit midpoint {r_im} at {s}");
+            }
+        }
+    }
+}
+
+#[test]
+fn bdf2_damps_less_than_backward_euler_at_the_same_dt() {
+    let be = by_name("backward-euler").unwrap();
+    let bdf2 = by_name("bdf2").unwrap();
+    for zeta in [0.0, 0.05, 0.3, 0.7, 0.95] {
+        for e in -2..=4 {
+            for mant in [1.0, 3.0] {
+                let s = mant * 10f64.powi(e);
+                let r_be = oscillator_radius(be.as_ref(), s, zeta).unwrap();
+                let r_bdf2 = oscillator_radius(bdf2.as_ref(), s, zeta).unwrap();
+                assert!(
+                    r_bdf2 > r_be,
+                    "w dt {s}, zeta {zeta}: BDF2 {r_bdf2} <= backward Euler {r_be}"
+                );
+            }
+        }
+    }
+}
