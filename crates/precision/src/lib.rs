@@ -5,15 +5,34 @@
 //! charts. Method and definitions: `docs/benchmarks.md` (section Work-precision).
 #![warn(missing_docs)]
 
+mod charts;
+mod cheapest;
 mod error;
+mod points;
 mod reference;
 mod run;
 mod scene_hash;
+mod sweep;
 
+pub use charts::{
+    error_vs_dt_chart, work_precision_chart, write_error_vs_dt_svg, write_work_precision_svg,
+};
+pub use cheapest::{cheapest, cheapest_markdown, level_cost, Cheapest, LevelCost, ERROR_LEVELS};
 pub use error::{PrecisionError, RunFailure};
+pub use points::{write_outputs, PointsFile, ReferenceSummary, OUTPUT_FILES};
 pub use reference::{
     cache_path, energy_error, max_particle_distance, position_error, Reference, ReferenceOptions,
     REFERENCE_METHOD, RESOLVED_FACTOR,
 };
 pub use run::{run_once, run_options, RunOutcome};
 pub use scene_hash::scene_hash;
+pub use sweep::{
+    start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions, WorkPrecision,
+};
+/// The chart types the stability crate draws (re-exported: the charts here return them).
+pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+
+/// The crate README's example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -31,7 +31,10 @@ pub use measure::{
     Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
-pub use plot::{plot_method, plot_overlay, MethodRegions, PlotWindow};
+pub use plot::{
+    plot_log_log, plot_method, plot_overlay, Edge, FlaggedPoint, LogLogChart, LogLogSeries,
+    MethodRegions, PlotWindow,
+};
 pub use probe::{
     amplification, amplification_kc, analytic_r, first_order_method, method_history,
     oscillator_radius, oscillator_system, probed_r, spectral_radius_2x2, Amplification,

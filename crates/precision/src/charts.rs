@@ -1,0 +1,83 @@
+//! The work-precision charts, drawn by the stability crate's log-log plot (one style).
+use crate::error::PrecisionError;
+use crate::sweep::{Point, WorkPrecision};
+use std::path::Path;
+use timestep_stability::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+
+/// What the edge markers mean, under every chart.
+const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the bottom edge: \
+                    error below what the reference resolves";
+
+/// One chart of error against `x(point)`: resolved errors as lines, diverged and
+/// unresolved points flagged on the edges, the reference's resolution as a dashed line.
+fn error_chart(
+    wp: &WorkPrecision,
+    title: String,
+    x_desc: &str,
+    x: fn(&Point) -> f64,
+) -> LogLogChart {
+    let mut series = Vec::new();
+    let mut flagged = Vec::new();
+    for (k, method) in wp.methods().into_iter().enumerate() {
+        let mut line = Vec::new();
+        for p in wp.method_points(method) {
+            match p.plotted_error() {
+                Some(e) => line.push((x(p), e)),
+                None => flagged.push(FlaggedPoint {
+                    series: k,
+                    x: x(p),
+                    edge: if p.diverged { Edge::Top } else { Edge::Bottom },
+                }),
+            }
+        }
+        series.push(LogLogSeries {
+            name: method.to_string(),
+            points: line,
+        });
+    }
+    LogLogChart {
+        title,
+        x_desc: x_desc.into(),
+        y_desc: "max position error at t_end (m)".into(),
+        series,
+        flagged,
+        floor: Some((
+            wp.reference.resolved_error,
+            format!("reference resolves {:.1e} m", wp.reference.resolved_error),
+        )),
+        note: NOTE.into(),
+    }
+}
+
+/// The work-precision chart: error (m) against wall time (s), log-log, one line per method.
+pub fn work_precision_chart(wp: &WorkPrecision) -> LogLogChart {
+    error_chart(
+        wp,
+        format!(
+            "{}: error against wall time, t_end = {} s",
+            wp.scene, wp.t_end
+        ),
+        "wall time of the run, set-up included (s)",
+        |p| p.seconds,
+    )
+}
+
+/// Error (m) against dt (s), log-log, one line per method.
+pub fn error_vs_dt_chart(wp: &WorkPrecision) -> LogLogChart {
+    error_chart(
+        wp,
+        format!("{}: error against dt, t_end = {} s", wp.scene, wp.t_end),
+        "dt (s)",
+        |p| p.dt,
+    )
+}
+
+/// Write [`work_precision_chart`] as an SVG to `path`.
+pub fn write_work_precision_svg(path: &Path, wp: &WorkPrecision) -> Result<(), PrecisionError> {
+    Ok(plot_log_log(path, &work_precision_chart(wp))?)
+}
+
+/// Write [`error_vs_dt_chart`] as an SVG to `path`.
+pub fn write_error_vs_dt_svg(path: &Path, wp: &WorkPrecision) -> Result<(), PrecisionError> {
+    Ok(plot_log_log(path, &error_vs_dt_chart(wp))?)
+}

@@ -1,0 +1,143 @@
+//! The cheapest method per error level, interpolated in log-log between measured points.
+use crate::sweep::{Point, WorkPrecision};
+use serde::{Deserialize, Serialize};
+
+/// The error levels (m) of the cheapest table: 1e-1 down to 1e-6.
+pub const ERROR_LEVELS: [f64; 6] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6];
+
+/// What one method needs to reach an error level.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LevelCost {
+    /// Method name.
+    pub method: String,
+    /// Step (s) at which it reaches the level.
+    pub dt: f64,
+    /// Wall time (s) of that run.
+    pub seconds: f64,
+    /// True when `dt` and `seconds` are interpolated in log-log between the two measured
+    /// points around the level; false for a measured point (the first point already below it).
+    pub interpolated: bool,
+}
+
+/// The cheapest method at one error level, and the runner-up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cheapest {
+    /// Error level (m).
+    pub level: f64,
+    /// The fastest method reaching it.
+    pub best: LevelCost,
+    /// The second fastest, if another method reaches it.
+    pub runner_up: Option<LevelCost>,
+}
+
+/// Where the error of `points` (one method, dt decreasing) first falls to `level` or below.
+///
+/// Between a point above the level `(t0, e0)` and the next one below `(t1, e1)`, with
+/// `s = (ln level - ln e0) / (ln e1 - ln e0)`, the time is `exp(ln t0 + s (ln t1 - ln t0))`
+/// and dt likewise. Diverged and unresolved points are skipped, and a point following one
+/// also breaks the interpolation (it is then taken as measured).
+pub fn level_cost(points: &[&Point], level: f64) -> Option<LevelCost> {
+    let mut prev: Option<(&Point, f64)> = None;
+    for p in points {
+        let Some(e) = p.plotted_error() else {
+            prev = None;
+            continue;
+        };
+        if e <= level {
+            let (dt, seconds, interpolated) = match prev {
+                Some((q, eq)) if eq > level && e > 0.0 => {
+                    let s = (level.ln() - eq.ln()) / (e.ln() - eq.ln());
+                    let lerp = |a: f64, b: f64| (a.ln() + s * (b.ln() - a.ln())).exp();
+                    (lerp(q.dt, p.dt), lerp(q.seconds, p.seconds), true)
+                }
+                _ => (p.dt, p.seconds, false),
+            };
+            return Some(LevelCost {
+                method: p.method.clone(),
+                dt,
+                seconds,
+                interpolated,
+            });
+        }
+        prev = Some((p, e));
+    }
+    None
+}
+
+/// For each level in `levels` that some method reaches, the cheapest method and the runner-up.
+pub fn cheapest(wp: &WorkPrecision, levels: &[f64]) -> Vec<Cheapest> {
+    levels
+        .iter()
+        .filter_map(|&level| {
+            let mut costs: Vec<LevelCost> = wp
+                .methods()
+                .into_iter()
+                .filter_map(|m| level_cost(&wp.method_points(m).collect::<Vec<_>>(), level))
+                .collect();
+            costs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
+            let mut it = costs.into_iter();
+            let best = it.next()?;
+            Some(Cheapest {
+                level,
+                best,
+                runner_up: it.next(),
+            })
+        })
+        .collect()
+}
+
+fn cell(c: &LevelCost) -> String {
+    format!(
+        "`{}` | {:.3e}{} | {:.3e}{}",
+        c.method,
+        c.dt,
+        if c.interpolated { "*" } else { "" },
+        c.seconds,
+        if c.interpolated { "*" } else { "" }
+    )
+}
+
+/// `cheapest.md`: the table of [`cheapest`] over [`ERROR_LEVELS`], with how it was made.
+pub fn cheapest_markdown(wp: &WorkPrecision) -> String {
+    let rows = cheapest(wp, &ERROR_LEVELS);
+    let mut out = format!(
+        "# Cheapest method per error level: {}, t_end = {} s\n\n\
+         Error: max over particles of the Euclidean position error at t_end (m) against the \
+         reference: {}.\nTime: wall time of a whole run from the initial state, set-up \
+         included, median of {} timed run(s) (1 for runs over 1 s). A `*` marks dt and time \
+         interpolated in log-log between the two measured points around the level; unmarked \
+         values are a measured point.\n\n\
+         | error (m) | cheapest | dt (s) | time (s) | runner-up | dt (s) | time (s) |\n\
+         |---|---|---|---|---|---|---|\n",
+        wp.scene, wp.t_end, wp.reference.description, wp.repeats
+    );
+    for r in &rows {
+        out.push_str(&format!(
+            "| {:.0e} | {} | {} |\n",
+            r.level,
+            cell(&r.best),
+            r.runner_up.as_ref().map_or("- | - | -".into(), cell)
+        ));
+    }
+    let missed: Vec<String> = ERROR_LEVELS
+        .iter()
+        .filter(|l| !rows.iter().any(|r| r.level == **l))
+        .map(|l| format!("{l:.0e}"))
+        .collect();
+    if !missed.is_empty() {
+        out.push_str(&format!(
+            "\nNo method reached: {} m (within the budget of {} s per run, and above the \
+             reference's resolution {:.1e} m).\n",
+            missed.join(", "),
+            wp.budget,
+            wp.reference.resolved_error
+        ));
+    }
+    if !wp.stopped_early.is_empty() {
+        out.push_str(&format!(
+            "\nStopped early by the budget: {}.\n",
+            wp.stopped_early.join(", ")
+        ));
+    }
+    out
+}

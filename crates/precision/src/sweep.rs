@@ -1,0 +1,344 @@
+//! dt sweeps: every method from 0.9 x its measured stable dt, halving, each point timed.
+use crate::error::PrecisionError;
+use crate::reference::{energy_error, position_error, Reference, ReferenceOptions};
+use crate::run::run_once;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use timestep_integrators::Integrator;
+use timestep_scenes::Scene;
+use timestep_stability::{dt_limits, Limit, MeasureOptions};
+
+/// How a sweep is run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOptions {
+    /// End time (s); `None`: the scene's `t_end`.
+    pub t_end: Option<f64>,
+    /// A run whose time (s) exceeds this ends its method's sweep (default 5 s).
+    pub budget: f64,
+    /// Timed runs per point, after the untimed run that gives the error; the median is kept
+    /// (default 3). A point whose first run takes over `slow_run` is timed by that run alone.
+    pub repeats: usize,
+    /// Runs longer than this (s) are not repeated (default 1 s).
+    pub slow_run: f64,
+    /// Points per method when the budget allows (default 8).
+    pub points: usize,
+    /// Fraction of the measured stable dt the sweep starts at (default 0.9).
+    pub start_factor: f64,
+    /// Largest starting dt (s) (default 1/30 s); also the start of a method whose limit is
+    /// "inf" or 0.
+    pub max_dt: f64,
+    /// Fixed dts (s) for every method instead of halving from the stable dt (no stable-dt
+    /// measurement then; `points` and the budget still apply).
+    pub dts: Option<Vec<f64>>,
+    /// How the stable dt is measured (the options of `timestep dt-limit`).
+    pub measure: MeasureOptions,
+    /// How the reference is made.
+    pub reference: ReferenceOptions,
+    /// Where the reference is cached (`--out`); `None`: not cached.
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        Self {
+            t_end: None,
+            budget: 5.0,
+            repeats: 3,
+            slow_run: 1.0,
+            points: 8,
+            start_factor: 0.9,
+            max_dt: 1.0 / 30.0,
+            dts: None,
+            measure: MeasureOptions::default(),
+            reference: ReferenceOptions::default(),
+            cache_dir: None,
+        }
+    }
+}
+
+impl SweepOptions {
+    /// Check every field against `scene`; returns the end time (s).
+    pub fn validate(&self, scene: &Scene) -> Result<f64, PrecisionError> {
+        let invalid = |option, expected, value| PrecisionError::InvalidOption {
+            option,
+            expected,
+            value,
+        };
+        let positive = |option, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(option, "a positive finite number", value))
+            }
+        };
+        let t_end = self.t_end.unwrap_or(scene.t_end);
+        positive("t_end", t_end)?;
+        positive("budget", self.budget)?;
+        positive("slow_run", self.slow_run)?;
+        positive("start_factor", self.start_factor)?;
+        positive("max_dt", self.max_dt)?;
+        if self.repeats == 0 {
+            return Err(invalid("repeats", "a whole number >= 1", 0.0));
+        }
+        if self.points == 0 {
+            return Err(invalid("points", "a whole number >= 1", 0.0));
+        }
+        for &dt in self.dts.iter().flatten() {
+            positive("dts", dt)?;
+        }
+        self.reference.validate(t_end)?;
+        Ok(t_end)
+    }
+}
+
+/// One measured point of a sweep (one row of `points.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// Method name.
+    pub method: String,
+    /// Step (s).
+    pub dt: f64,
+    /// Steps taken.
+    pub steps: usize,
+    /// Max over particles of the position error at t_end (m); `None` when diverged.
+    pub error: Option<f64>,
+    /// Relative energy error at t_end, `|E - E_ref| / energy scale`; `None` when diverged.
+    pub energy_error: Option<f64>,
+    /// Wall time (s) of the whole run, set-up included: median of the timed runs.
+    pub seconds: f64,
+    /// True when the run met the divergence rule of `timestep run` (never plotted as an error).
+    pub diverged: bool,
+    /// False when the error is below what the reference resolves (shown apart, not as an error).
+    pub resolved: bool,
+}
+
+impl Point {
+    /// The error (m) when it can be plotted: not diverged and resolved by the reference.
+    pub fn plotted_error(&self) -> Option<f64> {
+        self.error.filter(|_| self.resolved && !self.diverged)
+    }
+}
+
+/// Where a method's sweep started and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodStart {
+    /// Method name.
+    pub method: String,
+    /// Measured stable dt (s) as `timestep dt-limit` prints it: a number, `inf`, `0`, `n/a`,
+    /// or `fixed` when the sweep used fixed dts.
+    pub stable_dt: String,
+    /// First dt of the sweep (s).
+    pub start_dt: f64,
+    /// Points measured.
+    pub points: usize,
+    /// True when a run exceeded the budget before `points` points.
+    pub stopped_early: bool,
+}
+
+/// A whole sweep: the reference, every point, and which methods the budget stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkPrecision {
+    /// Scene name.
+    pub scene: String,
+    /// End time (s).
+    pub t_end: f64,
+    /// The reference every error is measured against.
+    pub reference: Reference,
+    /// Every point, method by method, dt decreasing.
+    pub points: Vec<Point>,
+    /// Methods whose sweep a run over the budget ended before `points` points.
+    pub stopped_early: Vec<String>,
+    /// Each method's start.
+    pub starts: Vec<MethodStart>,
+    /// The budget (s) and repeats used.
+    pub budget: f64,
+    /// Timed runs per point.
+    pub repeats: usize,
+}
+
+/// What a sweep is doing, for progress bars.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// Measuring the stable dt of every method (untimed, parallel with `parallel`).
+    StableDt,
+    /// Making (or loading) the reference.
+    Reference,
+    /// A point is done.
+    Point(&'a Point),
+}
+
+/// The start dt (s): `factor` x the measured limit, capped at `max_dt`; `max_dt` for "inf", 0
+/// or not applicable.
+pub fn start_dt(limit: Limit, factor: f64, max_dt: f64) -> f64 {
+    match limit {
+        Limit::Finite(l) if l > 0.0 => (factor * l).min(max_dt),
+        _ => max_dt,
+    }
+}
+
+fn limit_text(limit: Limit) -> String {
+    match limit {
+        Limit::Finite(v) if v == 0.0 => "0".into(),
+        Limit::Finite(v) => format!("{v:.6e}"),
+        Limit::Infinite => "inf".into(),
+        Limit::NotApplicable => "n/a".into(),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Measure one point: an untimed run for the error (it also warms caches), then `repeats`
+/// timed runs, one at a time.
+fn measure_point(
+    scene: &Scene,
+    method: &dyn Integrator,
+    dt: f64,
+    t_end: f64,
+    reference: &Reference,
+    opts: &SweepOptions,
+) -> Result<Point, PrecisionError> {
+    let first = run_once(scene, method, dt, t_end)?;
+    let diverged = first.summary.diverged();
+    let seconds = if diverged || first.seconds > opts.slow_run {
+        first.seconds
+    } else {
+        let times = (0..opts.repeats)
+            .map(|_| run_once(scene, method, dt, t_end).map(|r| r.seconds))
+            .collect::<Result<Vec<_>, _>>()?;
+        median(times)
+    };
+    let error = (!diverged).then(|| position_error(reference, &first.state.x));
+    let energy = scene.system.total_energy(&first.state);
+    Ok(Point {
+        method: method.info().name.to_string(),
+        dt,
+        steps: first.summary.steps,
+        error,
+        energy_error: (!diverged).then(|| energy_error(reference, energy)),
+        seconds,
+        diverged,
+        resolved: error.map_or(true, |e| e >= reference.resolved_error),
+    })
+}
+
+/// Sweep every method in `methods` on `scene` (see [`SweepOptions`]).
+pub fn sweep(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    opts: &SweepOptions,
+) -> Result<WorkPrecision, PrecisionError> {
+    sweep_with_progress(scene, methods, opts, &mut |_| {})
+}
+
+/// [`sweep`], calling `progress` as it goes.
+pub fn sweep_with_progress(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    opts: &SweepOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<WorkPrecision, PrecisionError> {
+    let t_end = opts.validate(scene)?;
+    // Each method's dts and how its start was found.
+    let plans: Vec<(Vec<f64>, String)> = match &opts.dts {
+        Some(dts) => {
+            let dts: Vec<f64> = dts.iter().copied().take(opts.points).collect();
+            vec![(dts, "fixed".to_string()); methods.len()]
+        }
+        None => {
+            progress(Progress::StableDt);
+            let report = dt_limits(scene, methods, &opts.measure, &|_, _| {})?;
+            let halving = |limit: Limit| {
+                let start = start_dt(limit, opts.start_factor, opts.max_dt);
+                (0..opts.points)
+                    .map(|k| start / 2f64.powi(k as i32))
+                    .collect()
+            };
+            report
+                .methods
+                .iter()
+                .map(|m| (halving(m.dt_measured), limit_text(m.dt_measured)))
+                .collect()
+        }
+    };
+    progress(Progress::Reference);
+    let reference = Reference::obtain(scene, t_end, opts.cache_dir.as_deref(), &opts.reference)?;
+    let mut points = Vec::new();
+    let mut starts = Vec::new();
+    let mut stopped_early = Vec::new();
+    for (method, (dts, stable_dt)) in methods.iter().zip(plans) {
+        let mut measured = 0;
+        let mut stopped = false;
+        for (k, &dt) in dts.iter().enumerate() {
+            let point = measure_point(scene, method.as_ref(), dt, t_end, &reference, opts)?;
+            progress(Progress::Point(&point));
+            measured += 1;
+            let over = point.seconds > opts.budget;
+            points.push(point);
+            if over {
+                stopped = k + 1 < dts.len();
+                break;
+            }
+        }
+        let name = method.info().name.to_string();
+        if stopped {
+            stopped_early.push(name.clone());
+        }
+        starts.push(MethodStart {
+            method: name,
+            stable_dt,
+            start_dt: dts.first().copied().unwrap_or(f64::NAN),
+            points: measured,
+            stopped_early: stopped,
+        });
+    }
+    Ok(WorkPrecision {
+        scene: scene.name.clone(),
+        t_end,
+        reference,
+        points,
+        stopped_early,
+        starts,
+        budget: opts.budget,
+        repeats: opts.repeats,
+    })
+}
+
+impl WorkPrecision {
+    /// The points of `method`, dt decreasing.
+    pub fn method_points<'a>(&'a self, method: &'a str) -> impl Iterator<Item = &'a Point> + 'a {
+        self.points.iter().filter(move |p| p.method == method)
+    }
+
+    /// Method names in sweep order.
+    pub fn methods(&self) -> Vec<&str> {
+        self.starts.iter().map(|s| s.method.as_str()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_start_is_capped_and_falls_back_to_max_dt() {
+        let cap = 1.0 / 30.0;
+        assert_eq!(start_dt(Limit::Finite(0.01), 0.9, cap), 0.9 * 0.01);
+        assert_eq!(start_dt(Limit::Finite(1.0), 0.9, cap), cap);
+        assert_eq!(start_dt(Limit::Finite(0.0), 0.9, cap), cap);
+        assert_eq!(start_dt(Limit::Infinite, 0.9, cap), cap);
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0]), 2.5);
+    }
+}

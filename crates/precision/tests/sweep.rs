@@ -1,0 +1,224 @@
+//! Sweeps: observed orders on `oscillator`, the reference check, diverged points, the budget,
+//! and the output files (points.json round-trips, every SVG parses as XML).
+use timestep_integrators::{by_name, registry, Integrator};
+use timestep_precision::{
+    sweep, work_precision_chart, write_outputs, Edge, PointsFile, PrecisionError, SweepOptions,
+    WorkPrecision, OUTPUT_FILES,
+};
+use timestep_scenes::builtin;
+use timestep_stability::{dt_limits, MeasureOptions};
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Least-squares slope of ln error against ln dt.
+fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (xs, ys): (Vec<f64>, Vec<f64>) = points.iter().map(|(d, e)| (d.ln(), e.ln())).unzip();
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+fn oscillator_sweep() -> WorkPrecision {
+    let scene = builtin("oscillator").unwrap();
+    let opts = SweepOptions {
+        dts: Some((4..=8).map(|p| 2f64.powi(-p)).collect()),
+        repeats: 1,
+        ..SweepOptions::default()
+    };
+    sweep(&scene, &registry(), &opts).unwrap()
+}
+
+#[test]
+fn oscillator_slopes_match_each_order_and_the_reference_check_holds() {
+    let wp = oscillator_sweep();
+    let smallest = wp
+        .points
+        .iter()
+        .filter_map(|p| p.plotted_error())
+        .fold(f64::INFINITY, f64::min);
+    // The check: dt_ref vs dt_ref/2 differ by at most 1% of the smallest plotted error.
+    assert!(
+        wp.reference.check_difference <= 0.01 * smallest,
+        "check {} vs smallest plotted error {smallest}",
+        wp.reference.check_difference
+    );
+    assert!(wp.points.iter().all(|p| !p.diverged && p.resolved));
+    for method in registry() {
+        let name = method.info().name;
+        let pts: Vec<(f64, f64)> = wp
+            .method_points(name)
+            .map(|p| (p.dt, p.error.unwrap()))
+            .collect();
+        assert_eq!(pts.len(), 5, "{name}");
+        let s = slope(&pts);
+        let order = f64::from(method.order());
+        assert!(
+            (s - order).abs() <= 0.15,
+            "{name}: slope {s}, order {order}"
+        );
+    }
+}
+
+#[test]
+fn points_json_round_trips_and_every_svg_parses() {
+    let wp = oscillator_sweep();
+    let file = wp.points_file();
+    assert_eq!(PointsFile::from_json(&file.to_json()).unwrap(), file);
+    let dir = temp_dir("sweep-outputs");
+    let paths = write_outputs(&wp, &dir).unwrap();
+    assert_eq!(paths.len(), OUTPUT_FILES.len());
+    let read = std::fs::read_to_string(dir.join("points.json")).unwrap();
+    let parsed = PointsFile::from_json(&read).unwrap();
+    assert_eq!(parsed, file);
+    assert_eq!(parsed.points.len(), 50);
+    let row = serde_json::to_value(&parsed.points[0]).unwrap();
+    for key in [
+        "method",
+        "dt",
+        "steps",
+        "error",
+        "energy_error",
+        "seconds",
+        "diverged",
+    ] {
+        assert!(row.get(key).is_some(), "points.json rows lack {key}");
+    }
+    for svg in ["work-precision.svg", "error-vs-dt.svg"] {
+        let text = std::fs::read_to_string(dir.join(svg)).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg}: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        // One marker per point: 50 points, none flagged.
+        let circles = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("circle"))
+            .count();
+        assert!(circles >= 50, "{svg}: {circles} circles");
+        assert!(
+            text.contains("rk4") && text.contains("(m)"),
+            "{svg}: legend or axis unit"
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("cheapest.md")).unwrap();
+    assert!(
+        md.contains("| 1e-6 |") && md.contains("interpolated in log-log"),
+        "{md}"
+    );
+}
+
+#[test]
+fn diverged_forward_euler_points_are_flagged_not_plotted() {
+    // Undamped and stiff (w = 100 rad/s): forward Euler's limit is 0, so it starts at 1/30 s.
+    let scene = builtin("pendulum").unwrap();
+    let methods: Vec<Box<dyn Integrator>> = vec![
+        by_name("forward-euler").unwrap(),
+        by_name("symplectic-euler").unwrap(),
+    ];
+    let opts = SweepOptions {
+        t_end: Some(0.5),
+        repeats: 1,
+        points: 4,
+        ..SweepOptions::default()
+    };
+    let wp = sweep(&scene, &methods, &opts).unwrap();
+    // The sweep starts where `dt-limit` says: 0.9 x the measured limit, capped at 1/30 s.
+    let limits = dt_limits(&scene, &methods, &MeasureOptions::default(), &|_, _| {}).unwrap();
+    let se_limit = limits.methods[1].dt_measured.value().unwrap();
+    assert_eq!(wp.starts[1].start_dt, (0.9 * se_limit).min(1.0 / 30.0));
+    assert_eq!(wp.starts[0].stable_dt, "0");
+    assert_eq!(wp.starts[0].start_dt, 1.0 / 30.0);
+
+    let fe: Vec<_> = wp.method_points("forward-euler").collect();
+    assert_eq!(fe.len(), 4);
+    let diverged: Vec<_> = fe.iter().filter(|p| p.diverged).collect();
+    assert!(
+        !diverged.is_empty(),
+        "forward Euler should diverge on pendulum"
+    );
+    assert!(diverged
+        .iter()
+        .all(|p| p.error.is_none() && p.energy_error.is_none()));
+    assert!(wp.method_points("symplectic-euler").all(|p| !p.diverged));
+
+    let chart = work_precision_chart(&wp);
+    let fe_line = &chart.series[0].points;
+    for p in &diverged {
+        assert!(
+            fe_line.iter().all(|&(x, _)| x != p.seconds),
+            "diverged point plotted"
+        );
+        assert!(chart
+            .flagged
+            .iter()
+            .any(|f| f.series == 0 && f.x == p.seconds && f.edge == Edge::Top));
+    }
+    let dir = temp_dir("sweep-diverged");
+    write_outputs(&wp, &dir).unwrap();
+    let json = std::fs::read_to_string(dir.join("points.json")).unwrap();
+    let parsed: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let flagged = parsed["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["diverged"] == true && p["error"].is_null())
+        .count();
+    assert_eq!(flagged, diverged.len());
+    let svg = std::fs::read_to_string(dir.join("work-precision.svg")).unwrap();
+    roxmltree::Document::parse(&svg).unwrap();
+}
+
+#[test]
+fn a_run_over_the_budget_stops_its_method_early() {
+    let scene = builtin("oscillator").unwrap();
+    let methods: Vec<Box<dyn Integrator>> = vec![by_name("heun").unwrap()];
+    let opts = SweepOptions {
+        dts: Some(vec![0.1, 0.05, 0.025]),
+        budget: 1e-9,
+        repeats: 1,
+        ..SweepOptions::default()
+    };
+    let wp = sweep(&scene, &methods, &opts).unwrap();
+    assert_eq!(wp.points.len(), 1);
+    assert_eq!(wp.stopped_early, vec!["heun".to_string()]);
+    assert!(wp.starts[0].stopped_early);
+}
+
+#[test]
+fn bad_options_are_typed_errors_before_any_run() {
+    let scene = builtin("oscillator").unwrap();
+    for (opts, name) in [
+        (
+            SweepOptions {
+                budget: 0.0,
+                ..SweepOptions::default()
+            },
+            "budget",
+        ),
+        (
+            SweepOptions {
+                repeats: 0,
+                ..SweepOptions::default()
+            },
+            "repeats",
+        ),
+        (
+            SweepOptions {
+                t_end: Some(-1.0),
+                ..SweepOptions::default()
+            },
+            "t_end",
+        ),
+    ] {
+        match sweep(&scene, &registry(), &opts) {
+            Err(e @ PrecisionError::InvalidOption { .. }) => {
+                assert!(e.to_string().starts_with(name), "{e}")
+            }
+            other => panic!("{name}: expected InvalidOption, got {other:?}"),
+        }
+    }
+}
