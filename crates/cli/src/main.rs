@@ -10,6 +10,7 @@ mod methods;
 mod output;
 mod run;
 mod stability;
+mod work_precision;
 
 /// Time integration for physics-based animation.
 #[derive(Parser, Debug)]
@@ -31,6 +32,8 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// The largest stable dt of a scene per method, predicted and measured.
     DtLimit(dt_limit::DtLimitArgs),
+    /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
+    WorkPrecision(work_precision::WorkPrecisionArgs),
 }
 
 fn main() {
@@ -41,6 +44,7 @@ fn main() {
         Command::Convergence(args) => convergence::convergence(&args),
         Command::Stability(args) => stability::stability(&args),
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
+        Command::WorkPrecision(args) => work_precision::work_precision(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -141,3 +141,53 @@ pub fn cheapest_markdown(wp: &WorkPrecision) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(dt: f64, error: f64, seconds: f64) -> Point {
+        Point {
+            method: "m".into(),
+            dt,
+            steps: 0,
+            error: Some(error),
+            energy_error: Some(0.0),
+            seconds,
+            diverged: false,
+            resolved: true,
+        }
+    }
+
+    #[test]
+    fn a_power_law_is_interpolated_exactly_in_log_log() {
+        // error = dt^2, time = 1e-3 / dt: the level 1e-5 sits at dt = sqrt(1e-5) exactly.
+        let pts: Vec<Point> = (1..=6)
+            .map(|k| {
+                let dt = 0.1 / 2f64.powi(k);
+                point(dt, dt * dt, 1e-3 / dt)
+            })
+            .collect();
+        let refs: Vec<&Point> = pts.iter().collect();
+        let c = level_cost(&refs, 1e-5).unwrap();
+        assert!(c.interpolated);
+        assert!((c.dt / 1e-5f64.sqrt() - 1.0).abs() < 1e-12, "{}", c.dt);
+        assert!((c.seconds / (1e-3 / 1e-5f64.sqrt()) - 1.0).abs() < 1e-12);
+        // Already below at the first point: that measured point, not an extrapolation.
+        let c = level_cost(&refs, 1e-1).unwrap();
+        assert!(!c.interpolated);
+        assert_eq!(c.dt, pts[0].dt);
+        assert!(level_cost(&refs, 1e-12).is_none());
+    }
+
+    #[test]
+    fn diverged_points_never_count_or_bridge_an_interpolation() {
+        let mut pts = vec![point(0.1, 1.0, 1.0), point(0.05, 0.5, 2.0), point(0.025, 1e-3, 4.0)];
+        pts[1].diverged = true;
+        pts[1].error = None;
+        let refs: Vec<&Point> = pts.iter().collect();
+        let c = level_cost(&refs, 1e-2).unwrap();
+        assert!(!c.interpolated, "interpolated across a diverged point");
+        assert_eq!(c.dt, 0.025);
+    }
+}

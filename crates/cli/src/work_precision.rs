@@ -1,0 +1,168 @@
+//! `timestep work-precision`: error against wall time per method, from the measured stable dt.
+use crate::run::load_scene;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use timestep_integrators::{by_name, registry, Integrator};
+use timestep_precision::{
+    cheapest_markdown, sweep_with_progress, write_outputs, Progress, SweepOptions, WorkPrecision,
+};
+
+/// Arguments of `timestep work-precision`.
+#[derive(Args, Debug)]
+pub struct WorkPrecisionArgs {
+    /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
+    #[arg(long)]
+    scene: String,
+    /// Method names (see `timestep methods`), repeated or space-separated, or `all`.
+    #[arg(long, num_args = 1.., default_value = "all")]
+    method: Vec<String>,
+    /// End time (s); defaults to the scene's t_end.
+    #[arg(long = "t-end", allow_negative_numbers = true)]
+    t_end: Option<f64>,
+    /// Write work-precision.svg, error-vs-dt.svg, points.json and cheapest.md here, and cache
+    /// the reference here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A run longer than this (s) ends its method's sweep.
+    #[arg(long, allow_negative_numbers = true, default_value_t = SweepOptions::default().budget)]
+    budget: f64,
+    /// Timed runs per point (median; 1 for runs over 1 s).
+    #[arg(long, default_value_t = SweepOptions::default().repeats)]
+    repeats: usize,
+    /// Print points.json to stdout instead of the tables.
+    #[arg(long)]
+    json: bool,
+}
+
+fn methods(names: &[String]) -> Result<Vec<Box<dyn Integrator>>> {
+    if names.iter().any(|n| n == "all") {
+        if names.len() > 1 {
+            bail!("--method all cannot be combined with method names");
+        }
+        return Ok(registry());
+    }
+    names
+        .iter()
+        .map(|n| by_name(n).context("--method (or `all`)"))
+        .collect()
+}
+
+/// Create `dir` and prove a file can be written there, before any work.
+fn writable(dir: &Path) -> Result<()> {
+    let probe = dir.join(".work-precision-write-test");
+    std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(&probe, b""))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .with_context(|| format!("--out {}: cannot write there", dir.display()))
+}
+
+fn print_tables(wp: &WorkPrecision) {
+    println!("scene {}, t_end = {} s", wp.scene, wp.t_end);
+    println!("reference: {}", wp.reference.description);
+    if wp.reference.from_cache {
+        println!("(reference loaded from the cache in --out)");
+    }
+    println!(
+        "{:<26} {:>12} {:>12} {:>6}",
+        "method", "stable dt", "start dt", "points"
+    );
+    for s in &wp.starts {
+        println!(
+            "{:<26} {:>12} {:>12.4e} {:>6}{}",
+            s.method,
+            s.stable_dt,
+            s.start_dt,
+            s.points,
+            if s.stopped_early { "  stopped early (budget)" } else { "" }
+        );
+    }
+    println!(
+        "\n{:<26} {:>11} {:>9} {:>11} {:>11} {:>10}",
+        "method", "dt (s)", "steps", "error (m)", "energy err", "time (s)"
+    );
+    let num = |v: Option<f64>| v.map_or("-".to_string(), |e| format!("{e:.3e}"));
+    for p in &wp.points {
+        let note = match (p.diverged, p.resolved) {
+            (true, _) => "  diverged",
+            (false, false) => "  below the reference's resolution",
+            _ => "",
+        };
+        println!(
+            "{:<26} {:>11.4e} {:>9} {:>11} {:>11} {:>10.4e}{note}",
+            p.method,
+            p.dt,
+            p.steps,
+            num(p.error),
+            num(p.energy_error),
+            p.seconds
+        );
+    }
+    println!("\n{}", cheapest_markdown(wp));
+}
+
+/// `timestep work-precision`.
+pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
+    let methods = methods(&args.method)?;
+    if !(args.budget.is_finite() && args.budget > 0.0) {
+        bail!(
+            "--budget must be a positive finite number of seconds, got {}",
+            args.budget
+        );
+    }
+    if args.repeats == 0 {
+        bail!("--repeats must be a whole number >= 1, got 0");
+    }
+    if let Some(t) = args.t_end {
+        crate::run::positive("--t-end", t)?;
+    }
+    let scene = load_scene(&args.scene)?;
+    if let Some(dir) = &args.out {
+        writable(dir)?;
+    }
+    let opts = SweepOptions {
+        t_end: args.t_end,
+        budget: args.budget,
+        repeats: args.repeats,
+        cache_dir: args.out.clone(),
+        ..SweepOptions::default()
+    };
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new((methods.len() * opts.points) as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} points  {msg}")
+                .expect("a fixed, valid template"),
+        );
+        b
+    });
+    let mut on_progress = |p: Progress| {
+        if let Some(b) = &bar {
+            match p {
+                Progress::StableDt => b.set_message("measuring stable dt per method"),
+                Progress::Reference => b.set_message("reference (rk4, dt vs dt/2)"),
+                Progress::Point(p) => {
+                    b.inc(1);
+                    b.set_message(format!("{} at dt {:.3e} s", p.method, p.dt));
+                }
+            }
+        }
+    };
+    let wp = sweep_with_progress(&scene, &methods, &opts, &mut on_progress)
+        .with_context(|| format!("work-precision of {}", scene.name))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some(dir) = &args.out {
+        write_outputs(&wp, dir)?;
+    }
+    if args.json {
+        println!("{}", wp.points_file().to_json());
+    } else {
+        print_tables(&wp);
+        if let Some(dir) = &args.out {
+            println!("wrote work-precision.svg, error-vs-dt.svg, points.json, cheapest.md to {}", dir.display());
+        }
+    }
+    Ok(())
+}
