@@ -75,7 +75,11 @@ fn print_tables(wp: &WorkPrecision) {
             s.stable_dt,
             s.start_dt,
             s.points,
-            if s.stopped_early { "  stopped early (budget)" } else { "" }
+            if s.stopped_early {
+                "  stopped early (budget)"
+            } else {
+                ""
+            }
         );
     }
     println!(
@@ -161,7 +165,10 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
     } else {
         print_tables(&wp);
         if let Some(dir) = &args.out {
-            println!("wrote work-precision.svg, error-vs-dt.svg, points.json, cheapest.md to {}", dir.display());
+            println!(
+                "wrote work-precision.svg, error-vs-dt.svg, points.json, cheapest.md to {}",
+                dir.display()
+            );
         }
     }
     Ok(())

@@ -182,7 +182,11 @@ mod tests {
 
     #[test]
     fn diverged_points_never_count_or_bridge_an_interpolation() {
-        let mut pts = vec![point(0.1, 1.0, 1.0), point(0.05, 0.5, 2.0), point(0.025, 1e-3, 4.0)];
+        let mut pts = vec![
+            point(0.1, 1.0, 1.0),
+            point(0.05, 0.5, 2.0),
+            point(0.025, 1e-3, 4.0),
+        ];
         pts[1].diverged = true;
         pts[1].error = None;
         let refs: Vec<&Point> = pts.iter().collect();

@@ -7,3 +7,4 @@ mod errors;
 mod methods;
 mod run;
 mod stability;
+mod work_precision;

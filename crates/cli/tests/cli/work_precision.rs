@@ -1,0 +1,118 @@
+//! `timestep work-precision`: outputs, the cache, and bad input refused before any work.
+use crate::util::*;
+
+#[test]
+fn writes_every_output_and_reuses_the_cached_reference() {
+    let dir = temp_dir("cli-work-precision");
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    let args = [
+        "work-precision",
+        "--scene",
+        "oscillator",
+        "--method",
+        "heun",
+        "rk4",
+        "--t-end",
+        "2",
+        "--repeats",
+        "1",
+        "--out",
+        out_s,
+    ];
+    let text = timestep_in(&dir, &args).ok();
+    assert!(text.contains("reference: rk4 at dt ="), "{text}");
+    assert!(text.contains("| error (m) | cheapest |"), "{text}");
+    for f in [
+        "work-precision.svg",
+        "error-vs-dt.svg",
+        "points.json",
+        "cheapest.md",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    for svg in ["work-precision.svg", "error-vs-dt.svg"] {
+        let t = std::fs::read_to_string(out.join(svg)).unwrap();
+        roxmltree::Document::parse(&t).unwrap_or_else(|e| panic!("{svg}: {e}"));
+    }
+    let caches = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("reference-")
+        })
+        .count();
+    assert_eq!(caches, 1);
+    let again = timestep_in(&dir, &args).ok();
+    assert!(
+        again.contains("(reference loaded from the cache in --out)"),
+        "{again}"
+    );
+
+    // --json prints points.json: the same points as the file.
+    let mut json_args = args.to_vec();
+    json_args.push("--json");
+    let v = timestep_in(&dir, &json_args).json();
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 16);
+    assert!(points
+        .iter()
+        .all(|p| p["method"] == "heun" || p["method"] == "rk4"));
+    assert!(v["reference"]["description"]
+        .as_str()
+        .unwrap()
+        .contains("dt/2 differs by"));
+    // The points file's start dts come from the stable dt: 1/30 s caps both on the oscillator.
+    for s in v["starts"].as_array().unwrap() {
+        assert_eq!(s["start_dt"].as_f64().unwrap(), 1.0 / 30.0);
+    }
+}
+
+#[test]
+fn bad_input_is_refused_before_any_work() {
+    let dir = temp_dir("cli-work-precision-bad");
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a directory").unwrap();
+    let unwritable = blocker.join("out");
+    let cases: [(Vec<&str>, Vec<&str>); 5] = [
+        (
+            vec!["--method", "rk5"],
+            vec!["--method (or `all`)", "rk5", "forward-euler"],
+        ),
+        (
+            vec!["--budget", "0"],
+            vec!["--budget must be a positive", "got 0"],
+        ),
+        (vec!["--budget", "-1"], vec!["--budget", "got -1"]),
+        (
+            vec!["--repeats", "0"],
+            vec!["--repeats must be a whole number >= 1"],
+        ),
+        (
+            vec!["--out", unwritable.to_str().unwrap()],
+            vec!["--out", "cannot write there"],
+        ),
+    ];
+    for (k, (extra, needles)) in cases.into_iter().enumerate() {
+        let fresh = dir.join(format!("fresh-{k}"));
+        let mut args = vec!["work-precision", "--scene", "cloth-32"];
+        let fresh_s = fresh.to_str().unwrap().to_string();
+        if !extra.contains(&"--out") {
+            args.extend(["--out", fresh_s.as_str()]);
+        }
+        args.extend(extra);
+        let start = std::time::Instant::now();
+        let run = timestep_in(&dir, &args);
+        run.fails_with(&needles);
+        assert_eq!(run.output.status.code(), Some(2), "{args:?}");
+        // Refused before any work: nothing written, and far sooner than cloth-32's sweep.
+        assert!(!fresh.exists(), "{args:?} created --out before refusing");
+        assert!(
+            start.elapsed().as_secs_f64() < 60.0,
+            "{args:?} did work first"
+        );
+    }
+}
