@@ -182,7 +182,7 @@ mod tests {
 
     #[test]
     fn diverged_points_never_count_or_bridge_an_interpolation() {
-        let mut pts = vec![
+        let mut pts = [
             point(0.1, 1.0, 1.0),
             point(0.05, 0.5, 2.0),
             point(0.025, 1e-3, 4.0),

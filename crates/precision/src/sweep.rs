@@ -176,15 +176,6 @@ pub fn start_dt(limit: Limit, factor: f64, max_dt: f64) -> f64 {
     }
 }
 
-fn limit_text(limit: Limit) -> String {
-    match limit {
-        Limit::Finite(v) if v == 0.0 => "0".into(),
-        Limit::Finite(v) => format!("{v:.6e}"),
-        Limit::Infinite => "inf".into(),
-        Limit::NotApplicable => "n/a".into(),
-    }
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -264,7 +255,7 @@ pub fn sweep_with_progress(
             report
                 .methods
                 .iter()
-                .map(|m| (halving(m.dt_measured), limit_text(m.dt_measured)))
+                .map(|m| (halving(m.dt_measured), m.dt_measured.display(7)))
                 .collect()
         }
     };
