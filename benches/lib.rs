@@ -1,6 +1,10 @@
 //! Shared set-up for the criterion benchmarks in `benches/benches/`.
 //!
 //! Run them with `cargo bench -p timestep-benches`; figures go to `docs/benchmarks.md`.
+pub mod case;
+pub mod groups;
+pub mod harness;
+
 use timestep_integrators::{by_name, Stepper};
 use timestep_model::State;
 use timestep_scenes::{builtin, Scene};

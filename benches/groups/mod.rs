@@ -1,0 +1,5 @@
+//! The criterion groups, one module each; `benches/benches/*.rs` hand them to criterion and
+//! `tests/bodies.rs` runs every body once on `cloth-4`.
+pub mod at_stable_dt;
+pub mod dt_limit;
+pub mod step;

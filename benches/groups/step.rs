@@ -1,0 +1,93 @@
+//! `step/{method}/{scene}`: the cost of one step, each method at a dt where it is stable.
+use crate::case::{Body, Case, Group, Skipped};
+use crate::{scene, time_steps, warmed_stepper};
+use std::time::Duration;
+use timestep_integrators::{registry, MethodKind};
+use timestep_stability::{analyse, predicted_dt, Limit};
+
+/// Scenes of the full run.
+pub const SCENES: [&str; 5] = ["chain-64", "cloth-16", "cloth-32", "cloth-64", "cloth-128"];
+
+/// Scenes on which the Newton methods (backward Euler, implicit midpoint, BDF2) are skipped.
+pub const NEWTON_SKIPPED: [&str; 2] = ["cloth-64", "cloth-128"];
+
+/// Fraction of the predicted explicit limit the explicit and symplectic methods step at.
+pub const EXPLICIT_FRACTION: f64 = 0.5;
+
+/// The dt (s) `method` steps `scene` at: half the predicted limit for explicit and
+/// symplectic methods (never more than 1/60 s), 1/60 s for the implicit ones except
+/// implicit midpoint at 1/120 s (it blows up on cloth-16 at 1/60 s, docs/methods.md).
+pub fn step_dt(kind: MethodKind, name: &str, predicted: Limit, omega_max: f64) -> f64 {
+    const FRAME: f64 = 1.0 / 60.0;
+    match (kind, name) {
+        (MethodKind::Implicit, "implicit-midpoint") => FRAME / 2.0,
+        (MethodKind::Implicit, _) => FRAME,
+        _ => match predicted {
+            Limit::Finite(p) if p > 0.0 => (EXPLICIT_FRACTION * p).min(FRAME),
+            // Unstable at every dt in linear theory: a small step on the fastest mode.
+            Limit::Finite(_) => (0.1 / omega_max).min(FRAME),
+            Limit::Infinite | Limit::NotApplicable => FRAME,
+        },
+    }
+}
+
+/// The `step` group on `scenes`: every method, except the Newton methods on
+/// [`NEWTON_SKIPPED`] scenes (0.3 s per step on cloth-64 and several seconds on cloth-128,
+/// 8-10 factorizations each; `implicit_split` measures backward Euler on cloth-64).
+pub fn group(scenes: &[&str]) -> Group {
+    let mut cases = Vec::new();
+    let mut skipped = Vec::new();
+    for &name in scenes {
+        let sc = scene(name);
+        let analysis = analyse(&sc).unwrap_or_else(|e| panic!("mode analysis of {name}: {e}"));
+        let particles = sc.system.particle_count() as u64;
+        for method in registry() {
+            let info = method.info();
+            let id = format!("{}/{name}", info.name);
+            let newton =
+                info.kind == MethodKind::Implicit && info.name != "linearized-backward-euler";
+            if newton && NEWTON_SKIPPED.contains(&name) {
+                skipped.push(Skipped {
+                    id,
+                    reason: "Newton method on a large cloth: 0.3 s to seconds per step".into(),
+                });
+                continue;
+            }
+            let predicted = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)
+                .unwrap_or_else(|e| panic!("predicted dt of {}: {e}", info.name));
+            let dt = step_dt(info.kind, info.name, predicted, analysis.omega_max);
+            let method_name = info.name;
+            let scene_name = name.to_string();
+            cases.push(Case::new(id, particles, move || {
+                step_body(&scene_name, method_name, dt)
+            }));
+        }
+    }
+    Group {
+        name: "step",
+        cases,
+        skipped,
+        sample_size: 10,
+        measurement: Duration::from_secs(3),
+        flat: false,
+    }
+}
+
+/// Time single steps of `method` on `scene_name` at `dt` from a state two steps in,
+/// restarting from it every [`crate::RESTART`] steps (untimed).
+pub fn step_body(scene_name: &str, method: &'static str, dt: f64) -> Body {
+    let sc = scene(scene_name);
+    let (mut stepper, start) = warmed_stepper(&sc, method, dt, 2);
+    let (mut state, mut taken) = (start.clone(), 0);
+    Box::new(move |iters| {
+        time_steps(
+            stepper.as_mut(),
+            &sc.system,
+            &start,
+            &mut state,
+            &mut taken,
+            dt,
+            iters,
+        )
+    })
+}
