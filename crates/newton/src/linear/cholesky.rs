@@ -1,0 +1,139 @@
+//! Cholesky LL^T and LDL^T (f64, and f32 for mixed precision) on one symbolic analysis.
+
+use faer::dyn_stack::{MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
+    SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::SparseColMatRef;
+use faer::{Par, Side};
+
+use super::{square_pattern, symbolic_err, LinearSolver, LDLT_PIVOT_TOL};
+use crate::NewtonError;
+
+pub(super) struct CholeskyState {
+    pub(super) symbolic: SymbolicCholesky<usize>,
+    pub(super) l_values: Vec<f64>,
+    /// Sum over columns of `(nnz of column of L)^2`, fixed by the symbolic structure.
+    pub(super) flops: f64,
+}
+
+impl LinearSolver {
+    pub(super) fn build_cholesky(&mut self) -> Result<(), NewtonError> {
+        let symbolic = factorize_symbolic_cholesky(
+            self.symbolic_matrix(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(symbolic_err)?;
+        self.stats.symbolic_analyses += 1;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let flops = cholesky_flops(&symbolic);
+        let l_values = vec![0.0; symbolic.len_val()];
+        self.chol = Some(CholeskyState {
+            symbolic,
+            l_values,
+            flops,
+        });
+        self.grow_mem(req);
+        Ok(())
+    }
+    pub(super) fn try_llt(&mut self, values: &[f64]) -> bool {
+        let a = SparseColMatRef::new(square_pattern(self.n, &self.col_ptr, &self.row_idx), values);
+        let chol = self
+            .chol
+            .as_mut()
+            .expect("SPD solver has a Cholesky symbolic");
+        let stack = MemStack::new(&mut self.mem);
+        let result = chol.symbolic.factorize_numeric_llt::<f64>(
+            &mut chol.l_values,
+            a,
+            Side::Lower,
+            LltRegularization::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        match result {
+            Ok(_) => {
+                self.stats.last_factor_flops = chol.flops;
+                // Positive pivots on finite input give finite factors; check anyway (overflow).
+                chol.l_values.iter().all(|v| v.is_finite())
+            }
+            // Not positive definite (a non-positive pivot).
+            Err(_) => false,
+        }
+    }
+
+    pub(super) fn try_ldlt(&mut self, values: &[f64], max_abs: f64) -> bool {
+        let a = SparseColMatRef::new(square_pattern(self.n, &self.col_ptr, &self.row_idx), values);
+        let chol = self
+            .chol
+            .as_mut()
+            .expect("SPD solver has a Cholesky symbolic");
+        let stack = MemStack::new(&mut self.mem);
+        let ok = chol
+            .symbolic
+            .factorize_numeric_ldlt::<f64>(
+                &mut chol.l_values,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .is_ok();
+        if !ok || !chol.l_values.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let tol = LDLT_PIVOT_TOL * max_abs;
+        let pivots_ok = match chol.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                // Columns of L are sorted with the diagonal (holding D) first.
+                let col_ptr = s.col_ptr();
+                (0..self.n).all(|j| chol.l_values[col_ptr[j]].abs() > tol)
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let f = SupernodalLdltRef::new(s, &chol.l_values);
+                (0..s.n_supernodes()).all(|k| {
+                    let m = f.supernode(k).val();
+                    (0..m.ncols()).all(|j| m[(j, j)].abs() > tol)
+                })
+            }
+        };
+        if pivots_ok {
+            self.stats.last_factor_flops = chol.flops;
+        }
+        pivots_ok
+    }
+}
+
+pub(super) fn cholesky_flops(symbolic: &SymbolicCholesky<usize>) -> f64 {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => s
+            .col_ptr()
+            .windows(2)
+            .map(|w| ((w[1] - w[0]) as f64).powi(2))
+            .sum(),
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let (begin, end) = (s.supernode_begin(), s.supernode_end());
+            (0..s.n_supernodes())
+                .map(|k| {
+                    let width = end[k] - begin[k];
+                    let below = s.supernode(k).pattern().len();
+                    (0..width)
+                        .map(|c| ((width - c + below) as f64).powi(2))
+                        .sum::<f64>()
+                })
+                .sum()
+        }
+    }
+}

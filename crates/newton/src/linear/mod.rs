@@ -1,0 +1,504 @@
+//! Sparse direct linear solver on a fixed pattern: symbolic analysis once, numeric
+//! factorization and solves many times without heap allocation.
+
+mod cholesky;
+mod lu;
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{LdltRef, LltRef, SymbolicCholeskyRaw};
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::{Conj, MatMut, Par};
+
+use crate::{NewtonError, SparsePattern};
+use cholesky::CholeskyState;
+use lu::{LuNumeric, LuState};
+
+/// An `LDL^T` pivot `d_j` is rejected (fall back to LU) when `|d_j| <= LDLT_PIVOT_TOL * max|A|`.
+///
+/// `LDL^T` without pivoting is only stable when the pivots stay away from zero; a relative
+/// threshold of `1e-8` keeps element growth below roughly `1e8`.
+pub const LDLT_PIVOT_TOL: f64 = 1e-8;
+
+/// An LU pivot `u_jj` is reported singular when `|u_jj| <= n * f64::EPSILON * max|A|`.
+///
+/// For the supernodal LU (whose factors faer does not expose) the same threshold is applied to a
+/// probe solve: the factorization is rejected when `max|A| * |x|_inf * n * eps >= |b|_inf` for
+/// `x = A^-1 b` and a fixed pseudo-random `b` (see [`LinearSolver`]).
+pub const LU_PIVOT_TOL_PER_DIM: f64 = f64::EPSILON;
+
+/// faer's heuristic for choosing the supernodal LU: the ratio of the (George-Ng upper bound)
+/// factorization flops to the factor entries, `flops / nnz > LU_SUPERNODAL_RATIO` (faer's
+/// `SupernodalThreshold::AUTO` times its internal factor 40, replicated here).
+const LU_SUPERNODAL_RATIO: f64 = 40.0;
+
+/// Which factorization a matrix gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MatrixKind {
+    /// Symmetric (full pattern and full values stored): try Cholesky `LL^T`, fall back to `LDL^T`, then LU.
+    SymmetricPositiveDefinite,
+    /// General square matrix: sparse LU with partial pivoting.
+    General,
+}
+
+/// Which factorization was actually used for the last `factorize()`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FactorizationKind {
+    /// Cholesky `A = L L^T` (fill-reducing AMD ordering).
+    Llt,
+    /// `A = L D L^T` without pivoting or regularization, on the Cholesky symbolic structure.
+    Ldlt,
+    /// `P A Q = L U` with COLAMD column ordering and partial (row) pivoting.
+    Lu,
+}
+
+/// Counters kept by a [`LinearSolver`] over its lifetime.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinearSolverStats {
+    /// Symbolic analyses performed (Cholesky at set-up for SPD, LU at set-up for General or at the first fallback).
+    pub symbolic_analyses: usize,
+    /// Successful numeric factorizations (`factorize` calls returning `Ok`).
+    pub factorizations: usize,
+    /// `factorize` calls that returned an error.
+    pub failed_factorizations: usize,
+    /// Cholesky `LL^T` attempts that failed (matrix not positive definite) and fell back.
+    pub llt_failures: usize,
+    /// `LDL^T` attempts that failed (zero or tiny pivot) and fell back to LU.
+    pub ldlt_failures: usize,
+    /// Successful factorizations that ended in LU (General kind or SPD fallback).
+    pub lu_factorizations: usize,
+    /// Successful `solve_in_place` calls.
+    pub solves: usize,
+    /// Flop estimate of the last successful numeric factorization (see [`LinearSolver::factor_flops`]).
+    pub last_factor_flops: f64,
+}
+
+/// Sparse direct linear solver with reused symbolic analysis and allocation-free factorize/solve.
+///
+/// * `SymmetricPositiveDefinite`: Cholesky symbolic analysis (AMD ordering) at construction;
+///   `factorize` tries `LL^T`, then `LDL^T` (same symbolic structure, no regularization), then
+///   LU. Only the **lower triangle** (`row >= col`) of the values is read by `LL^T`/`LDL^T`; the
+///   LU fallback reads the full matrix, so the pattern must hold the full symmetric pattern.
+///   faer picks simplicial or supernodal Cholesky from its flop/nnz ratio
+///   ([`cholesky_is_supernodal`](Self::cholesky_is_supernodal)).
+/// * `General`: LU with partial pivoting. The symbolic analysis at construction computes the
+///   COLAMD column ordering, the column elimination tree and column counts of `A^T A`, applies
+///   faer's flop-ratio heuristic (the one of `lu::factorize_symbolic_lu`) to choose **simplicial**
+///   (small or very sparse factors) or **supernodal** LU ([`lu_is_supernodal`](Self::lu_is_supernodal)),
+///   and for supernodal builds the supernode partition and the pattern of `A^T` with a slot map,
+///   so that each factorization only gathers the transposed values (O(nnz)).
+///
+/// The LU structures of an SPD solver are built lazily the first time a fallback reaches LU and
+/// are kept afterwards. All scratch memory lives in one `MemBuffer` sized at set-up (and grown
+/// once when the lazy LU is built), so after the first factorization of each kind `factorize`
+/// and `solve_in_place` do not touch the heap, with two exceptions inside faer:
+///
+/// * simplicial and supernodal LU keep their L/U storage in `Vec`s that grow when a new pivot
+///   sequence creates more fill than any earlier factorization; they never shrink, so this stops
+///   at the high-water mark;
+/// * faer 0.24.4's supernodal numeric LU (`factorize_supernodal_numeric_lu`) allocates
+///   `1 + 3 k` small buffers on **every** call (`k` = supernodes with a contribution block) and has
+///   no way to take that memory from the caller. The count is constant per call (see
+///   `tests/no_alloc.rs`); its solves do not allocate.
+///
+/// Because faer does not expose the supernodal LU factors, the pivot test `|u_jj| <= n eps max|A|`
+/// of the simplicial LU is replaced there by a probe solve with a fixed pseudo-random `b`
+/// (`|b_i|` in `[0.5, 1.5)`): the factorization is rejected as singular when `x = A^-1 b` is not
+/// finite or `max|A| * |x|_inf * n * eps >= |b|_inf` (a small pivot `d` gives `|x| ~ |b| / d`).
+/// It costs one extra solve per factorization (about 5% of the factorization at cloth-64).
+///
+/// ```
+/// use timestep_newton::{LinearSolver, MatrixKind, FactorizationKind, SparsePattern};
+/// // [[4, 1], [1, 3]] in slot order (column-major, rows sorted)
+/// let p = SparsePattern::from_entries(2, &[(0, 0), (1, 0), (0, 1), (1, 1)])?;
+/// let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite)?;
+/// assert_eq!(ls.factorize(&[4.0, 1.0, 1.0, 3.0])?, FactorizationKind::Llt);
+/// let mut x = [1.0, 2.0];
+/// ls.solve_in_place(&mut x)?;
+/// assert!((4.0 * x[0] + x[1] - 1.0).abs() < 1e-14 && (x[0] + 3.0 * x[1] - 2.0).abs() < 1e-14);
+/// # Ok::<(), timestep_newton::NewtonError>(())
+/// ```
+pub struct LinearSolver {
+    n: usize,
+    kind: MatrixKind,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    chol: Option<CholeskyState>,
+    lu: Option<LuState>,
+    mem_req: StackReq,
+    mem: MemBuffer,
+    last: Option<FactorizationKind>,
+    /// Set after the first failed LL^T: later SPD factorizations start at LDL^T.
+    ldlt_first: bool,
+    stats: LinearSolverStats,
+}
+
+impl core::fmt::Debug for LinearSolver {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("LinearSolver")
+            .field("n", &self.n)
+            .field("nnz", &self.row_idx.len())
+            .field("kind", &self.kind)
+            .field("last", &self.last)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The `n x n` CSC pattern over borrowed column pointers and row indices (a free function,
+/// so the borrow stays on those fields while the factor buffers are borrowed mutably).
+fn square_pattern<'a>(
+    n: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+) -> SymbolicSparseColMatRef<'a, usize> {
+    SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
+}
+
+fn symbolic_err(_: faer::sparse::FaerError) -> NewtonError {
+    NewtonError::SymbolicAnalysis {
+        detail: "faer symbolic analysis failed (out of memory or index overflow)",
+    }
+}
+
+impl LinearSolver {
+    /// Builds the solver for `pattern`: symbolic analysis now (Cholesky for SPD, LU for General).
+    ///
+    /// Errors: [`NewtonError::EmptyPattern`] for an empty pattern,
+    /// [`NewtonError::PatternNotSymmetric`] if `kind` is SPD and the pattern is not structurally symmetric.
+    pub fn new(pattern: &SparsePattern, kind: MatrixKind) -> Result<Self, NewtonError> {
+        let n = pattern.dim();
+        if n == 0 || pattern.nnz() == 0 {
+            return Err(NewtonError::EmptyPattern);
+        }
+        let mut this = Self {
+            n,
+            kind,
+            col_ptr: pattern.col_ptr().to_vec(),
+            row_idx: pattern.row_idx().to_vec(),
+            chol: None,
+            lu: None,
+            mem_req: StackReq::EMPTY,
+            mem: MemBuffer::new(StackReq::EMPTY),
+            last: None,
+            ldlt_first: false,
+            stats: LinearSolverStats::default(),
+        };
+        match kind {
+            MatrixKind::SymmetricPositiveDefinite => {
+                if let Some((row, col)) = first_asymmetric_entry(pattern) {
+                    return Err(NewtonError::PatternNotSymmetric { row, col });
+                }
+                this.build_cholesky()?;
+            }
+            MatrixKind::General => this.build_lu()?,
+        }
+        Ok(this)
+    }
+
+    fn symbolic_matrix(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        square_pattern(self.n, &self.col_ptr, &self.row_idx)
+    }
+
+    fn grow_mem(&mut self, req: StackReq) {
+        let new_req = self.mem_req.or(req);
+        if new_req.size_bytes() > self.mem_req.size_bytes()
+            || new_req.align_bytes() > self.mem_req.align_bytes()
+        {
+            self.mem = MemBuffer::new(new_req);
+        }
+        self.mem_req = new_req;
+    }
+
+    /// Matrix dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Number of pattern entries (required length of the `values` slice).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Which kind of matrix this solver was built for.
+    pub fn matrix_kind(&self) -> MatrixKind {
+        self.kind
+    }
+
+    /// `Some(true)` if faer chose its supernodal Cholesky for this pattern, `Some(false)` for simplicial, `None` for General.
+    pub fn cholesky_is_supernodal(&self) -> Option<bool> {
+        self.chol
+            .as_ref()
+            .map(|c| matches!(c.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)))
+    }
+
+    /// `Some(true)` if the LU symbolic analysis chose faer's supernodal LU, `Some(false)` for
+    /// simplicial, `None` while no LU analysis exists (an SPD solver that never fell back to LU).
+    pub fn lu_is_supernodal(&self) -> Option<bool> {
+        self.lu
+            .as_ref()
+            .map(|st| matches!(st.numeric, LuNumeric::Supernodal(_)))
+    }
+
+    /// The factorization used by the last successful `factorize`, `None` before the first one or after a failure.
+    pub fn last_factorization(&self) -> Option<FactorizationKind> {
+        self.last
+    }
+
+    /// Numeric factorization of the matrix with `values` in the pattern's slot order.
+    ///
+    /// Errors: [`NewtonError::DimensionMismatch`] if `values.len() != nnz`,
+    /// [`NewtonError::NonFiniteJacobian`] if any value is NaN/inf,
+    /// [`NewtonError::SingularJacobian`] if every applicable factorization fails (LU: no pivot
+    /// candidate, a pivot `|u_jj| <= n eps max|A|`, or non-finite factors). The `iter` field of
+    /// these errors is 0; the Newton solver fills in its iteration.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+        // (After one LL^T failure, SPD factorizations start at LDL^T: see `prefer_llt`.)
+        self.last = None;
+        let result = self.factorize_impl(values);
+        match result {
+            Ok(kind) => {
+                self.last = Some(kind);
+                self.stats.factorizations += 1;
+                if kind == FactorizationKind::Lu {
+                    self.stats.lu_factorizations += 1;
+                }
+            }
+            Err(_) => self.stats.failed_factorizations += 1,
+        }
+        result
+    }
+
+    fn factorize_impl(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+        if values.len() != self.row_idx.len() {
+            return Err(NewtonError::DimensionMismatch {
+                what: "matrix values (nnz)",
+                expected: self.row_idx.len(),
+                found: values.len(),
+            });
+        }
+        let mut max_abs = 0.0f64;
+        for &v in values {
+            if !v.is_finite() {
+                return Err(NewtonError::NonFiniteJacobian { iter: 0 });
+            }
+            max_abs = max_abs.max(v.abs());
+        }
+        if max_abs == 0.0 {
+            return Err(NewtonError::SingularJacobian {
+                iter: 0,
+                index: 0,
+                detail: "matrix is identically zero",
+            });
+        }
+        if self.kind == MatrixKind::SymmetricPositiveDefinite {
+            if !self.ldlt_first {
+                if self.try_llt(values) {
+                    return Ok(FactorizationKind::Llt);
+                }
+                self.stats.llt_failures += 1;
+                // Indefinite once (compressed springs): start at LDL^T from now on rather
+                // than paying for a failed LL^T on every call.
+                self.ldlt_first = true;
+            }
+            if self.try_ldlt(values, max_abs) {
+                return Ok(FactorizationKind::Ldlt);
+            }
+            self.stats.ldlt_failures += 1;
+            if self.lu.is_none() {
+                self.build_lu()?;
+            }
+        }
+        self.factorize_lu(values, max_abs)?;
+        Ok(FactorizationKind::Lu)
+    }
+
+    /// Solves `A x = rhs` in place with the last factorization; does not allocate.
+    ///
+    /// Errors: [`NewtonError::NotFactorized`] without a successful factorization,
+    /// [`NewtonError::DimensionMismatch`] for a wrong length, [`NewtonError::SingularJacobian`]
+    /// if the solution is not finite.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
+        let n = self.n;
+        if rhs.len() != n {
+            return Err(NewtonError::DimensionMismatch {
+                what: "right-hand side",
+                expected: n,
+                found: rhs.len(),
+            });
+        }
+        let kind = self.last.ok_or(NewtonError::NotFactorized)?;
+        let stack = MemStack::new(&mut self.mem);
+        let x = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        match kind {
+            FactorizationKind::Llt => {
+                let c = self.chol.as_ref().expect("Cholesky state");
+                LltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
+                    Conj::No,
+                    x,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            FactorizationKind::Ldlt => {
+                let c = self.chol.as_ref().expect("Cholesky state");
+                LdltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
+                    Conj::No,
+                    x,
+                    Par::Seq,
+                    stack,
+                );
+            }
+            FactorizationKind::Lu => {
+                let st = self.lu.as_ref().expect("LU state");
+                let row_perm = PermRef::new_checked(&st.row_perm_fwd, &st.row_perm_inv, n);
+                let col_perm = PermRef::new_checked(&st.col_perm_fwd, &st.col_perm_inv, n);
+                match &st.numeric {
+                    LuNumeric::Simplicial { lu, .. } => lu.solve_in_place_with_conj(
+                        row_perm,
+                        col_perm,
+                        Conj::No,
+                        x,
+                        Par::Seq,
+                        stack,
+                    ),
+                    LuNumeric::Supernodal(sn) => sn.lu.solve_in_place_with_conj(
+                        row_perm,
+                        col_perm,
+                        Conj::No,
+                        x,
+                        Par::Seq,
+                        stack,
+                    ),
+                }
+            }
+        }
+        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(NewtonError::SingularJacobian {
+                iter: 0,
+                index,
+                detail: "linear solve produced a non-finite value",
+            });
+        }
+        self.stats.solves += 1;
+        Ok(())
+    }
+
+    /// Try LL^T first again (after an indefinite matrix made the solver start at LDL^T).
+    pub fn prefer_llt(&mut self) {
+        self.ldlt_first = false;
+    }
+
+    /// Lifetime counters (factorizations, fallbacks, solves, symbolic analyses, last flop estimate).
+    pub fn stats(&self) -> &LinearSolverStats {
+        &self.stats
+    }
+
+    /// Flop estimate of the last successful numeric factorization, for a GFLOP/s figure.
+    ///
+    /// * `LL^T` / `LDL^T`: `sum_j c_j^2` where `c_j` is the number of stored entries in column `j`
+    ///   of `L` (diagonal included); fixed by the symbolic analysis.
+    /// * simplicial LU: `sum_k (l_k + 2 l_k u_k)` with `l_k` / `u_k` the off-diagonal entries of
+    ///   column `k` of `L` / row `k` of `U`, from the factors actually produced (dense: `2n^3/3`);
+    /// * supernodal LU: the same formula for LU **without** row interchanges on the structure of
+    ///   `A + A^T` in the COLAMD column order (from a simplicial Cholesky symbolic analysis done once
+    ///   at set-up); exact for structurally symmetric, diagonally dominant matrices, an estimate
+    ///   otherwise (pivoting adds fill; faer's relaxed supernodes also compute explicit zeros).
+    ///
+    /// 0 before the first factorization.
+    pub fn factor_flops(&self) -> f64 {
+        self.stats.last_factor_flops
+    }
+}
+
+/// First `(row, col)` whose transpose `(col, row)` is missing from the pattern.
+fn first_asymmetric_entry(p: &SparsePattern) -> Option<(usize, usize)> {
+    let (cp, ri) = (p.col_ptr(), p.row_idx());
+    (0..p.dim()).find_map(|j| {
+        ri[cp[j]..cp[j + 1]]
+            .iter()
+            .find(|&&i| p.slot(j, i).is_none())
+            .map(|&i| (i, j))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dense_pattern(n: usize) -> SparsePattern {
+        let e: Vec<_> = (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).collect();
+        SparsePattern::from_entries(n, &e).unwrap()
+    }
+
+    #[test]
+    fn cholesky_reads_lower_triangle_only() {
+        let p = dense_pattern(2);
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        // lower triangle of [[4, 1], [1, 3]]; the upper (0,1) slot holds garbage
+        let vals = [4.0, 1.0, 1e6, 3.0];
+        assert_eq!(ls.factorize(&vals).unwrap(), FactorizationKind::Llt);
+        let mut x = [1.0, 2.0];
+        ls.solve_in_place(&mut x).unwrap();
+        assert!((4.0 * x[0] + x[1] - 1.0).abs() < 1e-13);
+        assert!((x[0] + 3.0 * x[1] - 2.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn asymmetric_pattern_rejected_for_spd() {
+        let p = SparsePattern::from_entries(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
+        assert_eq!(
+            LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap_err(),
+            NewtonError::PatternNotSymmetric { row: 1, col: 0 }
+        );
+        assert!(LinearSolver::new(&p, MatrixKind::General).is_ok());
+    }
+
+    #[test]
+    fn solve_before_factorize_and_wrong_lengths() {
+        let p = dense_pattern(2);
+        let mut ls = LinearSolver::new(&p, MatrixKind::General).unwrap();
+        assert_eq!(
+            ls.solve_in_place(&mut [1.0, 2.0]),
+            Err(NewtonError::NotFactorized)
+        );
+        assert!(matches!(
+            ls.factorize(&[1.0; 3]),
+            Err(NewtonError::DimensionMismatch {
+                expected: 4,
+                found: 3,
+                ..
+            })
+        ));
+        ls.factorize(&[2.0, 0.0, 0.0, 2.0]).unwrap();
+        assert!(matches!(
+            ls.solve_in_place(&mut [1.0; 3]),
+            Err(NewtonError::DimensionMismatch {
+                expected: 2,
+                found: 3,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn flops_of_dense_lu() {
+        // dense 3x3 without interchanges: l = u = 2, 1, 0 -> (2 + 8) + (1 + 2) = 13
+        let p = dense_pattern(3);
+        let mut ls = LinearSolver::new(&p, MatrixKind::General).unwrap();
+        ls.factorize(&[4.0, 1.0, 0.5, 1.0, 4.0, 1.0, 0.5, 1.0, 4.0])
+            .unwrap();
+        assert_eq!(ls.factor_flops(), 13.0);
+    }
+
+    #[test]
+    fn flops_of_dense_cholesky() {
+        // dense 3x3: L column counts 3, 2, 1 -> 9 + 4 + 1
+        let p = dense_pattern(3);
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        assert_eq!(ls.factor_flops(), 0.0);
+        let a = [4.0, 1.0, 0.5, 1.0, 4.0, 1.0, 0.5, 1.0, 4.0];
+        ls.factorize(&a).unwrap();
+        assert_eq!(ls.factor_flops(), 14.0);
+    }
+}
