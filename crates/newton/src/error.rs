@@ -79,6 +79,14 @@ pub enum NewtonError {
     /// `solve_in_place` was called before a successful `factorize`.
     #[error("linear solve requested before a successful factorization")]
     NotFactorized,
+    /// An iterative linear solve (`LinearSolver::solve_preconditioned`) did not reach its tolerance.
+    #[error("preconditioned linear solve did not converge in {iters} iterations (relative residual {residual:e})")]
+    LinearNotConverged {
+        /// Iterations (applications of the factor) performed.
+        iters: usize,
+        /// `|b - A x|_inf / |b|_inf` at the last iterate.
+        residual: f64,
+    },
     /// faer's symbolic analysis failed (out of memory or index overflow).
     #[error("symbolic analysis failed: {detail}")]
     SymbolicAnalysis {

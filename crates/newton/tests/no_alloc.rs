@@ -119,6 +119,62 @@ fn check_linear(m: usize, diag: f64, kind: MatrixKind, expect: FactorizationKind
     );
 }
 
+/// The grid's graph Laplacian plus `delta I` (cond ~ 12 / delta).
+fn grid_laplacian(m: usize, delta: f64) -> (SparsePattern, Vec<f64>) {
+    let (p, mut v) = grid(m, 0.0);
+    for j in 0..p.dim() {
+        let degree = (p.col_ptr()[j + 1] - p.col_ptr()[j] - 1) as f64;
+        v[p.slot(j, j).unwrap()] = degree + delta;
+    }
+    (p, v)
+}
+
+/// Mixed precision: `f32` factorization + refinement, the stalled-refinement `f64` fallback,
+/// and `solve_preconditioned` (CG) allocate nothing after `set_precision` and a warm-up.
+fn check_mixed(m: usize) {
+    // Not the constant vector (the Laplacian's near-null direction).
+    let fill_rhs = |b: &mut [f64]| {
+        for (i, x) in b.iter_mut().enumerate() {
+            *x = (i % 5) as f64 - 2.0;
+        }
+    };
+    for (delta, fallback) in [(1e-2, false), (1e-9, true)] {
+        let (p, v) = grid_laplacian(m, delta);
+        let n = p.dim();
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        ls.set_precision(FactorPrecision::Mixed);
+        let mut b = vec![0.0; n];
+        fill_rhs(&mut b);
+        factor_solve(&mut ls, &v, &mut b); // warm-up
+        let mut v2 = v.clone();
+        let before = ls.stats().clone();
+        let (count, ()) = allocations(|| {
+            for k in 0..3 {
+                for (x, y) in v2.iter_mut().zip(&v) {
+                    *x = y * (1.0 + 0.01 * k as f64);
+                }
+                fill_rhs(&mut b);
+                assert_eq!(factor_solve(&mut ls, &v2, &mut b), FactorizationKind::Llt);
+                fill_rhs(&mut b);
+                ls.solve_preconditioned(&v, &mut b, 1e-10, 100).unwrap();
+            }
+        });
+        let s = ls.stats();
+        assert_eq!(
+            s.f64_fallbacks - before.f64_fallbacks,
+            if fallback { 3 } else { 0 }
+        );
+        // (With cond ~ 1e10 the f32 LL^T itself may fail: the factorize-time fallback.)
+        let f32_factors = s.mixed_factorizations - before.mixed_factorizations;
+        assert!(
+            f32_factors == 3 || fallback && f32_factors >= 1,
+            "{f32_factors}"
+        );
+        assert!(s.linear_iterations > before.linear_iterations);
+        assert_eq!(count, 0, "mixed m={m} delta={delta}: {count} allocations");
+    }
+}
+
 /// Cloth-like matrix (see `tests/cloth.rs`).
 #[allow(dead_code)]
 mod cloth {
@@ -305,6 +361,10 @@ fn no_allocations_after_warm_up() {
         "allocations per supernodal LU factorization: grid-12^3 {c_grid}, cloth-16 {c_cloth}, \
          nonsymmetric cloth-16 {c_cloth_asym}"
     );
+
+    // Mixed precision, simplicial (4^3) and supernodal (12^3).
+    check_mixed(4);
+    check_mixed(12);
 
     check_newton(4, MatrixKind::SymmetricPositiveDefinite, 1.0);
     check_newton(10, MatrixKind::SymmetricPositiveDefinite, 1.0);

@@ -57,7 +57,7 @@ impl LinearSolver {
             a,
             Side::Lower,
             LltRegularization::default(),
-            Par::Seq,
+            self.par,
             stack,
             Default::default(),
         );
@@ -86,7 +86,7 @@ impl LinearSolver {
                 a,
                 Side::Lower,
                 LdltRegularization::default(),
-                Par::Seq,
+                self.par,
                 stack,
                 Default::default(),
             )

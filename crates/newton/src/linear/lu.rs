@@ -19,7 +19,8 @@ use faer::sparse::SparseColMatRef;
 use faer::{Conj, MatMut, Par, Side};
 
 use super::{
-    square_pattern, symbolic_err, LinearSolver, LU_PIVOT_TOL_PER_DIM, LU_SUPERNODAL_RATIO,
+    square_pattern, symbolic_err, LinearSolver, MatrixKind, LU_PIVOT_TOL_PER_DIM,
+    LU_SUPERNODAL_RATIO,
 };
 use crate::NewtonError;
 
@@ -29,6 +30,10 @@ pub(super) struct LuState {
     pub(super) row_perm_fwd: Vec<usize>,
     pub(super) row_perm_inv: Vec<usize>,
     pub(super) numeric: LuNumeric,
+    /// SPD fallback only (where the caller may have written just the lower triangle): for each
+    /// slot, the slot holding its value (itself on and below the diagonal, the transposed slot
+    /// above), and the full values gathered through it.
+    pub(super) mirror: Option<(Vec<usize>, Vec<f64>)>,
 }
 
 pub(super) enum LuNumeric {
@@ -171,11 +176,33 @@ impl LinearSolver {
             row_perm_fwd: vec![0; n],
             row_perm_inv: vec![0; n],
             numeric,
+            mirror: (self.kind == MatrixKind::SymmetricPositiveDefinite).then(|| {
+                (
+                    mirror_slots(n, &self.col_ptr, &self.row_idx),
+                    vec![0.0; nnz],
+                )
+            }),
         });
         self.grow_mem(req);
         Ok(())
     }
+    /// LU of `values` (of their lower triangle mirrored, for an SPD solver).
     pub(super) fn factorize_lu(&mut self, values: &[f64], max_abs: f64) -> Result<(), NewtonError> {
+        let st = self.lu.as_mut().expect("LU state");
+        match st.mirror.take() {
+            Some((src, mut full)) => {
+                for (d, &s) in full.iter_mut().zip(&src) {
+                    *d = values[s];
+                }
+                let result = self.factorize_lu_full(&full, max_abs);
+                self.lu.as_mut().expect("LU state").mirror = Some((src, full));
+                result
+            }
+            None => self.factorize_lu_full(values, max_abs),
+        }
+    }
+
+    fn factorize_lu_full(&mut self, values: &[f64], max_abs: f64) -> Result<(), NewtonError> {
         let n = self.n;
         let a = SparseColMatRef::new(square_pattern(n, &self.col_ptr, &self.row_idx), values);
         let st = self
@@ -315,6 +342,20 @@ pub(super) fn check_simplicial_lu(
         flops += lk + 2.0 * lk * uk;
     }
     Ok(flops)
+}
+
+/// For each slot `(i, j)` of a structurally symmetric pattern: itself if `i >= j`, else the slot of `(j, i)`.
+pub(super) fn mirror_slots(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Vec<usize> {
+    let (_, _, at_src) = transpose_pattern(n, col_ptr, row_idx);
+    // The transpose of a symmetric pattern has the same slots; slot s of A^T holds A's entry
+    // (j, i) for A's slot s = (i, j).
+    let mut src = vec![0usize; row_idx.len()];
+    for j in 0..n {
+        for s in col_ptr[j]..col_ptr[j + 1] {
+            src[s] = if row_idx[s] >= j { s } else { at_src[s] };
+        }
+    }
+    src
 }
 
 /// CSC pattern of the transpose and, per transposed slot, the source slot in `A` (counting sort, O(nnz)).

@@ -3,6 +3,7 @@
 
 mod cholesky;
 mod lu;
+mod refinement;
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
@@ -13,6 +14,8 @@ use faer::{Conj, MatMut, Par};
 use crate::{NewtonError, SparsePattern};
 use cholesky::CholeskyState;
 use lu::{LuNumeric, LuState};
+use refinement::{IterWork, MixedState};
+pub use refinement::{MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TOL, REFINEMENT_CONTRACTION};
 
 /// An `LDL^T` pivot `d_j` is rejected (fall back to LU) when `|d_j| <= LDLT_PIVOT_TOL * max|A|`.
 ///
@@ -52,6 +55,19 @@ pub enum FactorizationKind {
     Lu,
 }
 
+/// Precision of the numeric factorization ([`LinearSolver::set_precision`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum FactorPrecision {
+    /// `f64` factorization and a direct solve (the default).
+    #[default]
+    Double,
+    /// `f32` Cholesky factor plus `f64` iterative refinement against the `f64` matrix until the
+    /// backward error is at most [`MIXED_BACKWARD_ERROR_TOL`]; an `f64` factorization (counted in
+    /// [`LinearSolverStats::f64_fallbacks`]) when the `f32` `LL^T` fails or refinement stalls.
+    /// Only for [`MatrixKind::SymmetricPositiveDefinite`]; a general solver ignores it.
+    Mixed,
+}
+
 /// Counters kept by a [`LinearSolver`] over its lifetime.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LinearSolverStats {
@@ -71,6 +87,14 @@ pub struct LinearSolverStats {
     pub solves: usize,
     /// Flop estimate of the last successful numeric factorization (see [`LinearSolver::factor_flops`]).
     pub last_factor_flops: f64,
+    /// Successful `f32` factorizations (mixed precision).
+    pub mixed_factorizations: usize,
+    /// Iterations beyond direct solves: refinement corrections after the first `f32` solve of a
+    /// mixed solve, plus every factor application of [`LinearSolver::solve_preconditioned`].
+    pub linear_iterations: usize,
+    /// Mixed-precision factorizations or solves that fell back to an `f64` factorization
+    /// (`f32` `LL^T` failed, or refinement stalled).
+    pub f64_fallbacks: usize,
 }
 
 /// Sparse direct linear solver with reused symbolic analysis and allocation-free factorize/solve.
@@ -131,6 +155,14 @@ pub struct LinearSolver {
     /// Set after the first failed LL^T: later SPD factorizations start at LDL^T.
     ldlt_first: bool,
     stats: LinearSolverStats,
+    precision: FactorPrecision,
+    /// Buffers of the mixed-precision path (`set_precision(Mixed)` on an SPD solver).
+    mixed: Option<MixedState>,
+    /// True when the last `factorize` produced the `f32` factor (solves refine).
+    mixed_active: bool,
+    work: IterWork,
+    /// Parallelism of faer's dense kernels.
+    par: Par,
 }
 
 impl core::fmt::Debug for LinearSolver {
@@ -183,6 +215,11 @@ impl LinearSolver {
             last: None,
             ldlt_first: false,
             stats: LinearSolverStats::default(),
+            precision: FactorPrecision::Double,
+            mixed: None,
+            mixed_active: false,
+            work: IterWork::new(n),
+            par: Par::Seq,
         };
         match kind {
             MatrixKind::SymmetricPositiveDefinite => {
@@ -255,8 +292,19 @@ impl LinearSolver {
     pub fn factorize(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
         // (After one LL^T failure, SPD factorizations start at LDL^T: see `prefer_llt`.)
         self.last = None;
-        let result = self.factorize_impl(values);
-        match result {
+        self.mixed_active = false;
+        let result = if self.mixed.is_some() && self.precision == FactorPrecision::Mixed {
+            self.factorize_mixed(values)
+        } else {
+            self.factorize_double(values)
+        };
+        self.record_factorization(&result);
+        result
+    }
+
+    /// Counts a factorization outcome and remembers its kind for the solves.
+    fn record_factorization(&mut self, result: &Result<FactorizationKind, NewtonError>) {
+        match *result {
             Ok(kind) => {
                 self.last = Some(kind);
                 self.stats.factorizations += 1;
@@ -266,10 +314,41 @@ impl LinearSolver {
             }
             Err(_) => self.stats.failed_factorizations += 1,
         }
-        result
     }
 
-    fn factorize_impl(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+    /// Chooses the factorization precision; takes effect at the next `factorize`.
+    ///
+    /// `Mixed` allocates its buffers (an `f32` copy of the matrix and of the factor, an `f64`
+    /// copy of the matrix) here, once; a General solver keeps `f64` (LU has no mixed path).
+    pub fn set_precision(&mut self, precision: FactorPrecision) {
+        self.precision = precision;
+        if precision == FactorPrecision::Mixed && self.mixed.is_none() {
+            if let Some(c) = &self.chol {
+                let state = MixedState::new(self.nnz(), c.symbolic.len_val(), self.n);
+                let req = StackReq::any_of(&[
+                    c.symbolic
+                        .factorize_numeric_llt_scratch::<f32>(self.par, Default::default()),
+                    c.symbolic.solve_in_place_scratch::<f32>(1, self.par),
+                ]);
+                self.mixed = Some(state);
+                self.grow_mem(req);
+            }
+        }
+    }
+
+    /// The precision chosen by [`set_precision`](Self::set_precision).
+    pub fn precision(&self) -> FactorPrecision {
+        self.precision
+    }
+
+    /// True when the last `factorize` kept an `f32` factor (mixed precision, no fallback).
+    pub fn factor_is_f32(&self) -> bool {
+        self.mixed_active
+    }
+
+    /// Checks lengths and finiteness; returns `max|a_ij|` over the entries the factorization
+    /// reads (the lower triangle for SPD).
+    fn check_values(&self, values: &[f64]) -> Result<f64, NewtonError> {
         if values.len() != self.row_idx.len() {
             return Err(NewtonError::DimensionMismatch {
                 what: "matrix values (nnz)",
@@ -278,11 +357,18 @@ impl LinearSolver {
             });
         }
         let mut max_abs = 0.0f64;
-        for &v in values {
-            if !v.is_finite() {
-                return Err(NewtonError::NonFiniteJacobian { iter: 0 });
+        let lower_only = self.kind == MatrixKind::SymmetricPositiveDefinite;
+        for j in 0..self.n {
+            let range = self.col_ptr[j]..self.col_ptr[j + 1];
+            for (&i, &v) in self.row_idx[range.clone()].iter().zip(&values[range]) {
+                if lower_only && i < j {
+                    continue;
+                }
+                if !v.is_finite() {
+                    return Err(NewtonError::NonFiniteJacobian { iter: 0 });
+                }
+                max_abs = max_abs.max(v.abs());
             }
-            max_abs = max_abs.max(v.abs());
         }
         if max_abs == 0.0 {
             return Err(NewtonError::SingularJacobian {
@@ -291,6 +377,27 @@ impl LinearSolver {
                 detail: "matrix is identically zero",
             });
         }
+        Ok(max_abs)
+    }
+
+    /// `f32` `LL^T` of an SPD matrix, or the `f64` chain when it fails (counted).
+    fn factorize_mixed(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+        self.check_values(values)?;
+        if !self.ldlt_first {
+            self.store_mixed_matrix(values);
+            if self.try_llt_f32() {
+                self.mixed_active = true;
+                self.stats.mixed_factorizations += 1;
+                return Ok(FactorizationKind::Llt);
+            }
+        }
+        self.stats.f64_fallbacks += 1;
+        self.factorize_double(values)
+    }
+
+    /// The `f64` chain: `LL^T`, `LDL^T`, LU for SPD; LU for General.
+    fn factorize_double(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
+        let max_abs = self.check_values(values)?;
         if self.kind == MatrixKind::SymmetricPositiveDefinite {
             if !self.ldlt_first {
                 if self.try_llt(values) {
@@ -313,7 +420,11 @@ impl LinearSolver {
         Ok(FactorizationKind::Lu)
     }
 
-    /// Solves `A x = rhs` in place with the last factorization; does not allocate.
+    /// Solves `A x = rhs` in place with the factorization computed by the last
+    /// [`factorize`](Self::factorize) (no refactorization: factor once, solve many times);
+    /// does not allocate. With an `f32` factor (mixed precision) the solve refines in `f64`
+    /// to [`MIXED_BACKWARD_ERROR_TOL`] and, if refinement stalls, refactorizes the same matrix in
+    /// `f64` (counted in [`LinearSolverStats::f64_fallbacks`]; later solves then use that factor).
     ///
     /// Errors: [`NewtonError::NotFactorized`] without a successful factorization,
     /// [`NewtonError::DimensionMismatch`] for a wrong length, [`NewtonError::SingularJacobian`]
@@ -328,6 +439,25 @@ impl LinearSolver {
             });
         }
         let kind = self.last.ok_or(NewtonError::NotFactorized)?;
+        if self.mixed_active {
+            self.solve_mixed(rhs)?;
+        } else {
+            self.solve_direct(kind, rhs);
+        }
+        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(NewtonError::SingularJacobian {
+                iter: 0,
+                index,
+                detail: "linear solve produced a non-finite value",
+            });
+        }
+        self.stats.solves += 1;
+        Ok(())
+    }
+
+    /// `rhs <- A^-1 rhs` with the `f64` factorization `kind` (no checks, no counting).
+    fn solve_direct(&mut self, kind: FactorizationKind, rhs: &mut [f64]) {
+        let n = self.n;
         let stack = MemStack::new(&mut self.mem);
         let x = MatMut::from_column_major_slice_mut(rhs, n, 1);
         match kind {
@@ -336,7 +466,7 @@ impl LinearSolver {
                 LltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
                     Conj::No,
                     x,
-                    Par::Seq,
+                    self.par,
                     stack,
                 );
             }
@@ -345,7 +475,7 @@ impl LinearSolver {
                 LdltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
                     Conj::No,
                     x,
-                    Par::Seq,
+                    self.par,
                     stack,
                 );
             }
@@ -359,7 +489,7 @@ impl LinearSolver {
                         col_perm,
                         Conj::No,
                         x,
-                        Par::Seq,
+                        self.par,
                         stack,
                     ),
                     LuNumeric::Supernodal(sn) => sn.lu.solve_in_place_with_conj(
@@ -367,21 +497,12 @@ impl LinearSolver {
                         col_perm,
                         Conj::No,
                         x,
-                        Par::Seq,
+                        self.par,
                         stack,
                     ),
                 }
             }
         }
-        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
-            return Err(NewtonError::SingularJacobian {
-                iter: 0,
-                index,
-                detail: "linear solve produced a non-finite value",
-            });
-        }
-        self.stats.solves += 1;
-        Ok(())
     }
 
     /// Try LL^T first again (after an indefinite matrix made the solver start at LDL^T).

@@ -1,0 +1,262 @@
+//! Mixed precision (`f32` factor + `f64` iterative refinement) and the factor-preconditioned
+//! iterations (`solve_preconditioned`): residual tolerance, `f64` fallback on ill-conditioned
+//! matrices, CG in one iteration with a factor of the same matrix, fallbacks on indefinite ones.
+
+#![allow(clippy::needless_range_loop)] // index loops over CSC columns read clearer here
+use timestep_newton::{
+    FactorPrecision, FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern,
+    MIXED_BACKWARD_ERROR_TOL,
+};
+
+include!("common/cloth_matrix.rs");
+
+/// Normwise backward error `|b - A x|_inf / (|A|_inf |x|_inf + |b|_inf)` (full values).
+fn backward_error(p: &SparsePattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let n = p.dim();
+    let mut ax = vec![0.0; n];
+    p.mul_vec(v, x, &mut ax);
+    let r = ax
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let mut row = vec![0.0f64; n];
+    for j in 0..n {
+        for s in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+            row[p.row_idx()[s]] += v[s].abs();
+        }
+    }
+    let inf = |y: &[f64]| y.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    r / (inf(&row) * inf(x) + inf(b))
+}
+
+fn rhs(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| ((i * 37) % 101) as f64 / 50.0 - 1.0)
+        .collect()
+}
+
+/// The cloth matrix with its diagonal lowered to `row sum + delta`: SPD, condition number
+/// growing like `1 / delta` (the stiff-spring regime of `M + h^2 K`).
+fn conditioned_cloth(m: usize, delta: f64) -> (SparsePattern, Vec<f64>) {
+    let (p, mut v) = cloth_matrix(m, 0.0);
+    for j in 0..p.dim() {
+        let d = p.slot(j, j).unwrap();
+        v[d] = v[d] - 1.0 + delta;
+    }
+    (p, v)
+}
+
+#[test]
+fn mixed_meets_the_f64_residual_tolerance_on_cloth_matrices() {
+    let cases = [
+        (16, 1.0, false),
+        (32, 1e-2, false),
+        (16, 1e-2, true),
+        (32, 1e-3, true),
+    ];
+    for (m, delta, laplacian) in cases {
+        let (p, v) = if laplacian {
+            laplacian_cloth(m, delta)
+        } else {
+            conditioned_cloth(m, delta)
+        };
+        let b = rhs(p.dim());
+        let kind = MatrixKind::SymmetricPositiveDefinite;
+        let mut direct = LinearSolver::new(&p, kind).unwrap();
+        direct.factorize(&v).unwrap();
+        let mut x64 = b.clone();
+        direct.solve_in_place(&mut x64).unwrap();
+        let e64 = backward_error(&p, &v, &x64, &b);
+        assert!(
+            e64 <= MIXED_BACKWARD_ERROR_TOL,
+            "f64 m={m} delta={delta}: {e64:e}"
+        );
+
+        let mut mixed = LinearSolver::new(&p, kind).unwrap();
+        mixed.set_precision(FactorPrecision::Mixed);
+        assert_eq!(mixed.factorize(&v).unwrap(), FactorizationKind::Llt);
+        assert!(mixed.factor_is_f32());
+        let mut x = b.clone();
+        mixed.solve_in_place(&mut x).unwrap();
+        let e = backward_error(&p, &v, &x, &b);
+        assert!(
+            e <= MIXED_BACKWARD_ERROR_TOL,
+            "mixed m={m} delta={delta}: {e:e}"
+        );
+        let s = mixed.stats();
+        assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (1, 0));
+        assert!(
+            (1..=4).contains(&s.linear_iterations),
+            "m={m} delta={delta}: {} refinement steps",
+            s.linear_iterations
+        );
+        // The f32 factor is a different factor: not the same bits as the f64 solve.
+        assert!(x.iter().zip(&x64).any(|(a, b)| a != b));
+    }
+}
+
+/// A graph Laplacian on the cloth stencil (off-diagonals `-|a_ij|`, diagonal their row sum)
+/// plus `delta I`: SPD with the constant vector's eigenvalue exactly `delta`, so
+/// `cond ~ 2 |A|_inf / delta`.
+fn laplacian_cloth(m: usize, delta: f64) -> (SparsePattern, Vec<f64>) {
+    let (p, mut v) = cloth_matrix(m, 0.0);
+    let mut row = vec![0.0; p.dim()];
+    for j in 0..p.dim() {
+        for s in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+            if p.row_idx()[s] != j {
+                v[s] = -v[s].abs();
+                row[j] += v[s].abs();
+            }
+        }
+    }
+    for (j, r) in row.iter().enumerate() {
+        v[p.slot(j, j).unwrap()] = r + delta;
+    }
+    (p, v)
+}
+
+#[test]
+fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
+    // cond ~ 1e10 > 1 / eps_f32: the f32 factor exists but refinement cannot contract.
+    let (p, v) = laplacian_cloth(16, 1e-8);
+    let b = rhs(p.dim());
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.set_precision(FactorPrecision::Mixed);
+    ls.factorize(&v).unwrap();
+    let mut x = b.clone();
+    ls.solve_in_place(&mut x).unwrap();
+    let s = ls.stats().clone();
+    assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (1, 1), "{s:?}");
+    assert!(!ls.factor_is_f32());
+    let e = backward_error(&p, &v, &x, &b);
+    assert!(e <= MIXED_BACKWARD_ERROR_TOL, "{e:e}");
+    // The fallback factor serves later solves directly (no further fallback or refinement).
+    let mut y = b.clone();
+    ls.solve_in_place(&mut y).unwrap();
+    assert_eq!(x, y);
+    assert_eq!(ls.stats().f64_fallbacks, 1);
+    assert_eq!(ls.stats().linear_iterations, s.linear_iterations);
+}
+
+#[test]
+fn matrix_outside_the_f32_range_falls_back_at_factorize() {
+    let (p, v) = conditioned_cloth(8, 1.0);
+    let big: Vec<f64> = v.iter().map(|a| a * 1e38).collect();
+    let b = rhs(p.dim());
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.set_precision(FactorPrecision::Mixed);
+    assert_eq!(ls.factorize(&big).unwrap(), FactorizationKind::Llt);
+    assert!(!ls.factor_is_f32());
+    assert_eq!(
+        (ls.stats().mixed_factorizations, ls.stats().f64_fallbacks),
+        (0, 1)
+    );
+    let mut x = b.clone();
+    ls.solve_in_place(&mut x).unwrap();
+    assert!(backward_error(&p, &big, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
+}
+
+#[test]
+fn cg_with_a_factor_of_the_same_matrix_converges_in_one_iteration() {
+    let (p, v) = conditioned_cloth(16, 1e-3);
+    let b = rhs(p.dim());
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.factorize(&v).unwrap();
+    let mut x = b.clone();
+    assert_eq!(ls.solve_preconditioned(&v, &mut x, 1e-10, 50), Ok(1));
+    assert!(backward_error(&p, &v, &x, &b) < 1e-14);
+    assert_eq!(ls.stats().linear_iterations, 1);
+}
+
+#[test]
+fn cg_with_a_stale_factor_converges_and_reports_non_convergence() {
+    let (p, v0) = conditioned_cloth(16, 1e-2);
+    // Another matrix of the same pattern: off-diagonals scaled by 0.7 (a later step's matrix).
+    let v1: Vec<f64> = (0..p.dim())
+        .flat_map(|j| (p.col_ptr()[j]..p.col_ptr()[j + 1]).map(move |s| (j, s)))
+        .map(|(j, s)| {
+            if p.row_idx()[s] == j {
+                v0[s]
+            } else {
+                0.7 * v0[s]
+            }
+        })
+        .collect();
+    let b = rhs(p.dim());
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.factorize(&v0).unwrap();
+    let mut x = b.clone();
+    let iters = ls.solve_preconditioned(&v1, &mut x, 1e-12, 200).unwrap();
+    assert!(iters > 1, "{iters}");
+    assert!(backward_error(&p, &v1, &x, &b) < 1e-12);
+    let mut y = b.clone();
+    assert!(matches!(
+        ls.solve_preconditioned(&v1, &mut y, 1e-12, 1),
+        Err(NewtonError::LinearNotConverged { iters: 1, .. })
+    ));
+}
+
+#[test]
+fn mixed_reads_only_the_lower_triangle() {
+    let (p, v) = conditioned_cloth(8, 1e-2);
+    let mut garbage = v.clone();
+    for j in 0..p.dim() {
+        for s in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+            if p.row_idx()[s] < j {
+                garbage[s] = f64::NAN;
+            }
+        }
+    }
+    let b = rhs(p.dim());
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.set_precision(FactorPrecision::Mixed);
+    ls.factorize(&garbage).unwrap();
+    let mut x = b.clone();
+    ls.solve_in_place(&mut x).unwrap();
+    assert!(backward_error(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
+    let mut y = b.clone();
+    ls.solve_preconditioned(&garbage, &mut y, 1e-12, 20)
+        .unwrap();
+    assert!(backward_error(&p, &v, &y, &b) <= 1e-12);
+}
+
+/// `[[1, 2], [2, 1]]` (indefinite) and the zero-pivot `[[0, 1], [1, 0]]` and singular
+/// `[[1, 1], [1, 1]]`, under both precisions: LDL^T, then LU, then a typed error.
+#[test]
+fn indefinite_matrices_fall_back_as_in_double_precision() {
+    let p = SparsePattern::from_entries(2, &[(0, 0), (1, 0), (0, 1), (1, 1)]).unwrap();
+    for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        ls.set_precision(precision);
+        assert_eq!(
+            ls.factorize(&[1.0, 2.0, 2.0, 1.0]).unwrap(),
+            FactorizationKind::Ldlt
+        );
+        let mut x = [3.0, 3.0];
+        ls.solve_in_place(&mut x).unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15,
+            "{x:?}"
+        );
+        assert_eq!(
+            ls.factorize(&[0.0, 1.0, 1.0, 0.0]).unwrap(),
+            FactorizationKind::Lu
+        );
+        let mut y = [2.0, 5.0];
+        ls.solve_in_place(&mut y).unwrap();
+        assert_eq!(y, [5.0, 2.0]);
+        assert!(matches!(
+            ls.factorize(&[1.0, 1.0, 1.0, 1.0]),
+            Err(NewtonError::SingularJacobian { .. })
+        ));
+        assert!(ls.solve_in_place(&mut y).is_err());
+        let s = ls.stats();
+        assert_eq!((s.llt_failures, s.ldlt_failures), (1, 2), "{precision:?}");
+        let fallbacks = if precision == FactorPrecision::Mixed {
+            3
+        } else {
+            0
+        };
+        assert_eq!(s.f64_fallbacks, fallbacks, "{precision:?}");
+    }
+}
