@@ -30,11 +30,7 @@ impl LinearSolver {
         )
         .map_err(symbolic_err)?;
         self.stats.symbolic_analyses += 1;
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
-        ]);
+        let req = cholesky_scratch(&symbolic, self.par, false);
         let flops = cholesky_flops(&symbolic);
         let l_values = vec![0.0; symbolic.len_val()];
         self.chol = Some(CholeskyState {
@@ -114,6 +110,27 @@ impl LinearSolver {
         }
         pivots_ok
     }
+}
+
+/// Scratch of the `f64` factorizations and solve (and the `f32` ones with `mixed`) at `par`.
+pub(super) fn cholesky_scratch(
+    symbolic: &SymbolicCholesky<usize>,
+    par: Par,
+    mixed: bool,
+) -> StackReq {
+    let f64_req = StackReq::any_of(&[
+        symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+        symbolic.solve_in_place_scratch::<f64>(1, par),
+    ]);
+    if !mixed {
+        return f64_req;
+    }
+    StackReq::any_of(&[
+        f64_req,
+        symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()),
+        symbolic.solve_in_place_scratch::<f32>(1, par),
+    ])
 }
 
 pub(super) fn cholesky_flops(symbolic: &SymbolicCholesky<usize>) -> f64 {

@@ -325,14 +325,35 @@ impl LinearSolver {
         if precision == FactorPrecision::Mixed && self.mixed.is_none() {
             if let Some(c) = &self.chol {
                 let state = MixedState::new(self.nnz(), c.symbolic.len_val(), self.n);
-                let req = StackReq::any_of(&[
-                    c.symbolic
-                        .factorize_numeric_llt_scratch::<f32>(self.par, Default::default()),
-                    c.symbolic.solve_in_place_scratch::<f32>(1, self.par),
-                ]);
+                let req = cholesky::cholesky_scratch(&c.symbolic, self.par, true);
                 self.mixed = Some(state);
                 self.grow_mem(req);
             }
+        }
+    }
+
+    /// Threads for faer's dense supernodal kernels of the Cholesky factorizations
+    /// (`Par::rayon(threads)`; 0 or 1 = sequential, the default). Solves and LU stay
+    /// sequential: with `Par::rayon(2)` faer's triangular solves changed the last bits of 5 of
+    /// 12,288 entries on cloth-64, while the factorizations give the same bits at 1 and 2
+    /// threads (`tests/threads.rs`). Grows the scratch buffer here, once.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.par = if threads <= 1 {
+            Par::Seq
+        } else {
+            Par::rayon(threads)
+        };
+        if let Some(c) = &self.chol {
+            let req = cholesky::cholesky_scratch(&c.symbolic, self.par, self.mixed.is_some());
+            self.grow_mem(req);
+        }
+    }
+
+    /// Threads set by [`set_threads`](Self::set_threads) (1 when sequential).
+    pub fn threads(&self) -> usize {
+        match self.par {
+            Par::Seq => 1,
+            Par::Rayon(n) => n.get(),
         }
     }
 
@@ -466,7 +487,7 @@ impl LinearSolver {
                 LltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
                     Conj::No,
                     x,
-                    self.par,
+                    Par::Seq,
                     stack,
                 );
             }
@@ -475,7 +496,7 @@ impl LinearSolver {
                 LdltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
                     Conj::No,
                     x,
-                    self.par,
+                    Par::Seq,
                     stack,
                 );
             }
@@ -489,7 +510,7 @@ impl LinearSolver {
                         col_perm,
                         Conj::No,
                         x,
-                        self.par,
+                        Par::Seq,
                         stack,
                     ),
                     LuNumeric::Supernodal(sn) => sn.lu.solve_in_place_with_conj(
@@ -497,7 +518,7 @@ impl LinearSolver {
                         col_perm,
                         Conj::No,
                         x,
-                        self.par,
+                        Par::Seq,
                         stack,
                     ),
                 }

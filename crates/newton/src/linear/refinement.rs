@@ -12,7 +12,7 @@
 
 use faer::dyn_stack::MemStack;
 use faer::sparse::linalg::cholesky::LltRef;
-use faer::{Conj, MatMut};
+use faer::{Conj, MatMut, Par};
 
 use super::{LinearSolver, MatrixKind};
 use crate::NewtonError;
@@ -169,7 +169,7 @@ impl LinearSolver {
             LltRef::new(&c.symbolic, &m.l32).solve_in_place_with_conj(
                 Conj::No,
                 MatMut::from_column_major_slice_mut(&mut m.w, self.n, 1),
-                self.par,
+                Par::Seq,
                 MemStack::new(&mut self.mem),
             );
             for (v, &w) in x.iter_mut().zip(m.w.iter()) {
