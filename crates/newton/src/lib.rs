@@ -16,6 +16,7 @@ mod error;
 mod linear;
 mod newton;
 mod pattern;
+mod reuse;
 
 pub use error::NewtonError;
 pub use linear::{
@@ -27,6 +28,7 @@ pub use newton::{
     NonlinearProblem, Termination,
 };
 pub use pattern::SparsePattern;
+pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

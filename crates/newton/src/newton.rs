@@ -1,6 +1,7 @@
 //! Newton-Raphson with a backtracking Armijo line search on a fixed-pattern sparse Jacobian.
 
-use crate::{FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern};
+use crate::reuse::HeldFactorization;
+use crate::{FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError, SparsePattern};
 
 /// Relative size below which a change of a custom merit is rounding noise (1e-12).
 const MERIT_RESOLUTION: f64 = 1e-12;
@@ -34,7 +35,7 @@ pub struct NewtonOptions {
     pub rel_tol: f64,
     /// Step tolerance: stop with `StepTolerance` when a full Newton step has `|du|_2 <= step_tol * (1 + |u|_2)`. Dimensionless; `>= 0`; default `1e-12`.
     pub step_tol: f64,
-    /// Maximum Newton iterations (Jacobian factorizations); default `20`.
+    /// Maximum Newton iterations (accepted updates of `u`); default `20`.
     pub max_iters: usize,
     /// Enable the backtracking Armijo line search; when `false` full steps are taken (only non-finite trials are cut). Default `true`.
     pub line_search: bool,
@@ -48,10 +49,13 @@ pub struct NewtonOptions {
     /// practice). 1 makes a linear problem solved exactly even when `|r0| <= abs_tol`,
     /// which matters when the unknowns are tiny compared with `abs_tol`. Default `0`.
     pub min_iters: usize,
+    /// Whether a factorization is kept across iterations (modified Newton) or solves (lagged);
+    /// default [`JacobianReuse::Never`] (full Newton). Refresh rule: `docs/newton.md`.
+    pub reuse: JacobianReuse,
 }
 
 impl Default for NewtonOptions {
-    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0`.
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never`.
     fn default() -> Self {
         Self {
             abs_tol: 1e-10,
@@ -63,6 +67,7 @@ impl Default for NewtonOptions {
             max_backtracks: 10,
             divergence_factor: 1e8,
             min_iters: 0,
+            reuse: JacobianReuse::Never,
         }
     }
 }
@@ -100,12 +105,22 @@ pub struct NewtonState {
 /// Per-solve report; its `Vec` is reused across solves (cleared, capacity kept) so `solve` does not allocate after warm-up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NewtonReport {
-    /// Newton iterations performed (Jacobian evaluations).
+    /// Newton iterations performed (accepted updates of `u`).
     pub iterations: usize,
     /// Residual 2-norm at the initial guess and after each accepted iteration.
     pub residual_history: Vec<f64>,
-    /// Successful Jacobian factorizations in this solve.
+    /// Successful Jacobian factorizations in this solve (= Jacobian evaluations).
     pub factorizations: usize,
+    /// Factorizations that replaced one held for reuse because the refresh rule asked (poor
+    /// contraction, a diverging or damped iteration, age, or [`NewtonSolver::refresh_factorization`]).
+    pub refactorizations: usize,
+    /// Linear solves with the held factorization (one per iteration, plus one per rejected reuse).
+    pub linear_iterations: usize,
+    /// Iterations with a reused factorization whose residual did not decrease: discarded and
+    /// redone with a fresh factorization.
+    pub rejected_reuses: usize,
+    /// Residual evaluations in this solve (initial, line-search trials and rejected reuses).
+    pub residual_evals: usize,
     /// Total line-search halvings in this solve.
     pub line_search_cuts: usize,
     /// Iterations where no step length met the Armijo condition and the smallest step was taken anyway.
@@ -124,6 +139,10 @@ impl NewtonReport {
             iterations: 0,
             residual_history: Vec::with_capacity(capacity),
             factorizations: 0,
+            refactorizations: 0,
+            linear_iterations: 0,
+            rejected_reuses: 0,
+            residual_evals: 0,
             line_search_cuts: 0,
             line_search_failures: 0,
             termination: Termination::Failed,
@@ -136,6 +155,10 @@ impl NewtonReport {
         self.iterations = 0;
         self.residual_history.clear();
         self.factorizations = 0;
+        self.refactorizations = 0;
+        self.linear_iterations = 0;
+        self.rejected_reuses = 0;
+        self.residual_evals = 0;
         self.line_search_cuts = 0;
         self.line_search_failures = 0;
         self.termination = Termination::Failed;
@@ -212,11 +235,19 @@ pub struct NewtonSolver {
     options: NewtonOptions,
     ws: NewtonWorkspace,
     linear: LinearSolver,
+    held: HeldFactorization,
     report: NewtonReport,
 }
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// `out = -v`.
+fn negate_into(out: &mut [f64], v: &[f64]) {
+    for (o, x) in out.iter_mut().zip(v) {
+        *o = -x;
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -250,6 +281,7 @@ impl NewtonSolver {
                 jac_values: vec![0.0; pattern.nnz()],
             },
             linear,
+            held: HeldFactorization::default(),
             report,
         })
     }
@@ -277,6 +309,10 @@ impl NewtonSolver {
         self.report.reset();
         // `run` sets Converged/StepTolerance/MaxIters/Diverged itself; any other exit stays `Failed`.
         let result = self.run(problem, u, observer);
+        if result.is_err() {
+            // A failed solve leaves nothing worth reusing (CVODE re-evaluates after a failure).
+            self.held.discard();
+        }
         observer.observe_final(&self.report);
         result.map(|()| &self.report)
     }
@@ -323,10 +359,13 @@ impl NewtonSolver {
     ) -> Result<(), NewtonError> {
         self.check_dims(problem, u)?;
         let opts = self.options;
+        let reuse = opts.reuse;
+        self.held.begin_solve(reuse);
         let ws = &mut self.ws;
         let report = &mut self.report;
 
         problem.residual(u, &mut ws.r);
+        report.residual_evals += 1;
         let r0 = norm(&ws.r);
         if !r0.is_finite() {
             return Err(NewtonError::NonFiniteResidual { iter: 0 });
@@ -349,87 +388,117 @@ impl NewtonSolver {
 
         for k in 1..=opts.max_iters {
             report.iterations = k;
-            ws.jac_values.fill(0.0);
-            problem.jacobian(u, &mut ws.jac_values);
-            let kind = self
-                .linear
-                .factorize(&ws.jac_values)
-                .map_err(|e| e.at_iter(k))?;
-            report.factorizations += 1;
-            report.factorization_kind = Some(kind);
-            if kind != FactorizationKind::Llt {
-                report.non_llt_factorizations += 1;
-            }
-            for (d, r) in ws.du.iter_mut().zip(&ws.r) {
-                *d = -r;
-            }
-            self.linear
-                .solve_in_place(&mut ws.du)
-                .map_err(|e| e.at_iter(k))?;
-
-            // Armijo slope phi'(0) along du. For 0.5|r|^2 with J du = -r it is -|r|^2. For a custom
-            // merit phi with grad phi = r (an incremental potential) it is r.du; if that is not a
-            // descent direction (indefinite J), this iteration uses 0.5|r|^2 instead.
-            let r_sq = res * res;
-            let (use_custom, m0, slope) = match custom_merit {
-                Some(m) => {
-                    let s = dot(&ws.r, &ws.du);
-                    if s < 0.0 {
-                        (true, m, s)
-                    } else {
-                        (false, 0.5 * r_sq, -r_sq)
-                    }
-                }
-                None => (false, 0.5 * r_sq, -r_sq),
-            };
-
-            let mut t = 1.0f64;
-            let mut cuts = 0usize;
-            let mut trial_merit = f64::NAN;
-            loop {
+            // A reused factorization gives an inexact Newton direction: its full step is taken
+            // only if the residual decreases; otherwise the trial is discarded and this
+            // iteration is redone with a fresh factorization (docs/newton.md, refresh rule).
+            let mut reused = false;
+            if !self.held.needs_factorization(reuse) {
+                negate_into(&mut ws.du, &ws.r);
+                self.linear
+                    .solve_in_place(&mut ws.du)
+                    .map_err(|e| e.at_iter(k))?;
+                report.linear_iterations += 1;
                 for ((ut, &ui), &di) in ws.u_trial.iter_mut().zip(u.iter()).zip(&ws.du) {
-                    *ut = ui + t * di;
+                    *ut = ui + di;
                 }
                 problem.residual(&ws.u_trial, &mut ws.r_trial);
+                report.residual_evals += 1;
                 let rt = norm(&ws.r_trial);
-                let finite = rt.is_finite();
-                if finite {
-                    trial_merit = if use_custom {
-                        problem.merit(&ws.u_trial, &ws.r_trial).unwrap_or(f64::NAN)
-                    } else {
-                        0.5 * rt * rt
-                    };
-                    // Near a root a custom merit's decrease sinks below its rounding
-                    // (|dphi| ~ |r|^2 against phi ~ 1): there a smaller residual decides.
-                    let unresolved = use_custom
-                        && trial_merit.is_finite()
-                        && (trial_merit - m0).abs() <= MERIT_RESOLUTION * m0.abs()
-                        && rt < res;
-                    if !opts.line_search
-                        || unresolved
-                        || (trial_merit.is_finite()
-                            && trial_merit <= m0 + opts.armijo_c1 * t * slope)
-                    {
-                        break;
-                    }
+                if rt.is_finite() && rt < res {
+                    reused = true;
+                } else {
+                    report.rejected_reuses += 1;
+                    self.held.refresh();
                 }
-                if cuts >= opts.max_backtracks {
+            }
+
+            let (mut t, mut cuts, mut use_custom, mut trial_merit) = (1.0f64, 0usize, false, f64::NAN);
+            if !reused {
+                ws.jac_values.fill(0.0);
+                problem.jacobian(u, &mut ws.jac_values);
+                let refresh = self.held.is_refresh(reuse);
+                self.held.discard();
+                let kind = self
+                    .linear
+                    .factorize(&ws.jac_values)
+                    .map_err(|e| e.at_iter(k))?;
+                self.held.factorized();
+                report.factorizations += 1;
+                report.refactorizations += usize::from(refresh);
+                report.factorization_kind = Some(kind);
+                if kind != FactorizationKind::Llt {
+                    report.non_llt_factorizations += 1;
+                }
+                negate_into(&mut ws.du, &ws.r);
+                self.linear
+                    .solve_in_place(&mut ws.du)
+                    .map_err(|e| e.at_iter(k))?;
+                report.linear_iterations += 1;
+
+                // Armijo slope phi'(0) along du. For 0.5|r|^2 with J du = -r it is -|r|^2. For a custom
+                // merit phi with grad phi = r (an incremental potential) it is r.du; if that is not a
+                // descent direction (indefinite J), this iteration uses 0.5|r|^2 instead.
+                let r_sq = res * res;
+                let (custom, m0, slope) = match custom_merit {
+                    Some(m) => {
+                        let s = dot(&ws.r, &ws.du);
+                        if s < 0.0 {
+                            (true, m, s)
+                        } else {
+                            (false, 0.5 * r_sq, -r_sq)
+                        }
+                    }
+                    None => (false, 0.5 * r_sq, -r_sq),
+                };
+                use_custom = custom;
+
+                loop {
+                    for ((ut, &ui), &di) in ws.u_trial.iter_mut().zip(u.iter()).zip(&ws.du) {
+                        *ut = ui + t * di;
+                    }
+                    problem.residual(&ws.u_trial, &mut ws.r_trial);
+                    report.residual_evals += 1;
+                    let rt = norm(&ws.r_trial);
+                    let finite = rt.is_finite();
                     if finite {
-                        // No acceptable step: take the smallest one anyway and count it.
-                        report.line_search_failures += 1;
-                        break;
+                        trial_merit = if use_custom {
+                            problem.merit(&ws.u_trial, &ws.r_trial).unwrap_or(f64::NAN)
+                        } else {
+                            0.5 * rt * rt
+                        };
+                        // Near a root a custom merit's decrease sinks below its rounding
+                        // (|dphi| ~ |r|^2 against phi ~ 1): there a smaller residual decides.
+                        let unresolved = use_custom
+                            && trial_merit.is_finite()
+                            && (trial_merit - m0).abs() <= MERIT_RESOLUTION * m0.abs()
+                            && rt < res;
+                        if !opts.line_search
+                            || unresolved
+                            || (trial_merit.is_finite()
+                                && trial_merit <= m0 + opts.armijo_c1 * t * slope)
+                        {
+                            break;
+                        }
                     }
-                    return Err(NewtonError::NonFiniteResidual { iter: k });
+                    if cuts >= opts.max_backtracks {
+                        if finite {
+                            // No acceptable step: take the smallest one anyway and count it.
+                            report.line_search_failures += 1;
+                            break;
+                        }
+                        return Err(NewtonError::NonFiniteResidual { iter: k });
+                    }
+                    t *= 0.5;
+                    cuts += 1;
+                    report.line_search_cuts += 1;
                 }
-                t *= 0.5;
-                cuts += 1;
-                report.line_search_cuts += 1;
             }
 
             u.copy_from_slice(&ws.u_trial);
             core::mem::swap(&mut ws.r, &mut ws.r_trial);
             let prev = res;
             res = norm(&ws.r);
+            self.held.after_iteration(res / prev, cuts);
             custom_merit = if use_custom {
                 Some(trial_merit).filter(|m| m.is_finite())
             } else {
@@ -483,6 +552,13 @@ impl NewtonSolver {
     /// The linear solver (for its statistics and flop counts).
     pub fn linear_solver(&self) -> &LinearSolver {
         &self.linear
+    }
+
+    /// Make the next iteration factorize a fresh Jacobian even when the reuse rule would keep
+    /// the held factorization (e.g. the caller changed the equations' coefficients); counted in
+    /// [`NewtonReport::refactorizations`].
+    pub fn refresh_factorization(&mut self) {
+        self.held.refresh();
     }
 
     /// The current options.
