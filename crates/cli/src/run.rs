@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with_tangent, simulate, Integrator, RunOptions, RunSummary, TangentMode,
+    by_name_with, simulate, Integrator, LinearSolverChoice, RunOptions, RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -39,6 +39,32 @@ pub struct RunArgs {
     /// (default: the method's own; see docs/methods.md).
     #[arg(long, value_enum)]
     tangent: Option<Tangent>,
+    /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
+    /// one factorization per step), lagged (factorizations kept across steps) or full-newton
+    /// (a factorization every iteration); see docs/newton.md. Default: direct.
+    #[arg(long = "linear-solver", value_enum)]
+    linear_solver: Option<LinearSolverArg>,
+}
+
+/// The `--linear-solver` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum LinearSolverArg {
+    /// Full Newton: a fresh factorization at every Newton iteration (for comparison).
+    FullNewton,
+    /// Modified Newton: one f64 factorization per step, refreshed when convergence is poor.
+    Direct,
+    /// Modified Newton with the factorization also kept across steps.
+    Lagged,
+}
+
+impl From<LinearSolverArg> for LinearSolverChoice {
+    fn from(l: LinearSolverArg) -> Self {
+        match l {
+            LinearSolverArg::FullNewton => LinearSolverChoice::FullNewton,
+            LinearSolverArg::Direct => LinearSolverChoice::Direct,
+            LinearSolverArg::Lagged => LinearSolverChoice::Lagged,
+        }
+    }
 }
 
 /// The `--tangent` choices.
@@ -86,6 +112,10 @@ pub struct RunJson {
     pub rejected_steps: u64,
     pub force_evals: u64,
     pub factorizations: u64,
+    /// Linear solves with a factorization (Newton iterations plus rejected reuses).
+    pub linear_iterations: u64,
+    /// Factorizations that refreshed one held for reuse.
+    pub refactorizations: u64,
     pub seconds: f64,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
@@ -188,6 +218,8 @@ pub fn execute(
         rejected_steps: summary.rejected_steps,
         force_evals: stats.force_evals,
         factorizations: stats.factorizations,
+        linear_iterations: stats.linear_iterations,
+        refactorizations: stats.refactorizations,
         seconds,
         final_x: state.x,
         final_v: state.v,
@@ -208,8 +240,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ),
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
-    let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
-        .context("--method")?;
+    let integrator = by_name_with(
+        &args.method,
+        args.tangent.map(TangentMode::from),
+        args.linear_solver.map(LinearSolverChoice::from),
+    )
+    .context("--method")?;
     let mut writer = match &args.out {
         Some(path) => Some(TrajectoryWriter::create(
             path,

@@ -18,6 +18,12 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
+    /// A linear-solver choice was given for a method without Newton iterations.
+    #[error("method '{name}' has no Newton iteration: --linear-solver applies to backward-euler, implicit-midpoint and bdf2 only")]
+    NoLinearSolver {
+        /// The method name.
+        name: String,
+    },
     /// A Butcher tableau's arrays do not fit together.
     #[error("Butcher tableau '{name}': {problem}")]
     BadTableau {

@@ -53,6 +53,10 @@ pub struct EvalStats {
     pub rejected_steps: u64,
     /// Cholesky factorizations that found the matrix indefinite and fell back to LDL^T or LU.
     pub cholesky_fallbacks: u64,
+    /// Linear solves with a factorization (one per Newton iteration, plus rejected reuses).
+    pub linear_iterations: u64,
+    /// Factorizations that replaced one held for reuse (refreshes of modified or lagged Newton).
+    pub refactorizations: u64,
 }
 
 /// What one step did.
@@ -76,6 +80,11 @@ pub trait Integrator: Send + Sync {
 
     /// The tangent an implicit method assembles (`None` for explicit methods).
     fn tangent(&self) -> Option<crate::TangentMode> {
+        None
+    }
+
+    /// How a Newton-based method solves its linear systems (`None` for the others).
+    fn linear_solver(&self) -> Option<crate::LinearSolverChoice> {
         None
     }
 

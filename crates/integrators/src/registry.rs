@@ -1,6 +1,6 @@
 use crate::{
     BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, ImplicitOptions, Integrator,
-    IntegratorError, LinearizedBackwardEuler, MethodKind, SymplecticEuler, TangentMode,
+    IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, SymplecticEuler, TangentMode,
     VelocityVerlet,
 };
 
@@ -12,9 +12,20 @@ pub fn registry() -> Vec<Box<dyn Integrator>> {
 
 /// The registry with the implicit methods set to `tangent` (their defaults when `None`).
 pub fn registry_with_tangent(tangent: Option<TangentMode>) -> Vec<Box<dyn Integrator>> {
+    registry_with(tangent, None)
+}
+
+/// The registry with the implicit methods set to `tangent` and the Newton methods to
+/// `linear_solver` (their defaults when `None`).
+pub fn registry_with(
+    tangent: Option<TangentMode>,
+    linear_solver: Option<LinearSolverChoice>,
+) -> Vec<Box<dyn Integrator>> {
+    let defaults = ImplicitOptions::default();
     let options = ImplicitOptions {
-        tangent: tangent.unwrap_or(ImplicitOptions::default().tangent),
-        ..ImplicitOptions::default()
+        tangent: tangent.unwrap_or(defaults.tangent),
+        linear_solver: linear_solver.unwrap_or(defaults.linear_solver),
+        ..defaults
     };
     let linearized = LinearizedBackwardEuler::default();
     let linearized = LinearizedBackwardEuler {
@@ -41,7 +52,17 @@ pub fn by_name_with_tangent(
     name: &str,
     tangent: Option<TangentMode>,
 ) -> Result<Box<dyn Integrator>, IntegratorError> {
-    let method = registry_with_tangent(tangent)
+    by_name_with(name, tangent, None)
+}
+
+/// The method with this CLI name, its tangent and linear solver set when given (a linear
+/// solver for a method without Newton iterations is `IntegratorError::NoLinearSolver`).
+pub fn by_name_with(
+    name: &str,
+    tangent: Option<TangentMode>,
+    linear_solver: Option<LinearSolverChoice>,
+) -> Result<Box<dyn Integrator>, IntegratorError> {
+    let method = registry_with(tangent, linear_solver)
         .into_iter()
         .find(|m| m.info().name == name)
         .ok_or_else(|| IntegratorError::UnknownMethod {
@@ -50,6 +71,9 @@ pub fn by_name_with_tangent(
         })?;
     if tangent.is_some() && method.info().kind != MethodKind::Implicit {
         return Err(IntegratorError::NoTangent { name: name.into() });
+    }
+    if linear_solver.is_some() && method.linear_solver().is_none() {
+        return Err(IntegratorError::NoLinearSolver { name: name.into() });
     }
     Ok(method)
 }

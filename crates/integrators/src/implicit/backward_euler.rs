@@ -7,7 +7,7 @@ use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
 use timestep_model::{ModelError, State, System};
-use timestep_newton::{MatrixKind, NewtonError, NewtonOptions, NewtonSolver};
+use timestep_newton::{JacobianReuse, MatrixKind, NewtonError, NewtonOptions, NewtonSolver};
 
 /// Newton settings the implicit methods use unless told otherwise: residual in N s
 /// (momentum), absolute 1e-11, relative 1e-10, at least one and up to 25 iterations with
@@ -31,11 +31,45 @@ enum Scheme {
     Bdf2,
 }
 
+/// How the Newton iterations of an implicit step get their linear solves (`--linear-solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum LinearSolverChoice {
+    /// Full Newton: a fresh `f64` factorization at every Newton iteration.
+    FullNewton,
+    /// Modified Newton: one `f64` factorization per step, kept across its iterations and
+    /// refreshed by the rule of `docs/newton.md` (`--linear-solver direct`).
+    #[default]
+    Direct,
+    /// Modified Newton whose factorization is also kept across steps, refreshed by the same
+    /// rule, after [`timestep_newton::MAX_FACTORIZATION_AGE`] steps, or when the step's matrix
+    /// coefficients change by more than [`MAX_COEFFICIENT_CHANGE`] (`--linear-solver lagged`).
+    Lagged,
+}
+
+impl LinearSolverChoice {
+    /// The Newton solver's reuse setting for this choice.
+    pub fn reuse(self) -> JacobianReuse {
+        match self {
+            Self::FullNewton => JacobianReuse::Never,
+            Self::Direct => JacobianReuse::WithinSolve,
+            Self::Lagged => JacobianReuse::AcrossSolves,
+        }
+    }
+}
+
+/// A lagged factorization is refreshed when a coefficient of the step matrix
+/// `M - a c dF/dv - a b dF/dx` changes by more than this fraction (CVODE's `DGMAX = 0.3` on
+/// `|gamma / gamma_prev - 1|`).
+pub const MAX_COEFFICIENT_CHANGE: f64 = 0.3;
+
 /// Options shared by the Newton-based implicit methods.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImplicitOptions {
-    /// Newton settings (see [`implicit_newton_options`]).
+    /// Newton settings (see [`implicit_newton_options`]); its `reuse` is set from `linear_solver`.
     pub newton: NewtonOptions,
+    /// How the linear systems are solved and their factorizations reused; default
+    /// [`LinearSolverChoice::Direct`] (modified Newton).
+    pub linear_solver: LinearSolverChoice,
     /// How many times a failed step may be halved (depth of the half-step retries); default 6.
     pub max_halvings: u32,
     /// Which tangent Newton uses. Default [`TangentMode::Symmetric`]: the symmetric part of
@@ -53,6 +87,7 @@ impl Default for ImplicitOptions {
     fn default() -> Self {
         Self {
             newton: implicit_newton_options(),
+            linear_solver: LinearSolverChoice::default(),
             max_halvings: 6,
             tangent: TangentMode::Symmetric,
             energy_merit: true,
@@ -76,6 +111,10 @@ macro_rules! implicit_method {
 
             fn tangent(&self) -> Option<TangentMode> {
                 Some(self.options.tangent)
+            }
+
+            fn linear_solver(&self) -> Option<LinearSolverChoice> {
+                Some(self.options.linear_solver)
             }
 
             fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
@@ -133,6 +172,9 @@ struct ImplicitStepper {
     energy_merit: bool,
     buf: StageBuffers,
     solver: NewtonSolver,
+    linear_solver: LinearSolverChoice,
+    /// Coefficients `(a b, a c)` of the matrix the held factorization was computed for.
+    factored_coefficients: (f64, f64),
     retries: Retries,
     /// Free unknowns (new velocity).
     w: Vec<f64>,
@@ -177,7 +219,11 @@ impl ImplicitStepper {
             kind,
             energy_merit,
         };
-        let solver = NewtonSolver::new(&problem, options.newton)
+        let newton = NewtonOptions {
+            reuse: options.linear_solver.reuse(),
+            ..options.newton
+        };
+        let solver = NewtonSolver::new(&problem, newton)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
         let dim = asm.dim();
         Ok(Self {
@@ -187,6 +233,8 @@ impl ImplicitStepper {
             energy_merit,
             buf,
             solver,
+            linear_solver: options.linear_solver,
+            factored_coefficients: (f64::NAN, f64::NAN),
             retries: Retries::new(options.max_halvings, dof),
             w: vec![0.0; dim],
             prev_x: vec![0.0; dof],
@@ -249,6 +297,13 @@ impl ImplicitStepper {
             }
         };
         self.asm.gather(&state.v, &mut self.w);
+        if self.linear_solver == LinearSolverChoice::Lagged {
+            let (ab, ac) = self.factored_coefficients;
+            let changed = |new: f64, old: f64| !((new / old - 1.0).abs() <= MAX_COEFFICIENT_CHANGE);
+            if changed(coef.a * coef.b, ab) || changed(coef.a * coef.c, ac) {
+                self.solver.refresh_factorization();
+            }
+        }
         let mut problem = StageProblem {
             system,
             asm: &self.asm,
@@ -259,11 +314,15 @@ impl ImplicitStepper {
         };
         let result = self.solver.solve(&mut problem, &mut self.w).map(|_| ());
         let report = self.solver.report();
+        if report.factorizations > 0 {
+            self.factored_coefficients = (coef.a * coef.b, coef.a * coef.c);
+        }
         self.stats.newton_iterations += report.iterations as u64;
-        self.stats.jacobian_evals += report.iterations as u64;
+        self.stats.jacobian_evals += report.factorizations as u64;
         self.stats.factorizations += report.factorizations as u64;
-        self.stats.force_evals +=
-            report.residual_history.len() as u64 + report.line_search_cuts as u64;
+        self.stats.refactorizations += report.refactorizations as u64;
+        self.stats.linear_iterations += report.linear_iterations as u64;
+        self.stats.force_evals += report.residual_evals as u64;
         let iters = report.iterations as u32;
         result?;
         // Accept: history first (BDF2), then the new state on the free particles.
@@ -326,6 +385,7 @@ impl Stepper for ImplicitStepper {
 
     fn reset(&mut self) {
         self.history_t = f64::NAN;
+        self.solver.refresh_factorization();
     }
 
     fn history_len(&self) -> usize {

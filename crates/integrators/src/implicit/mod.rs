@@ -13,6 +13,7 @@ mod retry;
 
 pub use backward_euler::{
     implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions,
+    LinearSolverChoice, MAX_COEFFICIENT_CHANGE,
 };
 pub use linearized_backward_euler::LinearizedBackwardEuler;
 
