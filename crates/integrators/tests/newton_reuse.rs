@@ -1,0 +1,168 @@
+//! Modified Newton (`LinearSolverChoice::Direct`) and lagged factorizations (`Lagged`) against
+//! full Newton on the standard scenes: every accepted backward Euler step meets the Newton
+//! tolerance (checked on the equation itself), states agree with full Newton's, and a sharp
+//! change of the matrix (springs stiffened mid-run) is refreshed, counted and still converges.
+use timestep_integrators::{
+    implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions, Integrator,
+    LinearSolverChoice, Stepper,
+};
+use timestep_model::{State, System};
+use timestep_scenes::{builtin, cloth, GeneratorOverrides};
+
+const DT: f64 = 1.0 / 60.0;
+const REUSE: [LinearSolverChoice; 2] = [LinearSolverChoice::Direct, LinearSolverChoice::Lagged];
+
+fn options(linear_solver: LinearSolverChoice) -> ImplicitOptions {
+    ImplicitOptions {
+        linear_solver,
+        ..ImplicitOptions::default()
+    }
+}
+
+/// `|r|` of backward Euler's stage equation `M (v1 - v0) - h F(x0 + h v1, v1, t0 + h)` on the
+/// free coordinates, at the step's result (`|r1|`) and at the initial guess `v1 = v0` (`|r0|`).
+fn backward_euler_residuals(system: &System, s0: &State, s1: &State, h: f64) -> (f64, f64) {
+    let dof = system.dof();
+    let norm_at = |v1: &[f64]| {
+        let x: Vec<f64> = (0..dof).map(|k| s0.x[k] + h * v1[k]).collect();
+        let mut f = vec![0.0; dof];
+        system.forces_at(&x, v1, s0.t + h, &mut f);
+        let m = system.particles().masses();
+        (0..dof)
+            .filter(|&k| !system.particles().is_pinned(k / 3))
+            .map(|k| (m[k / 3] * (v1[k] - s0.v[k]) - h * f[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    (norm_at(&s1.v), norm_at(&s0.v))
+}
+
+/// The Newton tolerance the implicit methods accept: `|r| <= abs_tol` or `|r| <= rel_tol |r0|`.
+fn newton_tolerance(r0: f64) -> f64 {
+    let o = implicit_newton_options();
+    o.abs_tol.max(o.rel_tol * r0)
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn modified_and_lagged_newton_meet_full_newtons_tolerance_on_standard_scenes() {
+    for (name, steps) in [("pendulum", 60), ("chain-16", 30), ("cloth-16", 12)] {
+        let sc = builtin(name).unwrap();
+        let system = &sc.system;
+        let m_min = system.particles().masses().iter().copied().fold(f64::MAX, f64::min);
+        let full = BackwardEuler {
+            options: options(LinearSolverChoice::FullNewton),
+        };
+        let mut reference = full.init(system).unwrap();
+        let mut reusing: Vec<Box<dyn Stepper>> = REUSE
+            .iter()
+            .map(|&l| BackwardEuler { options: options(l) }.init(system).unwrap())
+            .collect();
+        let mut state = sc.initial.clone();
+        for _ in 0..steps {
+            let mut expect = state.clone();
+            reference.step(system, &mut expect, DT).unwrap();
+            let (r1, r0) = backward_euler_residuals(system, &state, &expect, DT);
+            let tol = newton_tolerance(r0);
+            assert!(r1 <= tol * (1.0 + 1e-6), "{name} full Newton: |r| {r1:e} > {tol:e}");
+            for (stepper, l) in reusing.iter_mut().zip(REUSE) {
+                let mut s = state.clone();
+                stepper.step(system, &mut s, DT).unwrap();
+                let (r1, _) = backward_euler_residuals(system, &state, &s, DT);
+                assert!(r1 <= tol * (1.0 + 1e-6), "{name} {l:?}: |r| {r1:e} > {tol:e}");
+                // Both residuals are within tol and J >= M on these scenes up to compressed
+                // springs, so |dv| <= 2 tol / m_min (with a factor 4 for J's indefinite part).
+                let dv = max_abs_diff(&s.v, &expect.v);
+                assert!(dv <= 8.0 * tol / m_min, "{name} {l:?}: |dv| {dv:e}");
+            }
+            state = expect;
+        }
+        let factorizations = |s: &dyn Stepper| s.stats().factorizations;
+        for (stepper, l) in reusing.iter().zip(REUSE) {
+            assert!(
+                factorizations(stepper.as_ref()) < factorizations(reference.as_ref()),
+                "{name} {l:?}: {} factorizations against full Newton's {}",
+                factorizations(stepper.as_ref()),
+                factorizations(reference.as_ref())
+            );
+            let st = stepper.stats();
+            assert!(st.linear_iterations >= st.newton_iterations, "{name} {l:?}");
+        }
+    }
+}
+
+#[test]
+fn implicit_midpoint_and_bdf2_with_reuse_agree_with_full_newton() {
+    let sc = builtin("chain-16").unwrap();
+    let system = &sc.system;
+    let tol = implicit_newton_options().abs_tol;
+    let m = 1.0 / 16.0;
+    for method in ["implicit-midpoint", "bdf2"] {
+        let make = |l: LinearSolverChoice| -> Box<dyn Integrator> {
+            match method {
+                "bdf2" => Box::new(Bdf2 { options: options(l) }),
+                _ => Box::new(ImplicitMidpoint { options: options(l) }),
+            }
+        };
+        let run = |l: LinearSolverChoice| {
+            let mut stepper = make(l).init(system).unwrap();
+            let mut s = sc.initial.clone();
+            for _ in 0..30 {
+                stepper.step(system, &mut s, DT).unwrap();
+            }
+            (s, stepper.stats())
+        };
+        let (expect, full_stats) = run(LinearSolverChoice::FullNewton);
+        for l in REUSE {
+            let (s, stats) = run(l);
+            // 30 steps, each solved to a momentum residual of ~abs_tol..rel_tol |r0|: the
+            // trajectories stay within the accumulated solve error, far below the motion.
+            let dv = max_abs_diff(&s.v, &expect.v);
+            assert!(dv <= 1e-6, "{method} {l:?}: |dv| {dv:e} (tol {tol:e}, m {m})");
+            assert!(max_abs_diff(&s.x, &expect.x) <= 1e-7, "{method} {l:?}");
+            assert!(stats.factorizations < full_stats.factorizations, "{method} {l:?}");
+        }
+    }
+}
+
+#[test]
+fn stiffening_the_springs_mid_run_is_refreshed_counted_and_meets_the_tolerance() {
+    let soft = cloth(16, &GeneratorOverrides::default()).unwrap().system;
+    let stiff = cloth(
+        16,
+        &GeneratorOverrides {
+            k: Some(5e5),
+            ..GeneratorOverrides::default()
+        },
+    )
+    .unwrap()
+    .system;
+    let start = builtin("cloth-16").unwrap().initial;
+    for l in REUSE {
+        let method = BackwardEuler { options: options(l) };
+        // The same stepper history until the switch, then soft (control) or stiff springs.
+        let run = |after: &System| {
+            let mut stepper = method.init(&soft).unwrap();
+            let mut s = start.clone();
+            for _ in 0..6 {
+                stepper.step(&soft, &mut s, DT).unwrap();
+            }
+            let before = stepper.stats().refactorizations;
+            let s0 = s.clone();
+            stepper.step(after, &mut s, DT).unwrap();
+            (stepper.stats().refactorizations - before, s0, s)
+        };
+        let (control, _, _) = run(&soft);
+        let (switched, s0, s1) = run(&stiff);
+        assert!(
+            switched > control,
+            "{l:?}: {switched} refreshes after stiffening, {control} without"
+        );
+        let (r1, r0) = backward_euler_residuals(&stiff, &s0, &s1, DT);
+        let tol = newton_tolerance(r0);
+        assert!(r1 <= tol * (1.0 + 1e-6), "{l:?}: |r| {r1:e} > {tol:e}");
+    }
+}

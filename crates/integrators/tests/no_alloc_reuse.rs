@@ -1,0 +1,88 @@
+//! Modified Newton and lagged factorizations allocate nothing per step, refreshes included:
+//! after set-up and a warm-up, backward Euler, implicit midpoint and BDF2 on `cloth-16` with each
+//! linear-solver choice step through moving cloth at 1/60 s (poor contraction and rejected
+//! reuses refresh the factorization), a change of step size (a lagged factor is refreshed on
+//! the coefficient rule) and a `reset` (a forced refresh), counted by a global allocator.
+use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
+use std::cell::Cell;
+use timestep_integrators::{
+    BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions, Integrator, LinearSolverChoice,
+};
+use timestep_scenes::builtin;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        unsafe { SystemAlloc.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { SystemAlloc.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        unsafe { SystemAlloc.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|a| a.get())
+}
+
+#[test]
+fn steps_with_reuse_and_refreshes_allocate_nothing() {
+    let scene = builtin("cloth-16").unwrap();
+    let system = &scene.system;
+    for linear_solver in [
+        LinearSolverChoice::Direct,
+        LinearSolverChoice::Lagged,
+        LinearSolverChoice::FullNewton,
+    ] {
+        let options = ImplicitOptions {
+            linear_solver,
+            ..ImplicitOptions::default()
+        };
+        let methods: [Box<dyn Integrator>; 3] = [
+            Box::new(BackwardEuler { options }),
+            Box::new(ImplicitMidpoint { options }),
+            Box::new(Bdf2 { options }),
+        ];
+        for method in methods {
+            let name = method.info().name;
+            let mut stepper = method.init(system).unwrap();
+            let mut state = scene.initial.clone();
+            // Warm-up: the first step sizes faer's LU and LDL^T buffers if they are needed.
+            for dt in [1.0 / 60.0, 1.0 / 120.0] {
+                stepper.step(system, &mut state, dt).unwrap();
+            }
+            let stats = stepper.stats();
+            let before = allocations();
+            for k in 0..12 {
+                // Alternate step sizes (coefficient refreshes), and reset once (a forced one).
+                let dt = if k % 4 == 3 { 1.0 / 120.0 } else { 1.0 / 60.0 };
+                if k == 6 {
+                    stepper.reset();
+                }
+                stepper.step(system, &mut state, dt).unwrap();
+            }
+            let count = allocations() - before;
+            let after = stepper.stats();
+            assert_eq!(count, 0, "{name} {linear_solver:?}: {count} allocations");
+            assert!(state.is_finite());
+            if linear_solver != LinearSolverChoice::FullNewton {
+                assert!(
+                    after.refactorizations > stats.refactorizations,
+                    "{name} {linear_solver:?}: no refresh in the counted steps"
+                );
+            }
+        }
+    }
+}
