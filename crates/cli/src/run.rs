@@ -95,6 +95,8 @@ pub struct RunJson {
     pub method: String,
     /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
     pub tangent: Option<&'static str>,
+    /// The linear solver of a Newton method (`full-newton`, `direct`, `lagged`), else null.
+    pub linear_solver: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -200,6 +202,11 @@ pub fn execute(
             TangentMode::Exact => "exact",
             TangentMode::Symmetric => "symmetric",
             TangentMode::Definite => "definite",
+        }),
+        linear_solver: integrator.linear_solver().map(|l| match l {
+            LinearSolverChoice::FullNewton => "full-newton",
+            LinearSolverChoice::Direct => "direct",
+            LinearSolverChoice::Lagged => "lagged",
         }),
         dt,
         steps: summary.steps,

@@ -1,7 +1,7 @@
 use crate::{
     BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, ImplicitOptions, Integrator,
-    IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, SymplecticEuler, TangentMode,
-    VelocityVerlet,
+    IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, SymplecticEuler,
+    TangentMode, VelocityVerlet,
 };
 
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.

@@ -44,7 +44,10 @@ fn newton_tolerance(r0: f64) -> f64 {
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -52,14 +55,25 @@ fn modified_and_lagged_newton_meet_full_newtons_tolerance_on_standard_scenes() {
     for (name, steps) in [("pendulum", 60), ("chain-16", 30), ("cloth-16", 12)] {
         let sc = builtin(name).unwrap();
         let system = &sc.system;
-        let m_min = system.particles().masses().iter().copied().fold(f64::MAX, f64::min);
+        let m_min = system
+            .particles()
+            .masses()
+            .iter()
+            .copied()
+            .fold(f64::MAX, f64::min);
         let full = BackwardEuler {
             options: options(LinearSolverChoice::FullNewton),
         };
         let mut reference = full.init(system).unwrap();
         let mut reusing: Vec<Box<dyn Stepper>> = REUSE
             .iter()
-            .map(|&l| BackwardEuler { options: options(l) }.init(system).unwrap())
+            .map(|&l| {
+                BackwardEuler {
+                    options: options(l),
+                }
+                .init(system)
+                .unwrap()
+            })
             .collect();
         let mut state = sc.initial.clone();
         for _ in 0..steps {
@@ -67,12 +81,18 @@ fn modified_and_lagged_newton_meet_full_newtons_tolerance_on_standard_scenes() {
             reference.step(system, &mut expect, DT).unwrap();
             let (r1, r0) = backward_euler_residuals(system, &state, &expect, DT);
             let tol = newton_tolerance(r0);
-            assert!(r1 <= tol * (1.0 + 1e-6), "{name} full Newton: |r| {r1:e} > {tol:e}");
+            assert!(
+                r1 <= tol * (1.0 + 1e-6),
+                "{name} full Newton: |r| {r1:e} > {tol:e}"
+            );
             for (stepper, l) in reusing.iter_mut().zip(REUSE) {
                 let mut s = state.clone();
                 stepper.step(system, &mut s, DT).unwrap();
                 let (r1, _) = backward_euler_residuals(system, &state, &s, DT);
-                assert!(r1 <= tol * (1.0 + 1e-6), "{name} {l:?}: |r| {r1:e} > {tol:e}");
+                assert!(
+                    r1 <= tol * (1.0 + 1e-6),
+                    "{name} {l:?}: |r| {r1:e} > {tol:e}"
+                );
                 // Both residuals are within tol and J >= M on these scenes up to compressed
                 // springs, so |dv| <= 2 tol / m_min (with a factor 4 for J's indefinite part).
                 let dv = max_abs_diff(&s.v, &expect.v);
@@ -103,8 +123,12 @@ fn implicit_midpoint_and_bdf2_with_reuse_agree_with_full_newton() {
     for method in ["implicit-midpoint", "bdf2"] {
         let make = |l: LinearSolverChoice| -> Box<dyn Integrator> {
             match method {
-                "bdf2" => Box::new(Bdf2 { options: options(l) }),
-                _ => Box::new(ImplicitMidpoint { options: options(l) }),
+                "bdf2" => Box::new(Bdf2 {
+                    options: options(l),
+                }),
+                _ => Box::new(ImplicitMidpoint {
+                    options: options(l),
+                }),
             }
         };
         let run = |l: LinearSolverChoice| {
@@ -121,9 +145,15 @@ fn implicit_midpoint_and_bdf2_with_reuse_agree_with_full_newton() {
             // 30 steps, each solved to a momentum residual of ~abs_tol..rel_tol |r0|: the
             // trajectories stay within the accumulated solve error, far below the motion.
             let dv = max_abs_diff(&s.v, &expect.v);
-            assert!(dv <= 1e-6, "{method} {l:?}: |dv| {dv:e} (tol {tol:e}, m {m})");
+            assert!(
+                dv <= 1e-6,
+                "{method} {l:?}: |dv| {dv:e} (tol {tol:e}, m {m})"
+            );
             assert!(max_abs_diff(&s.x, &expect.x) <= 1e-7, "{method} {l:?}");
-            assert!(stats.factorizations < full_stats.factorizations, "{method} {l:?}");
+            assert!(
+                stats.factorizations < full_stats.factorizations,
+                "{method} {l:?}"
+            );
         }
     }
 }
@@ -142,7 +172,9 @@ fn stiffening_the_springs_mid_run_is_refreshed_counted_and_meets_the_tolerance()
     .system;
     let start = builtin("cloth-16").unwrap().initial;
     for l in REUSE {
-        let method = BackwardEuler { options: options(l) };
+        let method = BackwardEuler {
+            options: options(l),
+        };
         // The same stepper history until the switch, then soft (control) or stiff springs.
         let run = |after: &System| {
             let mut stepper = method.init(&soft).unwrap();

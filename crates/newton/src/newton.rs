@@ -1,7 +1,9 @@
 //! Newton-Raphson with a backtracking Armijo line search on a fixed-pattern sparse Jacobian.
 
 use crate::reuse::HeldFactorization;
-use crate::{FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError, SparsePattern};
+use crate::{
+    FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError, SparsePattern,
+};
 
 /// Relative size below which a change of a custom merit is rounding noise (1e-12).
 const MERIT_RESOLUTION: f64 = 1e-12;
@@ -412,7 +414,8 @@ impl NewtonSolver {
                 }
             }
 
-            let (mut t, mut cuts, mut use_custom, mut trial_merit) = (1.0f64, 0usize, false, f64::NAN);
+            let (mut t, mut cuts, mut use_custom, mut trial_merit) =
+                (1.0f64, 0usize, false, f64::NAN);
             if !reused {
                 ws.jac_values.fill(0.0);
                 problem.jacobian(u, &mut ws.jac_values);

@@ -135,7 +135,11 @@ mod tests {
             let mut h = HeldFactorization::default();
             h.factorized();
             h.after_iteration(rate, cuts);
-            assert_eq!(h.needs_factorization(reuse), stale, "rate {rate} cuts {cuts}");
+            assert_eq!(
+                h.needs_factorization(reuse),
+                stale,
+                "rate {rate} cuts {cuts}"
+            );
         }
     }
 }

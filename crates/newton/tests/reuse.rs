@@ -82,7 +82,9 @@ fn residual_norm(p: &mut Cubic, u: &[f64]) -> f64 {
 }
 
 fn forcing(n: usize, phase: f64) -> Vec<f64> {
-    (0..n).map(|i| 2.0 + (0.7 * i as f64 + phase).sin()).collect()
+    (0..n)
+        .map(|i| 2.0 + (0.7 * i as f64 + phase).sin())
+        .collect()
 }
 
 #[test]

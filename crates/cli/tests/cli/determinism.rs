@@ -70,6 +70,39 @@ fn run_methods_and_convergence_are_deterministic() {
 }
 
 #[test]
+fn every_implicit_method_and_linear_solver_is_deterministic() {
+    let methods = ["backward-euler", "implicit-midpoint", "bdf2"];
+    for method in methods {
+        for linear in ["direct", "lagged", "full-newton"] {
+            assert_deterministic(&[
+                "run",
+                "--scene",
+                "cloth-8",
+                "--method",
+                method,
+                "--dt",
+                "0.02",
+                "--t-end",
+                "0.5",
+                "--linear-solver",
+                linear,
+                "--json",
+            ]);
+        }
+    }
+    assert_deterministic(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "linearized-backward-euler",
+        "--dt",
+        "0.02",
+        "--json",
+    ]);
+}
+
+#[test]
 fn stability_and_dt_limit_are_deterministic_across_thread_counts() {
     // dt-limit bisects methods in parallel (rayon): the result must not depend on it.
     assert_deterministic(&["stability", "--method", "rk4", "--json"]);

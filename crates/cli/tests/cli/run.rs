@@ -293,3 +293,81 @@ fn tangent_flag_picks_the_implicit_systems_tangent() {
     .json();
     assert!(rk4["tangent"].is_null());
 }
+
+#[test]
+fn linear_solver_flag_reports_factorizations_refreshes_and_linear_iterations() {
+    let run = |choice: &str| {
+        timestep(&[
+            "run",
+            "--scene",
+            "cloth-8",
+            "--method",
+            "backward-euler",
+            "--dt",
+            "0.02",
+            "--json",
+            "--linear-solver",
+            choice,
+        ])
+        .json()
+    };
+    let count = |j: &serde_json::Value, k: &str| j[k].as_u64().unwrap();
+    let full = run("full-newton");
+    let direct = run("direct");
+    let lagged = run("lagged");
+    assert_eq!(direct["linear_solver"], "direct");
+    assert_eq!(lagged["linear_solver"], "lagged");
+    // Full Newton: one factorization and one solve per iteration, nothing to refresh.
+    assert_eq!(count(&full, "refactorizations"), 0);
+    assert_eq!(
+        count(&full, "factorizations"),
+        count(&full, "linear_iterations")
+    );
+    for j in [&direct, &lagged] {
+        assert!(
+            count(j, "factorizations") < count(&full, "factorizations"),
+            "{j}"
+        );
+        assert!(count(j, "linear_iterations") >= count(j, "newton_iterations"));
+        assert!(
+            count(j, "refactorizations") > 0,
+            "cloth-8 falling refreshes: {j}"
+        );
+        assert!(count(j, "refactorizations") <= count(j, "factorizations"));
+    }
+    // The same trajectory to the Newton tolerance.
+    for j in [&direct, &lagged] {
+        for (a, b) in j["final_x"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(full["final_x"].as_array().unwrap())
+        {
+            assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-6);
+        }
+    }
+    let default = timestep(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "backward-euler",
+        "--dt",
+        "0.02",
+        "--json",
+    ])
+    .json();
+    assert_eq!(default["linear_solver"], "direct");
+    timestep(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.001",
+        "--linear-solver",
+        "lagged",
+    ])
+    .fails_with(&["--method", "has no Newton iteration"]);
+}
