@@ -40,8 +40,9 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     tangent: Option<Tangent>,
     /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
-    /// one factorization per step), lagged (factorizations kept across steps) or full-newton
-    /// (a factorization every iteration); see docs/newton.md. Default: direct.
+    /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
+    /// lagged (factorizations kept across steps) or full-newton (a factorization every
+    /// iteration); see docs/newton.md. Default: direct.
     #[arg(long = "linear-solver", value_enum)]
     linear_solver: Option<LinearSolverArg>,
 }
@@ -53,6 +54,8 @@ pub enum LinearSolverArg {
     FullNewton,
     /// Modified Newton: one f64 factorization per step, refreshed when convergence is poor.
     Direct,
+    /// Modified Newton with an f32 factorization refined in f64 to the same residual.
+    Mixed,
     /// Modified Newton with the factorization also kept across steps.
     Lagged,
 }
@@ -62,6 +65,7 @@ impl From<LinearSolverArg> for LinearSolverChoice {
         match l {
             LinearSolverArg::FullNewton => LinearSolverChoice::FullNewton,
             LinearSolverArg::Direct => LinearSolverChoice::Direct,
+            LinearSolverArg::Mixed => LinearSolverChoice::Mixed,
             LinearSolverArg::Lagged => LinearSolverChoice::Lagged,
         }
     }
@@ -95,7 +99,7 @@ pub struct RunJson {
     pub method: String,
     /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
     pub tangent: Option<&'static str>,
-    /// The linear solver of a Newton method (`full-newton`, `direct`, `lagged`), else null.
+    /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
     pub linear_solver: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
@@ -206,6 +210,7 @@ pub fn execute(
         linear_solver: integrator.linear_solver().map(|l| match l {
             LinearSolverChoice::FullNewton => "full-newton",
             LinearSolverChoice::Direct => "direct",
+            LinearSolverChoice::Mixed => "mixed",
             LinearSolverChoice::Lagged => "lagged",
         }),
         dt,

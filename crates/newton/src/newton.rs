@@ -2,7 +2,8 @@
 
 use crate::reuse::HeldFactorization;
 use crate::{
-    FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError, SparsePattern,
+    FactorPrecision, FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError,
+    SparsePattern,
 };
 
 /// Relative size below which a change of a custom merit is rounding noise (1e-12).
@@ -116,7 +117,8 @@ pub struct NewtonReport {
     /// Factorizations that replaced one held for reuse because the refresh rule asked (poor
     /// contraction, a diverging or damped iteration, age, or [`NewtonSolver::refresh_factorization`]).
     pub refactorizations: usize,
-    /// Linear solves with the held factorization (one per iteration, plus one per rejected reuse).
+    /// Linear solves with the held factorization (one per iteration, plus one per rejected
+    /// reuse), plus the refinement corrections of mixed-precision solves.
     pub linear_iterations: usize,
     /// Iterations with a reused factorization whose residual did not decrease: discarded and
     /// redone with a fresh factorization.
@@ -309,8 +311,11 @@ impl NewtonSolver {
         observer: &mut dyn NewtonObserver,
     ) -> Result<&NewtonReport, NewtonError> {
         self.report.reset();
+        let refinements = self.linear.stats().linear_iterations;
         // `run` sets Converged/StepTolerance/MaxIters/Diverged itself; any other exit stays `Failed`.
         let result = self.run(problem, u, observer);
+        // Mixed precision: each solve may add refinement corrections.
+        self.report.linear_iterations += self.linear.stats().linear_iterations - refinements;
         if result.is_err() {
             // A failed solve leaves nothing worth reusing (CVODE re-evaluates after a failure).
             self.held.discard();
@@ -562,6 +567,13 @@ impl NewtonSolver {
     /// [`NewtonReport::refactorizations`].
     pub fn refresh_factorization(&mut self) {
         self.held.refresh();
+    }
+
+    /// Chooses the precision of the factorizations ([`LinearSolver::set_precision`]; allocates
+    /// the mixed-precision buffers once, here).
+    pub fn set_precision(&mut self, precision: FactorPrecision) {
+        self.linear.set_precision(precision);
+        self.held.discard();
     }
 
     /// The current options.

@@ -7,7 +7,9 @@ use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
 use timestep_model::{ModelError, State, System};
-use timestep_newton::{JacobianReuse, MatrixKind, NewtonError, NewtonOptions, NewtonSolver};
+use timestep_newton::{
+    FactorPrecision, JacobianReuse, MatrixKind, NewtonError, NewtonOptions, NewtonSolver,
+};
 
 /// Newton settings the implicit methods use unless told otherwise: residual in N s
 /// (momentum), absolute 1e-11, relative 1e-10, at least one and up to 25 iterations with
@@ -40,6 +42,9 @@ pub enum LinearSolverChoice {
     /// refreshed by the rule of `docs/newton.md` (`--linear-solver direct`).
     #[default]
     Direct,
+    /// Modified Newton like `Direct` with an `f32` Cholesky factor refined in `f64` to the same
+    /// residual (`FactorPrecision::Mixed`, `f64` fallback counted) (`--linear-solver mixed`).
+    Mixed,
     /// Modified Newton whose factorization is also kept across steps, refreshed by the same
     /// rule, after [`timestep_newton::MAX_FACTORIZATION_AGE`] steps, or when the step's matrix
     /// coefficients change by more than [`MAX_COEFFICIENT_CHANGE`] (`--linear-solver lagged`).
@@ -51,8 +56,16 @@ impl LinearSolverChoice {
     pub fn reuse(self) -> JacobianReuse {
         match self {
             Self::FullNewton => JacobianReuse::Never,
-            Self::Direct => JacobianReuse::WithinSolve,
+            Self::Direct | Self::Mixed => JacobianReuse::WithinSolve,
             Self::Lagged => JacobianReuse::AcrossSolves,
+        }
+    }
+
+    /// The factorization precision for this choice.
+    pub fn precision(self) -> FactorPrecision {
+        match self {
+            Self::Mixed => FactorPrecision::Mixed,
+            _ => FactorPrecision::Double,
         }
     }
 }
@@ -223,8 +236,9 @@ impl ImplicitStepper {
             reuse: options.linear_solver.reuse(),
             ..options.newton
         };
-        let solver = NewtonSolver::new(&problem, newton)
+        let mut solver = NewtonSolver::new(&problem, newton)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
+        solver.set_precision(options.linear_solver.precision());
         let dim = asm.dim();
         Ok(Self {
             scheme,
