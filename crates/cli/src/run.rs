@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with_tangent, simulate, Integrator, RunOptions, RunSummary, TangentMode,
+    by_name_with, simulate, Integrator, LinearSolverChoice, RunOptions, RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -41,6 +41,36 @@ pub struct RunArgs {
     tangent: Option<Tangent>,
     #[command(flatten)]
     work: crate::work::MaxSteps,
+    /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
+    /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
+    /// lagged (factorizations kept across steps) or full-newton (a factorization every
+    /// iteration); see docs/newton.md. Default: direct.
+    #[arg(long = "linear-solver", value_enum)]
+    linear_solver: Option<LinearSolverArg>,
+}
+
+/// The `--linear-solver` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum LinearSolverArg {
+    /// Full Newton: a fresh factorization at every Newton iteration (for comparison).
+    FullNewton,
+    /// Modified Newton: one f64 factorization per step, refreshed when convergence is poor.
+    Direct,
+    /// Modified Newton with an f32 factorization refined in f64 to the same residual.
+    Mixed,
+    /// Modified Newton with the factorization also kept across steps.
+    Lagged,
+}
+
+impl From<LinearSolverArg> for LinearSolverChoice {
+    fn from(l: LinearSolverArg) -> Self {
+        match l {
+            LinearSolverArg::FullNewton => LinearSolverChoice::FullNewton,
+            LinearSolverArg::Direct => LinearSolverChoice::Direct,
+            LinearSolverArg::Mixed => LinearSolverChoice::Mixed,
+            LinearSolverArg::Lagged => LinearSolverChoice::Lagged,
+        }
+    }
 }
 
 /// The `--tangent` choices.
@@ -71,6 +101,8 @@ pub struct RunJson {
     pub method: String,
     /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
     pub tangent: Option<&'static str>,
+    /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
+    pub linear_solver: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -88,6 +120,10 @@ pub struct RunJson {
     pub rejected_steps: u64,
     pub force_evals: u64,
     pub factorizations: u64,
+    /// Linear solves with a factorization (Newton iterations plus rejected reuses).
+    pub linear_iterations: u64,
+    /// Factorizations that refreshed one held for reuse.
+    pub refactorizations: u64,
     pub seconds: f64,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
@@ -173,6 +209,12 @@ pub fn execute(
             TangentMode::Symmetric => "symmetric",
             TangentMode::Definite => "definite",
         }),
+        linear_solver: integrator.linear_solver().map(|l| match l {
+            LinearSolverChoice::FullNewton => "full-newton",
+            LinearSolverChoice::Direct => "direct",
+            LinearSolverChoice::Mixed => "mixed",
+            LinearSolverChoice::Lagged => "lagged",
+        }),
         dt,
         steps: summary.steps,
         t_end,
@@ -190,6 +232,8 @@ pub fn execute(
         rejected_steps: summary.rejected_steps,
         force_evals: stats.force_evals,
         factorizations: stats.factorizations,
+        linear_iterations: stats.linear_iterations,
+        refactorizations: stats.refactorizations,
         seconds,
         final_x: state.x,
         final_v: state.v,
@@ -211,8 +255,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
     crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
-    let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
-        .context("--method")?;
+    let integrator = by_name_with(
+        &args.method,
+        args.tangent.map(TangentMode::from),
+        args.linear_solver.map(LinearSolverChoice::from),
+    )
+    .context("--method")?;
     let mut writer = match &args.out {
         Some(path) => Some(TrajectoryWriter::create(
             path,

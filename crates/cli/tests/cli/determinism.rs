@@ -140,6 +140,39 @@ fn trajectory_files_are_byte_identical() {
 }
 
 #[test]
+fn every_implicit_method_and_linear_solver_is_deterministic() {
+    let methods = ["backward-euler", "implicit-midpoint", "bdf2"];
+    for method in methods {
+        for linear in ["direct", "lagged", "full-newton"] {
+            assert_deterministic(&[
+                "run",
+                "--scene",
+                "cloth-8",
+                "--method",
+                method,
+                "--dt",
+                "0.02",
+                "--t-end",
+                "0.5",
+                "--linear-solver",
+                linear,
+                "--json",
+            ]);
+        }
+    }
+    assert_deterministic(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "linearized-backward-euler",
+        "--dt",
+        "0.02",
+        "--json",
+    ]);
+}
+
+#[test]
 fn methods_and_convergence_are_byte_identical() {
     assert_deterministic(&["methods", "--json"]);
     assert_deterministic(&["methods"]);
