@@ -1,5 +1,5 @@
 //! `timestep run`: one scene, one method, to t_end.
-use crate::output::TrajectoryWriter;
+use crate::output::{Format, FrameWriter, ObjSequence, OutFormat, TrajectoryWriter};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with_tangent, simulate, Integrator, RunOptions, RunSummary, TangentMode,
+    by_name_with_tangent, simulate, EnergyLedger, Integrator, RunOptions, RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -26,9 +26,13 @@ pub struct RunArgs {
     /// End time (s); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_negative_numbers = true)]
     t_end: Option<f64>,
-    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines).
+    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
+    /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Format of --out when its extension does not say (csv, jsonl, obj).
+    #[arg(long, value_enum)]
+    format: Option<OutFormat>,
     /// Write every K-th step to --out (the first and last are always written).
     #[arg(long, default_value_t = 1)]
     every: usize,
@@ -82,6 +86,10 @@ pub struct RunJson {
     pub energy_initial: f64,
     pub energy_final: f64,
     pub energy_max: f64,
+    /// Energy the damping forces took out over the run (J), by the energy ledger.
+    pub energy_physical_loss: f64,
+    /// Energy change the damping forces do not explain: the integrator's own (J).
+    pub energy_numerical_change: f64,
     pub newton_iterations: u64,
     pub rejected_steps: u64,
     pub force_evals: u64,
@@ -111,7 +119,7 @@ pub fn execute(
     integrator: &dyn Integrator,
     dt: f64,
     t_end: f64,
-    mut writer: Option<(&mut TrajectoryWriter, usize)>,
+    mut writer: Option<(&mut FrameWriter, usize)>,
     progress: bool,
 ) -> Result<RunJson> {
     let method = integrator.info().name;
@@ -133,6 +141,9 @@ pub fn execute(
     let planned = timestep_integrators::step_count(t_end, dt);
     let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
         .then(|| indicatif::ProgressBar::new(planned as u64));
+    let mut ledger = EnergyLedger::for_order(system, integrator.order());
+    // The ledger's own evaluations are timed apart and left out of `seconds`.
+    let mut ledger_seconds = 0.0;
     let start = Instant::now();
     let summary: RunSummary = simulate(
         system,
@@ -140,6 +151,9 @@ pub fn execute(
         &mut state,
         &options,
         &mut |k, s| {
+            let ledger_start = Instant::now();
+            ledger.observe(system, s);
+            ledger_seconds += ledger_start.elapsed().as_secs_f64();
             if let Some((w, every)) = writer.as_mut() {
                 if k % *every == 0 || k == planned {
                     w.write(k, s, system.total_energy(s));
@@ -152,7 +166,7 @@ pub fn execute(
             }
         },
     )?;
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = start.elapsed().as_secs_f64() - ledger_seconds;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -184,6 +198,8 @@ pub fn execute(
         energy_initial: summary.energy_initial,
         energy_final: summary.energy_final,
         energy_max: summary.energy_max,
+        energy_physical_loss: ledger.physical_loss(),
+        energy_numerical_change: ledger.numerical_change(),
         newton_iterations: summary.newton_iterations,
         rejected_steps: summary.rejected_steps,
         force_evals: stats.force_evals,
@@ -211,10 +227,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
         .context("--method")?;
     let mut writer = match &args.out {
-        Some(path) => Some(TrajectoryWriter::create(
-            path,
-            scene.system.particle_count(),
-        )?),
+        Some(path) => Some(frame_writer(path, args.format, &scene)?),
         None => None,
     };
     let result = execute(
@@ -236,6 +249,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// The writer `--out` and `--format` ask for (fails before any work on a bad path).
+fn frame_writer(
+    path: &std::path::Path,
+    format: Option<OutFormat>,
+    scene: &Scene,
+) -> Result<FrameWriter> {
+    let particles = scene.system.particle_count();
+    Ok(match OutFormat::resolve(path, format) {
+        Some(OutFormat::Obj) => {
+            let springs = scene.springs.iter().map(|s| (s.i, s.j)).collect();
+            FrameWriter::Obj(ObjSequence::create(path, &scene.name, springs)?)
+        }
+        Some(OutFormat::Csv) => {
+            FrameWriter::Trajectory(TrajectoryWriter::create_as(path, particles, Format::Csv)?)
+        }
+        Some(OutFormat::Jsonl) => FrameWriter::Trajectory(TrajectoryWriter::create_as(
+            path,
+            particles,
+            Format::JsonLines,
+        )?),
+        None => FrameWriter::Trajectory(TrajectoryWriter::create(path, particles)?),
+    })
+}
+
 fn print_summary(r: &RunJson) {
     println!(
         "scene {}  method {}  dt {} s  t_end {} s",
@@ -245,6 +282,10 @@ fn print_summary(r: &RunJson) {
     println!(
         "energy: initial {:.6e} J  final {:.6e} J  max {:.6e} J",
         r.energy_initial, r.energy_final, r.energy_max
+    );
+    println!(
+        "energy ledger: damping took {:.6e} J, the integrator changed {:+.6e} J",
+        r.energy_physical_loss, r.energy_numerical_change
     );
     if r.newton_iterations > 0 || r.rejected_steps > 0 {
         println!(

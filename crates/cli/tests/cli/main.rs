@@ -4,6 +4,7 @@ mod util;
 mod convergence;
 mod determinism;
 mod errors;
+mod export;
 mod methods;
 mod run;
 mod stability;
