@@ -8,6 +8,7 @@ mod convergence;
 mod dt_limit;
 mod methods;
 mod output;
+mod report;
 mod run;
 mod stability;
 
@@ -31,6 +32,8 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// The largest stable dt of a scene per method, predicted and measured.
     DtLimit(dt_limit::DtLimitArgs),
+    /// The HTML report: methods, stability, energy, failures, energy ledger, replay.
+    Report(report::ReportArgs),
 }
 
 fn main() {
@@ -41,6 +44,7 @@ fn main() {
         Command::Convergence(args) => convergence::convergence(&args),
         Command::Stability(args) => stability::stability(&args),
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
+        Command::Report(args) => report::report(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

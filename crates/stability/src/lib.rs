@@ -16,6 +16,7 @@
 
 mod error;
 mod limits;
+mod line_plot;
 mod measure;
 mod modal;
 mod plot;
@@ -26,6 +27,7 @@ pub use error::StabilityError;
 pub use limits::{
     axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,
 };
+pub use line_plot::{plot_lines, ChartLine, LineChart};
 pub use measure::{
     check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, DtLimitReport,
     Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,

@@ -56,7 +56,7 @@ impl MethodRegions {
     }
 }
 
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -185,7 +185,7 @@ fn panel(
     Ok(())
 }
 
-fn plot_error(path: &Path, reason: String) -> StabilityError {
+pub(crate) fn plot_error(path: &Path, reason: String) -> StabilityError {
     StabilityError::Plot {
         path: path.display().to_string(),
         reason,

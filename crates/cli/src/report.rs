@@ -1,0 +1,40 @@
+//! `timestep report`: parse the flags and call `timestep-report`.
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+use timestep_report::{build_report, prepare_out_dir, ReportOptions};
+
+/// Arguments of `timestep report`.
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Directory to write index.html, the charts and summary.json into (updated in place).
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// The quick variant: smaller chain and cloth, shorter stable-dt horizons.
+    #[arg(long)]
+    quick: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+    /// Print the JSON summary of every figure instead of the path and time.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `timestep report`.
+pub fn report(args: &ReportArgs) -> Result<()> {
+    prepare_out_dir(&args.out)?;
+    let options = ReportOptions {
+        out: args.out.clone(),
+        quick: args.quick,
+        progress: !args.quiet && !args.json,
+    };
+    let summary = build_report(&options).context("building the report")?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!("report: {}", summary.index);
+        println!("total time {:.1} s", summary.seconds);
+    }
+    Ok(())
+}

@@ -1,0 +1,43 @@
+//! What can go wrong while building a report.
+use thiserror::Error;
+
+/// An error of `timestep-report`, naming what was wrong.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    /// The output directory cannot be created or written.
+    #[error("--out {path}: {reason}")]
+    OutDir {
+        /// The directory.
+        path: String,
+        /// Why it is unusable.
+        reason: String,
+    },
+    /// Writing a file of the report failed.
+    #[error("writing {path}: {source}")]
+    Write {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A standard scene could not be built.
+    #[error("scene {name}: {source}")]
+    Scene {
+        /// Scene name.
+        name: String,
+        /// The scene error.
+        source: timestep_scenes::SceneError,
+    },
+    /// A stability computation or plot failed.
+    #[error(transparent)]
+    Stability(#[from] timestep_stability::StabilityError),
+    /// A method could not be set up.
+    #[error(transparent)]
+    Integrator(#[from] timestep_integrators::IntegratorError),
+    /// A run could not start (bad dt or state).
+    #[error(transparent)]
+    Step(#[from] timestep_integrators::StepError),
+    /// The JSON summary could not be written.
+    #[error("JSON summary: {0}")]
+    Json(#[from] serde_json::Error),
+}

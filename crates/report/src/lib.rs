@@ -1,0 +1,169 @@
+//! The timestep report: one static HTML page (no server, no network) that tells the story of
+//! the methods: the methods table, stability regions and intercepts, the stable dt of each
+//! standard scene predicted and measured, energy against time, the phase portrait, where
+//! methods fail, the energy ledger and a replay. It composes the results and charts of
+//! `timestep-stability` (and of the integrators' energy ledger) and computes nothing they
+//! already compute. How to read each section: `docs/report.md`.
+//!
+//! ```no_run
+//! use timestep_report::{build_report, ReportOptions};
+//! let summary = build_report(&ReportOptions::new("report", true)).unwrap();
+//! println!("{} sections, {} s", summary.sections.len(), summary.seconds);
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+mod html;
+mod numbers;
+mod page;
+mod plan;
+mod progress;
+mod runs;
+pub mod sections;
+
+pub use error::ReportError;
+pub use numbers::{format_number, round4, LimitValue};
+pub use plan::Plan;
+pub use progress::Progress;
+pub use runs::{trace, Trace};
+pub use sections::SECTION_IDS;
+
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The file name of the page.
+pub const INDEX_HTML: &str = "index.html";
+/// The file name of the JSON summary written beside the page.
+pub const SUMMARY_JSON: &str = "summary.json";
+
+/// How to build a report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportOptions {
+    /// The directory to write (created if missing; other files in it are left alone).
+    pub out: PathBuf,
+    /// The quick variant (smaller scenes, shorter horizons).
+    pub quick: bool,
+    /// Progress bars on a terminal.
+    pub progress: bool,
+}
+
+impl ReportOptions {
+    /// Options for `out`, full or quick, with progress bars.
+    pub fn new(out: impl Into<PathBuf>, quick: bool) -> Self {
+        Self {
+            out: out.into(),
+            quick,
+            progress: true,
+        }
+    }
+}
+
+/// Every figure of the page, machine-readable (`timestep report --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// `full` or `quick`.
+    pub mode: &'static str,
+    /// The page.
+    pub index: String,
+    /// Wall time of the whole report (s).
+    pub seconds: f64,
+    /// Section ids, in page order.
+    pub sections: Vec<&'static str>,
+    /// The methods table.
+    pub methods: sections::methods::MethodsSummary,
+    /// Stability overlay and intercepts.
+    pub stability: sections::stability::StabilitySummary,
+    /// Stable dt per scene.
+    pub stable_dt: Vec<sections::stable_dt::SceneLimits>,
+    /// Energy against time.
+    pub energy: Vec<sections::energy::EnergyChart>,
+    /// Phase portrait.
+    pub phase_portrait: sections::energy::PhaseSummary,
+    /// Where methods fail.
+    pub failures: sections::failures::FailureSummary,
+    /// The energy ledger.
+    pub ledger: Vec<sections::ledger::SceneLedger>,
+    /// The replay.
+    pub replay: sections::replay::ReplaySummary,
+}
+
+/// Create `out` if needed and check that files can be written in it, before any work.
+pub fn prepare_out_dir(out: &Path) -> Result<(), ReportError> {
+    let fail = |reason: String| ReportError::OutDir {
+        path: out.display().to_string(),
+        reason,
+    };
+    if out.exists() && !out.is_dir() {
+        return Err(fail("exists and is not a directory".into()));
+    }
+    std::fs::create_dir_all(out).map_err(|e| fail(format!("cannot create it: {e}")))?;
+    let probe = out.join(".timestep-report-probe");
+    std::fs::write(&probe, b"").map_err(|e| fail(format!("cannot write in it: {e}")))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Compute every section, write the charts, `index.html` and `summary.json` into
+/// `options.out` (files of other names there are left alone) and return the summary.
+pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
+    let start = Instant::now();
+    prepare_out_dir(&options.out)?;
+    let plan = if options.quick {
+        Plan::quick()
+    } else {
+        Plan::full()
+    };
+    let methods = timestep_integrators::registry();
+    let ctx = sections::Context {
+        out: &options.out,
+        plan: &plan,
+        methods: &methods,
+        progress: Progress::new(options.progress),
+    };
+    let (stability, stability_section) = sections::stability::build(&ctx)?;
+    let (stable_dt, limits, stable_section) = sections::stable_dt::build(&ctx)?;
+    // Timed work runs alone, after the parallel phases above.
+    let (methods_summary, methods_section) = sections::methods::build(&ctx, &limits)?;
+    let (energy, phase_portrait, [energy_section, phase_section]) = sections::energy::build(&ctx)?;
+    let (failures, failures_section) = sections::failures::build(&ctx)?;
+    let (ledger, ledger_section) = sections::ledger::build(&ctx, &limits)?;
+    let (replay, replay_section) = sections::replay::build(&ctx)?;
+    let sections = vec![
+        methods_section,
+        stability_section,
+        stable_section,
+        energy_section,
+        phase_section,
+        failures_section,
+        ledger_section,
+        replay_section,
+    ];
+    let index = options.out.join(INDEX_HTML);
+    let summary = Summary {
+        mode: plan.mode,
+        index: index.display().to_string(),
+        seconds: round4(start.elapsed().as_secs_f64()),
+        sections: sections.iter().map(|s| s.id).collect(),
+        methods: methods_summary,
+        stability,
+        stable_dt,
+        energy,
+        phase_portrait,
+        failures,
+        ledger,
+        replay,
+    };
+    let write = |path: &Path, text: &str| {
+        std::fs::write(path, text).map_err(|source| ReportError::Write {
+            path: path.display().to_string(),
+            source,
+        })
+    };
+    write(&index, &page::render(&plan, &sections, summary.seconds))?;
+    write(
+        &options.out.join(SUMMARY_JSON),
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(summary)
+}

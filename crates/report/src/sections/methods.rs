@@ -1,0 +1,127 @@
+//! The methods table: name, order, kind, per-step cost, stable dt on the cloth.
+use super::stable_dt::Limits;
+use super::{scene, Context, Section};
+use crate::html::{command, escape, table};
+use crate::numbers::{format_number, round4, LimitValue};
+use crate::ReportError;
+use serde::Serialize;
+use std::time::Instant;
+
+/// One row of the methods table.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodRow {
+    /// CLI name.
+    pub method: &'static str,
+    /// Order of accuracy.
+    pub order: u32,
+    /// explicit, symplectic or implicit.
+    pub kind: &'static str,
+    /// Median wall time of one step on the cost scene (s).
+    pub step_seconds: f64,
+    /// Measured stable dt on the cloth scene (s).
+    pub stable_dt: LimitValue,
+}
+
+/// The table's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodsSummary {
+    /// Scene the step cost is timed on.
+    pub cost_scene: &'static str,
+    /// Step (s) of the timed steps.
+    pub cost_dt: f64,
+    /// Timed steps per method.
+    pub cost_steps: usize,
+    /// Scene of the stable dt column.
+    pub stable_scene: &'static str,
+    /// One row per method.
+    pub rows: Vec<MethodRow>,
+}
+
+/// Time the steps, one method at a time (never two timed runs at once).
+pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section), ReportError> {
+    let plan = ctx.plan;
+    let s = scene(plan.cost_scene)?;
+    let bar = ctx.progress.phase("per-step cost (timed, one at a time)", ctx.methods.len());
+    let mut rows = Vec::new();
+    for m in ctx.methods {
+        let mut stepper = m.init(&s.system)?;
+        let mut state = s.initial.clone();
+        let mut times = Vec::with_capacity(plan.cost_steps);
+        for _ in 0..plan.cost_steps {
+            let start = Instant::now();
+            let ok = stepper.step(&s.system, &mut state, plan.cost_dt).is_ok();
+            times.push(start.elapsed().as_secs_f64());
+            if !ok {
+                break;
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let info = m.info();
+        rows.push(MethodRow {
+            method: info.name,
+            order: info.order,
+            kind: info.kind.as_str(),
+            step_seconds: round4(times[times.len() / 2]),
+            stable_dt: limits
+                .measured(plan.cloth, info.name)
+                .map(LimitValue::from)
+                .unwrap_or(LimitValue::Text("n/a")),
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .zip(ctx.methods)
+        .map(|(r, m)| {
+            vec![
+                escape(r.method),
+                r.order.to_string(),
+                r.kind.to_string(),
+                format_number(r.step_seconds),
+                r.stable_dt.text(),
+                escape(m.info().description),
+            ]
+        })
+        .collect();
+    let mut html = format!(
+        "<p>Every method of timestep. Step cost: median wall time of one step on \
+         <code>{}</code> over {} steps at dt = {} s from the initial state (release builds \
+         are about 10x faster than debug ones). Stable dt: measured on <code>{}</code> \
+         (next section).</p>\n",
+        plan.cost_scene,
+        plan.cost_steps,
+        format_number(plan.cost_dt),
+        plan.cloth
+    );
+    html.push_str(&table(
+        &[
+            "method",
+            "order",
+            "kind",
+            &format!("step cost on {} (s)", plan.cost_scene),
+            &format!("stable dt on {} (s)", plan.cloth),
+            "one step",
+        ],
+        &cells,
+    ));
+    html.push_str(&command("timestep methods"));
+    html.push_str(&command(&format!(
+        "cargo bench -p timestep-benches -- step/ (criterion step costs); timestep dt-limit --scene {}",
+        plan.cloth
+    )));
+    Ok((
+        MethodsSummary {
+            cost_scene: plan.cost_scene,
+            cost_dt: plan.cost_dt,
+            cost_steps: plan.cost_steps,
+            stable_scene: plan.cloth,
+            rows,
+        },
+        Section {
+            id: "methods",
+            title: "Methods".into(),
+            html,
+        },
+    ))
+}

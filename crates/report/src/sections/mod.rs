@@ -1,0 +1,71 @@
+//! The sections of the page, one module each; each returns its summary and its HTML.
+pub mod energy;
+pub mod failures;
+pub mod ledger;
+pub mod methods;
+pub mod replay;
+pub mod stability;
+pub mod stable_dt;
+
+use crate::{Plan, Progress, ReportError};
+use std::path::Path;
+use timestep_integrators::Integrator;
+use timestep_scenes::Scene;
+
+/// The ids of the page's sections, in page order (each is an `<section id=...>`).
+pub const SECTION_IDS: [&str; 8] = [
+    "methods",
+    "stability",
+    "stable-dt",
+    "energy",
+    "phase-portrait",
+    "failures",
+    "ledger",
+    "replay",
+];
+
+/// One section of the page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// Its id (one of [`SECTION_IDS`]).
+    pub id: &'static str,
+    /// Its heading.
+    pub title: String,
+    /// Its body.
+    pub html: String,
+}
+
+/// What every section needs.
+pub struct Context<'a> {
+    /// The report directory.
+    pub out: &'a Path,
+    /// Scenes and settings.
+    pub plan: &'a Plan,
+    /// Every method, in registry order (the palette index of a method is its position here).
+    pub methods: &'a [Box<dyn Integrator>],
+    /// Progress bars.
+    pub progress: Progress,
+}
+
+impl Context<'_> {
+    /// Palette index of a method.
+    pub fn color(&self, method: &str) -> usize {
+        self.methods
+            .iter()
+            .position(|m| m.info().name == method)
+            .unwrap_or(0)
+    }
+
+    /// Path of a file in the report directory.
+    pub fn file(&self, name: &str) -> std::path::PathBuf {
+        self.out.join(name)
+    }
+}
+
+/// A standard scene by name.
+pub fn scene(name: &str) -> Result<Scene, ReportError> {
+    timestep_scenes::builtin(name).map_err(|source| ReportError::Scene {
+        name: name.to_string(),
+        source,
+    })
+}

@@ -1,0 +1,110 @@
+//! Stability: the overlay of every method's regions and the boundary intercepts.
+use super::{Context, Section};
+use crate::html::{command, escape, figure, table};
+use crate::numbers::LimitValue;
+use crate::ReportError;
+use rayon::prelude::*;
+use serde::Serialize;
+use timestep_stability::{intercepts, plot_overlay, MethodRegions, PlotWindow};
+
+/// The overlay chart's file name.
+pub const OVERLAY_SVG: &str = "stability-overlay.svg";
+
+/// One method's intercepts.
+#[derive(Debug, Clone, Serialize)]
+pub struct InterceptRow {
+    /// Method name.
+    pub method: &'static str,
+    /// Real-axis limit of `z = lambda dt`.
+    pub real_limit: LimitValue,
+    /// Imaginary-axis limit.
+    pub imag_limit: LimitValue,
+    /// Largest stable `w dt` on the undamped oscillator.
+    pub oscillator_wdt_limit: LimitValue,
+}
+
+/// The stability section's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct StabilitySummary {
+    /// The overlay chart.
+    pub overlay: &'static str,
+    /// Intercepts per method.
+    pub intercepts: Vec<InterceptRow>,
+}
+
+/// Regions (in parallel across methods), the overlay and the intercept table.
+pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> {
+    let window = PlotWindow {
+        points: if ctx.plan.mode == "quick" { 61 } else { 161 },
+        ..PlotWindow::default()
+    };
+    let bar = ctx.progress.phase("stability regions", ctx.methods.len());
+    let results: Vec<_> = ctx
+        .methods
+        .par_iter()
+        .map(|m| {
+            let r = MethodRegions::compute(m.as_ref(), &window)
+                .and_then(|regions| Ok((regions, intercepts(m.as_ref())?)));
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut regions = Vec::new();
+    let mut rows = Vec::new();
+    for r in results {
+        let (reg, i) = r?;
+        regions.push(reg);
+        rows.push(InterceptRow {
+            method: i.method,
+            real_limit: i.real_limit.into(),
+            imag_limit: i.imag_limit.into(),
+            oscillator_wdt_limit: i.oscillator_wdt_limit.into(),
+        });
+    }
+    plot_overlay(&ctx.file(OVERLAY_SVG), &regions, &window)?;
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                escape(r.method),
+                r.real_limit.text(),
+                r.imag_limit.text(),
+                r.oscillator_wdt_limit.text(),
+            ]
+        })
+        .collect();
+    let mut html = String::from(
+        "<p>Where one step of each method is stable. Left: the complex plane of \
+         <code>z = &lambda; dt</code> (test equation <code>y' = &lambda; y</code>; partitioned \
+         methods have no such form). Right: the damped oscillator over <code>w dt</code> and the \
+         damping ratio <code>zeta</code>. Inside a boundary the spectral radius of the \
+         amplification matrix is at most 1. The table gives where each boundary crosses the \
+         axes (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
+    );
+    html.push_str(&figure(
+        OVERLAY_SVG,
+        "Stability boundaries of every method (axes dimensionless: Re z, Im z; w dt, zeta)",
+    ));
+    html.push_str(&table(
+        &[
+            "method",
+            "real axis (Re z)",
+            "imaginary axis (Im z)",
+            "undamped oscillator (w dt)",
+        ],
+        &cells,
+    ));
+    html.push_str(&command("timestep stability --out stability"));
+    Ok((
+        StabilitySummary {
+            overlay: OVERLAY_SVG,
+            intercepts: rows,
+        },
+        Section {
+            id: "stability",
+            title: "Stability regions".into(),
+            html,
+        },
+    ))
+}

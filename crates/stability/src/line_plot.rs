@@ -1,0 +1,145 @@
+//! Linear-axis line charts (energy against time, phase portraits) in the style of the region
+//! plots: the same palette, fonts, mesh and legend.
+use crate::plot::{plot_error, PALETTE};
+use crate::StabilityError;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One line of a [`LineChart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChartLine {
+    /// Legend entry.
+    pub name: String,
+    /// Index into the palette (the same method keeps the same colour across charts).
+    pub color: usize,
+    /// Points joined in order; non-finite points and points outside the window break the line.
+    pub points: Vec<(f64, f64)>,
+    /// Dashed grey, for references such as an exact solution.
+    pub reference: bool,
+    /// A cross drawn at this point with the line's colour (e.g. where a run diverged).
+    pub mark: Option<(f64, f64)>,
+}
+
+/// A line chart on linear axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineChart {
+    /// Caption.
+    pub title: String,
+    /// x-axis label, with its unit.
+    pub x_desc: String,
+    /// y-axis label, with its unit.
+    pub y_desc: String,
+    /// The lines.
+    pub lines: Vec<ChartLine>,
+    /// x window (default: the data's range).
+    pub x_range: Option<(f64, f64)>,
+    /// y window (default: the data's range, padded 5%).
+    pub y_range: Option<(f64, f64)>,
+    /// Size in pixels.
+    pub size: (u32, u32),
+}
+
+fn data_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let span = (hi - lo).max(1e-12 * hi.abs().max(1.0));
+    (lo - pad * span, hi + pad * span)
+}
+
+/// The runs of consecutive points inside the window (a point outside ends a run).
+fn segments(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let inside = |&(a, b): &(f64, f64)| {
+        a.is_finite() && b.is_finite() && a >= x.0 && a <= x.1 && b >= y.0 && b <= y.1
+    };
+    let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for p in points {
+        if inside(p) {
+            out.last_mut().expect("one run").push(*p);
+        } else if !out.last().expect("one run").is_empty() {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|s| !s.is_empty());
+    out
+}
+
+/// Write `chart` as an SVG to `path`.
+pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> {
+    let err = |x: &dyn std::fmt::Display| plot_error(path, x.to_string());
+    let all = || chart.lines.iter().flat_map(|l| l.points.iter());
+    let x = chart
+        .x_range
+        .unwrap_or_else(|| data_range(all().map(|p| p.0), 0.0));
+    let y = chart
+        .y_range
+        .unwrap_or_else(|| data_range(all().map(|p| p.1), 0.05));
+    let root = SVGBackend::new(path, chart.size).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| err(&x))?;
+    let mut c = ChartBuilder::on(&root)
+        .caption(&chart.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(|x| err(&x))?;
+    c.configure_mesh()
+        .x_desc(chart.x_desc.as_str())
+        .y_desc(chart.y_desc.as_str())
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(|x| err(&x))?;
+    for line in &chart.lines {
+        let color = if line.reference {
+            RGBColor(120, 120, 120)
+        } else {
+            PALETTE[line.color % PALETTE.len()]
+        };
+        let style = color.stroke_width(if line.reference { 1 } else { 2 });
+        let mut labelled = false;
+        for seg in segments(&line.points, x, y) {
+            let anno = if line.reference {
+                c.draw_series(DashedLineSeries::new(seg, 6, 4, style))
+                    .map_err(|x| err(&x))?
+            } else {
+                c.draw_series(LineSeries::new(seg, style))
+                    .map_err(|x| err(&x))?
+            };
+            if !labelled {
+                anno.label(line.name.as_str()).legend(move |(px, py)| {
+                    PathElement::new(vec![(px, py), (px + 18, py)], color.stroke_width(2))
+                });
+                labelled = true;
+            }
+        }
+        if let Some((mx, my)) = line.mark {
+            let (mx, my) = (mx.clamp(x.0, x.1), my.clamp(y.0, y.1));
+            c.draw_series([Cross::new((mx, my), 6, color.stroke_width(2))])
+                .map_err(|x| err(&x))?;
+        }
+    }
+    c.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.85))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|x| err(&x))?;
+    root.present().map_err(|x| err(&x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_outside_the_window_break_the_line() {
+        let p = [(0.0, 0.0), (1.0, 5.0), (2.0, 0.5), (3.0, 0.7), (4.0, f64::NAN)];
+        let s = segments(&p, (0.0, 4.0), (0.0, 1.0));
+        assert_eq!(s, vec![vec![(0.0, 0.0)], vec![(2.0, 0.5), (3.0, 0.7)]]);
+    }
+}
