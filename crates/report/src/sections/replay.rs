@@ -65,8 +65,10 @@ const SCRIPT: &str = r#"
       var want = frame % s.frames_total, k = Math.min(want, run.frames.length - 1);
       var x = run.frames[k], g = c.getContext('2d'), w = s.window;
       var sx = c.width / (w[1] - w[0]), sy = c.height / (w[3] - w[2]), sc = Math.min(sx, sy);
-      function px(i) { return (x[3 * i] + 0.4 * x[3 * i + 2] - w[0]) * sc; }
-      function py(i) { return c.height - (x[3 * i + 1] - 0.3 * x[3 * i + 2] - w[2]) * sc; }
+      // Clamped a canvas beyond the edges, so an exploding run shows as rays to the border.
+      function clamp(v, n) { return Math.max(-n, Math.min(2 * n, v)); }
+      function px(i) { return clamp((x[3 * i] + 0.4 * x[3 * i + 2] - w[0]) * sc, c.width); }
+      function py(i) { return clamp(c.height - (x[3 * i + 1] - 0.3 * x[3 * i + 2] - w[2]) * sc, c.height); }
       g.clearRect(0, 0, c.width, c.height);
       g.strokeStyle = +c.dataset.run === 0 ? '#1f77b4' : '#d62728';
       g.lineWidth = 1;
