@@ -11,6 +11,7 @@ mod output;
 mod report;
 mod run;
 mod stability;
+mod work_precision;
 
 /// Time integration for physics-based animation.
 #[derive(Parser, Debug)]
@@ -34,6 +35,8 @@ enum Command {
     DtLimit(dt_limit::DtLimitArgs),
     /// The HTML report: methods, stability, energy, failures, energy ledger, replay.
     Report(report::ReportArgs),
+    /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
+    WorkPrecision(work_precision::WorkPrecisionArgs),
 }
 
 fn main() {
@@ -45,6 +48,7 @@ fn main() {
         Command::Stability(args) => stability::stability(&args),
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
         Command::Report(args) => report::report(&args),
+        Command::WorkPrecision(args) => work_precision::work_precision(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

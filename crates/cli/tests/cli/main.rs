@@ -8,3 +8,4 @@ mod export;
 mod methods;
 mod run;
 mod stability;
+mod work_precision;
