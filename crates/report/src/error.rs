@@ -28,6 +28,9 @@ pub enum ReportError {
         /// The scene error.
         source: timestep_scenes::SceneError,
     },
+    /// A work-precision sweep failed.
+    #[error(transparent)]
+    Precision(#[from] timestep_precision::PrecisionError),
     /// A stability computation or plot failed.
     #[error(transparent)]
     Stability(#[from] timestep_stability::StabilityError),

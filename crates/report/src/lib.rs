@@ -76,6 +76,8 @@ pub struct Summary {
     pub stability: sections::stability::StabilitySummary,
     /// Stable dt per scene.
     pub stable_dt: Vec<sections::stable_dt::SceneLimits>,
+    /// Work-precision per scene.
+    pub work_precision: Vec<sections::work_precision::SceneWorkPrecision>,
     /// Energy against time.
     pub energy: Vec<sections::energy::EnergyChart>,
     /// Phase portrait.
@@ -125,6 +127,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let (stable_dt, limits, stable_section) = sections::stable_dt::build(&ctx)?;
     // Timed work runs alone, after the parallel phases above.
     let (methods_summary, methods_section) = sections::methods::build(&ctx, &limits)?;
+    let (work_precision, wp_section) = sections::work_precision::build(&ctx, &limits)?;
     let (energy, phase_portrait, [energy_section, phase_section]) = sections::energy::build(&ctx)?;
     let (failures, failures_section) = sections::failures::build(&ctx)?;
     let (ledger, ledger_section) = sections::ledger::build(&ctx, &limits)?;
@@ -133,6 +136,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         methods_section,
         stability_section,
         stable_section,
+        wp_section,
         energy_section,
         phase_section,
         failures_section,
@@ -148,6 +152,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         methods: methods_summary,
         stability,
         stable_dt,
+        work_precision,
         energy,
         phase_portrait,
         failures,

@@ -57,7 +57,17 @@ mod tests {
 
     #[test]
     fn formatted_numbers_read_back_as_the_rounded_value() {
-        for x in [0.0, 1.0, -2.5, 1234.5678, 1.23456e-7, 6.02e23, 0.016666666, 1e-3, 999999.0] {
+        for x in [
+            0.0,
+            1.0,
+            -2.5,
+            1234.5678,
+            1.23456e-7,
+            6.02e23,
+            0.016666666,
+            1e-3,
+            999999.0,
+        ] {
             let r = round4(x);
             let text = format_number(r);
             assert_eq!(text.parse::<f64>().unwrap(), r, "{x} -> {text}");

@@ -12,7 +12,8 @@ figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}code{ba
 
 /// The whole page.
 pub fn render(plan: &Plan, sections: &[Section], seconds: f64) -> String {
-    let mut h = String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
+    let mut h =
+        String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>timestep report</title>\n");
     h.push_str(&format!("<style>{STYLE}</style>\n"));
     // Script errors are recorded on the page so that a headless browser check can see them.

@@ -65,7 +65,13 @@ impl Plan {
 
     /// The scenes of the stable-dt table.
     pub fn stable_scenes(&self) -> [&'static str; 5] {
-        ["oscillator", "damped-oscillator", "pendulum", self.chain, self.cloth]
+        [
+            "oscillator",
+            "damped-oscillator",
+            "pendulum",
+            self.chain,
+            self.cloth,
+        ]
     }
 
     /// The flags that reproduce this plan's report.

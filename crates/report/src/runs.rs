@@ -28,7 +28,11 @@ pub struct Trace {
 impl Trace {
     /// `(t, y)` pairs of a per-step series.
     pub fn series(&self, values: &[f64]) -> Vec<(f64, f64)> {
-        self.times.iter().copied().zip(values.iter().copied()).collect()
+        self.times
+            .iter()
+            .copied()
+            .zip(values.iter().copied())
+            .collect()
     }
 }
 
@@ -72,16 +76,22 @@ pub fn trace(
             failure: None,
         },
     };
-    let summary = simulate(system, stepper.as_mut(), &mut state, &options, &mut |_, s| {
-        ledger.observe(system, s);
-        t.times.push(s.t);
-        t.energies.push(system.total_energy(s));
-        t.physical_loss.push(ledger.physical_loss());
-        t.numerical_change.push(ledger.numerical_change());
-        if keep_states {
-            t.states.push(s.clone());
-        }
-    })?;
+    let summary = simulate(
+        system,
+        stepper.as_mut(),
+        &mut state,
+        &options,
+        &mut |_, s| {
+            ledger.observe(system, s);
+            t.times.push(s.t);
+            t.energies.push(system.total_energy(s));
+            t.physical_loss.push(ledger.physical_loss());
+            t.numerical_change.push(ledger.numerical_change());
+            if keep_states {
+                t.states.push(s.clone());
+            }
+        },
+    )?;
     t.summary = summary;
     Ok(t)
 }

@@ -138,7 +138,13 @@ mod tests {
 
     #[test]
     fn points_outside_the_window_break_the_line() {
-        let p = [(0.0, 0.0), (1.0, 5.0), (2.0, 0.5), (3.0, 0.7), (4.0, f64::NAN)];
+        let p = [
+            (0.0, 0.0),
+            (1.0, 5.0),
+            (2.0, 0.5),
+            (3.0, 0.7),
+            (4.0, f64::NAN),
+        ];
         let s = segments(&p, (0.0, 4.0), (0.0, 1.0));
         assert_eq!(s, vec![vec![(0.0, 0.0)], vec![(2.0, 0.5), (3.0, 0.7)]]);
     }

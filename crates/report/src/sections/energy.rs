@@ -56,8 +56,16 @@ pub struct PhaseSummary {
 }
 
 /// Every method on `scene` at `dt` to its t_end, in parallel (untimed).
-pub fn all_methods(ctx: &Context, s: &Scene, dt: f64, keep: bool) -> Result<Vec<Trace>, ReportError> {
-    let bar = ctx.progress.phase(&format!("runs on {} at dt {dt} s", s.name), ctx.methods.len());
+pub fn all_methods(
+    ctx: &Context,
+    s: &Scene,
+    dt: f64,
+    keep: bool,
+) -> Result<Vec<Trace>, ReportError> {
+    let bar = ctx.progress.phase(
+        &format!("runs on {} at dt {dt} s", s.name),
+        ctx.methods.len(),
+    );
     let traces: Result<Vec<Trace>, ReportError> = ctx
         .methods
         .par_iter()
@@ -75,26 +83,38 @@ pub fn all_methods(ctx: &Context, s: &Scene, dt: f64, keep: bool) -> Result<Vec<
 /// (diverged runs leave it and are marked where they diverged).
 pub fn energy_window(traces: &[Trace], values: impl Fn(&Trace) -> &[f64]) -> (f64, f64) {
     let stable: Vec<&Trace> = traces.iter().filter(|t| !t.summary.diverged()).collect();
-    let pool: Vec<&Trace> = if stable.is_empty() { traces.iter().collect() } else { stable };
+    let pool: Vec<&Trace> = if stable.is_empty() {
+        traces.iter().collect()
+    } else {
+        stable
+    };
     let (lo, hi) = pool
         .iter()
         .flat_map(|t| values(t).iter().copied())
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     let span = (hi - lo).max(1e-9 * hi.abs().max(1.0));
     (lo - 0.3 * span, hi + 0.3 * span)
 }
 
 /// One line per method of `values` against time, marked at the divergence step.
-pub fn energy_lines(ctx: &Context, traces: &[Trace], values: impl Fn(&Trace) -> &[f64]) -> Vec<ChartLine> {
+pub fn energy_lines(
+    ctx: &Context,
+    traces: &[Trace],
+    values: impl Fn(&Trace) -> &[f64],
+) -> Vec<ChartLine> {
     traces
         .iter()
         .map(|t| {
             let v = values(t);
-            let mark = t
-                .summary
-                .diverged_step
-                .and_then(|k| Some((*t.times.get(k.min(t.times.len() - 1))?, v[k.min(v.len() - 1)])));
+            let mark = t.summary.diverged_step.and_then(|k| {
+                Some((
+                    *t.times.get(k.min(t.times.len() - 1))?,
+                    v[k.min(v.len() - 1)],
+                ))
+            });
             let name = match t.summary.diverged_step {
                 Some(k) => format!("{} (diverged at step {k})", t.method),
                 None => t.method.to_string(),
@@ -110,12 +130,19 @@ pub fn energy_lines(ctx: &Context, traces: &[Trace], values: impl Fn(&Trace) -> 
         .collect()
 }
 
-fn energy_chart(ctx: &Context, name: &'static str, dt: f64) -> Result<(EnergyChart, Vec<Trace>), ReportError> {
+fn energy_chart(
+    ctx: &Context,
+    name: &'static str,
+    dt: f64,
+) -> Result<(EnergyChart, Vec<Trace>), ReportError> {
     let s = scene(name)?;
     let traces = all_methods(ctx, &s, dt, name == "oscillator")?;
     let file = format!("energy-{name}.svg");
     let chart = LineChart {
-        title: format!("{name}: total energy, every method at dt = {} s", format_number(round4(dt))),
+        title: format!(
+            "{name}: total energy, every method at dt = {} s",
+            format_number(round4(dt))
+        ),
         x_desc: "time t (s)".into(),
         y_desc: "total energy E (J)".into(),
         lines: energy_lines(ctx, &traces, |t| &t.energies),
@@ -159,7 +186,11 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
     for c in [&osc, &pen] {
         html.push_str(&figure(
             &c.chart,
-            &format!("{}: total energy (J) against time (s), dt = {} s", c.scene, format_number(c.dt)),
+            &format!(
+                "{}: total energy (J) against time (s), dt = {} s",
+                c.scene,
+                format_number(c.dt)
+            ),
         ));
         let rows: Vec<Vec<String>> = c
             .runs
@@ -180,7 +211,13 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
             })
             .collect();
         html.push_str(&table(
-            &["method", "energy at t = 0 (J)", "energy at t_end (J)", "diverged at step", "command"],
+            &[
+                "method",
+                "energy at t = 0 (J)",
+                "energy at t_end (J)",
+                "diverged at step",
+                "command",
+            ],
             &rows,
         ));
     }
@@ -201,7 +238,12 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
                 radius_final: round4((x * x + v * v).sqrt()),
             });
         }
-        extent = extent.max(points.iter().map(|p| p.0.abs().max(p.1.abs())).fold(0.0, f64::max));
+        extent = extent.max(
+            points
+                .iter()
+                .map(|p| p.0.abs().max(p.1.abs()))
+                .fold(0.0, f64::max),
+        );
         lines.push(ChartLine {
             name: t.method.to_string(),
             color: ctx.color(t.method),
@@ -248,7 +290,10 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
          at t = 10 s (exact: 1).</p>\n",
         format_number(osc.dt)
     );
-    html.push_str(&figure(chart_file, "oscillator: velocity v (m/s) against position x (m)"));
+    html.push_str(&figure(
+        chart_file,
+        "oscillator: velocity v (m/s) against position x (m)",
+    ));
     let rows: Vec<Vec<String>> = runs
         .iter()
         .map(|r| vec![escape(r.method), format_number(r.radius_final)])

@@ -114,7 +114,11 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
         .map(|t| FailureRow {
             method: t.method,
             diverged_step: t.summary.diverged_step,
-            reason: match (&t.summary.failure, t.summary.non_finite, t.summary.diverged_step) {
+            reason: match (
+                &t.summary.failure,
+                t.summary.non_finite,
+                t.summary.diverged_step,
+            ) {
                 (Some(_), _, _) => "step failed",
                 (None, true, _) => "non-finite",
                 (None, false, Some(_)) => "energy",
@@ -132,7 +136,10 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
          an implicit step failed for good.</p>\n",
         format_number(round4(dt))
     );
-    html.push_str(&figure(chart, &format!("{name}: total energy (J) against time (s) at dt = 1/60 s")));
+    html.push_str(&figure(
+        chart,
+        &format!("{name}: total energy (J) against time (s) at dt = 1/60 s"),
+    ));
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -150,10 +157,21 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
         })
         .collect();
     html.push_str(&table(
-        &["method", "diverged at step", "why", "largest energy (J)", "command"],
+        &[
+            "method",
+            "diverged at step",
+            "why",
+            "largest energy (J)",
+            "command",
+        ],
         &cells,
     ));
-    let join = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let join = |v: &[usize]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     html.push_str(&format!(
         "<h3>A stiff spring sets the step</h3>\n<p>The stiff-spring scene of docs/stability.md: \
          <code>{name}</code> with spring {} (particles {} and {}) made 100x stiffer, k = {} N/m. \

@@ -39,7 +39,11 @@ pub struct SceneLedger {
     pub rows: Vec<LedgerRow>,
 }
 
-fn scene_ledger(ctx: &Context, name: &'static str, limits: &Limits) -> Result<(SceneLedger, String), ReportError> {
+fn scene_ledger(
+    ctx: &Context,
+    name: &'static str,
+    limits: &Limits,
+) -> Result<(SceneLedger, String), ReportError> {
     let s = scene(name)?;
     let se = limits
         .measured(name, "symplectic-euler")
@@ -85,8 +89,14 @@ fn scene_ledger(ctx: &Context, name: &'static str, limits: &Limits) -> Result<(S
         format_number(dt),
         format_number(ctx.plan.ledger_fraction)
     );
-    html.push_str(&figure(&physical_chart, &format!("{name}: energy taken by the damping forces (J) against time (s)")));
-    html.push_str(&figure(&numerical_chart, &format!("{name}: energy change not explained by damping (J) against time (s)")));
+    html.push_str(&figure(
+        &physical_chart,
+        &format!("{name}: energy taken by the damping forces (J) against time (s)"),
+    ));
+    html.push_str(&figure(
+        &numerical_chart,
+        &format!("{name}: energy change not explained by damping (J) against time (s)"),
+    ));
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {

@@ -41,7 +41,9 @@ pub struct MethodsSummary {
 pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section), ReportError> {
     let plan = ctx.plan;
     let s = scene(plan.cost_scene)?;
-    let bar = ctx.progress.phase("per-step cost (timed, one at a time)", ctx.methods.len());
+    let bar = ctx
+        .progress
+        .phase("per-step cost (timed, one at a time)", ctx.methods.len());
     let mut rows = Vec::new();
     for m in ctx.methods {
         let mut stepper = m.init(&s.system)?;

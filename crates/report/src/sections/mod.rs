@@ -6,6 +6,7 @@ pub mod methods;
 pub mod replay;
 pub mod stability;
 pub mod stable_dt;
+pub mod work_precision;
 
 use crate::{Plan, Progress, ReportError};
 use std::path::Path;
@@ -13,10 +14,11 @@ use timestep_integrators::Integrator;
 use timestep_scenes::Scene;
 
 /// The ids of the page's sections, in page order (each is an `<section id=...>`).
-pub const SECTION_IDS: [&str; 8] = [
+pub const SECTION_IDS: [&str; 9] = [
     "methods",
     "stability",
     "stable-dt",
+    "work-precision",
     "energy",
     "phase-portrait",
     "failures",

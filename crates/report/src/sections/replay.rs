@@ -153,7 +153,10 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
         "<p><button id=\"replay-toggle\">pause</button> frame <span id=\"replay-frame\">0</span></p>\n",
     );
     for (k, s) in summary.iter().enumerate() {
-        html.push_str(&format!("<h3><code>{}</code></h3>\n<div class=\"pair\">\n", s.scene));
+        html.push_str(&format!(
+            "<h3><code>{}</code></h3>\n<div class=\"pair\">\n",
+            s.scene
+        ));
         for (r, method) in s.methods.iter().enumerate() {
             let fate = match s.diverged_step[r] {
                 Some(step) => format!("diverged at step {step}"),

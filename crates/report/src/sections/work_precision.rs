@@ -1,0 +1,234 @@
+//! Work-precision: error against wall time on `oscillator`, `pendulum` and the cloth, by the
+//! sweeps and charts of `timestep-precision`, started from the limits already measured.
+use super::stable_dt::Limits;
+use super::{scene, Context, Section};
+use crate::html::{command, escape, figure, table};
+use crate::numbers::{format_number, round4};
+use crate::ReportError;
+use serde::Serialize;
+use timestep_precision::{
+    cheapest, start_dt, sweep, write_work_precision_svg, SweepOptions, WorkPrecision, ERROR_LEVELS,
+};
+
+/// One measured point, as the page shows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct WpPoint {
+    /// Method name.
+    pub method: String,
+    /// Step (s).
+    pub dt: f64,
+    /// Max position error at t_end (m); `None` when diverged.
+    pub error: Option<f64>,
+    /// Wall time of the run, set-up included (s).
+    pub seconds: f64,
+    /// The run met the divergence rule.
+    pub diverged: bool,
+}
+
+/// The cheapest method at one error level.
+#[derive(Debug, Clone, Serialize)]
+pub struct WpCheapest {
+    /// Error level (m).
+    pub level: f64,
+    /// The fastest method reaching it.
+    pub method: String,
+    /// Its dt (s).
+    pub dt: f64,
+    /// Its wall time (s).
+    pub seconds: f64,
+    /// Interpolated between measured points (log-log) rather than measured.
+    pub interpolated: bool,
+}
+
+/// One scene's work-precision figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneWorkPrecision {
+    /// Scene name.
+    pub scene: String,
+    /// End time (s).
+    pub t_end: f64,
+    /// Chart file.
+    pub chart: String,
+    /// Reference step (s).
+    pub reference_dt: f64,
+    /// Difference (m) between the reference runs at dt and dt/2.
+    pub reference_check: f64,
+    /// Every point.
+    pub points: Vec<WpPoint>,
+    /// The cheapest method per error level.
+    pub cheapest: Vec<WpCheapest>,
+}
+
+/// Sweep one method at a time from its measured limit (so the limits are not measured twice),
+/// the reference cached in the report directory, and join the sweeps.
+fn scene_sweep(
+    ctx: &Context,
+    name: &'static str,
+    limits: &Limits,
+) -> Result<WorkPrecision, ReportError> {
+    let s = scene(name)?;
+    let quick = ctx.plan.mode == "quick";
+    let base = SweepOptions {
+        budget: if quick { 0.05 } else { 0.25 },
+        repeats: if quick { 1 } else { 3 },
+        points: if quick { 4 } else { 8 },
+        measure: ctx.plan.measure,
+        cache_dir: Some(ctx.out.to_path_buf()),
+        ..SweepOptions::default()
+    };
+    let bar = ctx.progress.phase(
+        &format!("work-precision on {name} (timed)"),
+        ctx.methods.len(),
+    );
+    let mut joined: Option<WorkPrecision> = None;
+    for m in ctx.methods {
+        let method = m.info().name;
+        let limit = limits
+            .measured(name, method)
+            .unwrap_or(timestep_stability::Limit::Infinite);
+        let start = start_dt(limit, base.start_factor, base.max_dt);
+        let opts = SweepOptions {
+            dts: Some(
+                (0..base.points)
+                    .map(|k| start / 2f64.powi(k as i32))
+                    .collect(),
+            ),
+            ..base.clone()
+        };
+        let one = timestep_integrators::by_name(method)?;
+        let wp = sweep(&s, std::slice::from_ref(&one), &opts)?;
+        match &mut joined {
+            None => joined = Some(wp),
+            Some(j) => {
+                j.points.extend(wp.points);
+                j.starts.extend(wp.starts);
+                j.stopped_early.extend(wp.stopped_early);
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(joined.expect("at least one method"))
+}
+
+/// The sweeps, charts and cheapest tables of the three scenes.
+pub fn build(
+    ctx: &Context,
+    limits: &Limits,
+) -> Result<(Vec<SceneWorkPrecision>, Section), ReportError> {
+    let mut html = String::from(
+        "<p>Speed against accuracy: for each method, dt halves from 0.9 x its measured stable \
+         dt (capped at 1/30 s), and each run gives the max over particles of the position \
+         error at t_end against a converged rk4 reference (metres) and its wall time, set-up \
+         included (seconds, median of the timed runs, one run at a time). Lower left is \
+         better. Crosses on the top edge: diverged runs. The sweep of a method stops once one \
+         run exceeds the budget.</p>\n",
+    );
+    let mut summary = Vec::new();
+    for name in ["oscillator", "pendulum", ctx.plan.cloth] {
+        let wp = scene_sweep(ctx, name, limits)?;
+        let chart = format!("work-precision-{name}.svg");
+        write_work_precision_svg(&ctx.file(&chart), &wp)?;
+        let points: Vec<WpPoint> = wp
+            .points
+            .iter()
+            .map(|p| WpPoint {
+                method: p.method.clone(),
+                dt: round4(p.dt),
+                error: p.error.map(round4),
+                seconds: round4(p.seconds),
+                diverged: p.diverged,
+            })
+            .collect();
+        let cheap: Vec<WpCheapest> = cheapest(&wp, &ERROR_LEVELS)
+            .into_iter()
+            .map(|c| WpCheapest {
+                level: c.level,
+                method: c.best.method,
+                dt: round4(c.best.dt),
+                seconds: round4(c.best.seconds),
+                interpolated: c.best.interpolated,
+            })
+            .collect();
+        let s = SceneWorkPrecision {
+            scene: name.to_string(),
+            t_end: wp.t_end,
+            chart: chart.clone(),
+            reference_dt: round4(wp.reference.dt),
+            reference_check: round4(wp.reference.check_difference),
+            points,
+            cheapest: cheap,
+        };
+        html.push_str(&format!(
+            "<h3><code>{name}</code>, t_end = {} s</h3>\n",
+            format_number(s.t_end)
+        ));
+        html.push_str(&figure(
+            &chart,
+            &format!("{name}: max position error at t_end (m) against wall time (s)"),
+        ));
+        html.push_str(&format!(
+            "<p>Reference: rk4 at dt = {} s; the run at dt/2 differs by {} m.</p>\n",
+            format_number(s.reference_dt),
+            format_number(s.reference_check)
+        ));
+        let rows: Vec<Vec<String>> = s
+            .cheapest
+            .iter()
+            .map(|c| {
+                vec![
+                    format_number(c.level),
+                    escape(&c.method),
+                    format_number(c.dt),
+                    format_number(c.seconds),
+                    if c.interpolated {
+                        "interpolated"
+                    } else {
+                        "measured"
+                    }
+                    .into(),
+                ]
+            })
+            .collect();
+        html.push_str(&table(
+            &[
+                "error level (m)",
+                "cheapest method",
+                "dt (s)",
+                "wall time (s)",
+                "point",
+            ],
+            &rows,
+        ));
+        let rows: Vec<Vec<String>> = s
+            .points
+            .iter()
+            .map(|p| {
+                vec![
+                    escape(&p.method),
+                    format_number(p.dt),
+                    p.error.map_or("diverged".into(), format_number),
+                    format_number(p.seconds),
+                ]
+            })
+            .collect();
+        html.push_str("<details><summary>every point</summary>\n");
+        html.push_str(&table(
+            &["method", "dt (s)", "error (m)", "wall time (s)"],
+            &rows,
+        ));
+        html.push_str("</details>\n");
+        html.push_str(&command(&format!(
+            "timestep work-precision --scene {name} --method all --out wp-{name}"
+        )));
+        summary.push(s);
+    }
+    Ok((
+        summary,
+        Section {
+            id: "work-precision",
+            title: "Work-precision: error against wall time".into(),
+            html,
+        },
+    ))
+}
