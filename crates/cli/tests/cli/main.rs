@@ -6,6 +6,7 @@ mod determinism;
 mod errors;
 mod export;
 mod methods;
+mod report;
 mod run;
 mod stability;
 mod work_precision;

@@ -1,0 +1,119 @@
+//! `timestep report --quick`: the page, its sections, its charts and its numbers.
+use crate::util::*;
+use std::path::Path;
+use timestep_report::{format_number, SECTION_IDS};
+
+/// Every number in a JSON value.
+fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
+    match v {
+        serde_json::Value::Number(n) => out.push(n.as_f64().unwrap()),
+        serde_json::Value::Array(a) => a.iter().for_each(|x| numbers(x, out)),
+        serde_json::Value::Object(o) => o.values().for_each(|x| numbers(x, out)),
+        _ => {}
+    }
+}
+
+fn svgs(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn quick_report_has_every_section_chart_and_number() {
+    let dir = temp_dir("report-quick");
+    // An existing directory is updated in place: unrelated files stay.
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let run = timestep(&[
+        "report",
+        "--quick",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let summary = run.json();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let page = std::fs::read_to_string(dir.join("index.html")).expect("index.html");
+    for id in SECTION_IDS {
+        assert!(
+            page.contains(&format!("<section id=\"{id}\">")),
+            "section {id} missing"
+        );
+    }
+    assert_eq!(
+        summary["sections"].as_array().unwrap().len(),
+        SECTION_IDS.len()
+    );
+    // The JSON on stdout is the summary written beside the page.
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(file, summary);
+    // Every chart parses as XML, and every chart the page shows exists.
+    let charts = svgs(&dir);
+    assert!(charts.len() >= 12, "{charts:?}");
+    for svg in &charts {
+        let text = std::fs::read_to_string(svg).unwrap();
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg:?}: {e}"));
+    }
+    for part in page.split("<img src=\"").skip(1) {
+        let file = &part[..part.find('"').unwrap()];
+        assert!(dir.join(file).exists(), "page shows missing {file}");
+    }
+    // Every number of the summary appears in the page, as the page writes numbers.
+    let mut all = Vec::new();
+    numbers(&summary, &mut all);
+    assert!(all.len() > 200, "only {} numbers", all.len());
+    let missing: Vec<String> = all
+        .iter()
+        .map(|&x| format_number(x))
+        .filter(|t| !page.contains(t.as_str()))
+        .collect();
+    assert!(missing.is_empty(), "numbers not on the page: {missing:?}");
+    // No network: no external scripts, styles or images.
+    assert!(!page.contains("http://") && !page.contains("https://"));
+    // What the page says: forward Euler grows the oscillator's energy, backward Euler damps it.
+    let runs = &summary["energy"][0]["runs"];
+    let final_energy = |m: &str| {
+        runs.as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["method"] == m)
+            .unwrap()["energy_final"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(final_energy("forward-euler") > 0.5 && final_energy("backward-euler") < 0.5);
+    // The replay's failing method fails, the other holds.
+    for s in summary["replay"]["scenes"].as_array().unwrap() {
+        assert!(
+            s["diverged_step"][0].is_null() && s["diverged_step"][1].is_number(),
+            "{s}"
+        );
+    }
+}
+
+#[test]
+fn unwritable_out_is_an_error_before_any_work() {
+    let dir = temp_dir("report-unwritable");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let start = std::time::Instant::now();
+    timestep(&["report", "--quick", "--out", file.to_str().unwrap()]).fails_with(&[
+        "--out",
+        "a-file",
+        "not a directory",
+    ]);
+    timestep(&["report", "--quick", "--out", "/proc/nonexistent/report"])
+        .fails_with(&["--out /proc/nonexistent/report", "cannot create"]);
+    assert!(
+        start.elapsed().as_secs_f64() < 2.0,
+        "work started before the check"
+    );
+}
