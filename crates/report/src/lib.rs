@@ -12,6 +12,11 @@
 //! ```
 #![warn(missing_docs)]
 
+/// The crate README's example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 mod error;
 mod html;
 mod numbers;

@@ -128,13 +128,24 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
         })
         .collect();
     let stiff = stiff_spring(name)?;
+    let failed: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.diverged_step.is_some())
+        .map(|r| r.method)
+        .collect();
+    let held: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.diverged_step.is_none())
+        .map(|r| r.method)
+        .collect();
     let mut html = format!(
-        "<p>Every method on <code>{name}</code> at the animation step dt = 1/60 s = {} s. \
-         The explicit and symplectic methods are far above their stable dt here (see the \
-         stable-dt table) and diverge within a few steps; the implicit ones survive. \
-         Diverged: the energy rose above 10 energy scales, the state became non-finite, or \
-         an implicit step failed for good.</p>\n",
-        format_number(round4(dt))
+        "<p>Every method on <code>{name}</code> at the animation step dt = 1/60 s = {} s, \
+         compared with the measured limits of the stable-dt table. Diverged: {}. Held: {}. \
+         Diverged means the energy rose above 10 energy scales, the state became non-finite, \
+         or an implicit step failed for good.</p>\n",
+        format_number(round4(dt)),
+        if failed.is_empty() { "none".to_string() } else { failed.join(", ") },
+        if held.is_empty() { "none".to_string() } else { held.join(", ") },
     );
     html.push_str(&figure(
         chart,

@@ -88,8 +88,8 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
         .collect();
     let mut html = format!(
         "<p>Every method of timestep. Step cost: median wall time of one step on \
-         <code>{}</code> over {} steps at dt = {} s from the initial state (release builds \
-         are about 10x faster than debug ones). Stable dt: measured on <code>{}</code> \
+         <code>{}</code> over {} steps at dt = {} s from the initial state (the same dt \
+         for every method; criterion benchmarks: docs/benchmarks.md). Stable dt: measured on <code>{}</code> \
          (next section).</p>\n",
         plan.cost_scene,
         plan.cost_steps,
