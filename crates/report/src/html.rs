@@ -54,3 +54,11 @@ pub fn code(cmd: &str) -> String {
 pub fn dt_flag(dt: f64) -> String {
     format!("{dt:?}")
 }
+
+/// The `timestep run ... --json` command of one run, in a table cell.
+pub fn run_command(scene: &str, method: &str, dt: f64) -> String {
+    code(&format!(
+        "timestep run --scene {scene} --method {method} --dt {} --json",
+        dt_flag(dt)
+    ))
+}

@@ -1,6 +1,6 @@
 //! Energy against time on `oscillator` and `pendulum`, and the phase portrait of `oscillator`.
 use super::{scene, Context, Section};
-use crate::html::{code, command, dt_flag, escape, figure, table};
+use crate::html::{command, dt_flag, escape, figure, run_command, table};
 use crate::numbers::{format_number, round4};
 use crate::runs::{trace, Trace};
 use crate::ReportError;
@@ -201,12 +201,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
                     format_number(r.energy_initial),
                     format_number(r.energy_final),
                     r.diverged_step.map_or("-".into(), |k| k.to_string()),
-                    code(&format!(
-                        "timestep run --scene {} --method {} --dt {} --json",
-                        c.scene,
-                        r.method,
-                        dt_flag(ctx.plan_dt(c.scene))
-                    )),
+                    run_command(c.scene, r.method, ctx.plan_dt(c.scene)),
                 ]
             })
             .collect();

@@ -1,7 +1,7 @@
 //! Where methods fail: the cloth at dt = 1/60 s, and a stiff spring that sets the step.
 use super::energy::{all_methods, energy_lines, energy_window};
 use super::{scene, Context, Section};
-use crate::html::{code, command, dt_flag, escape, figure, table};
+use crate::html::{command, escape, figure, run_command, table};
 use crate::numbers::{format_number, round4, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
@@ -144,8 +144,16 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
          Diverged means the energy rose above 10 energy scales, the state became non-finite, \
          or an implicit step failed for good.</p>\n",
         format_number(round4(dt)),
-        if failed.is_empty() { "none".to_string() } else { failed.join(", ") },
-        if held.is_empty() { "none".to_string() } else { held.join(", ") },
+        if failed.is_empty() {
+            "none".to_string()
+        } else {
+            failed.join(", ")
+        },
+        if held.is_empty() {
+            "none".to_string()
+        } else {
+            held.join(", ")
+        },
     );
     html.push_str(&figure(
         chart,
@@ -159,11 +167,7 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
                 r.diverged_step.map_or("-".into(), |k| k.to_string()),
                 r.reason.to_string(),
                 format_number(r.energy_max),
-                code(&format!(
-                    "timestep run --scene {name} --method {} --dt {} --json",
-                    r.method,
-                    dt_flag(dt)
-                )),
+                run_command(name, r.method, dt),
             ]
         })
         .collect();

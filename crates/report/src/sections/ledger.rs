@@ -2,7 +2,7 @@
 use super::energy::{all_methods, energy_lines, energy_window};
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
-use crate::html::{code, command, dt_flag, escape, figure, table};
+use crate::html::{command, escape, figure, run_command, table};
 use crate::numbers::{format_number, round4};
 use crate::runs::Trace;
 use crate::ReportError;
@@ -106,11 +106,7 @@ fn scene_ledger(
                 format_number(r.physical_loss),
                 format_number(r.numerical_change),
                 r.diverged_step.map_or("-".into(), |k| k.to_string()),
-                code(&format!(
-                    "timestep run --scene {name} --method {} --dt {} --json",
-                    r.method,
-                    dt_flag(dt)
-                )),
+                run_command(name, r.method, dt),
             ]
         })
         .collect();
