@@ -8,6 +8,7 @@ mod convergence;
 mod dt_limit;
 mod methods;
 mod output;
+mod report;
 mod run;
 mod stability;
 mod work;
@@ -33,6 +34,8 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// The largest stable dt of a scene per method, predicted and measured.
     DtLimit(dt_limit::DtLimitArgs),
+    /// The HTML report: methods, stability, energy, failures, energy ledger, replay.
+    Report(report::ReportArgs),
     /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
     WorkPrecision(work_precision::WorkPrecisionArgs),
 }
@@ -69,6 +72,7 @@ fn main() {
         Command::Convergence(args) => convergence::convergence(&args),
         Command::Stability(args) => stability::stability(&args),
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
+        Command::Report(args) => report::report(&args),
         Command::WorkPrecision(args) => work_precision::work_precision(&args),
     };
     if let Err(err) = result {
