@@ -8,8 +8,11 @@ mod convergence;
 mod dt_limit;
 mod methods;
 mod output;
+mod report;
 mod run;
 mod stability;
+mod work;
+mod work_precision;
 
 /// Time integration for physics-based animation.
 #[derive(Parser, Debug)]
@@ -31,16 +34,46 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// The largest stable dt of a scene per method, predicted and measured.
     DtLimit(dt_limit::DtLimitArgs),
+    /// The HTML report: methods, stability, energy, failures, energy ledger, replay.
+    Report(report::ReportArgs),
+    /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
+    WorkPrecision(work_precision::WorkPrecisionArgs),
+}
+
+/// Help and version print as clap prints them; any other parse error becomes the one
+/// `error:` line on stderr, exit code 2, that every bad input gets (docs/errors.md).
+fn exit_on_parse_error(err: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(
+        err.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        err.exit();
+    }
+    let text = err.render().to_string();
+    let line: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .collect();
+    eprintln!("{}", line.join(" "));
+    std::process::exit(2);
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|err| exit_on_parse_error(err));
     let result: Result<()> = match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Methods(args) => methods::methods(&args),
         Command::Convergence(args) => convergence::convergence(&args),
         Command::Stability(args) => stability::stability(&args),
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
+        Command::Report(args) => report::report(&args),
+        Command::WorkPrecision(args) => work_precision::work_precision(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -1,5 +1,5 @@
 //! `timestep run`: one scene, one method, to t_end.
-use crate::output::TrajectoryWriter;
+use crate::output::{Format, FrameWriter, ObjSequence, OutFormat, TrajectoryWriter};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
@@ -7,7 +7,8 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with_tangent, simulate, Integrator, RunOptions, RunSummary, TangentMode,
+    by_name_with, simulate, EnergyLedger, Integrator, LinearSolverChoice, RunOptions, RunSummary,
+    TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -26,9 +27,13 @@ pub struct RunArgs {
     /// End time (s); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_negative_numbers = true)]
     t_end: Option<f64>,
-    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines).
+    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
+    /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Format of --out when its extension does not say (csv, jsonl, obj).
+    #[arg(long, value_enum)]
+    format: Option<OutFormat>,
     /// Write every K-th step to --out (the first and last are always written).
     #[arg(long, default_value_t = 1)]
     every: usize,
@@ -39,6 +44,38 @@ pub struct RunArgs {
     /// (default: the method's own; see docs/methods.md).
     #[arg(long, value_enum)]
     tangent: Option<Tangent>,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
+    /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
+    /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
+    /// lagged (factorizations kept across steps) or full-newton (a factorization every
+    /// iteration); see docs/newton.md. Default: direct.
+    #[arg(long = "linear-solver", value_enum)]
+    linear_solver: Option<LinearSolverArg>,
+}
+
+/// The `--linear-solver` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum LinearSolverArg {
+    /// Full Newton: a fresh factorization at every Newton iteration (for comparison).
+    FullNewton,
+    /// Modified Newton: one f64 factorization per step, refreshed when convergence is poor.
+    Direct,
+    /// Modified Newton with an f32 factorization refined in f64 to the same residual.
+    Mixed,
+    /// Modified Newton with the factorization also kept across steps.
+    Lagged,
+}
+
+impl From<LinearSolverArg> for LinearSolverChoice {
+    fn from(l: LinearSolverArg) -> Self {
+        match l {
+            LinearSolverArg::FullNewton => LinearSolverChoice::FullNewton,
+            LinearSolverArg::Direct => LinearSolverChoice::Direct,
+            LinearSolverArg::Mixed => LinearSolverChoice::Mixed,
+            LinearSolverArg::Lagged => LinearSolverChoice::Lagged,
+        }
+    }
 }
 
 /// The `--tangent` choices.
@@ -69,6 +106,8 @@ pub struct RunJson {
     pub method: String,
     /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
     pub tangent: Option<&'static str>,
+    /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
+    pub linear_solver: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -82,10 +121,18 @@ pub struct RunJson {
     pub energy_initial: f64,
     pub energy_final: f64,
     pub energy_max: f64,
+    /// Energy the damping forces took out over the run (J), by the energy ledger.
+    pub energy_physical_loss: f64,
+    /// Energy change the damping forces do not explain: the integrator's own (J).
+    pub energy_numerical_change: f64,
     pub newton_iterations: u64,
     pub rejected_steps: u64,
     pub force_evals: u64,
     pub factorizations: u64,
+    /// Linear solves with a factorization (Newton iterations plus rejected reuses).
+    pub linear_iterations: u64,
+    /// Factorizations that refreshed one held for reuse.
+    pub refactorizations: u64,
     pub seconds: f64,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
@@ -111,11 +158,13 @@ pub fn execute(
     integrator: &dyn Integrator,
     dt: f64,
     t_end: f64,
-    mut writer: Option<(&mut TrajectoryWriter, usize)>,
+    mut writer: Option<(&mut FrameWriter, usize)>,
     progress: bool,
+    max_steps: usize,
 ) -> Result<RunJson> {
     let method = integrator.info().name;
     let system = &scene.system;
+    let planned = crate::work::run_steps(scene.initial.t, t_end, dt, max_steps)?;
     system
         .validate_state(&scene.initial)
         .context("initial state")?;
@@ -126,13 +175,14 @@ pub fn execute(
     let passive = system.is_passive();
     let energy_scale = passive.then(|| scene.energy_scale());
     let options = RunOptions {
-        dt,
-        t_end,
-        energy_scale,
+        max_steps,
+        ..RunOptions::new(dt, t_end, energy_scale)
     };
-    let planned = timestep_integrators::step_count(t_end, dt);
     let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
         .then(|| indicatif::ProgressBar::new(planned as u64));
+    let mut ledger = EnergyLedger::for_order(system, integrator.order());
+    // The ledger's own evaluations are timed apart and left out of `seconds`.
+    let mut ledger_seconds = 0.0;
     let start = Instant::now();
     let summary: RunSummary = simulate(
         system,
@@ -140,6 +190,9 @@ pub fn execute(
         &mut state,
         &options,
         &mut |k, s| {
+            let ledger_start = Instant::now();
+            ledger.observe(system, s);
+            ledger_seconds += ledger_start.elapsed().as_secs_f64();
             if let Some((w, every)) = writer.as_mut() {
                 if k % *every == 0 || k == planned {
                     w.write(k, s, system.total_energy(s));
@@ -152,7 +205,7 @@ pub fn execute(
             }
         },
     )?;
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = start.elapsed().as_secs_f64() - ledger_seconds;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -171,6 +224,12 @@ pub fn execute(
             TangentMode::Symmetric => "symmetric",
             TangentMode::Definite => "definite",
         }),
+        linear_solver: integrator.linear_solver().map(|l| match l {
+            LinearSolverChoice::FullNewton => "full-newton",
+            LinearSolverChoice::Direct => "direct",
+            LinearSolverChoice::Mixed => "mixed",
+            LinearSolverChoice::Lagged => "lagged",
+        }),
         dt,
         steps: summary.steps,
         t_end,
@@ -184,10 +243,14 @@ pub fn execute(
         energy_initial: summary.energy_initial,
         energy_final: summary.energy_final,
         energy_max: summary.energy_max,
+        energy_physical_loss: ledger.physical_loss(),
+        energy_numerical_change: ledger.numerical_change(),
         newton_iterations: summary.newton_iterations,
         rejected_steps: summary.rejected_steps,
         force_evals: stats.force_evals,
         factorizations: stats.factorizations,
+        linear_iterations: stats.linear_iterations,
+        refactorizations: stats.refactorizations,
         seconds,
         final_x: state.x,
         final_v: state.v,
@@ -208,13 +271,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ),
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
-    let integrator = by_name_with_tangent(&args.method, args.tangent.map(TangentMode::from))
-        .context("--method")?;
+    crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
+    let integrator = by_name_with(
+        &args.method,
+        args.tangent.map(TangentMode::from),
+        args.linear_solver.map(LinearSolverChoice::from),
+    )
+    .context("--method")?;
     let mut writer = match &args.out {
-        Some(path) => Some(TrajectoryWriter::create(
-            path,
-            scene.system.particle_count(),
-        )?),
+        Some(path) => Some(frame_writer(path, args.format, &scene)?),
         None => None,
     };
     let result = execute(
@@ -224,6 +289,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         t_end,
         writer.as_mut().map(|w| (w, args.every)),
         !args.json,
+        args.work.max_steps,
     )?;
     if let Some(w) = writer {
         w.finish()?;
@@ -236,6 +302,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// The writer `--out` and `--format` ask for (fails before any work on a bad path).
+fn frame_writer(
+    path: &std::path::Path,
+    format: Option<OutFormat>,
+    scene: &Scene,
+) -> Result<FrameWriter> {
+    let particles = scene.system.particle_count();
+    Ok(match OutFormat::resolve(path, format) {
+        Some(OutFormat::Obj) => {
+            let springs = scene.springs.iter().map(|s| (s.i, s.j)).collect();
+            FrameWriter::Obj(ObjSequence::create(path, &scene.name, springs)?)
+        }
+        Some(OutFormat::Csv) => {
+            FrameWriter::Trajectory(TrajectoryWriter::create_as(path, particles, Format::Csv)?)
+        }
+        Some(OutFormat::Jsonl) => FrameWriter::Trajectory(TrajectoryWriter::create_as(
+            path,
+            particles,
+            Format::JsonLines,
+        )?),
+        None => FrameWriter::Trajectory(TrajectoryWriter::create(path, particles)?),
+    })
+}
+
 fn print_summary(r: &RunJson) {
     println!(
         "scene {}  method {}  dt {} s  t_end {} s",
@@ -245,6 +335,10 @@ fn print_summary(r: &RunJson) {
     println!(
         "energy: initial {:.6e} J  final {:.6e} J  max {:.6e} J",
         r.energy_initial, r.energy_final, r.energy_max
+    );
+    println!(
+        "energy ledger: damping took {:.6e} J, the integrator changed {:+.6e} J",
+        r.energy_physical_loss, r.energy_numerical_change
     );
     if r.newton_iterations > 0 || r.rejected_steps > 0 {
         println!(

@@ -16,17 +16,20 @@ mod error;
 mod linear;
 mod newton;
 mod pattern;
+mod reuse;
 
 pub use error::NewtonError;
 pub use linear::{
-    FactorizationKind, LinearSolver, LinearSolverStats, MatrixKind, LDLT_PIVOT_TOL,
-    LU_PIVOT_TOL_PER_DIM,
+    FactorPrecision, FactorizationKind, LinearSolver, LinearSolverStats, MatrixKind,
+    LDLT_PIVOT_TOL, LU_PIVOT_TOL_PER_DIM, MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TOL,
+    REFINEMENT_CONTRACTION,
 };
 pub use newton::{
     NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,
     NonlinearProblem, Termination,
 };
 pub use pattern::SparsePattern;
+pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

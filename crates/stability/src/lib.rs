@@ -16,6 +16,7 @@
 
 mod error;
 mod limits;
+mod line_plot;
 mod measure;
 mod modal;
 mod plot;
@@ -26,12 +27,16 @@ pub use error::StabilityError;
 pub use limits::{
     axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,
 };
+pub use line_plot::{plot_lines, ChartLine, LineChart};
 pub use measure::{
-    check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, DtLimitReport,
-    Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+    check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, search_step_bound,
+    DtLimitReport, Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
-pub use plot::{plot_method, plot_overlay, MethodRegions, PlotWindow};
+pub use plot::{
+    plot_log_log, plot_method, plot_overlay, Edge, FlaggedPoint, LogLogChart, LogLogSeries,
+    MethodRegions, PlotWindow,
+};
 pub use probe::{
     amplification, amplification_kc, analytic_r, first_order_method, method_history,
     oscillator_radius, oscillator_system, probed_r, spectral_radius_2x2, Amplification,
