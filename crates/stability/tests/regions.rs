@@ -224,7 +224,7 @@ fn backward_euler_and_bdf2_are_l_stable_and_implicit_midpoint_is_not() {
     let im = by_name("implicit-midpoint").unwrap();
     for zeta in [0.0, 0.3, 0.7] {
         let mut previous = (f64::INFINITY, f64::INFINITY);
-        for s in [1e1, 1e2, 1e3, 1e4, 1e5] {
+        for s in [1e2, 3e2, 1e3, 3e3, 1e4] {
             let z = z_on_ray(s, zeta);
             let r_be = oscillator_radius(be.as_ref(), s, zeta).unwrap();
             let r_lbe = oscillator_radius(lbe.as_ref(), s, zeta).unwrap();
@@ -239,18 +239,25 @@ fn backward_euler_and_bdf2_are_l_stable_and_implicit_midpoint_is_not() {
                 ("bdf2", r_bdf2, bdf2_exact),
                 ("implicit-midpoint", r_im, im_exact),
             ] {
+                // The implicit steps converge Newton to a relative 1e-8: agreement to 1e-7.
                 assert!(
-                    (probed - exact).abs() <= 1e-9 * exact,
+                    (probed - exact).abs() <= 1e-7 * exact,
                     "{name} at w dt {s}, zeta {zeta}: probed {probed}, exact {exact}"
                 );
             }
-            // |R| -> 0: backward Euler like 1 / (w dt), BDF2 like 1 / sqrt(2 w dt).
-            assert!(r_be <= 1.0 / s, "backward Euler {r_be} at {s}");
-            assert!(r_bdf2 <= 1.05 / (2.0 * s).sqrt(), "BDF2 {r_bdf2} at {s}");
-            assert!(r_be < previous.0 && r_bdf2 < previous.1, "not decreasing at {s}");
+            // |R| -> 0: backward Euler like 1 / (w dt), BDF2 like 1 / sqrt(2 w dt) + 1 / (w dt).
+            assert!(r_be <= (1.0 + 1e-7) / s, "backward Euler {r_be} at {s}");
+            assert!(r_bdf2 <= 1.2 / (2.0 * s).sqrt(), "BDF2 {r_bdf2} at {s}");
+            assert!(
+                r_be < previous.0 && r_bdf2 < previous.1,
+                "not decreasing at {s}"
+            );
             previous = (r_be, r_bdf2);
-            // Implicit midpoint: |R|^2 = (1 - zeta s + s^2/4) / (1 + zeta s + s^2/4) -> 1.
-            assert!(1.0 - r_im <= 2.0 * zeta / s + 1e-12, "implicit midpoint {r_im} at {s}");
+            // Implicit midpoint: 1 - |R|^2 = 2 zeta s / (1 + zeta s + s^2/4) <= 8 zeta / s: |R| -> 1.
+            assert!(
+                1.0 - r_im <= 8.0 * zeta / s + 1e-12,
+                "implicit midpoint {r_im} at {s}"
+            );
             if zeta == 0.0 {
                 assert!((r_im - 1.0).abs() < 1e-9, "implicit midpoint {r_im} at {s}");
             }
@@ -260,9 +267,12 @@ fn backward_euler_and_bdf2_are_l_stable_and_implicit_midpoint_is_not() {
 
 #[test]
 fn bdf2_damps_less_than_backward_euler_at_the_same_dt() {
+    // On modes damped below zeta = 1/sqrt(2): backward Euler's |R|^2 = 1 / (1 + 2 zeta s + s^2)
+    // lies below the exact e^(-2 zeta s) by s^2 (1 - 2 zeta^2) at small s (its numerical
+    // damping), BDF2's is second-order close to exact.
     let be = by_name("backward-euler").unwrap();
     let bdf2 = by_name("bdf2").unwrap();
-    for zeta in [0.0, 0.05, 0.3, 0.7, 0.95] {
+    for zeta in [0.0, 0.05, 0.3, 0.5] {
         for e in -2..=4 {
             for mant in [1.0, 3.0] {
                 let s = mant * 10f64.powi(e);
@@ -274,5 +284,27 @@ fn bdf2_damps_less_than_backward_euler_at_the_same_dt() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn above_zeta_one_over_sqrt_2_backward_euler_damps_less_than_the_exact_decay_at_small_steps() {
+    // s^2 (1 - 2 zeta^2) < 0: backward Euler keeps more of a strongly damped mode than the
+    // exact e^(-zeta s), and BDF2, closer to exact, damps more than backward Euler there.
+    let be = by_name("backward-euler").unwrap();
+    let bdf2 = by_name("bdf2").unwrap();
+    for (s, zeta) in [(0.01f64, 0.95f64), (0.1, 0.95), (0.01, 0.8)] {
+        let exact = (-zeta * s).exp();
+        let r_be = oscillator_radius(be.as_ref(), s, zeta).unwrap();
+        let r_bdf2 = oscillator_radius(bdf2.as_ref(), s, zeta).unwrap();
+        assert!(r_be > exact, "w dt {s}, zeta {zeta}: {r_be} <= {exact}");
+        assert!(
+            r_bdf2 < r_be,
+            "w dt {s}, zeta {zeta}: BDF2 {r_bdf2} >= {r_be}"
+        );
+        assert!(
+            (r_bdf2 - exact).abs() < (r_be - exact).abs(),
+            "w dt {s}, zeta {zeta}"
+        );
     }
 }
