@@ -1,10 +1,10 @@
 //! Shared set-up for the criterion benchmarks in `benches/benches/`.
 //!
 //! Run them with `cargo bench -p timestep-benches`; figures go to `docs/benchmarks.md`.
-pub mod plain_loop;
 pub mod case;
 pub mod groups;
 pub mod harness;
+pub mod plain_loop;
 
 use timestep_integrators::{by_name, Stepper};
 use timestep_model::State;

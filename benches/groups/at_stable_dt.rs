@@ -148,11 +148,11 @@ pub fn group(scenes: &[&str], json: &Path) -> Group {
 pub fn run_body(scene_name: &str, method: &'static str, dt: f64) -> Body {
     let sc = scene(scene_name);
     let integrator = by_name(method).unwrap_or_else(|e| panic!("{e}"));
-    let options = RunOptions {
+    let options = RunOptions::new(
         dt,
-        t_end: DURATION,
-        energy_scale: sc.system.is_passive().then(|| sc.energy_scale()),
-    };
+        DURATION,
+        sc.system.is_passive().then(|| sc.energy_scale()),
+    );
     Box::new(move |iters| {
         let mut total = Duration::ZERO;
         for _ in 0..iters {

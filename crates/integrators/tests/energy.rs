@@ -26,11 +26,7 @@ fn forward_euler_energy_grows_by_exactly_one_plus_w_dt_squared_per_step() {
 fn worst_energy_error(name: &str, dt: f64) -> f64 {
     let (system, mut state) = oscillator(1.0, 0.0, 1.0);
     let mut stepper = by_name(name).unwrap().init(&system).unwrap();
-    let opts = RunOptions {
-        dt,
-        t_end: 1e5 * dt,
-        energy_scale: Some(0.5),
-    };
+    let opts = RunOptions::new(dt, 1e5 * dt, Some(0.5));
     let mut worst = 0.0f64;
     let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {
         worst = worst.max((system.total_energy(s) - 0.5).abs());
@@ -64,11 +60,7 @@ fn symplectic_methods_keep_energy_bounded_where_forward_euler_diverges() {
     }
     let (system, mut state) = oscillator(1.0, 0.0, 1.0);
     let mut stepper = by_name("forward-euler").unwrap().init(&system).unwrap();
-    let opts = RunOptions {
-        dt,
-        t_end: 1e5 * dt,
-        energy_scale: Some(0.5),
-    };
+    let opts = RunOptions::new(dt, 1e5 * dt, Some(0.5));
     let summary = simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, _| {}).unwrap();
     assert!(summary.diverged(), "forward Euler not flagged");
     // E grows by 1.25 per step: 10 * 0.5 J above 0.5 J is passed at step ceil(ln 11 / ln 1.25) = 11.
@@ -119,11 +111,7 @@ fn energy_drift_of_velocity_verlet_is_second_order() {
     for dt in [0.2, 0.1] {
         let (system, mut state) = oscillator(1.0, 0.0, 1.0);
         let mut stepper = by_name("velocity-verlet").unwrap().init(&system).unwrap();
-        let opts = RunOptions {
-            dt,
-            t_end: 200.0,
-            energy_scale: Some(0.5),
-        };
+        let opts = RunOptions::new(dt, 200.0, Some(0.5));
         let mut worst = 0.0f64;
         simulate(&system, stepper.as_mut(), &mut state, &opts, &mut |_, s| {
             worst = worst.max((system.total_energy(s) - 0.5).abs());

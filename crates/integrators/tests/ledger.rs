@@ -12,11 +12,7 @@ fn ledger_run(scene: &Scene, method: &str, dt: f64, t_end: f64) -> (Vec<LedgerSt
     let mut state = scene.initial.clone();
     let mut ledger = EnergyLedger::for_order(system, integrator.order());
     let mut steps = Vec::new();
-    let options = RunOptions {
-        dt,
-        t_end,
-        energy_scale: Some(scene.energy_scale()),
-    };
+    let options = RunOptions::new(dt, t_end, Some(scene.energy_scale()));
     let summary = simulate(
         system,
         stepper.as_mut(),

@@ -287,11 +287,7 @@ fn shortened_last_step(cloth: &Scene) {
         let dt = implicit_dt(info.kind);
         let mut stepper = method.init(&cloth.system).unwrap();
         let mut state = cloth.initial.clone();
-        let opts = RunOptions {
-            dt,
-            t_end: 20.5 * dt,
-            energy_scale: Some(cloth.energy_scale()),
-        };
+        let opts = RunOptions::new(dt, 20.5 * dt, Some(cloth.energy_scale()));
         let (mut first, mut last, mut last_k, mut last_t) = (0u64, 0u64, 0usize, 0.0f64);
         let summary = simulate(
             &cloth.system,
@@ -332,11 +328,7 @@ fn simulate_allocates_only_at_set_up(cloth: &Scene) {
             .init(&cloth.system)
             .unwrap();
         let mut state = cloth.initial.clone();
-        let opts = RunOptions {
-            dt: 1e-4,
-            t_end: steps as f64 * 1e-4,
-            energy_scale: Some(cloth.energy_scale()),
-        };
+        let opts = RunOptions::new(1e-4, steps as f64 * 1e-4, Some(cloth.energy_scale()));
         counted(|| {
             simulate(
                 &cloth.system,

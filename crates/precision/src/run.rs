@@ -19,11 +19,11 @@ pub struct RunOutcome {
 /// The run options every work-precision run uses: the divergence rule of `timestep run`
 /// (energy test on passive systems only). The one place they are built.
 pub fn run_options(scene: &Scene, dt: f64, t_end: f64) -> RunOptions {
-    RunOptions {
+    RunOptions::new(
         dt,
         t_end,
-        energy_scale: scene.system.is_passive().then(|| scene.energy_scale()),
-    }
+        scene.system.is_passive().then(|| scene.energy_scale()),
+    )
 }
 
 /// Run `method` on `scene` at `dt` to `t_end`, timing set-up and stepping.

@@ -49,11 +49,7 @@ pub fn trace(
     let mut stepper = method.init(system)?;
     let mut state = scene.initial.clone();
     let mut ledger = EnergyLedger::for_order(system, method.order());
-    let options = RunOptions {
-        dt,
-        t_end,
-        energy_scale: system.is_passive().then(|| scene.energy_scale()),
-    };
+    let options = RunOptions::new(dt, t_end, system.is_passive().then(|| scene.energy_scale()));
     let mut t = Trace {
         method: method.info().name,
         dt,

@@ -247,10 +247,16 @@ fn backward_euler_and_bdf2_are_l_stable_and_implicit_midpoint_is_not() {
             // |R| -> 0: backward Euler like 1 / (w dt), BDF2 like 1 / sqrt(2 w dt).
             assert!(r_be <= 1.0 / s, "backward Euler {r_be} at {s}");
             assert!(r_bdf2 <= 1.05 / (2.0 * s).sqrt(), "BDF2 {r_bdf2} at {s}");
-            assert!(r_be < previous.0 && r_bdf2 < previous.1, "not decreasing at {s}");
+            assert!(
+                r_be < previous.0 && r_bdf2 < previous.1,
+                "not decreasing at {s}"
+            );
             previous = (r_be, r_bdf2);
             // Implicit midpoint: |R|^2 = (1 - zeta s + s^2/4) / (1 + zeta s + s^2/4) -> 1.
-            assert!(1.0 - r_im <= 2.0 * zeta / s + 1e-12, "implicit midpoint {r_im} at {s}");
+            assert!(
+                1.0 - r_im <= 2.0 * zeta / s + 1e-12,
+                "implicit midpoint {r_im} at {s}"
+            );
             if zeta == 0.0 {
                 assert!((r_im - 1.0).abs() < 1e-9, "implicit midpoint {r_im} at {s}");
             }
