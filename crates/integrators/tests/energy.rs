@@ -145,7 +145,10 @@ fn bad_steps_are_errors_and_leave_the_state_alone() {
             for dt in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let before = state.clone();
                 match stepper.step(&system, &mut state, dt) {
-                    Err(StepError::InvalidDt { dt: got, at_time: None }) => {
+                    Err(StepError::InvalidDt {
+                        dt: got,
+                        at_time: None,
+                    }) => {
                         assert_eq!(got.to_bits(), dt.to_bits(), "{name}: dt reported");
                     }
                     other => panic!("{name} dt {dt}: {other:?}"),
