@@ -157,9 +157,7 @@ fn damped_oscillator_physical_part_converges_at_the_methods_order() {
         ("linearized-backward-euler", 1, 4..=8),
         ("heun", 2, 4..=8),
         ("midpoint", 2, 4..=8),
-        // With velocity-dependent forces the closing kick uses the half-step velocity
-        // (velocity_verlet.rs): a local error c h^2/4 a, so first order once h is small.
-        ("velocity-verlet", 1, 9..=13),
+        ("velocity-verlet", 2, 4..=8),
         ("implicit-midpoint", 2, 4..=8),
         ("bdf2", 2, 4..=8),
         ("rk4", 4, 4..=7),
