@@ -69,7 +69,8 @@ fn implicit_midpoint_is_bounded_on_pendulum_and_fine_cloth_but_not_coarse_cloth(
     let line = ENERGY_RISE_FACTOR * sc.energy_scale();
     let diverged = (1..=75).find(|_| {
         let ok = stepper.step(&sc.system, &mut state, 1.0 / 60.0).is_ok();
-        !ok || !(sc.system.total_energy(&state) - e0 <= line)
+        let rise = sc.system.total_energy(&state) - e0;
+        !ok || rise.is_nan() || rise > line
     });
     let k = diverged.expect("cloth-16 at 1/60 not diverged within 75 steps");
     assert!((30..=75).contains(&k), "diverged at step {k}");
@@ -178,7 +179,8 @@ fn linearized_backward_euler_is_stable_on_cloth_64_at_60_steps_per_second() {
     let line = sc.system.total_energy(&state) + ENERGY_RISE_FACTOR * sc.energy_scale();
     let blew_up = (1..=10).find(|_| {
         stepper.step(&sc.system, &mut state, dt).unwrap();
-        !(sc.system.total_energy(&state) <= line)
+        let e = sc.system.total_energy(&state);
+        e.is_nan() || e > line
     });
     assert!(
         blew_up.is_some(),

@@ -345,7 +345,7 @@ fn a_run_that_overflows_stops_at_the_last_finite_state() {
     assert!(j["failure"].is_null());
     let x = j["final_x"][3].as_f64().unwrap();
     let v = j["final_v"][3].as_f64().unwrap();
-    let expected = 0.5 * (1.0 + dt * dt).powi(last as i32);
+    let expected = 0.5 * (1.0 + dt * dt).powi(last);
     let energy = j["energy_final"].as_f64().unwrap();
     assert!(
         ((energy - expected) / expected).abs() < 1e-12,
