@@ -23,6 +23,8 @@ pub struct ReferenceSummary {
     pub resolved_error: f64,
     /// Halvings of the first dt.
     pub halvings: usize,
+    /// Every check, `(dt, difference in m)`, coarsest first.
+    pub checks: Vec<(f64, f64)>,
     /// How it was made and what the check gave.
     pub description: String,
 }
@@ -81,6 +83,7 @@ impl WorkPrecision {
                 check_difference: r.check_difference,
                 resolved_error: r.resolved_error,
                 halvings: r.halvings,
+                checks: r.checks.clone(),
                 description: r.description.clone(),
             },
             budget: self.budget,

@@ -22,13 +22,17 @@ pub struct ReferenceOptions {
     /// (default 0.5).
     pub safety: f64,
     /// Target (m) for the check, the difference between the runs at dt and dt/2 (default
-    /// 1e-8 m, 1% of the smallest error level 1e-6 m of the cheapest table). Raising it
-    /// stops halving sooner.
+    /// 1e-9 m, so errors down to 1e-7 m, below the smallest level 1e-6 m of the cheapest
+    /// table, are resolved). Raising it stops halving sooner.
     pub tolerance: f64,
-    /// Halvings of dt while the check exceeds `tolerance` (default 3; each doubles the cost).
+    /// Halvings of dt while the check exceeds `tolerance` (default 8; each doubles the cost).
     pub max_halvings: usize,
-    /// Largest check (m) accepted once the halvings run out (default 1e-3 m); errors below
-    /// 100 x the check are then reported unresolved. Above it: `ReferenceNotConverged`.
+    /// A check run longer than this (s) also ends the halving (default 30 s): it keeps the
+    /// reference of big scenes affordable, at the price of a coarser resolution.
+    pub budget: f64,
+    /// Largest check (m) accepted once the halvings or the budget run out (default 1e-3 m);
+    /// errors below 100 x the check are then reported unresolved. Above it:
+    /// `ReferenceNotConverged`.
     pub max_check: f64,
 }
 
@@ -38,8 +42,9 @@ impl Default for ReferenceOptions {
             dt: None,
             max_dt: 2f64.powi(-10),
             safety: 0.5,
-            tolerance: 1e-8,
-            max_halvings: 3,
+            tolerance: 1e-9,
+            max_halvings: 8,
+            budget: 30.0,
             max_check: 1e-3,
         }
     }
@@ -78,6 +83,9 @@ pub struct Reference {
     pub resolved_error: f64,
     /// Halvings of the first step it took to pass the check.
     pub halvings: usize,
+    /// Every check made, `(dt, difference between the runs at dt and dt/2 in m)`, coarsest
+    /// first (infinite where a run diverged).
+    pub checks: Vec<(f64, f64)>,
     /// The options it was made with (a cached reference is reused only under the same).
     pub options: ReferenceOptions,
     /// One sentence: how it was made and what the check gave.
@@ -138,6 +146,7 @@ impl ReferenceOptions {
         check_positive("reference max_dt", self.max_dt)?;
         check_positive("reference safety", self.safety)?;
         check_positive("reference tolerance", self.tolerance)?;
+        check_positive("reference budget", self.budget)?;
         check_positive("reference max_check", self.max_check)?;
         Ok(())
     }
@@ -179,8 +188,8 @@ impl Reference {
     /// Compute (or load from `cache_dir` when given and the hash matches).
     ///
     /// rk4 runs at `dt` and at `dt / 2`; while they differ by more than
-    /// `opts.tolerance` (or either diverges) `dt` halves, at most `opts.max_halvings` times.
-    /// After that a check up to `opts.max_check` is accepted (errors below 100 x the check
+    /// `opts.tolerance` (or either diverges) `dt` halves, at most `opts.max_halvings` times and
+    /// not after a check run that took over `opts.budget` seconds. After that a check up to `opts.max_check` is accepted (errors below 100 x the check
     /// are then unresolved); above it the result is [`PrecisionError::ReferenceNotConverged`].
     /// A computed reference is written to `cache_dir`.
     pub fn obtain(
@@ -246,6 +255,7 @@ impl Reference {
         let mut dt = opts.first_dt(scene, rk4.as_ref())?;
         let (mut coarse, mut fine) = run_pair(scene, rk4.as_ref(), dt, t_end)?;
         let mut halvings = 0;
+        let mut checks = Vec::new();
         loop {
             let diverged = coarse.summary.diverged() || fine.summary.diverged();
             let check = if diverged {
@@ -253,11 +263,10 @@ impl Reference {
             } else {
                 max_particle_distance(&coarse.state.x, &fine.state.x)
             };
-            let last = halvings == opts.max_halvings;
+            checks.push((dt, check));
+            let last = halvings == opts.max_halvings || fine.seconds > opts.budget;
             if check <= opts.tolerance || (last && check <= opts.max_check) {
-                return Ok(Self::from_runs(
-                    scene, hash, t_end, dt, coarse, check, halvings, opts,
-                ));
+                return Ok(Self::from_runs(scene, hash, t_end, coarse, checks, opts));
             }
             if last {
                 return Err(PrecisionError::ReferenceNotConverged {
@@ -275,27 +284,31 @@ impl Reference {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn from_runs(
         scene: &Scene,
         hash: &str,
         t_end: f64,
-        dt: f64,
         run: RunOutcome,
-        check: f64,
-        halvings: usize,
+        checks: Vec<(f64, f64)>,
         opts: &ReferenceOptions,
     ) -> Reference {
+        // The last check is the one that passed; one check per halving before it.
+        let halvings = checks.len().saturating_sub(1);
+        let (dt, check) = checks.last().copied().unwrap_or((f64::NAN, f64::INFINITY));
         let resolved_error = RESOLVED_FACTOR * check;
         let description = format!(
             "{REFERENCE_METHOD} at dt = {dt:.6e} s ({} steps) to t = {t_end} s; the run at dt/2 \
              differs by {check:.3e} m (max over particles), so errors down to {resolved_error:.3e} m \
              (100x that) are resolved{}",
             run.summary.steps,
-            if halvings == 0 {
-                String::new()
-            } else {
-                format!("; {halvings} halving(s) of the first dt were needed")
+            match (halvings, check > opts.tolerance) {
+                (0, false) => String::new(),
+                (h, false) => format!("; {h} halving(s) of the first dt were needed"),
+                (h, true) => format!(
+                    "; above the {:.0e} m target after {h} halving(s), where halving stops \
+                     (at most {} halvings, none after a check run over {} s)",
+                    opts.tolerance, opts.max_halvings, opts.budget
+                ),
             }
         );
         Reference {
@@ -312,6 +325,7 @@ impl Reference {
             check_difference: check,
             resolved_error,
             halvings,
+            checks,
             options: *opts,
             description,
             from_cache: false,

@@ -69,6 +69,28 @@ fn an_unconvergeable_reference_is_a_typed_error_naming_the_scene() {
 }
 
 #[test]
+fn a_check_run_over_the_reference_budget_ends_the_halving() {
+    let scene = builtin("pendulum").unwrap();
+    let opts = ReferenceOptions {
+        dt: Some(0.01),
+        tolerance: 1e-15,
+        budget: 1e-9,
+        max_check: 1.0,
+        ..ReferenceOptions::default()
+    };
+    let r = Reference::obtain(&scene, 1.0, None, &opts).unwrap();
+    assert_eq!(r.halvings, 0);
+    assert_eq!(r.checks, vec![(0.01, r.check_difference)]);
+    assert!(r.check_difference > opts.tolerance);
+    assert_eq!(r.resolved_error, 100.0 * r.check_difference);
+    assert!(
+        r.description.contains("above the 1e-15 m target"),
+        "{}",
+        r.description
+    );
+}
+
+#[test]
 fn the_cache_is_reused_for_the_same_content_only() {
     let dir = temp_dir("reference-cache");
     let scene = builtin("chain-4").unwrap();
