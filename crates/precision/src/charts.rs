@@ -2,7 +2,7 @@
 use crate::error::PrecisionError;
 use crate::sweep::{Point, WorkPrecision};
 use std::path::Path;
-use timestep_stability::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+use timestep_stability::{plot_log_log, Corner, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
 
 /// What the edge markers mean, under every chart.
 const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the bottom edge: \
@@ -15,6 +15,7 @@ fn error_chart(
     title: String,
     x_desc: &str,
     x: fn(&Point) -> f64,
+    legend: Corner,
 ) -> LogLogChart {
     let mut series = Vec::new();
     let mut flagged = Vec::new();
@@ -46,6 +47,7 @@ fn error_chart(
             format!("reference resolves {:.1e} m", wp.reference.resolved_error),
         )),
         note: NOTE.into(),
+        legend,
     }
 }
 
@@ -59,6 +61,8 @@ pub fn work_precision_chart(wp: &WorkPrecision) -> LogLogChart {
         ),
         "wall time of the run, set-up included (s)",
         |p| p.seconds,
+        // Cheap and accurate at once: the corner no method reaches.
+        Corner::LowerLeft,
     )
 }
 
@@ -69,6 +73,8 @@ pub fn error_vs_dt_chart(wp: &WorkPrecision) -> LogLogChart {
         format!("{}: error against dt, t_end = {} s", wp.scene, wp.t_end),
         "dt (s)",
         |p| p.dt,
+        // Inaccurate at a small dt: the corner no method reaches.
+        Corner::UpperLeft,
     )
 }
 

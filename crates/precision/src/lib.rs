@@ -30,7 +30,7 @@ pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions, WorkPrecision,
 };
 /// The chart types the stability crate draws (re-exported: the charts here return them).
-pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use timestep_stability::{Corner, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

@@ -354,6 +354,21 @@ pub struct LogLogChart {
     pub floor: Option<(f64, String)>,
     /// A line of text under the chart saying what the edge markers mean.
     pub note: String,
+    /// Where the legend goes (pick the corner the data leave empty).
+    pub legend: Corner,
+}
+
+/// A corner of a chart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corner {
+    /// Top left.
+    UpperLeft,
+    /// Top right.
+    UpperRight,
+    /// Bottom left.
+    LowerLeft,
+    /// Bottom right.
+    LowerRight,
 }
 
 /// `[lo / pad, hi * pad]` around the finite positive values, or `[1e-3, 1]` with none.
@@ -445,7 +460,12 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), StabilityErr
     c.configure_series_labels()
         .border_style(BLACK)
         .background_style(WHITE.mix(0.85))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(match chart.legend {
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+        })
         .draw()
         .map_err(|x| err(&x))?;
     foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
