@@ -103,7 +103,7 @@ fn print_tables(wp: &WorkPrecision) {
             p.seconds
         );
     }
-    println!("\n{}", cheapest_markdown(wp));
+    println!("\n{}", cheapest_markdown(&wp.points_file()));
 }
 
 /// `timestep work-precision`.

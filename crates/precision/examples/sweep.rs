@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if p.diverged { "  diverged" } else { "" }
         );
     }
-    println!("\n{}", cheapest_markdown(&wp));
+    println!("\n{}", cheapest_markdown(&wp.points_file()));
     for path in write_outputs(&wp, &dir)? {
         println!("wrote {}", path.display());
     }

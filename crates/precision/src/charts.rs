@@ -1,8 +1,9 @@
 //! The work-precision charts, drawn by the stability crate's log-log plot (one style).
 use crate::error::PrecisionError;
-use crate::sweep::{Point, WorkPrecision};
+use crate::points::PointsFile;
+use crate::sweep::Point;
 use std::path::Path;
-use timestep_stability::{plot_log_log, Corner, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+use timestep_stability::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
 
 /// What the edge markers mean, under every chart.
 const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the bottom edge: \
@@ -10,13 +11,7 @@ const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the 
 
 /// One chart of error against `x(point)`: resolved errors as lines, diverged and
 /// unresolved points flagged on the edges, the reference's resolution as a dashed line.
-fn error_chart(
-    wp: &WorkPrecision,
-    title: String,
-    x_desc: &str,
-    x: fn(&Point) -> f64,
-    legend: Corner,
-) -> LogLogChart {
+fn error_chart(wp: &PointsFile, title: String, x_desc: &str, x: fn(&Point) -> f64) -> LogLogChart {
     let mut series = Vec::new();
     let mut flagged = Vec::new();
     for (k, method) in wp.methods().into_iter().enumerate() {
@@ -47,12 +42,11 @@ fn error_chart(
             format!("reference resolves {:.1e} m", wp.reference.resolved_error),
         )),
         note: NOTE.into(),
-        legend,
     }
 }
 
 /// The work-precision chart: error (m) against wall time (s), log-log, one line per method.
-pub fn work_precision_chart(wp: &WorkPrecision) -> LogLogChart {
+pub fn work_precision_chart(wp: &PointsFile) -> LogLogChart {
     error_chart(
         wp,
         format!(
@@ -61,29 +55,25 @@ pub fn work_precision_chart(wp: &WorkPrecision) -> LogLogChart {
         ),
         "wall time of the run, set-up included (s)",
         |p| p.seconds,
-        // Cheap and accurate at once: the corner no method reaches.
-        Corner::LowerLeft,
     )
 }
 
 /// Error (m) against dt (s), log-log, one line per method.
-pub fn error_vs_dt_chart(wp: &WorkPrecision) -> LogLogChart {
+pub fn error_vs_dt_chart(wp: &PointsFile) -> LogLogChart {
     error_chart(
         wp,
         format!("{}: error against dt, t_end = {} s", wp.scene, wp.t_end),
         "dt (s)",
         |p| p.dt,
-        // Inaccurate at a small dt: the corner no method reaches.
-        Corner::UpperLeft,
     )
 }
 
 /// Write [`work_precision_chart`] as an SVG to `path`.
-pub fn write_work_precision_svg(path: &Path, wp: &WorkPrecision) -> Result<(), PrecisionError> {
+pub fn write_work_precision_svg(path: &Path, wp: &PointsFile) -> Result<(), PrecisionError> {
     Ok(plot_log_log(path, &work_precision_chart(wp))?)
 }
 
 /// Write [`error_vs_dt_chart`] as an SVG to `path`.
-pub fn write_error_vs_dt_svg(path: &Path, wp: &WorkPrecision) -> Result<(), PrecisionError> {
+pub fn write_error_vs_dt_svg(path: &Path, wp: &PointsFile) -> Result<(), PrecisionError> {
     Ok(plot_log_log(path, &error_vs_dt_chart(wp))?)
 }

@@ -1,5 +1,6 @@
 //! The cheapest method per error level, interpolated in log-log between measured points.
-use crate::sweep::{Point, WorkPrecision};
+use crate::points::PointsFile;
+use crate::sweep::Point;
 use serde::{Deserialize, Serialize};
 
 /// The error levels (m) of the cheapest table: 1e-1 down to 1e-6.
@@ -65,7 +66,7 @@ pub fn level_cost(points: &[&Point], level: f64) -> Option<LevelCost> {
 }
 
 /// For each level in `levels` that some method reaches, the cheapest method and the runner-up.
-pub fn cheapest(wp: &WorkPrecision, levels: &[f64]) -> Vec<Cheapest> {
+pub fn cheapest(wp: &PointsFile, levels: &[f64]) -> Vec<Cheapest> {
     levels
         .iter()
         .filter_map(|&level| {
@@ -98,7 +99,7 @@ fn cell(c: &LevelCost) -> String {
 }
 
 /// `cheapest.md`: the table of [`cheapest`] over [`ERROR_LEVELS`], with how it was made.
-pub fn cheapest_markdown(wp: &WorkPrecision) -> String {
+pub fn cheapest_markdown(wp: &PointsFile) -> String {
     let rows = cheapest(wp, &ERROR_LEVELS);
     let mut out = format!(
         "# Cheapest method per error level: {}, t_end = {} s\n\n\

@@ -19,7 +19,7 @@ pub use charts::{
 };
 pub use cheapest::{cheapest, cheapest_markdown, level_cost, Cheapest, LevelCost, ERROR_LEVELS};
 pub use error::{PrecisionError, RunFailure};
-pub use points::{write_outputs, PointsFile, ReferenceSummary, OUTPUT_FILES};
+pub use points::{write_outputs, write_outputs_from, PointsFile, ReferenceSummary, OUTPUT_FILES};
 pub use reference::{
     cache_path, energy_error, max_particle_distance, position_error, Reference, ReferenceOptions,
     REFERENCE_METHOD, RESOLVED_FACTOR,
@@ -30,7 +30,7 @@ pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions, WorkPrecision,
 };
 /// The chart types the stability crate draws (re-exported: the charts here return them).
-pub use timestep_stability::{Corner, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

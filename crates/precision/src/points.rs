@@ -53,6 +53,16 @@ pub struct PointsFile {
 }
 
 impl PointsFile {
+    /// The points of `method`, dt decreasing.
+    pub fn method_points<'a>(&'a self, method: &'a str) -> impl Iterator<Item = &'a Point> + 'a {
+        crate::sweep::points_of(&self.points, method)
+    }
+
+    /// Method names in sweep order.
+    pub fn methods(&self) -> Vec<&str> {
+        self.starts.iter().map(|s| s.method.as_str()).collect()
+    }
+
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a PointsFile always serializes")
@@ -106,15 +116,20 @@ pub const OUTPUT_FILES: [&str; 4] = [
 /// Write `work-precision.svg`, `error-vs-dt.svg`, `points.json` and `cheapest.md` into `dir`
 /// (created if missing); returns their paths.
 pub fn write_outputs(wp: &WorkPrecision, dir: &Path) -> Result<Vec<PathBuf>, PrecisionError> {
+    write_outputs_from(&wp.points_file(), dir)
+}
+
+/// [`write_outputs`] from a `points.json` (redraws the charts and the table of a saved sweep).
+pub fn write_outputs_from(file: &PointsFile, dir: &Path) -> Result<Vec<PathBuf>, PrecisionError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
         move |source| PrecisionError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let paths: Vec<PathBuf> = OUTPUT_FILES.iter().map(|f| dir.join(f)).collect();
-    write_work_precision_svg(&paths[0], wp)?;
-    write_error_vs_dt_svg(&paths[1], wp)?;
-    std::fs::write(&paths[2], wp.points_file().to_json()).map_err(io(&paths[2]))?;
-    std::fs::write(&paths[3], cheapest_markdown(wp)).map_err(io(&paths[3]))?;
+    write_work_precision_svg(&paths[0], file)?;
+    write_error_vs_dt_svg(&paths[1], file)?;
+    std::fs::write(&paths[2], file.to_json()).map_err(io(&paths[2]))?;
+    std::fs::write(&paths[3], cheapest_markdown(file)).map_err(io(&paths[3]))?;
     Ok(paths)
 }

@@ -302,15 +302,18 @@ pub fn sweep_with_progress(
     })
 }
 
+/// The points of `method` among `points`, in their order.
+pub(crate) fn points_of<'a>(
+    points: &'a [Point],
+    method: &'a str,
+) -> impl Iterator<Item = &'a Point> + 'a {
+    points.iter().filter(move |p| p.method == method)
+}
+
 impl WorkPrecision {
     /// The points of `method`, dt decreasing.
     pub fn method_points<'a>(&'a self, method: &'a str) -> impl Iterator<Item = &'a Point> + 'a {
-        self.points.iter().filter(move |p| p.method == method)
-    }
-
-    /// Method names in sweep order.
-    pub fn methods(&self) -> Vec<&str> {
-        self.starts.iter().map(|s| s.method.as_str()).collect()
+        points_of(&self.points, method)
     }
 }
 

@@ -145,7 +145,7 @@ fn diverged_forward_euler_points_are_flagged_not_plotted() {
         .all(|p| p.error.is_none() && p.energy_error.is_none()));
     assert!(wp.method_points("symplectic-euler").all(|p| !p.diverged));
 
-    let chart = work_precision_chart(&wp);
+    let chart = work_precision_chart(&wp.points_file());
     let fe_line = &chart.series[0].points;
     for p in &diverged {
         assert!(

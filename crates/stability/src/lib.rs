@@ -32,7 +32,7 @@ pub use measure::{
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
 pub use plot::{
-    plot_log_log, plot_method, plot_overlay, Corner, Edge, FlaggedPoint, LogLogChart, LogLogSeries,
+    plot_log_log, plot_method, plot_overlay, Edge, FlaggedPoint, LogLogChart, LogLogSeries,
     MethodRegions, PlotWindow,
 };
 pub use probe::{

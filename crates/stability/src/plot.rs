@@ -354,21 +354,6 @@ pub struct LogLogChart {
     pub floor: Option<(f64, String)>,
     /// A line of text under the chart saying what the edge markers mean.
     pub note: String,
-    /// Where the legend goes (pick the corner the data leave empty).
-    pub legend: Corner,
-}
-
-/// A corner of a chart.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Corner {
-    /// Top left.
-    UpperLeft,
-    /// Top right.
-    UpperRight,
-    /// Bottom left.
-    LowerLeft,
-    /// Bottom right.
-    LowerRight,
 }
 
 /// `[lo / pad, hi * pad]` around the finite positive values, or `[1e-3, 1]` with none.
@@ -401,9 +386,11 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), StabilityErr
         .flat_map(|s| s.points.iter().filter(|p| positive(p)).map(|p| p.1))
         .chain(chart.floor.iter().map(|f| f.0));
     let y = log_range(ys, 3.0);
-    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
+    let root = SVGBackend::new(path, (1060, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
-    let (plot, foot) = root.split_vertically(610);
+    let (upper, foot) = root.split_vertically(610);
+    // The legend gets its own panel on the right: it never hides a line.
+    let (plot, legend) = upper.split_horizontally(820);
     let mut c = ChartBuilder::on(&plot)
         .caption(&chart.title, ("sans-serif", 18))
         .margin(12)
@@ -419,25 +406,21 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), StabilityErr
         .light_line_style(WHITE)
         .draw()
         .map_err(|x| err(&x))?;
-    if let Some((level, label)) = &chart.floor {
-        let grey = RGBColor(160, 160, 160);
+    let grey = RGBColor(160, 160, 160);
+    if let Some((level, _)) = &chart.floor {
         c.draw_series(DashedLineSeries::new(
             [(x.0, *level), (x.1, *level)],
             6,
             4,
             grey.stroke_width(1),
         ))
-        .map_err(|x| err(&x))?
-        .label(label.as_str())
-        .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 18, py)], grey));
+        .map_err(|x| err(&x))?;
     }
     for (k, s) in chart.series.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
         let points: Vec<(f64, f64)> = s.points.iter().copied().filter(positive).collect();
         c.draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-            .map_err(|x| err(&x))?
-            .label(s.name.as_str())
-            .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 18, py)], color));
+            .map_err(|x| err(&x))?;
         c.draw_series(
             points
                 .into_iter()
@@ -457,17 +440,33 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), StabilityErr
         }
         .map_err(|x| err(&x))?;
     }
-    c.configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.85))
-        .position(match chart.legend {
-            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-            Corner::UpperRight => SeriesLabelPosition::UpperRight,
-            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-            Corner::LowerRight => SeriesLabelPosition::LowerRight,
-        })
-        .draw()
-        .map_err(|x| err(&x))?;
+    let font = ("sans-serif", 13);
+    let mut row = 48;
+    for (k, s) in chart.series.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        legend
+            .draw(&PathElement::new(
+                vec![(4, row), (26, row)],
+                color.stroke_width(2),
+            ))
+            .map_err(|x| err(&x))?;
+        legend
+            .draw(&Circle::new((15, row), 3, color.filled()))
+            .map_err(|x| err(&x))?;
+        legend
+            .draw(&Text::new(s.name.clone(), (32, row - 7), font))
+            .map_err(|x| err(&x))?;
+        row += 20;
+    }
+    if let Some((_, label)) = &chart.floor {
+        row += 6;
+        legend
+            .draw(&PathElement::new(vec![(4, row), (26, row)], grey))
+            .map_err(|x| err(&x))?;
+        legend
+            .draw(&Text::new(label.clone(), (32, row - 7), font))
+            .map_err(|x| err(&x))?;
+    }
     foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
         .map_err(|x| err(&x))?;
     root.present().map_err(|x| err(&x))
