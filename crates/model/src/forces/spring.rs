@@ -54,9 +54,9 @@ impl Spring {
 }
 
 impl Spring {
-    /// Force on `i` and the spring's energy `U = k/2 (|d| - L)^2` (J; `k/2 |d|^2` for L = 0)
-    /// for separation `d = x_i - x_j`, in one pass; the force has the bits of
-    /// [`force_and_block`](Self::force_and_block), the energy those of [`energy`](Self::energy).
+    /// Force on `i`, `-k (|d| - L) d / |d|`, and the spring's energy `U = k/2 (|d| - L)^2`
+    /// (J; `k/2 |d|^2` for L = 0) for separation `d = x_i - x_j`, in one pass; the energy
+    /// has the bits of [`energy`](Self::energy). This is the force `add_forces` adds.
     #[inline]
     pub fn force_and_energy(&self, d: &nalgebra::Vector3<f64>) -> (nalgebra::Vector3<f64>, f64) {
         if self.rest_length == 0.0 {
@@ -68,8 +68,8 @@ impl Spring {
         if l <= COINCIDENT * self.rest_length {
             return (nalgebra::Vector3::zeros(), energy);
         }
-        let u = d / l;
-        (-self.k * e * u, energy)
+        // -k e d^ as one division and a scale of d (not three divisions for d^).
+        (d * (-self.k * e / l), energy)
     }
 
     /// The spring's energy `U = k/2 (|d| - L)^2` (J; `k/2 |d|^2` for L = 0).
@@ -170,7 +170,7 @@ impl Force for SpringForce {
     fn add_forces(&self, st: &Snapshot, f: &mut [f64]) {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
-            let (fi, _) = s.force_and_block(&d);
+            let (fi, _) = s.force_and_energy(&d);
             add3(f, s.i, &fi);
             add3(f, s.j, &-fi);
         }

@@ -104,9 +104,10 @@ impl Force for SpringDamping {
             if l == 0.0 {
                 continue; // direction undefined: no damping force
             }
-            let u = d / l;
             let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
-            let fi = -p.c * vr.dot(&u) * u;
+            // -c (v_r . d^) d^ = -c ((v_r . d) / |d|) / |d| d: two scalar divisions instead
+            // of three for d^ (and no |d|^2, which could overflow where |d| does not).
+            let fi = d * (-p.c * (vr.dot(&d) / l) / l);
             add3(f, p.i, &fi);
             add3(f, p.j, &-fi);
         }
