@@ -15,6 +15,26 @@ struct Emission {
     slots: [u32; 3],
     /// Slots of the transposed block (j, i), used when symmetrizing.
     slots_t: [u32; 3],
+    /// Where block (i, j) lies: below, on or above the block diagonal.
+    side: BlockSide,
+}
+
+/// Position of a 3x3 block `(fi, fj)` of free unknowns relative to the block diagonal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BlockSide {
+    Lower,
+    Diagonal,
+    Upper,
+}
+
+impl BlockSide {
+    fn of(fi: u32, fj: u32) -> Self {
+        match fi.cmp(&fj) {
+            std::cmp::Ordering::Greater => BlockSide::Lower,
+            std::cmp::Ordering::Equal => BlockSide::Diagonal,
+            std::cmp::Ordering::Less => BlockSide::Upper,
+        }
+    }
 }
 
 /// Assembles the implicit-step matrix `M - alpha dF/dv - beta dF/dx` on the free degrees of
@@ -42,6 +62,8 @@ pub struct TangentAssembler {
     pub(crate) free_particles: Vec<usize>,
     /// Diagonal slot of each free unknown.
     diag_slots: Vec<u32>,
+    /// Per column `(start, end)` slots; the lower triangle of column `j` is `diag_slots[j]..end`.
+    lower_ranges: Vec<(u32, u32)>,
     /// Mass of each free unknown (kg).
     pub(crate) mass: Vec<f64>,
     emissions: Vec<Emission>,
@@ -147,12 +169,17 @@ impl TangentAssembler {
                 j: j as u32,
                 slots: block_slots(free_of[i], free_of[j]),
                 slots_t: block_slots(free_of[j], free_of[i]),
+                side: BlockSide::of(free_of[i], free_of[j]),
             })
             .collect();
         let diag_slots = (0..dim)
             .map(|d| pattern.slot(d, d).expect("diagonal is in the pattern") as u32)
             .collect();
+        let lower_ranges = (0..dim)
+            .map(|j| (pattern.col_ptr()[j] as u32, pattern.col_ptr()[j + 1] as u32))
+            .collect();
         Ok(Self {
+            lower_ranges,
             pattern,
             free_of,
             free_particles,
@@ -194,7 +221,51 @@ impl TangentAssembler {
         values: &mut [f64],
         kv: Option<(&[f64], &mut [f64])>,
     ) {
-        values.fill(0.0);
+        self.assemble_into(system, (x, v, t), alpha, beta, values, kv, false);
+    }
+
+    /// As [`assemble`](Self::assemble), but writes only the **lower triangle** (`row >= col`)
+    /// of a symmetric matrix, which is all that `LinearSolver` reads for
+    /// `MatrixKind::SymmetricPositiveDefinite`; the upper slots are left as they were. Each
+    /// block reported at `(i, j)` goes once into the lower block: `B/2` below the diagonal,
+    /// `B^T/2` from above it (the symmetrized tangents), or `B` itself for the exact tangent of
+    /// a symmetric system (blocks above the diagonal are then skipped).
+    ///
+    /// Only for a symmetric result: the symmetrizing modes, or `Exact` when
+    /// `System::jacobian_is_symmetric` holds.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble_lower(
+        &self,
+        system: &System,
+        x: &[f64],
+        v: &[f64],
+        t: f64,
+        alpha: f64,
+        beta: f64,
+        values: &mut [f64],
+        kv: Option<(&[f64], &mut [f64])>,
+    ) {
+        self.assemble_into(system, (x, v, t), alpha, beta, values, kv, true);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn assemble_into(
+        &self,
+        system: &System,
+        (x, v, t): (&[f64], &[f64], f64),
+        alpha: f64,
+        beta: f64,
+        values: &mut [f64],
+        kv: Option<(&[f64], &mut [f64])>,
+        lower_only: bool,
+    ) {
+        if lower_only {
+            for (range, &d) in self.lower_ranges.iter().zip(&self.diag_slots) {
+                values[d as usize..range.1 as usize].fill(0.0);
+            }
+        } else {
+            values.fill(0.0);
+        }
         for (d, &s) in self.diag_slots.iter().enumerate() {
             values[s as usize] = self.mass[d];
         }
@@ -206,6 +277,7 @@ impl TangentAssembler {
             next: 0,
             outside_pattern: false,
             kv,
+            lower_only,
         };
         if self.mode == TangentMode::Definite {
             system.definite_jacobian_at(x, v, t, &mut sink);
@@ -252,9 +324,31 @@ struct AssemblySink<'a> {
     next: usize,
     outside_pattern: bool,
     kv: Option<(&'a [f64], &'a mut [f64])>,
+    lower_only: bool,
 }
 
 impl AssemblySink<'_> {
+    /// Lower triangle of a diagonal block: entry `(r, c)`, `r >= c`, gets
+    /// `coef (B_rc + B_cr) / 2` when symmetrizing, `coef B_rc` otherwise.
+    #[inline]
+    fn write_diagonal_lower(&mut self, slots: [u32; 3], block: &Matrix3<f64>, coef: f64) {
+        if slots[0] == NO_SLOT {
+            return;
+        }
+        let sym = self.asm.mode.symmetrizes();
+        for (c, &s) in slots.iter().enumerate() {
+            let s = s as usize;
+            for r in c..3 {
+                let b = if sym {
+                    0.5 * (block[(r, c)] + block[(c, r)])
+                } else {
+                    block[(r, c)]
+                };
+                self.values[s + r] += coef * b;
+            }
+        }
+    }
+
     #[inline]
     fn write(&mut self, slots: [u32; 3], block: &Matrix3<f64>, coef: f64, transpose: bool) {
         if slots[0] == NO_SLOT {
@@ -293,19 +387,33 @@ impl JacobianSink for AssemblySink<'_> {
             Wrt::Position => self.coef_x,
             Wrt::Velocity => self.coef_v,
         };
-        let (slots, slots_t) = match self.asm.emissions.get(e) {
+        let (slots, slots_t, side) = match self.asm.emissions.get(e) {
             Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                (em.slots, em.slots_t)
+                (em.slots, em.slots_t, em.side)
             }
             _ => match (self.asm.lookup(i, j), self.asm.lookup(j, i)) {
-                (Some(a), Some(b)) => (a, b),
+                (Some(a), Some(b)) => (
+                    a,
+                    b,
+                    BlockSide::of(self.asm.free_of[i], self.asm.free_of[j]),
+                ),
                 _ => {
                     self.outside_pattern = true;
                     return;
                 }
             },
         };
-        if self.asm.mode.symmetrizes() {
+        if self.lower_only {
+            let sym = self.asm.mode.symmetrizes();
+            match side {
+                BlockSide::Lower => {
+                    self.write(slots, block, if sym { 0.5 * coef } else { coef }, false)
+                }
+                BlockSide::Upper if sym => self.write(slots_t, block, 0.5 * coef, true),
+                BlockSide::Upper => {}
+                BlockSide::Diagonal => self.write_diagonal_lower(slots, block, coef),
+            }
+        } else if self.asm.mode.symmetrizes() {
             // Symmetric part: B/2 at (i, j) and B^T/2 at (j, i).
             self.write(slots, block, 0.5 * coef, false);
             self.write(slots_t, block, 0.5 * coef, true);

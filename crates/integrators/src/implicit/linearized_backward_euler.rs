@@ -6,7 +6,7 @@ use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
 use timestep_model::{ModelError, State, System};
-use timestep_newton::{LinearSolver, NewtonError};
+use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, NewtonError};
 
 /// `(M - dt D - dt^2 K) dv = dt (F + dt K v)` with `F, K = dF/dx, D = dF/dv` at `(x, v)`,
 /// then `v' = v + dv`, `x' = x + dt v'` (Baraff & Witkin 1998, eq. 18).
@@ -21,6 +21,12 @@ pub struct LinearizedBackwardEuler {
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
+    /// Precision of the factorization (`docs/newton.md`); default `Double`. `Mixed` factors in
+    /// `f32` and refines in `f64` to the same backward error, with an `f64` fallback.
+    pub precision: FactorPrecision,
+    /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
+    /// bit-identical for any count.
+    pub threads: usize,
 }
 
 impl Default for LinearizedBackwardEuler {
@@ -28,6 +34,8 @@ impl Default for LinearizedBackwardEuler {
         Self {
             tangent: TangentMode::Definite,
             max_halvings: 6,
+            precision: FactorPrecision::Double,
+            threads: 1,
         }
     }
 }
@@ -56,11 +64,14 @@ impl Integrator for LinearizedBackwardEuler {
         }
         let solver_error = |e: NewtonError| IntegratorError::Solver(e.to_string());
         let asm = TangentAssembler::new(system, self.tangent).map_err(solver_error)?;
-        let solver = LinearSolver::new(asm.pattern(), matrix_kind(system, self.tangent))
-            .map_err(solver_error)?;
+        let kind = matrix_kind(system, self.tangent);
+        let mut solver = LinearSolver::new(asm.pattern(), kind).map_err(solver_error)?;
+        solver.set_precision(self.precision);
+        solver.set_threads(self.threads);
         let (dof, dim) = (system.dof(), asm.dim());
         Ok(Box::new(LinearizedStepper {
             values: vec![0.0; asm.pattern().nnz()],
+            lower_only: kind == MatrixKind::SymmetricPositiveDefinite,
             asm,
             solver,
             f: vec![0.0; dof],
@@ -75,6 +86,8 @@ impl Integrator for LinearizedBackwardEuler {
 /// Linearized backward Euler set up for one system.
 pub(crate) struct LinearizedStepper {
     asm: TangentAssembler,
+    /// The solver reads only the lower triangle (SPD kind): assemble only that.
+    lower_only: bool,
     solver: LinearSolver,
     values: Vec<f64>,
     f: Vec<f64>,
@@ -89,7 +102,13 @@ impl ImplicitAttempt for LinearizedStepper {
     fn attempt(&mut self, system: &System, state: &mut State, h: f64) -> Result<u32, NewtonError> {
         system.forces_at(&state.x, &state.v, state.t, &mut self.f);
         self.kv.fill(0.0);
-        self.asm.assemble(
+        let assemble = if self.lower_only {
+            TangentAssembler::assemble_lower
+        } else {
+            TangentAssembler::assemble
+        };
+        assemble(
+            &self.asm,
             system,
             &state.x,
             &state.v,
