@@ -4,8 +4,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 use timestep_benches::{scene, time_steps, warmed_stepper};
-use timestep_integrators::TangentAssembler;
-use timestep_newton::{LinearSolver, MatrixKind};
+use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
+use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind};
 
 const DT: f64 = 1.0 / 60.0;
 
@@ -96,5 +96,124 @@ fn linearized_split(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, implicit_steps, linearized_split);
+/// The solver variants of the linear-solver work (issue 10): precision x threads.
+const VARIANTS: [(&str, FactorPrecision, usize); 4] = [
+    ("double-1t", FactorPrecision::Double, 1),
+    ("mixed-1t", FactorPrecision::Mixed, 1),
+    ("double-2t", FactorPrecision::Double, 2),
+    ("mixed-2t", FactorPrecision::Mixed, 2),
+];
+
+/// One linearized backward Euler step per variant on cloth-64 and cloth-128 (from the state
+/// after one step, restarting every 50 steps: `time_steps`).
+fn linearized_variants(c: &mut Criterion) {
+    let mut group = c.benchmark_group("linearized-step");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(6));
+    for name in ["cloth-64", "cloth-128"] {
+        let sc = scene(name);
+        for (label, precision, threads) in VARIANTS {
+            let method = LinearizedBackwardEuler {
+                precision,
+                threads,
+                ..Default::default()
+            };
+            let mut stepper = method.init(&sc.system).expect("init");
+            let mut start = sc.initial.clone();
+            stepper.step(&sc.system, &mut start, DT).expect("warm-up");
+            let (mut state, mut taken) = (start.clone(), 0);
+            group.bench_function(BenchmarkId::new(label, name), |b| {
+                b.iter_custom(|iters| {
+                    time_steps(
+                        stepper.as_mut(),
+                        &sc.system,
+                        &start,
+                        &mut state,
+                        &mut taken,
+                        DT,
+                        iters,
+                    )
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// The parts of a linearized step per variant: lower-triangle assembly, factorization, solve
+/// (with refinement for mixed), and the set-up (pattern + symbolic analysis).
+fn linear_split(c: &mut Criterion) {
+    let mut group = c.benchmark_group("linear-split");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4));
+    for name in ["cloth-64", "cloth-128"] {
+        let sc = scene(name);
+        let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
+        let system = &sc.system;
+        let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+        let mut values = vec![0.0; asm.pattern().nnz()];
+        let mut f = vec![0.0; system.dof()];
+        let mut kv = vec![0.0; system.dof()];
+        let mut assemble = |values: &mut [f64]| {
+            system.forces_at(&state.x, &state.v, state.t, &mut f);
+            kv.fill(0.0);
+            asm.assemble_lower(
+                system,
+                &state.x,
+                &state.v,
+                state.t,
+                DT,
+                DT * DT,
+                values,
+                Some((&state.v, &mut kv)),
+            );
+        };
+        assemble(&mut values);
+        group.bench_function(BenchmarkId::new("assembly-lower", name), |b| {
+            b.iter(|| assemble(&mut values))
+        });
+        let kind = MatrixKind::SymmetricPositiveDefinite;
+        group.bench_function(BenchmarkId::new("set-up", name), |b| {
+            b.iter(|| {
+                let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+                LinearSolver::new(asm.pattern(), kind).expect("symbolic")
+            })
+        });
+        for (label, precision, threads) in VARIANTS {
+            let mut solver = LinearSolver::new(asm.pattern(), kind).expect("symbolic");
+            solver.set_precision(precision);
+            solver.set_threads(threads);
+            solver.factorize(&values).expect("factorize");
+            let mut rhs = vec![1.0; asm.dim()];
+            solver.solve_in_place(&mut rhs).expect("solve");
+            eprintln!(
+                "{name} {label}: f32 factor {}, refinement steps per solve {}, fallbacks {}",
+                solver.factor_is_f32(),
+                solver.stats().linear_iterations,
+                solver.stats().f64_fallbacks
+            );
+            group.bench_function(
+                BenchmarkId::new(format!("factorization-{label}"), name),
+                |b| b.iter(|| solver.factorize(&values).expect("factorize")),
+            );
+            group.bench_function(BenchmarkId::new(format!("solve-{label}"), name), |b| {
+                b.iter(|| {
+                    rhs.fill(1.0);
+                    solver.solve_in_place(&mut rhs).expect("solve")
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    implicit_steps,
+    linearized_split,
+    linearized_variants,
+    linear_split
+);
 criterion_main!(benches);
