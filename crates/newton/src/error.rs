@@ -87,6 +87,14 @@ pub enum NewtonError {
         /// `|b - A x|_inf / |b|_inf` at the last iterate.
         residual: f64,
     },
+    /// A custom or nested-dissection ordering was not usable.
+    #[error("invalid ordering at entry {index}: {detail}")]
+    InvalidOrdering {
+        /// Entry of the permutation or coordinate list at fault.
+        index: usize,
+        /// Static description of the fault.
+        detail: &'static str,
+    },
     /// faer's symbolic analysis failed (out of memory or index overflow).
     #[error("symbolic analysis failed: {detail}")]
     SymbolicAnalysis {

@@ -3,6 +3,7 @@
 use faer::dyn_stack::{MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
@@ -21,11 +22,19 @@ pub(super) struct CholeskyState {
 }
 
 impl LinearSolver {
-    pub(super) fn build_cholesky(&mut self) -> Result<(), NewtonError> {
+    /// Symbolic Cholesky with AMD (`perm = None`) or the permutation `(perm, perm_inv)`.
+    pub(super) fn build_cholesky(
+        &mut self,
+        perm: Option<super::ordering::PermPair>,
+    ) -> Result<(), NewtonError> {
+        let ordering = match &perm {
+            None => SymmetricOrdering::Amd,
+            Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, self.n)),
+        };
         let symbolic = factorize_symbolic_cholesky(
             self.symbolic_matrix(),
             Side::Lower,
-            SymmetricOrdering::Amd,
+            ordering,
             CholeskySymbolicParams::default(),
         )
         .map_err(symbolic_err)?;

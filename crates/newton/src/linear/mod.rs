@@ -3,6 +3,7 @@
 
 mod cholesky;
 mod lu;
+mod ordering;
 mod refinement;
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -14,6 +15,7 @@ use faer::{Conj, MatMut, Par};
 use crate::{NewtonError, SparsePattern};
 use cholesky::CholeskyState;
 use lu::{LuNumeric, LuState};
+pub use ordering::{nested_dissection, Ordering, ND_LEAF};
 use refinement::{IterWork, MixedState};
 pub use refinement::{MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TOL, REFINEMENT_CONTRACTION};
 
@@ -199,6 +201,19 @@ impl LinearSolver {
     /// Errors: [`NewtonError::EmptyPattern`] for an empty pattern,
     /// [`NewtonError::PatternNotSymmetric`] if `kind` is SPD and the pattern is not structurally symmetric.
     pub fn new(pattern: &SparsePattern, kind: MatrixKind) -> Result<Self, NewtonError> {
+        Self::with_ordering(pattern, kind, &Ordering::Amd)
+    }
+
+    /// As [`new`](Self::new) with the fill-reducing `ordering` of the Cholesky analysis
+    /// (ignored by a General solver, whose LU uses COLAMD).
+    ///
+    /// Errors: those of `new`, and [`NewtonError::DimensionMismatch`] /
+    /// [`NewtonError::InvalidOrdering`] for an ordering that does not fit the pattern.
+    pub fn with_ordering(
+        pattern: &SparsePattern,
+        kind: MatrixKind,
+        ordering: &Ordering,
+    ) -> Result<Self, NewtonError> {
         let n = pattern.dim();
         if n == 0 || pattern.nnz() == 0 {
             return Err(NewtonError::EmptyPattern);
@@ -226,7 +241,8 @@ impl LinearSolver {
                 if let Some((row, col)) = first_asymmetric_entry(pattern) {
                     return Err(NewtonError::PatternNotSymmetric { row, col });
                 }
-                this.build_cholesky()?;
+                let perm = ordering::permutation(ordering, n, &this.col_ptr, &this.row_idx)?;
+                this.build_cholesky(perm)?;
             }
             MatrixKind::General => this.build_lu()?,
         }
@@ -534,6 +550,12 @@ impl LinearSolver {
     /// Lifetime counters (factorizations, fallbacks, solves, symbolic analyses, last flop estimate).
     pub fn stats(&self) -> &LinearSolverStats {
         &self.stats
+    }
+
+    /// Flops of a Cholesky factorization (`sum_j c_j^2`, see [`factor_flops`](Self::factor_flops))
+    /// fixed by the symbolic analysis and its ordering; `None` for a General solver.
+    pub fn cholesky_flops(&self) -> Option<f64> {
+        self.chol.as_ref().map(|c| c.flops)
     }
 
     /// Flop estimate of the last successful numeric factorization, for a GFLOP/s figure.
