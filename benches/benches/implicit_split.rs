@@ -5,7 +5,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 use timestep_benches::{scene, time_steps, warmed_stepper};
 use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
-use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind};
+use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, Ordering};
 
 const DT: f64 = 1.0 / 60.0;
 
@@ -209,8 +209,62 @@ fn linear_split(c: &mut Criterion) {
     group.finish();
 }
 
+/// AMD against geometric nested dissection of the rest positions: factor flops (printed) and
+/// `f64` factorization time on cloth-32, -64 and -128.
+fn orderings(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ordering");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(4));
+    for name in ["cloth-32", "cloth-64", "cloth-128"] {
+        let sc = scene(name);
+        let system = &sc.system;
+        let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+        let mut values = vec![0.0; asm.pattern().nnz()];
+        let mut kv = vec![0.0; system.dof()];
+        let s0 = &sc.initial;
+        let v = (&s0.v[..], &mut kv[..]);
+        asm.assemble_lower(
+            system,
+            &s0.x,
+            &s0.v,
+            s0.t,
+            DT,
+            DT * DT,
+            &mut values,
+            Some(v),
+        );
+        let mut rest = vec![0.0; asm.dim()];
+        asm.gather(&s0.x, &mut rest);
+        let coords: Vec<[f64; 3]> = (0..asm.dim())
+            .map(|i| {
+                let p = 3 * (i / 3);
+                [rest[p], rest[p + 1], rest[p + 2]]
+            })
+            .collect();
+        let kind = MatrixKind::SymmetricPositiveDefinite;
+        for (label, ordering) in [
+            ("amd", Ordering::Amd),
+            ("nested-dissection", Ordering::NestedDissection(coords)),
+        ] {
+            let mut solver =
+                LinearSolver::with_ordering(asm.pattern(), kind, &ordering).expect("symbolic");
+            solver.factorize(&values).expect("factorize");
+            eprintln!(
+                "{name} {label}: factor flops {:.3e}",
+                solver.cholesky_flops().unwrap_or(0.0)
+            );
+            group.bench_function(BenchmarkId::new(label, name), |b| {
+                b.iter(|| solver.factorize(&values).expect("factorize"))
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    orderings,
     implicit_steps,
     linearized_split,
     linearized_variants,

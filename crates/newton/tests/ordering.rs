@@ -36,10 +36,16 @@ fn nested_dissection_beats_the_natural_order_and_solves_the_same_system() {
         let (x_nat, f_nat) = solve(&p, &v, &Ordering::Custom((0..n).collect()));
         // Natural order is a band of half-width ~ 6 m: about n (6m)^2 flops; dissection is
         // O(n^1.5) (George 1973), AMD comparable.
-        assert!(f_nd < 0.8 * f_nat, "m={m}: ND {f_nd:e} vs natural {f_nat:e}");
+        assert!(
+            f_nd < 0.8 * f_nat,
+            "m={m}: ND {f_nd:e} vs natural {f_nat:e}"
+        );
         eprintln!("cloth_matrix({m}): flops AMD {f_amd:.3e}, ND {f_nd:.3e}, natural {f_nat:.3e}");
         for x in [&x_nd, &x_nat] {
-            let d = x.iter().zip(&x_amd).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+            let d = x
+                .iter()
+                .zip(&x_amd)
+                .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
             assert!(d < 1e-12, "m={m}: solutions differ by {d:e}");
         }
     }
