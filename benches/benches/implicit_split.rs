@@ -9,6 +9,30 @@ use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, Ordering};
 
 const DT: f64 = 1.0 / 60.0;
 
+/// Criterion timing of steps of `stepper` from `start` (restarting every 50 steps).
+fn bench_steps(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    sc: &timestep_scenes::Scene,
+    mut stepper: Box<dyn timestep_integrators::Stepper>,
+    start: timestep_model::State,
+) {
+    let (mut state, mut taken) = (start.clone(), 0);
+    group.bench_function(id, |b| {
+        b.iter_custom(|iters| {
+            time_steps(
+                stepper.as_mut(),
+                &sc.system,
+                &start,
+                &mut state,
+                &mut taken,
+                DT,
+                iters,
+            )
+        })
+    });
+}
+
 fn implicit_steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("implicit-step");
     group
@@ -17,21 +41,14 @@ fn implicit_steps(c: &mut Criterion) {
     for name in ["cloth-32", "cloth-64"] {
         let sc = scene(name);
         for method in ["linearized-backward-euler", "backward-euler"] {
-            let (mut stepper, start) = warmed_stepper(&sc, method, DT, 1);
-            let (mut state, mut taken) = (start.clone(), 0);
-            group.bench_function(BenchmarkId::new(method, name), |b| {
-                b.iter_custom(|iters| {
-                    time_steps(
-                        stepper.as_mut(),
-                        &sc.system,
-                        &start,
-                        &mut state,
-                        &mut taken,
-                        DT,
-                        iters,
-                    )
-                })
-            });
+            let (stepper, start) = warmed_stepper(&sc, method, DT, 1);
+            bench_steps(
+                &mut group,
+                BenchmarkId::new(method, name),
+                &sc,
+                stepper,
+                start,
+            );
         }
     }
     group.finish();
@@ -122,20 +139,13 @@ fn linearized_variants(c: &mut Criterion) {
             let mut stepper = method.init(&sc.system).expect("init");
             let mut start = sc.initial.clone();
             stepper.step(&sc.system, &mut start, DT).expect("warm-up");
-            let (mut state, mut taken) = (start.clone(), 0);
-            group.bench_function(BenchmarkId::new(label, name), |b| {
-                b.iter_custom(|iters| {
-                    time_steps(
-                        stepper.as_mut(),
-                        &sc.system,
-                        &start,
-                        &mut state,
-                        &mut taken,
-                        DT,
-                        iters,
-                    )
-                })
-            });
+            bench_steps(
+                &mut group,
+                BenchmarkId::new(label, name),
+                &sc,
+                stepper,
+                start,
+            );
         }
     }
     group.finish();
