@@ -1,3 +1,4 @@
+#![cfg(feature = "parallel")]
 //! Both cores: `set_threads(2)` gives the same bits as the sequential solver, for the `f64`
 //! and the mixed-precision paths and for `solve_preconditioned`, on a cloth matrix large enough
 //! (cloth-64, 12,288 unknowns) that faer's dense supernodal kernels split their work.

@@ -352,13 +352,21 @@ impl LinearSolver {
     /// (`Par::rayon(threads)`; 0 or 1 = sequential, the default). Solves and LU stay
     /// sequential: with `Par::rayon(2)` faer's triangular solves changed the last bits of 5 of
     /// 12,288 entries on cloth-64, while the factorizations give the same bits at 1 and 2
-    /// threads (`tests/threads.rs`). Grows the scratch buffer here, once.
+    /// threads (`tests/threads.rs`). Grows the scratch buffer here, once. Without the crate's
+    /// `parallel` feature every count means one thread.
     pub fn set_threads(&mut self, threads: usize) {
-        self.par = if threads <= 1 {
+        #[cfg(feature = "parallel")]
+        let par = if threads <= 1 {
             Par::Seq
         } else {
             Par::rayon(threads)
         };
+        #[cfg(not(feature = "parallel"))]
+        let par = {
+            let _ = threads;
+            Par::Seq
+        };
+        self.par = par;
         if let Some(c) = &self.chol {
             let req = cholesky::cholesky_scratch(&c.symbolic, self.par, self.mixed.is_some());
             self.grow_mem(req);
@@ -369,6 +377,7 @@ impl LinearSolver {
     pub fn threads(&self) -> usize {
         match self.par {
             Par::Seq => 1,
+            #[cfg(feature = "parallel")]
             Par::Rayon(n) => n.get(),
         }
     }
