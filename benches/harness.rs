@@ -49,7 +49,8 @@ pub fn bench_group(c: &mut Criterion, mut group: Group) {
     }
     for case in &mut group.cases {
         g.throughput(Throughput::Elements(case.particles));
-        g.bench_function(case.id.as_str(), |b| b.iter_custom(|iters| case.run(iters)));
+        let id = case.id.clone();
+        g.bench_function(id, |b| b.iter_custom(|iters| case.run(iters)));
     }
     g.finish();
 }

@@ -1,9 +1,11 @@
 //! Shared set-up for the criterion benchmarks in `benches/benches/`.
 //!
 //! Run them with `cargo bench -p timestep-benches`; figures go to `docs/benchmarks.md`.
+#![warn(missing_docs)]
 pub mod case;
 pub mod groups;
 pub mod harness;
+pub mod scene_size;
 
 use timestep_integrators::{by_name, Stepper};
 use timestep_model::State;

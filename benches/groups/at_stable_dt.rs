@@ -7,7 +7,8 @@ use crate::scene;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use timestep_integrators::{by_name, registry, simulate, step_count, RunOptions};
+use timestep_integrators::{by_name, registry, simulate, step_count};
+use timestep_precision::run_options;
 use timestep_stability::{dt_limits, Limit, MeasureOptions};
 
 /// Scenes of the full run.
@@ -148,11 +149,7 @@ pub fn group(scenes: &[&str], json: &Path) -> Group {
 pub fn run_body(scene_name: &str, method: &'static str, dt: f64) -> Body {
     let sc = scene(scene_name);
     let integrator = by_name(method).unwrap_or_else(|e| panic!("{e}"));
-    let options = RunOptions {
-        dt,
-        t_end: DURATION,
-        energy_scale: sc.system.is_passive().then(|| sc.energy_scale()),
-    };
+    let options = run_options(&sc, dt, DURATION);
     Box::new(move |iters| {
         let mut total = Duration::ZERO;
         for _ in 0..iters {
