@@ -107,7 +107,9 @@ fn run() -> Result<(), String> {
         .iter()
         .map(|s| timestep_scenes::load(s).map_err(|e| format!("scene {s}: {e}")))
         .collect::<Result<_, _>>()?;
-    std::fs::create_dir_all(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    // Reference::save does not create its directory.
+    std::fs::create_dir_all(out.join("reference"))
+        .map_err(|e| format!("--out {}: {e}", out.display()))?;
     let mut rows = Vec::new();
     let mut sweeps = Vec::new();
     for sc in &loaded {
