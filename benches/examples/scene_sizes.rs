@@ -4,7 +4,13 @@
 use timestep_benches::scene_size::SceneSize;
 
 const BENCH_SCENES: [&str; 7] = [
-    "chain-16", "chain-64", "cloth-16", "cloth-32", "cloth-64", "cloth-128", "cloth-4",
+    "chain-16",
+    "chain-64",
+    "cloth-16",
+    "cloth-32",
+    "cloth-64",
+    "cloth-128",
+    "cloth-4",
 ];
 
 fn main() {

@@ -15,7 +15,10 @@ fn cloth_16_has_1378_springs_and_762_free_unknowns() {
             free_unknowns: 762
         }
     );
-    assert_eq!(size.markdown_row("cloth-16"), "| cloth-16 | 256 | 1,378 | 762 |");
+    assert_eq!(
+        size.markdown_row("cloth-16"),
+        "| cloth-16 | 256 | 1,378 | 762 |"
+    );
 }
 
 #[test]
@@ -28,7 +31,10 @@ fn cloth_n_matches_the_scene_formulas() {
         assert_eq!(size.free_unknowns, 3 * (n * n - 2), "cloth-{n}");
     }
     let chain = SceneSize::of(&timestep_benches::scene("chain-64"));
-    assert_eq!((chain.particles, chain.springs, chain.free_unknowns), (64, 63, 189));
+    assert_eq!(
+        (chain.particles, chain.springs, chain.free_unknowns),
+        (64, 63, 189)
+    );
 }
 
 proptest! {
