@@ -133,6 +133,13 @@ fn run() -> Result<(), String> {
             .ok_or("the sweep has no rk4 start")?;
         rows.extend(peer_rows(sc, &wp.reference, rk4_dt));
         sweeps.push(wp);
+        // Each scene's rows as soon as they are measured, so a later scene's failure keeps them.
+        let scene_rows: Vec<&Row> = rows.iter().filter(|r| r.scene == sc.name).collect();
+        let partial = serde_json::to_string_pretty(&scene_rows).map_err(|e| e.to_string())?;
+        write(
+            &out.join(format!("peers-{}.json", sc.name)),
+            &(partial + "\n"),
+        )?;
     }
     let headline_scene = loaded
         .iter()
