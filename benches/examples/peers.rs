@@ -250,7 +250,10 @@ fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64) -> Vec<Row> {
     peers.push(Peer {
         library: "ode_solvers 0.6.2",
         method: "Rk4",
-        settings: format!("dt = {rk4_dt:.4e} (0.9 x rk4's measured stable dt)"),
+        settings: format!(
+            "dt = {:.4e} (0.9 x rk4's measured stable dt, rounded to divide 1 s)",
+            T_END / (T_END / rk4_dt).ceil()
+        ),
         run: Box::new(move || ode_solvers_rk4(sc, rk4_dt)),
     });
     for tol in [1e-3, 1e-6] {
@@ -401,6 +404,8 @@ fn ode_solvers_rk4(sc: &Scene, dt: f64) -> Result<PeerRun, String> {
         ode: ParticleOde { system: &sc.system },
     };
     let y0 = ode_solvers::DVector::from_vec(initial_y(sc));
+    // Rk4 takes fixed steps past t_end when dt does not divide it: round dt down to t_end / n.
+    let dt = T_END / (T_END / dt).ceil();
     let mut solver = ode_solvers::Rk4::new(rhs, 0.0, y0, T_END, dt);
     let setup = t0.elapsed().as_secs_f64();
     let stats = solver.integrate().map_err(|e| e.to_string())?;
