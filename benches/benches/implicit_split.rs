@@ -3,7 +3,8 @@
 //! analysis, numeric factorization, solve.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
-use timestep_benches::{scene, time_steps, warmed_stepper};
+use timestep_benches::groups::step::step_body;
+use timestep_benches::{scene, warmed_stepper};
 use timestep_integrators::TangentAssembler;
 use timestep_newton::{LinearSolver, MatrixKind};
 
@@ -15,23 +16,9 @@ fn implicit_steps(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(5));
     for name in ["cloth-32", "cloth-64"] {
-        let sc = scene(name);
         for method in ["linearized-backward-euler", "backward-euler"] {
-            let (mut stepper, start) = warmed_stepper(&sc, method, DT, 1);
-            let (mut state, mut taken) = (start.clone(), 0);
-            group.bench_function(BenchmarkId::new(method, name), |b| {
-                b.iter_custom(|iters| {
-                    time_steps(
-                        stepper.as_mut(),
-                        &sc.system,
-                        &start,
-                        &mut state,
-                        &mut taken,
-                        DT,
-                        iters,
-                    )
-                })
-            });
+            let mut body = step_body(name, method, DT, 1);
+            group.bench_function(BenchmarkId::new(method, name), |b| b.iter_custom(&mut body));
         }
     }
     group.finish();

@@ -59,7 +59,7 @@ pub fn group(scenes: &[&str]) -> Group {
             let method_name = info.name;
             let scene_name = name.to_string();
             cases.push(Case::new(id, particles, move || {
-                step_body(&scene_name, method_name, dt)
+                step_body(&scene_name, method_name, dt, 2)
             }));
         }
     }
@@ -73,11 +73,11 @@ pub fn group(scenes: &[&str]) -> Group {
     }
 }
 
-/// Time single steps of `method` on `scene_name` at `dt` from a state two steps in,
+/// Time single steps of `method` on `scene_name` at `dt` from a state `warmup` steps in,
 /// restarting from it every [`crate::RESTART`] steps (untimed).
-pub fn step_body(scene_name: &str, method: &'static str, dt: f64) -> Body {
+pub fn step_body(scene_name: &str, method: &'static str, dt: f64, warmup: usize) -> Body {
     let sc = scene(scene_name);
-    let (mut stepper, start) = warmed_stepper(&sc, method, dt, 2);
+    let (mut stepper, start) = warmed_stepper(&sc, method, dt, warmup);
     let (mut state, mut taken) = (start.clone(), 0);
     Box::new(move |iters| {
         time_steps(
