@@ -73,6 +73,8 @@ pub struct Summary {
     pub index: String,
     /// Wall time of the whole report (s).
     pub seconds: f64,
+    /// Wall time of each phase (s).
+    pub phases: Vec<PhaseTime>,
     /// Section ids, in page order.
     pub sections: Vec<&'static str>,
     /// The methods table.
@@ -93,6 +95,15 @@ pub struct Summary {
     pub ledger: Vec<sections::ledger::SceneLedger>,
     /// The replay.
     pub replay: sections::replay::ReplaySummary,
+}
+
+/// Wall time of one phase of the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct PhaseTime {
+    /// What was computed.
+    pub phase: &'static str,
+    /// Wall time (s).
+    pub seconds: f64,
 }
 
 /// Create `out` if needed and check that files can be written in it, before any work.
@@ -128,15 +139,38 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         methods: &methods,
         progress: Progress::new(options.progress),
     };
+    let mut phases: Vec<PhaseTime> = Vec::new();
+    let mut timed = |phase: &'static str, since: Instant| {
+        phases.push(PhaseTime {
+            phase,
+            seconds: round4(since.elapsed().as_secs_f64()),
+        })
+    };
+    let t = Instant::now();
     let (stability, stability_section) = sections::stability::build(&ctx)?;
+    timed("stability regions", t);
+    let t = Instant::now();
     let (stable_dt, limits, stable_section) = sections::stable_dt::build(&ctx)?;
+    timed("stable dt (bisection)", t);
     // Timed work runs alone, after the parallel phases above.
+    let t = Instant::now();
     let (methods_summary, methods_section) = sections::methods::build(&ctx, &limits)?;
+    timed("step costs (timed)", t);
+    let t = Instant::now();
     let (work_precision, wp_section) = sections::work_precision::build(&ctx, &limits)?;
+    timed("work-precision (timed)", t);
+    let t = Instant::now();
     let (energy, phase_portrait, [energy_section, phase_section]) = sections::energy::build(&ctx)?;
+    timed("energy and phase portrait", t);
+    let t = Instant::now();
     let (failures, failures_section) = sections::failures::build(&ctx)?;
+    timed("failures", t);
+    let t = Instant::now();
     let (ledger, ledger_section) = sections::ledger::build(&ctx, &limits)?;
+    timed("energy ledger", t);
+    let t = Instant::now();
     let (replay, replay_section) = sections::replay::build(&ctx)?;
+    timed("replay", t);
     let sections = vec![
         methods_section,
         stability_section,
@@ -153,6 +187,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         mode: plan.mode,
         index: index.display().to_string(),
         seconds: round4(start.elapsed().as_secs_f64()),
+        phases,
         sections: sections.iter().map(|s| s.id).collect(),
         methods: methods_summary,
         stability,
@@ -170,7 +205,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
             source,
         })
     };
-    write(&index, &page::render(&plan, &sections, summary.seconds))?;
+    write(&index, &page::render(&plan, &sections, &summary))?;
     write(
         &options.out.join(SUMMARY_JSON),
         &serde_json::to_string_pretty(&summary)?,

@@ -2,7 +2,7 @@
 use crate::html::escape;
 use crate::numbers::format_number;
 use crate::sections::Section;
-use crate::Plan;
+use crate::{Plan, Summary};
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}\
@@ -11,7 +11,8 @@ figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}code{ba
 .pair{display:flex;gap:1em;flex-wrap:wrap}.pair canvas{border:1px solid #ccc;background:#fff}nav a{margin-right:1em}";
 
 /// The whole page.
-pub fn render(plan: &Plan, sections: &[Section], seconds: f64) -> String {
+pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
+    let seconds = summary.seconds;
     let mut h =
         String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>timestep report</title>\n");
@@ -31,6 +32,15 @@ pub fn render(plan: &Plan, sections: &[Section], seconds: f64) -> String {
         plan.mode,
         format_number(seconds),
         plan.flag()
+    ));
+    let phases: Vec<String> = summary
+        .phases
+        .iter()
+        .map(|p| format!("{} {} s", escape(p.phase), format_number(p.seconds)))
+        .collect();
+    h.push_str(&format!(
+        "<p class=\"cmd\">Where the time went: {}.</p>\n",
+        phases.join("; ")
     ));
     h.push_str("<nav>");
     for s in sections {

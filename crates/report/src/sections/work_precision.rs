@@ -69,8 +69,8 @@ fn scene_sweep(
     let s = scene(name)?;
     let quick = ctx.plan.mode == "quick";
     let base = SweepOptions {
-        budget: if quick { 0.05 } else { 0.25 },
-        repeats: if quick { 1 } else { 3 },
+        budget: if quick { 0.05 } else { 0.2 },
+        repeats: 1,
         points: if quick { 4 } else { 8 },
         measure: ctx.plan.measure,
         cache_dir: Some(ctx.out.to_path_buf()),
@@ -120,7 +120,7 @@ pub fn build(
         "<p>Speed against accuracy: for each method, dt halves from 0.9 x its measured stable \
          dt (capped at 1/30 s), and each run gives the max over particles of the position \
          error at t_end against a converged rk4 reference (metres) and its wall time, set-up \
-         included (seconds, median of the timed runs, one run at a time). Lower left is \
+         included (seconds, one timed run after the untimed one that gives the error, one run at a time; `timestep work-precision` takes the median of 3). Lower left is \
          better. Crosses on the top edge: diverged runs. The sweep of a method stops once one \
          run exceeds the budget.</p>\n",
     );
