@@ -73,6 +73,14 @@ fn scene_sweep(
         repeats: 1,
         points: if quick { 4 } else { 8 },
         measure: ctx.plan.measure,
+        // A cheaper reference than `timestep work-precision`'s: fewer halvings, a short
+        // budget per check run (coarser resolution on the cloth, shown as the dashed floor).
+        reference: ReferenceOptions {
+            tolerance: 1e-8,
+            max_halvings: 4,
+            budget: if quick { 0.5 } else { 2.0 },
+            ..ReferenceOptions::default()
+        },
         cache_dir: Some(ctx.out.to_path_buf()),
         ..SweepOptions::default()
     };
