@@ -7,7 +7,8 @@ use crate::numbers::{format_number, round4};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
-    cheapest, start_dt, sweep, write_work_precision_svg, SweepOptions, WorkPrecision, ERROR_LEVELS,
+    cheapest, start_dt, sweep, write_work_precision_svg, ReferenceOptions, SweepOptions,
+    WorkPrecision, ERROR_LEVELS,
 };
 
 /// One measured point, as the page shows it.
@@ -136,7 +137,8 @@ pub fn build(
     for name in ["oscillator", "pendulum", ctx.plan.cloth] {
         let wp = scene_sweep(ctx, name, limits)?;
         let chart = format!("work-precision-{name}.svg");
-        write_work_precision_svg(&ctx.file(&chart), &wp)?;
+        let file = wp.points_file();
+        write_work_precision_svg(&ctx.file(&chart), &file)?;
         let points: Vec<WpPoint> = wp
             .points
             .iter()
@@ -148,7 +150,7 @@ pub fn build(
                 diverged: p.diverged,
             })
             .collect();
-        let cheap: Vec<WpCheapest> = cheapest(&wp, &ERROR_LEVELS)
+        let cheap: Vec<WpCheapest> = cheapest(&file, &ERROR_LEVELS)
             .into_iter()
             .map(|c| WpCheapest {
                 level: c.level,
