@@ -42,7 +42,7 @@ impl Plan {
             pendulum_dt: 0.005,
             frame_dt: 1.0 / 60.0,
             measure: MeasureOptions::default(),
-            ledger_fraction: 0.3,
+            ledger_fraction: 0.8,
         }
     }
 
