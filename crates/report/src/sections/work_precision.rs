@@ -7,7 +7,8 @@ use crate::numbers::{format_number, round4};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
-    cheapest, start_dt, sweep, write_work_precision_svg, SweepOptions, WorkPrecision, ERROR_LEVELS,
+    cheapest, start_dt, sweep, write_work_precision_svg, ReferenceOptions, SweepOptions,
+    WorkPrecision, ERROR_LEVELS,
 };
 
 /// One measured point, as the page shows it.
@@ -69,10 +70,18 @@ fn scene_sweep(
     let s = scene(name)?;
     let quick = ctx.plan.mode == "quick";
     let base = SweepOptions {
-        budget: if quick { 0.05 } else { 0.25 },
-        repeats: if quick { 1 } else { 3 },
+        budget: if quick { 0.05 } else { 0.2 },
+        repeats: 1,
         points: if quick { 4 } else { 8 },
         measure: ctx.plan.measure,
+        // A cheaper reference than `timestep work-precision`'s: fewer halvings, a short
+        // budget per check run (coarser resolution on the cloth, shown as the dashed floor).
+        reference: ReferenceOptions {
+            tolerance: 1e-8,
+            max_halvings: 4,
+            budget: if quick { 0.5 } else { 2.0 },
+            ..ReferenceOptions::default()
+        },
         cache_dir: Some(ctx.out.to_path_buf()),
         ..SweepOptions::default()
     };
@@ -120,7 +129,7 @@ pub fn build(
         "<p>Speed against accuracy: for each method, dt halves from 0.9 x its measured stable \
          dt (capped at 1/30 s), and each run gives the max over particles of the position \
          error at t_end against a converged rk4 reference (metres) and its wall time, set-up \
-         included (seconds, median of the timed runs, one run at a time). Lower left is \
+         included (seconds, one timed run after the untimed one that gives the error, one run at a time; `timestep work-precision` takes the median of 3). Lower left is \
          better. Crosses on the top edge: diverged runs. The sweep of a method stops once one \
          run exceeds the budget.</p>\n",
     );
@@ -128,7 +137,8 @@ pub fn build(
     for name in ["oscillator", "pendulum", ctx.plan.cloth] {
         let wp = scene_sweep(ctx, name, limits)?;
         let chart = format!("work-precision-{name}.svg");
-        write_work_precision_svg(&ctx.file(&chart), &wp)?;
+        let file = wp.points_file();
+        write_work_precision_svg(&ctx.file(&chart), &file)?;
         let points: Vec<WpPoint> = wp
             .points
             .iter()
@@ -140,7 +150,7 @@ pub fn build(
                 diverged: p.diverged,
             })
             .collect();
-        let cheap: Vec<WpCheapest> = cheapest(&wp, &ERROR_LEVELS)
+        let cheap: Vec<WpCheapest> = cheapest(&file, &ERROR_LEVELS)
             .into_iter()
             .map(|c| WpCheapest {
                 level: c.level,
