@@ -1,4 +1,4 @@
-//! Modified Newton (`LinearSolverChoice::Direct`) and lagged factorizations (`Lagged`) against
+//! Modified Newton (`LinearSolverChoice::Direct`, `Mixed`) and lagged factorizations (`Lagged`) against
 //! full Newton on the standard scenes: every accepted backward Euler step meets the Newton
 //! tolerance (checked on the equation itself), states agree with full Newton's, and a sharp
 //! change of the matrix (springs stiffened mid-run) is refreshed, counted and still converges.
@@ -10,7 +10,11 @@ use timestep_model::{State, System};
 use timestep_scenes::{builtin, cloth, GeneratorOverrides};
 
 const DT: f64 = 1.0 / 60.0;
-const REUSE: [LinearSolverChoice; 2] = [LinearSolverChoice::Direct, LinearSolverChoice::Lagged];
+const REUSE: [LinearSolverChoice; 3] = [
+    LinearSolverChoice::Direct,
+    LinearSolverChoice::Mixed,
+    LinearSolverChoice::Lagged,
+];
 
 fn options(linear_solver: LinearSolverChoice) -> ImplicitOptions {
     ImplicitOptions {

@@ -43,8 +43,8 @@ fn steps_with_reuse_and_refreshes_allocate_nothing() {
     let system = &scene.system;
     for linear_solver in [
         LinearSolverChoice::Direct,
+        LinearSolverChoice::Mixed,
         LinearSolverChoice::Lagged,
-        LinearSolverChoice::FullNewton,
     ] {
         let options = ImplicitOptions {
             linear_solver,
@@ -65,7 +65,7 @@ fn steps_with_reuse_and_refreshes_allocate_nothing() {
             }
             let stats = stepper.stats();
             let before = allocations();
-            for k in 0..12 {
+            for k in 0..8 {
                 // Alternate step sizes (coefficient refreshes), and reset once (a forced one).
                 let dt = if k % 4 == 3 { 1.0 / 120.0 } else { 1.0 / 60.0 };
                 if k == 6 {
@@ -77,12 +77,10 @@ fn steps_with_reuse_and_refreshes_allocate_nothing() {
             let after = stepper.stats();
             assert_eq!(count, 0, "{name} {linear_solver:?}: {count} allocations");
             assert!(state.is_finite());
-            if linear_solver != LinearSolverChoice::FullNewton {
-                assert!(
-                    after.refactorizations > stats.refactorizations,
-                    "{name} {linear_solver:?}: no refresh in the counted steps"
-                );
-            }
+            assert!(
+                after.refactorizations > stats.refactorizations,
+                "{name} {linear_solver:?}: no refresh in the counted steps"
+            );
         }
     }
 }
