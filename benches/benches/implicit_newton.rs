@@ -11,8 +11,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Samplin
 use std::time::{Duration, Instant};
 use timestep_benches::scene;
 use timestep_integrators::{
-    BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions, Integrator, LinearSolverChoice,
-    Stepper, TangentAssembler, TangentMode,
+    BackwardEuler, Bdf2, EvalStats, ImplicitMidpoint, ImplicitOptions, Integrator,
+    LinearSolverChoice, Stepper, TangentAssembler, TangentMode,
 };
 use timestep_model::{State, System};
 use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind};
@@ -52,6 +52,21 @@ fn run(stepper: &mut dyn Stepper, system: &System, start: &State, dt: f64) -> Du
     t0.elapsed()
 }
 
+/// Prints the counts per step of one 60-step run (`before` and `after` it).
+fn print_counts(what: &str, before: &EvalStats, after: &EvalStats) {
+    let per = |a: u64, b: u64| (a - b) as f64 / STEPS as f64;
+    eprintln!(
+        "{what}: per step {:.2} newton iterations, {:.2} factorizations ({:.2} refreshes), \
+         {:.2} linear iterations, {:.2} residuals, {} halvings",
+        per(after.newton_iterations, before.newton_iterations),
+        per(after.factorizations, before.factorizations),
+        per(after.refactorizations, before.refactorizations),
+        per(after.linear_iterations, before.linear_iterations),
+        per(after.force_evals, before.force_evals),
+        after.rejected_steps - before.rejected_steps,
+    );
+}
+
 /// Benchmarks each method with its choices on `scene_name` from `start`, as mean time per
 /// step of a 60-step run (flat sampling: 10 runs per benchmark).
 fn bench_choices(
@@ -77,27 +92,21 @@ fn bench_choices(
         };
         for &(label, choice) in choices {
             let mut stepper = method(m, choice).init(system).expect("set-up");
-            // One untimed run: warms the buffers and gives the counts per step.
-            let before = stepper.stats();
-            run(stepper.as_mut(), system, start, dt);
-            let s = stepper.stats();
-            let per = |a: u64, b: u64| (a - b) as f64 / STEPS as f64;
-            eprintln!(
-                "{group} {m} {label} {scene_name} dt {dt:.5}: per step {:.2} newton iterations, \
-                 {:.2} factorizations ({:.2} refreshes), {:.2} linear iterations, {:.2} residuals, \
-                 {} halvings",
-                per(s.newton_iterations, before.newton_iterations),
-                per(s.factorizations, before.factorizations),
-                per(s.refactorizations, before.refactorizations),
-                per(s.linear_iterations, before.linear_iterations),
-                per(s.force_evals, before.force_evals),
-                s.rejected_steps - before.rejected_steps,
-            );
+            let mut printed = false;
             g.bench_function(BenchmarkId::new(format!("{m}/{label}"), scene_name), |b| {
                 b.iter_custom(|iters| {
                     let mut total = Duration::ZERO;
                     for _ in 0..iters {
+                        let before = stepper.stats();
                         total += run(stepper.as_mut(), system, start, dt);
+                        if !printed {
+                            printed = true;
+                            print_counts(
+                                &format!("{group} {m} {label} {scene_name} dt {dt:.5}"),
+                                &before,
+                                &stepper.stats(),
+                            );
+                        }
                     }
                     total / STEPS as u32
                 })
