@@ -85,7 +85,9 @@ impl HeldFactorization {
     /// refresh when the rate is poor or the step needed damping (the factor was taken far from
     /// where it is used).
     pub(crate) fn after_iteration(&mut self, rate: f64, cuts: usize) {
-        if !(rate <= MAX_CONTRACTION_RATE) || cuts > 0 {
+        // NaN (a non-finite rate) counts as poor.
+        let good = rate <= MAX_CONTRACTION_RATE;
+        if !good || cuts > 0 {
             self.stale = true;
         }
     }

@@ -313,7 +313,11 @@ impl ImplicitStepper {
         self.asm.gather(&state.v, &mut self.w);
         if self.linear_solver == LinearSolverChoice::Lagged {
             let (ab, ac) = self.factored_coefficients;
-            let changed = |new: f64, old: f64| !((new / old - 1.0).abs() <= MAX_COEFFICIENT_CHANGE);
+            // NaN (no factorization yet) counts as changed.
+            let changed = |new: f64, old: f64| {
+                let close = (new / old - 1.0).abs() <= MAX_COEFFICIENT_CHANGE;
+                !close
+            };
             if changed(coef.a * coef.b, ab) || changed(coef.a * coef.c, ac) {
                 self.solver.refresh_factorization();
             }
