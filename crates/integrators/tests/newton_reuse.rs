@@ -202,3 +202,31 @@ fn stiffening_the_springs_mid_run_is_refreshed_counted_and_meets_the_tolerance()
         assert!(r1 <= tol * (1.0 + 1e-6), "{l:?}: |r| {r1:e} > {tol:e}");
     }
 }
+
+#[test]
+fn a_changed_step_size_refreshes_a_lagged_factorization_before_its_first_iteration() {
+    // After the coefficient refresh a lagged step starts from a fresh factorization, exactly
+    // like modified Newton's: from the same state the two steps agree bit for bit.
+    let sc = builtin("chain-16").unwrap();
+    let system = &sc.system;
+    let mut lagged = BackwardEuler {
+        options: options(LinearSolverChoice::Lagged),
+    }
+    .init(system)
+    .unwrap();
+    let mut direct = BackwardEuler {
+        options: options(LinearSolverChoice::Direct),
+    }
+    .init(system)
+    .unwrap();
+    let mut state = sc.initial.clone();
+    for _ in 0..5 {
+        lagged.step(system, &mut state, DT).unwrap();
+    }
+    let before = lagged.stats();
+    let (mut a, mut b) = (state.clone(), state);
+    lagged.step(system, &mut a, 0.25 * DT).unwrap();
+    direct.step(system, &mut b, 0.25 * DT).unwrap();
+    assert_eq!(a, b);
+    assert!(lagged.stats().refactorizations > before.refactorizations);
+}
