@@ -174,6 +174,17 @@ fn unit_costs(c: &mut Criterion) {
     let asm = TangentAssembler::new(system, TangentMode::Symmetric).expect("assembler");
     let mut values = vec![0.0; asm.pattern().nnz()];
     let mut f = vec![0.0; system.dof()];
+    // Assembled once here too: the benchmarks below may be filtered out.
+    asm.assemble(
+        system,
+        &state.x,
+        &state.v,
+        state.t,
+        dt,
+        dt * dt,
+        &mut values,
+        None,
+    );
     let mut g = c.benchmark_group("newton-unit-costs");
     g.sample_size(10).measurement_time(Duration::from_secs(4));
     g.bench_function(BenchmarkId::new("assembly", "cloth-64"), |b| {
