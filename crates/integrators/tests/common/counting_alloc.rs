@@ -37,5 +37,9 @@ pub fn allocations() -> u64 {
 fn the_counter_sees_a_known_allocation() {
     let before = allocations();
     let v = std::hint::black_box(vec![1u8; 64]);
-    assert!(allocations() > before, "a Vec of {} bytes was not counted", v.len());
+    assert!(
+        allocations() > before,
+        "a Vec of {} bytes was not counted",
+        v.len()
+    );
 }
