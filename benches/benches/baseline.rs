@@ -8,8 +8,9 @@
 //! Targets (issue #9): both timestep figures within 1.25x of the plain loop.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::time::{Duration, Instant};
+use timestep_benches::groups::step::step_body;
 use timestep_benches::plain_loop::PlainLoop;
-use timestep_benches::{scene, time_steps, warmed_stepper, RESTART};
+use timestep_benches::{scene, warmed_stepper, RESTART};
 use timestep_integrators::{simulate, RunOptions};
 
 const SCENE: &str = "cloth-64";
@@ -51,19 +52,10 @@ fn baseline(c: &mut Criterion) {
         .sample_size(20)
         .measurement_time(Duration::from_secs(5))
         .throughput(Throughput::Elements(particles));
-    let (mut state, mut taken) = (start.clone(), 0usize);
+    // The same body as the `step` group's (`groups::step::step_body`), warmed up the same way.
+    let mut body = step_body(SCENE, "symplectic-euler", DT, 2);
     group.bench_function(BenchmarkId::new("symplectic-euler", SCENE), |b| {
-        b.iter_custom(|iters| {
-            time_steps(
-                stepper.as_mut(),
-                &cloth.system,
-                &start,
-                &mut state,
-                &mut taken,
-                DT,
-                iters,
-            )
-        })
+        b.iter_custom(&mut body)
     });
     group.finish();
 
