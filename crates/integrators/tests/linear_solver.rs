@@ -118,6 +118,9 @@ fn mixed_precision_stays_stable_on_cloth_64() {
     assert!(diff < 1e-8, "positions differ by {diff:e} m");
 }
 
+/// Only with threads compiled in (the `parallel` feature, which the benches crate turns on for
+/// `cargo test --workspace`); without it both runs would be sequential and the test vacuous.
+#[cfg(feature = "parallel")]
 #[test]
 fn two_threads_give_the_same_bits_on_cloth_64() {
     for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
