@@ -1,16 +1,21 @@
 //! timestep beside the Rust ODE libraries a user would pick instead, side by side in one run.
 //!
-//! `cargo run --release -p timestep-benches --example peers -- [--json] [--out DIR] SCENE...`
+//! `cargo run --release -p timestep-benches --example peers -- [--json] [--out DIR]
+//! [--methods M,M,...] [--budget SECONDS] [--reference-budget SECONDS] [--reference-halvings N]
+//! SCENE...`
 //!
-//! Per scene over 1 s: timestep's work-precision sweep (`timestep-precision`, every method from
-//! 0.9 x its measured stable dt, halving) and the peers, ode_solvers 0.6.2 (Dopri5 at rtol = atol
-//! 1e-3 and 1e-6 with its stiffness test off; Rk4 at rk4's stable dt) and diffsol 0.19 (tsit45 at
-//! 1e-3 and 1e-6; BDF with a sparse faer matrix and LU at 1e-3 and 1e-6, Jacobian from exact
-//! Jacobian-vector products). Every peer's right-hand side is timestep's own force evaluation
-//! (`System::accelerations_at` through `ParticleOde`), so the table compares integrators, not force
-//! code; every error is against the same reference as `timestep work-precision`. Writes
-//! `peers.json` (`{rows, headline}`) and `peers.md` to `--out` (default `target/peers`); `--json`
-//! prints the JSON. Timed runs go one at a time (median of 3, or 1 when a run exceeds 1 s).
+//! Per scene over 1 s: timestep's work-precision sweep (`timestep-precision`, every method, or
+//! the `--methods` subset, from 0.9 x its measured stable dt, halving; `--budget` ends a method's
+//! sweep, `--reference-*` set how far the rk4 reference halves) and the peers, ode_solvers 0.6.2
+//! (Dopri5 at rtol = atol 1e-3, 1e-6 and 1e-8 with its stiffness test off; Rk4 at rk4's stable dt)
+//! and diffsol 0.19 (tsit45 at 1e-3, 1e-6 and 1e-8; BDF with a sparse faer matrix and LU at 1e-3
+//! and 1e-6, Jacobian from exact Jacobian-vector products). Every peer's right-hand side is
+//! timestep's own force evaluation (`System::accelerations_at` through `ParticleOde`), so the
+//! table compares integrators, not force code; every error is against the same reference as
+//! `timestep work-precision`. Writes `peers.json` (`{rows, headline}`), `peers.md` and the sweep's
+//! work-precision outputs (`work-precision-SCENE/`: charts, `points.json`, `cheapest.md`) to
+//! `--out` (default `target/peers`); `--json` prints the JSON. Timed runs go one at a time
+//! (median of 3, or 1 when a run exceeds 1 s).
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use serde::Serialize;
 use std::cell::Cell;
@@ -26,6 +31,9 @@ use timestep_scenes::Scene;
 const T_END: f64 = 1.0;
 /// Errors of the headline (m).
 const HEADLINE_ERRORS: [f64; 2] = [2e-2, 2e-3];
+/// Tolerances (rtol = atol) of the adaptive explicit peers: the issue's 1e-3 and 1e-6, and
+/// 1e-8 so that some peer reaches the 2e-3 m headline level on cloth-32.
+const ADAPTIVE_TOLERANCES: [f64; 3] = [1e-3, 1e-6, 1e-8];
 /// Scene of the headline when given.
 const HEADLINE_SCENE: &str = "cloth-32";
 /// Timed repeats of a peer configuration (median kept); one when a run exceeds `SLOW_RUN`.
@@ -89,17 +97,56 @@ fn run() -> Result<(), String> {
     let mut json = false;
     let mut out = default_out();
     let mut scenes = Vec::new();
+    let mut methods: Option<Vec<String>> = None;
+    let mut options = SweepOptions {
+        t_end: Some(T_END),
+        ..SweepOptions::default()
+    };
     let mut args = std::env::args().skip(1);
+    let seconds = |flag: &str, v: Option<String>| -> Result<f64, String> {
+        let v = v.ok_or(format!("{flag} needs a number of seconds"))?;
+        match v.parse::<f64>() {
+            Ok(s) if s > 0.0 && s.is_finite() => Ok(s),
+            _ => Err(format!("{flag} {v}: expected a positive number of seconds")),
+        }
+    };
     while let Some(a) = args.next() {
         match a.as_str() {
             "--json" => json = true,
             "--out" => out = PathBuf::from(args.next().ok_or("--out needs a directory")?),
+            "--methods" => {
+                let list = args
+                    .next()
+                    .ok_or("--methods needs a comma-separated list")?;
+                methods = Some(list.split(',').map(str::to_string).collect());
+            }
+            "--budget" => options.budget = seconds("--budget", args.next())?,
+            "--reference-budget" => {
+                options.reference.budget = seconds("--reference-budget", args.next())?
+            }
+            "--reference-halvings" => {
+                let v = args.next().ok_or("--reference-halvings needs a count")?;
+                options.reference.max_halvings = v
+                    .parse()
+                    .map_err(|_| format!("--reference-halvings {v}: expected a count"))?;
+            }
             flag if flag.starts_with("--") => {
-                return Err(format!("unknown flag {flag} (valid: --json, --out DIR)"))
+                return Err(format!(
+                    "unknown flag {flag} (valid: --json, --out DIR, --methods M,M,..., \
+                     --budget SECONDS, --reference-budget SECONDS, --reference-halvings N)"
+                ))
             }
             _ => scenes.push(a),
         }
     }
+    // The timestep methods of the sweep: all, or the `--methods` subset (checked by name).
+    let integrators: Vec<Box<dyn timestep_integrators::Integrator>> = match &methods {
+        None => registry(),
+        Some(names) => names
+            .iter()
+            .map(|n| timestep_integrators::by_name(n).map_err(|e| format!("--methods: {e}")))
+            .collect::<Result<_, _>>()?,
+    };
     if scenes.is_empty() {
         return Err("give at least one scene, e.g. cloth-16 cloth-32".into());
     }
@@ -107,9 +154,9 @@ fn run() -> Result<(), String> {
         .iter()
         .map(|s| timestep_scenes::load(s).map_err(|e| format!("scene {s}: {e}")))
         .collect::<Result<_, _>>()?;
-    // Reference::save does not create its directory.
     std::fs::create_dir_all(out.join("reference"))
         .map_err(|e| format!("--out {}: {e}", out.display()))?;
+    options.cache_dir = Some(out.join("reference"));
     let mut rows = Vec::new();
     let mut sweeps = Vec::new();
     for sc in &loaded {
@@ -117,13 +164,12 @@ fn run() -> Result<(), String> {
             "{}: timestep sweep (every method, stable dt measured first)",
             sc.name
         );
-        let options = SweepOptions {
-            t_end: Some(T_END),
-            cache_dir: Some(out.join("reference")),
-            ..SweepOptions::default()
-        };
-        let wp = sweep(sc, &registry(), &options).map_err(|e| format!("{}: {e}", sc.name))?;
+        let wp = sweep(sc, &integrators, &options).map_err(|e| format!("{}: {e}", sc.name))?;
         eprintln!("{}: reference {}", sc.name, wp.reference.description);
+        // The sweep's own outputs, as `timestep work-precision --out` writes them.
+        let wp_dir = out.join(format!("work-precision-{}", sc.name));
+        std::fs::create_dir_all(&wp_dir).map_err(|e| format!("{}: {e}", wp_dir.display()))?;
+        timestep_precision::write_outputs(&wp, &wp_dir).map_err(|e| e.to_string())?;
         rows.extend(timestep_rows(sc, &wp));
         let rk4_dt = wp
             .starts
@@ -239,7 +285,7 @@ struct Peer<'a> {
 
 fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64) -> Vec<Row> {
     let mut peers: Vec<Peer> = Vec::new();
-    for tol in [1e-3, 1e-6] {
+    for tol in ADAPTIVE_TOLERANCES {
         peers.push(Peer {
             library: "ode_solvers 0.6.2",
             method: "Dopri5",
@@ -256,7 +302,7 @@ fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64) -> Vec<Row> {
         ),
         run: Box::new(move || ode_solvers_rk4(sc, rk4_dt)),
     });
-    for tol in [1e-3, 1e-6] {
+    for tol in ADAPTIVE_TOLERANCES {
         peers.push(Peer {
             library: "diffsol 0.19",
             method: "tsit45",
