@@ -1,0 +1,65 @@
+//! The tolerance check: a short work-precision run of a finalist against a converged reference.
+use crate::candidate::Accuracy;
+use timestep_integrators::Integrator;
+use timestep_precision::{position_error, run_once, PrecisionError, Reference, ReferenceOptions};
+use timestep_scenes::Scene;
+
+/// The reference's check target is this fraction of the tolerance, so that its own error
+/// (about its check difference) takes at most a tenth of the tolerance.
+pub const REFERENCE_SHARE: f64 = 0.1;
+
+/// Length (s) of the accuracy run: `t_end` (the scene's when `None`) rounded to a whole number
+/// of frames, at least one, so every candidate ends exactly where the reference does.
+pub fn accuracy_t_end(scene: &Scene, frame: f64, t_end: Option<f64>) -> f64 {
+    let t = t_end.unwrap_or(scene.t_end);
+    (t / frame).round().max(1.0) * frame
+}
+
+/// A converged reference and the tolerance candidates are held to.
+#[derive(Debug, Clone)]
+pub struct AccuracyCheck {
+    /// The rk4 reference of `timestep-precision` over `[0, t_end]`.
+    pub reference: Reference,
+    /// End time (s) of every accuracy run.
+    pub t_end: f64,
+    /// Largest position error (m) allowed.
+    pub tolerance: f64,
+}
+
+impl AccuracyCheck {
+    /// Make the reference for `scene` over `[0, t_end]`, its check target
+    /// `REFERENCE_SHARE * tolerance` (the other reference options are the defaults).
+    pub fn new(scene: &Scene, t_end: f64, tolerance: f64) -> Result<Self, PrecisionError> {
+        let options = ReferenceOptions {
+            tolerance: REFERENCE_SHARE * tolerance,
+            ..ReferenceOptions::default()
+        };
+        let reference = Reference::obtain(scene, t_end, None, &options)?;
+        Ok(Self {
+            reference,
+            t_end,
+            tolerance,
+        })
+    }
+
+    /// Run `method` at `dt` to `t_end` and compare with the reference. Within the tolerance
+    /// when `error + check difference <= tolerance`: the reference's own error is about its
+    /// check difference, so the true error is then below the tolerance too.
+    pub fn check(
+        &self,
+        scene: &Scene,
+        method: &dyn Integrator,
+        dt: f64,
+    ) -> Result<Accuracy, PrecisionError> {
+        let run = run_once(scene, method, dt, self.t_end)?;
+        let diverged = run.summary.diverged() || !run.state.is_finite();
+        let error = position_error(&self.reference, &run.state.x);
+        let energy_change = scene.system.total_energy(&run.state) - self.reference.energy;
+        Ok(Accuracy {
+            error,
+            energy_change,
+            diverged,
+            within: !diverged && error + self.reference.check_difference <= self.tolerance,
+        })
+    }
+}

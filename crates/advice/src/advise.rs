@@ -1,0 +1,330 @@
+//! The advice: candidates from the spectrum, costs measured on the scene, finalists
+//! confirmed (stability, and accuracy when a tolerance is given) in order of cost.
+use crate::accuracy::{accuracy_t_end, AccuracyCheck};
+use crate::candidate::{
+    fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict,
+};
+use crate::cost::{step_cost, CostFailure};
+use crate::rank::{instability_text, limit_text, lose_on_cost, miss, rank, win};
+use crate::{AdviceError, AdviceOptions};
+use timestep_integrators::Integrator;
+use timestep_scenes::Scene;
+use timestep_stability::{
+    analyse, check_run, horizon, predicted_dt, Limit, ModeAnalysis, StabilityError,
+};
+
+/// How many limiting springs the advice names.
+pub const NAMED_SPRINGS: usize = 5;
+
+/// Advice for stepping one frame of a scene: every candidate, ranked.
+#[derive(Debug, Clone)]
+pub struct Advice {
+    /// Scene name.
+    pub scene: String,
+    /// Frame time (s).
+    pub frame: f64,
+    /// Tolerance (m), when one was given.
+    pub tolerance: Option<f64>,
+    /// Fraction of the predicted stable dt the substeps use.
+    pub safety: f64,
+    /// The scene's fastest mode, its damping ratio and what carries it.
+    pub analysis: ModeAnalysis,
+    /// The springs with the largest share of the fastest mode (indices into `Scene::springs`).
+    pub limiting_springs: Vec<usize>,
+    /// The reference and run length of the accuracy check, when a tolerance was given.
+    pub accuracy: Option<AccuracyCheck>,
+    /// Every candidate in rank order; the first is the recommendation when its verdict is
+    /// [`Verdict::Recommended`].
+    pub candidates: Vec<Candidate>,
+}
+
+impl Advice {
+    /// The recommended candidate; `None` when no candidate is stable (and within the tolerance).
+    pub fn recommendation(&self) -> Option<&Candidate> {
+        self.candidates
+            .first()
+            .filter(|c| c.verdict == Verdict::Recommended)
+    }
+
+    /// The one recommendation line of `timestep advise`.
+    pub fn recommendation_line(&self) -> String {
+        match self.recommendation() {
+            Some(c) => format!(
+                "recommendation: {} ({} step{} of {:.4e} s per {:.4e} s frame; predicted stable dt {}), \
+                 predicted {:.4e} s per simulated second",
+                c.method,
+                c.substeps,
+                if c.substeps == 1 { "" } else { "s" },
+                c.dt,
+                self.frame,
+                limit_text(c.stable_dt),
+                c.cost_per_simulated_second.unwrap_or(f64::NAN)
+            ),
+            None => match self.tolerance {
+                Some(t) => format!(
+                    "recommendation: none; no candidate is stable within {t:.3e} m at these \
+                     substeps (see each candidate's suggested substeps)"
+                ),
+                None => "recommendation: none; no candidate is stable at this frame".into(),
+            },
+        }
+    }
+}
+
+/// Advice for `scene` over the registry's fixed-step methods.
+pub fn advise(scene: &Scene, options: &AdviceOptions) -> Result<Advice, AdviceError> {
+    advise_with(scene, &fixed_step_methods(), options)
+}
+
+/// A candidate still in the running, and the method it steps with.
+struct Pending {
+    method: usize,
+    candidate: Candidate,
+    retries: usize,
+}
+
+/// Run `a` and `b`, side by side with the `parallel` feature (untimed work only).
+fn both<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        (a(), b())
+    }
+}
+
+/// Advice for `scene` over `methods` (adaptive methods are not candidates: pass fixed-step
+/// ones). Untimed work first (spectrum, reference), then the step costs one at a time, then
+/// the finalists in order of predicted cost until one is stable (and accurate enough).
+pub fn advise_with(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    options: &AdviceOptions,
+) -> Result<Advice, AdviceError> {
+    options.validate()?;
+    scene.system.validate_state(&scene.initial)?;
+    let frame = options.frame;
+    let analysis = analyse(scene)?;
+    let mut decided: Vec<(usize, Candidate)> = Vec::new();
+    let mut pending: Vec<Pending> = Vec::new();
+    for (index, method) in methods.iter().enumerate() {
+        let limit = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
+        let Some(k) = substeps_for(frame, limit, options.safety) else {
+            let mut c = Candidate::new(method.as_ref(), 1, frame, limit);
+            c.verdict = Verdict::Unstable;
+            c.why = format!(
+                "unstable at every dt on the fastest mode (w = {:.4e} rad/s, zeta = {:.4})",
+                analysis.omega_max, analysis.zeta
+            );
+            decided.push((index, c));
+            continue;
+        };
+        if k > options.max_substeps as f64 {
+            let mut c = Candidate::new(method.as_ref(), options.max_substeps, frame, limit);
+            c.substeps = k as usize;
+            c.dt = frame / k;
+            c.verdict = Verdict::TooManySubsteps;
+            c.why = format!(
+                "needs {k} substeps (predicted stable dt {}), more than the {} allowed",
+                limit_text(limit),
+                options.max_substeps
+            );
+            decided.push((index, c));
+            continue;
+        }
+        pending.push(Pending {
+            method: index,
+            candidate: Candidate::new(method.as_ref(), k as usize, frame, limit),
+            retries: 0,
+        });
+    }
+
+    // Untimed: the reference, before any timing.
+    let accuracy = match options.tolerance {
+        Some(tolerance) => {
+            let t_end = accuracy_t_end(scene, frame, options.accuracy_t_end);
+            Some(AccuracyCheck::new(scene, t_end, tolerance)?)
+        }
+        None => None,
+    };
+
+    // Timed, one at a time: the step cost of every candidate at its dt.
+    let mut costed = Vec::new();
+    for mut p in pending {
+        match measure_cost(scene, methods[p.method].as_ref(), &mut p.candidate, options)? {
+            Ok(()) => costed.push(p),
+            Err(()) => decided.push((p.method, p.candidate)),
+        }
+    }
+    let mut pending = costed;
+
+    // Finalists in order of predicted cost until one is usable.
+    let cost = |p: &Pending| p.candidate.cost_per_simulated_second.unwrap_or(f64::INFINITY);
+    let mut winner: Option<(usize, Candidate)> = None;
+    while let Some(i) = (0..pending.len()).min_by(|&a, &b| {
+        cost(&pending[a])
+            .total_cmp(&cost(&pending[b]))
+            .then(pending[a].method.cmp(&pending[b].method))
+    }) {
+        let method = methods[pending[i].method].as_ref();
+        let (confirmation, checked) = {
+            let c = &pending[i].candidate;
+            both(
+                || confirm(scene, method, c, &analysis, options),
+                || match &accuracy {
+                    Some(check) => check.check(scene, method, c.dt).map(Some),
+                    None => Ok(None),
+                },
+            )
+        };
+        let confirmation = confirmation?;
+        let checked: Option<Accuracy> = checked?;
+        let p = &mut pending[i];
+        let stable = confirmation.as_ref().map_or(true, |k| k.stable);
+        p.candidate.confirmation = confirmation;
+        if !stable {
+            let doubled = 2 * p.candidate.substeps;
+            if p.retries < options.retries && doubled <= options.max_substeps {
+                p.retries += 1;
+                let reason = unstable_reason(&p.candidate);
+                p.candidate.set_substeps(doubled, frame);
+                p.candidate.why = reason;
+                let mut p = pending.swap_remove(i);
+                match measure_cost(scene, method, &mut p.candidate, options)? {
+                    Ok(()) => pending.push(p),
+                    Err(()) => decided.push((p.method, p.candidate)),
+                }
+                continue;
+            }
+            let p = pending.swap_remove(i);
+            let mut c = p.candidate;
+            c.verdict = Verdict::Unstable;
+            c.why = unstable_reason(&c);
+            decided.push((p.method, c));
+            continue;
+        }
+        p.candidate.accuracy = checked;
+        if let (Some(a), Some(check)) = (checked, &accuracy) {
+            if !a.within {
+                let p = pending.swap_remove(i);
+                let mut c = p.candidate;
+                miss(&mut c, check.tolerance, check.reference.check_difference);
+                decided.push((p.method, c));
+                continue;
+            }
+        }
+        let p = pending.swap_remove(i);
+        let mut c = p.candidate;
+        win(&mut c, options.tolerance);
+        winner = Some((p.method, c));
+        break;
+    }
+    if let Some((_, w)) = &winner {
+        for p in pending.drain(..) {
+            let mut c = p.candidate;
+            lose_on_cost(&mut c, w);
+            decided.push((p.method, c));
+        }
+    }
+    decided.extend(winner);
+    decided.sort_by_key(|(index, _)| *index);
+    let mut candidates: Vec<Candidate> = decided.into_iter().map(|(_, c)| c).collect();
+    rank(&mut candidates);
+    Ok(Advice {
+        scene: scene.name.clone(),
+        frame,
+        tolerance: options.tolerance,
+        safety: options.safety,
+        limiting_springs: analysis.limiting_springs(NAMED_SPRINGS),
+        analysis,
+        accuracy,
+        candidates,
+    })
+}
+
+/// Measure the step cost of `c`; `Err(())` when a step failed (the candidate is then decided
+/// unstable, its reason written).
+fn measure_cost(
+    scene: &Scene,
+    method: &dyn Integrator,
+    c: &mut Candidate,
+    options: &AdviceOptions,
+) -> Result<Result<(), ()>, AdviceError> {
+    match step_cost(scene, method, c.dt, options.warmup_steps, options.timed_steps)? {
+        Ok(seconds) => {
+            c.step_seconds = Some(seconds);
+            // substeps / frame steps per simulated second: step_seconds / dt.
+            c.cost_per_simulated_second = Some(seconds / c.dt);
+            Ok(Ok(()))
+        }
+        Err(failure) => {
+            c.verdict = Verdict::Unstable;
+            let text = match failure {
+                CostFailure::Step(e) => format!("a step at dt {:.3e} s failed: {e}", c.dt),
+                CostFailure::NonFinite => format!(
+                    "the state became non-finite within a few steps at dt {:.3e} s",
+                    c.dt
+                ),
+            };
+            c.why = if c.why.is_empty() {
+                text
+            } else {
+                format!("{}; {text}", c.why)
+            };
+            Ok(Err(()))
+        }
+    }
+}
+
+/// One classification run of `dt-limit` at the candidate's dt (`None` when confirmation is off).
+fn confirm(
+    scene: &Scene,
+    method: &dyn Integrator,
+    c: &Candidate,
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+) -> Result<Option<Confirmation>, StabilityError> {
+    if !options.confirm {
+        return Ok(None);
+    }
+    let m = &options.measure;
+    // As dt-limit judges: bounded energy swings are allowed far above E0 for a method with a
+    // finite linear limit, a rise over 10 energy scales is enough for the others.
+    let rise = match c.stable_dt {
+        Limit::Finite(_) => m.blowup,
+        Limit::Infinite | Limit::NotApplicable => m.bounded_rise,
+    };
+    let h = horizon(scene, analysis.omega_max, m);
+    let run = check_run(scene, method, c.dt, h, rise, m)?;
+    Ok(Some(Confirmation {
+        stable: run.stable(),
+        steps: run.steps,
+        reason: run.instability.as_ref().map(instability_text),
+    }))
+}
+
+/// Why the candidate's confirmation run failed, in words (kept in `why` across retries).
+fn unstable_reason(c: &Candidate) -> String {
+    let reason = c
+        .confirmation
+        .as_ref()
+        .and_then(|k| k.reason.clone())
+        .unwrap_or_else(|| "unstable".into());
+    let before = if c.why.is_empty() {
+        String::new()
+    } else {
+        format!("{}; ", c.why)
+    };
+    format!(
+        "{before}unstable at {} substep{} (dt {:.3e} s, predicted stable dt {}): {reason}",
+        c.substeps,
+        if c.substeps == 1 { "" } else { "s" },
+        c.dt,
+        limit_text(c.stable_dt)
+    )
+}

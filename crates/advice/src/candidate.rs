@@ -1,0 +1,159 @@
+//! A candidate: one method with a number of substeps per frame, and what became of it.
+use timestep_integrators::{registry, Integrator, MethodKind};
+use timestep_stability::Limit;
+
+/// CLI names of the error-controlled pairs of issue 13. Advice is over fixed steps per frame,
+/// so these are skipped until the registry marks adaptive methods itself (then filter on that).
+pub const ADAPTIVE_PAIRS: [&str; 3] = ["bs3", "dopri5", "tsit5"];
+
+/// The registry's fixed-step methods, in registry order: every method but the adaptive pairs.
+pub fn fixed_step_methods() -> Vec<Box<dyn Integrator>> {
+    registry()
+        .into_iter()
+        .filter(|m| !ADAPTIVE_PAIRS.contains(&m.info().name))
+        .collect()
+}
+
+/// Substeps per frame for a predicted stable dt: `ceil(frame / (safety * limit))`, at least 1;
+/// `None` when the method is unstable at every dt (limit 0).
+pub fn substeps_for(frame: f64, limit: Limit, safety: f64) -> Option<f64> {
+    match limit {
+        Limit::Finite(l) if l > 0.0 => Some((frame / (safety * l) - 1e-9).ceil().max(1.0)),
+        Limit::Finite(_) => None,
+        Limit::Infinite | Limit::NotApplicable => Some(1.0),
+    }
+}
+
+/// Why a candidate won or lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    /// The cheapest candidate that is stable (and within the tolerance, when one is given).
+    Recommended,
+    /// Stable (and accurate enough, if checked) at one step per frame, but costlier.
+    Costlier,
+    /// Needs several substeps per frame and is costlier for it, or needs more than the limit.
+    TooManySubsteps,
+    /// Unstable at every dt, or at its dt (and at the retried substeps).
+    Unstable,
+    /// Misses the tolerance, and ends with less energy than the reference.
+    TooDissipative,
+    /// Misses the tolerance, and ends with at least the reference's energy.
+    TooInaccurate,
+}
+
+impl Verdict {
+    /// Kebab-case name, as in the CLI's JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Recommended => "recommended",
+            Verdict::Costlier => "costlier",
+            Verdict::TooManySubsteps => "too-many-substeps",
+            Verdict::Unstable => "unstable",
+            Verdict::TooDissipative => "too-dissipative",
+            Verdict::TooInaccurate => "too-inaccurate",
+        }
+    }
+
+    /// True for a candidate that could be used (it lost on cost only, or won).
+    pub fn usable(self) -> bool {
+        matches!(
+            self,
+            Verdict::Recommended | Verdict::Costlier | Verdict::TooManySubsteps
+        )
+    }
+}
+
+/// The result of a stability confirmation run at the candidate's dt.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Confirmation {
+    /// True when the classification run of `dt-limit` found the run stable.
+    pub stable: bool,
+    /// Steps of that run.
+    pub steps: usize,
+    /// Why it was unstable, when it was.
+    pub reason: Option<String>,
+}
+
+/// The result of an accuracy run against the reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accuracy {
+    /// Max over particles of the position error (m) at the end of the run.
+    pub error: f64,
+    /// Total energy at the end minus the reference's (J): negative when the method damped.
+    pub energy_change: f64,
+    /// True when the run diverged (the rule of `timestep run`).
+    pub diverged: bool,
+    /// True when `error + reference check difference <= tolerance`.
+    pub within: bool,
+}
+
+/// One way to step a frame: a method with `substeps` equal steps, and its outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Method CLI name.
+    pub method: &'static str,
+    /// Explicit, symplectic or implicit.
+    pub kind: MethodKind,
+    /// Order of accuracy.
+    pub order: u32,
+    /// Equal steps per frame.
+    pub substeps: usize,
+    /// Step (s): `frame / substeps`.
+    pub dt: f64,
+    /// Predicted stable dt (s) from the scene's fastest mode: finite, `Infinite`, or 0.
+    pub stable_dt: Limit,
+    /// Median wall time (s) of one step at `dt`, measured on the scene (`None`: not measured).
+    pub step_seconds: Option<f64>,
+    /// Predicted wall time per simulated second: `step_seconds * substeps / frame`.
+    pub cost_per_simulated_second: Option<f64>,
+    /// The stability confirmation run, when one was made.
+    pub confirmation: Option<Confirmation>,
+    /// The accuracy run, when one was made.
+    pub accuracy: Option<Accuracy>,
+    /// 1 for the recommendation, then by verdict and cost.
+    pub rank: usize,
+    /// Why it won or lost.
+    pub verdict: Verdict,
+    /// The reason in words, with the numbers.
+    pub why: String,
+}
+
+impl Candidate {
+    /// A candidate for `method` at `substeps` per frame, undecided (verdict set later).
+    pub(crate) fn new(method: &dyn Integrator, substeps: usize, frame: f64, limit: Limit) -> Self {
+        let info = method.info();
+        Self {
+            method: info.name,
+            kind: info.kind,
+            order: info.order,
+            substeps,
+            dt: frame / substeps as f64,
+            stable_dt: limit,
+            step_seconds: None,
+            cost_per_simulated_second: None,
+            confirmation: None,
+            accuracy: None,
+            rank: 0,
+            verdict: Verdict::Unstable,
+            why: String::new(),
+        }
+    }
+
+    /// Set the number of substeps (and the dt) for `frame`; forgets the measurements.
+    pub(crate) fn set_substeps(&mut self, substeps: usize, frame: f64) {
+        self.substeps = substeps;
+        self.dt = frame / substeps as f64;
+        self.step_seconds = None;
+        self.cost_per_simulated_second = None;
+        self.accuracy = None;
+    }
+
+    /// "symplectic-euler x 40" style label.
+    pub fn label(&self) -> String {
+        if self.substeps == 1 {
+            format!("{} at the frame dt", self.method)
+        } else {
+            format!("{} with {} substeps", self.method, self.substeps)
+        }
+    }
+}

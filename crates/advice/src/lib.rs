@@ -1,0 +1,30 @@
+//! Method advice for physics-based animation: given a scene, a frame time and optionally a
+//! tolerance, which method with how many substeps per frame is cheapest, and why every other
+//! candidate loses. From the scene's fastest mode (`timestep-stability`), a short measured
+//! step cost per method on the scene itself, a stability check of the finalists and, with a
+//! tolerance, a short work-precision run against a reference (`timestep-precision`).
+//! How the advice is made and when to distrust it: `docs/advice.md`.
+#![warn(missing_docs)]
+
+mod accuracy;
+mod advise;
+mod candidate;
+mod cost;
+mod error;
+mod options;
+mod rank;
+
+pub use accuracy::{accuracy_t_end, AccuracyCheck, REFERENCE_SHARE};
+pub use advise::{advise, advise_with, Advice, NAMED_SPRINGS};
+pub use candidate::{
+    fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict, ADAPTIVE_PAIRS,
+};
+pub use cost::{median, step_cost, CostFailure};
+pub use error::AdviceError;
+pub use options::{AdviceOptions, DEFAULT_FRAME};
+pub use rank::limit_text;
+
+/// The crate README's example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
