@@ -10,7 +10,8 @@ use crate::{AdviceError, AdviceOptions};
 use timestep_integrators::Integrator;
 use timestep_scenes::Scene;
 use timestep_stability::{
-    analyse, check_run, horizon, predicted_dt, Limit, ModeAnalysis, StabilityError,
+    analyse, check_run, horizon, oscillator_radius, predicted_dt, Limit, ModeAnalysis,
+    StabilityError,
 };
 
 /// How many limiting springs the advice names.
@@ -84,10 +85,7 @@ struct Pending {
 }
 
 /// Run `a` and `b`, side by side with the `parallel` feature (untimed work only).
-fn both<A: Send, B: Send>(
-    a: impl FnOnce() -> A + Send,
-    b: impl FnOnce() -> B + Send,
-) -> (A, B) {
+fn both<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
     #[cfg(feature = "parallel")]
     {
         rayon::join(a, b)
@@ -164,7 +162,11 @@ pub fn advise_with(
     let mut pending = costed;
 
     // Finalists in order of predicted cost until one is usable.
-    let cost = |p: &Pending| p.candidate.cost_per_simulated_second.unwrap_or(f64::INFINITY);
+    let cost = |p: &Pending| {
+        p.candidate
+            .cost_per_simulated_second
+            .unwrap_or(f64::INFINITY)
+    };
     let mut winner: Option<(usize, Candidate)> = None;
     while let Some(i) = (0..pending.len()).min_by(|&a, &b| {
         cost(&pending[a])
@@ -213,7 +215,13 @@ pub fn advise_with(
             if !a.within {
                 let p = pending.swap_remove(i);
                 let mut c = p.candidate;
-                miss(&mut c, check.tolerance, check.reference.check_difference);
+                let radius = oscillator_radius(method, analysis.omega_max * c.dt, 0.0)?;
+                miss(
+                    &mut c,
+                    check.tolerance,
+                    check.reference.check_difference,
+                    radius,
+                );
                 decided.push((p.method, c));
                 continue;
             }
@@ -255,7 +263,7 @@ fn measure_cost(
     c: &mut Candidate,
     options: &AdviceOptions,
 ) -> Result<Result<(), ()>, AdviceError> {
-    match step_cost(scene, method, c.dt, options.warmup_steps, options.timed_steps)? {
+    match step_cost(scene, method, c.dt, &options.cost)? {
         Ok(seconds) => {
             c.step_seconds = Some(seconds);
             // substeps / frame steps per simulated second: step_seconds / dt.

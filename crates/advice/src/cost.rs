@@ -12,38 +12,64 @@ pub enum CostFailure {
     NonFinite,
 }
 
-/// Median wall time (s) of one step of `method` at `dt` on `scene`, from its initial state:
-/// `warmup` untimed steps, then `timed` steps each timed on its own (set-up not timed).
-/// Median, not mean: a step interrupted by another process does not move it.
+/// How a step cost is sampled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostSampling {
+    /// Untimed steps first (first-step work, BDF2's start-up).
+    pub warmup_steps: usize,
+    /// Timed samples; their median is the cost (at least one is taken).
+    pub samples: usize,
+    /// A sample runs steps until it has lasted this long (s), at least one step.
+    pub min_sample_seconds: f64,
+    /// Sampling stops early once the samples together have lasted this long (s).
+    pub budget_seconds: f64,
+}
+
+/// Wall time (s) per step of `method` at `dt` on `scene`, from its initial state: the median
+/// over samples, each a batch of steps lasting at least `min_sample_seconds` (set-up not
+/// timed). A batch, not a single step: on a loaded machine a 50 µs step is rarely
+/// interrupted while a 10 ms one is, so single steps would favour cheap steps over what a
+/// whole run costs; the median keeps one interrupted batch from moving it.
 pub fn step_cost(
     scene: &Scene,
     method: &dyn Integrator,
     dt: f64,
-    warmup: usize,
-    timed: usize,
+    sampling: &CostSampling,
 ) -> Result<Result<f64, CostFailure>, timestep_integrators::IntegratorError> {
     let system = &scene.system;
     let mut stepper = method.init(system)?;
     let mut state = scene.initial.clone();
     let failed = |e: StepError| CostFailure::Step(e.to_string());
-    for _ in 0..warmup {
+    for _ in 0..sampling.warmup_steps {
         if let Err(e) = stepper.step(system, &mut state, dt) {
             return Ok(Err(failed(e)));
         }
     }
-    let mut times = Vec::with_capacity(timed);
-    for _ in 0..timed {
+    let mut per_step = Vec::with_capacity(sampling.samples.max(1));
+    let mut total = 0.0;
+    while per_step.len() < sampling.samples.max(1) {
         let start = Instant::now();
-        let result = stepper.step(system, &mut state, dt);
-        times.push(start.elapsed().as_secs_f64());
-        if let Err(e) = result {
-            return Ok(Err(failed(e)));
+        let mut steps = 0usize;
+        let seconds = loop {
+            if let Err(e) = stepper.step(system, &mut state, dt) {
+                return Ok(Err(failed(e)));
+            }
+            steps += 1;
+            let seconds = start.elapsed().as_secs_f64();
+            if seconds >= sampling.min_sample_seconds {
+                break seconds;
+            }
+        };
+        if !state.is_finite() {
+            return Ok(Err(CostFailure::NonFinite));
+        }
+        per_step.push(seconds / steps as f64);
+        total += seconds;
+        if total >= sampling.budget_seconds {
+            break;
         }
     }
-    if !state.is_finite() {
-        return Ok(Err(CostFailure::NonFinite));
-    }
-    Ok(Ok(median(&mut times)))
+    Ok(Ok(median(&mut per_step)))
 }
 
 /// Median of a non-empty slice (mean of the middle two for even lengths).

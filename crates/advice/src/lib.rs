@@ -19,7 +19,7 @@ pub use advise::{advise, advise_with, Advice, NAMED_SPRINGS};
 pub use candidate::{
     fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict, ADAPTIVE_PAIRS,
 };
-pub use cost::{median, step_cost, CostFailure};
+pub use cost::{median, step_cost, CostFailure, CostSampling};
 pub use error::AdviceError;
 pub use options::{AdviceOptions, DEFAULT_FRAME};
 pub use rank::limit_text;

@@ -1,5 +1,5 @@
 //! What the advice is asked for (frame, tolerance) and how hard it looks.
-use crate::AdviceError;
+use crate::{AdviceError, CostSampling};
 use timestep_stability::MeasureOptions;
 
 /// The default frame time (s): 60 frames per second.
@@ -19,10 +19,9 @@ pub struct AdviceOptions {
     /// Most substeps per frame a candidate may need (default 1000); more is a loss without
     /// a cost measurement.
     pub max_substeps: usize,
-    /// Untimed steps before the timed ones (default 2: first-step work, BDF2's start-up).
-    pub warmup_steps: usize,
-    /// Timed steps per candidate, one at a time; their median is the step cost (default 7).
-    pub timed_steps: usize,
+    /// How each candidate's step cost is measured, one candidate at a time (default: 2
+    /// untimed steps, then the median of 5 samples of at least 5 ms each, at most 1 s).
+    pub cost: CostSampling,
     /// Confirm a finalist's stability at its dt with one classification run of `dt-limit`
     /// (default true). Off, the predicted limit alone decides (cheaper, less safe).
     pub confirm: bool,
@@ -43,8 +42,12 @@ impl Default for AdviceOptions {
             tolerance: None,
             safety: 0.9,
             max_substeps: 1000,
-            warmup_steps: 2,
-            timed_steps: 7,
+            cost: CostSampling {
+                warmup_steps: 2,
+                samples: 5,
+                min_sample_seconds: 5e-3,
+                budget_seconds: 1.0,
+            },
             confirm: true,
             retries: 2,
             measure: MeasureOptions::default(),
@@ -75,8 +78,16 @@ impl AdviceOptions {
         if self.max_substeps == 0 {
             return Err(invalid("max_substeps", "a whole number >= 1", 0.0));
         }
-        if self.timed_steps == 0 {
-            return Err(invalid("timed_steps", "a whole number >= 1", 0.0));
+        if self.cost.samples == 0 {
+            return Err(invalid("cost.samples", "a whole number >= 1", 0.0));
+        }
+        for (option, value) in [
+            ("cost.min_sample_seconds", self.cost.min_sample_seconds),
+            ("cost.budget_seconds", self.cost.budget_seconds),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(invalid(option, "a finite number >= 0 s", value));
+            }
         }
         if let Some(t) = self.accuracy_t_end {
             if !(t.is_finite() && t > 0.0) {

@@ -78,8 +78,12 @@ pub fn lose_on_cost(c: &mut Candidate, winner: &Candidate) {
         set_why(c, text);
     } else {
         c.verdict = Verdict::Costlier;
+        let stable = match &c.confirmation {
+            Some(k) if k.stable => "stable",
+            _ => "predicted stable",
+        };
         let text = format!(
-            "stable at the frame dt, but {ratio:.2}x the cost of {}",
+            "{stable} at the frame dt, but {ratio:.2}x the cost of {}",
             winner.method
         );
         set_why(c, text);
@@ -105,8 +109,11 @@ pub fn win(c: &mut Candidate, tolerance: Option<f64>) {
 }
 
 /// The words for a finalist that missed the tolerance; `check` (m) is the reference's check
-/// difference, added to the error before comparing (see `AccuracyCheck::check`).
-pub fn miss(c: &mut Candidate, tolerance: f64, check: f64) {
+/// difference, added to the error before comparing (see `AccuracyCheck::check`), and
+/// `radius` the method's amplification `|R|` per step on the undamped fastest mode at its dt.
+/// Too dissipative when it damps that mode numerically (`|R| < 1 - 1e-9`) and ended with
+/// less energy than the reference; otherwise too inaccurate (phase or order error).
+pub fn miss(c: &mut Candidate, tolerance: f64, check: f64, radius: f64) {
     let Some(a) = c.accuracy else { return };
     if a.diverged {
         c.verdict = Verdict::Unstable;
@@ -116,7 +123,7 @@ pub fn miss(c: &mut Candidate, tolerance: f64, check: f64) {
     }
     // Global error ~ dt^order: the substeps that would bring it to the tolerance.
     let needed = (c.substeps as f64 * (a.error / tolerance).powf(1.0 / c.order as f64)).ceil();
-    let (verdict, what) = if a.energy_change < 0.0 {
+    let (verdict, what) = if radius < 1.0 - 1e-9 && a.energy_change < 0.0 {
         (Verdict::TooDissipative, "too dissipative")
     } else {
         (Verdict::TooInaccurate, "too inaccurate")
@@ -124,8 +131,8 @@ pub fn miss(c: &mut Candidate, tolerance: f64, check: f64) {
     c.verdict = verdict;
     let text = format!(
         "{what} for the tolerance: error {:.3e} m (reference check {check:.1e} m) above \
-         {tolerance:.3e} m, energy {:+.3e} J against the reference; order {} suggests about \
-         {needed} substeps",
+         {tolerance:.3e} m, energy {:+.3e} J against the reference, |R| = {radius:.6} per step \
+         on the undamped fastest mode; order {} suggests about {needed} substeps",
         a.error, a.energy_change, c.order
     );
     set_why(c, text);
