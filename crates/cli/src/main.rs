@@ -4,6 +4,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+mod advise;
 mod convergence;
 mod dt_limit;
 mod methods;
@@ -38,6 +39,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
     WorkPrecision(work_precision::WorkPrecisionArgs),
+    /// Which method, with how many substeps per frame, steps a scene most cheaply, and why.
+    Advise(advise::AdviseArgs),
 }
 
 /// Help and version print as clap prints them; any other parse error becomes the one
@@ -74,6 +77,7 @@ fn main() {
         Command::DtLimit(args) => dt_limit::dt_limit(&args),
         Command::Report(args) => report::report(&args),
         Command::WorkPrecision(args) => work_precision::work_precision(&args),
+        Command::Advise(args) => advise::advise_command(&args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -1,6 +1,7 @@
 //! The `timestep` command line: one test binary, modules by command.
 mod util;
 
+mod advise;
 mod convergence;
 mod determinism;
 mod errors;

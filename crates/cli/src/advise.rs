@@ -1,0 +1,165 @@
+//! `timestep advise`: which method, with how many substeps per frame, steps a scene most
+//! cheaply, and why every other candidate loses (docs/advice.md).
+use crate::run::load_scene;
+use crate::stability::limit_json;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde::Serialize;
+use serde_json::Value;
+use timestep_advice::{advise, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME};
+
+/// Arguments of `timestep advise`.
+#[derive(Args, Debug)]
+pub struct AdviseArgs {
+    /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
+    #[arg(long)]
+    scene: String,
+    /// Frame time (s), stepped as equal substeps.
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_FRAME)]
+    frame: f64,
+    /// Largest position error (m) at the scene's t_end against a converged reference; checked
+    /// with a short run of each finalist.
+    #[arg(long, allow_negative_numbers = true)]
+    tolerance: Option<f64>,
+    /// Print every candidate as JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct CandidateJson {
+    rank: usize,
+    method: &'static str,
+    kind: &'static str,
+    order: u32,
+    substeps: usize,
+    dt: f64,
+    stable_dt: Value,
+    confirmed: Option<bool>,
+    step_seconds: Option<f64>,
+    cost_per_simulated_second: Option<f64>,
+    verdict: &'static str,
+    why: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    energy_change: Option<Option<f64>>,
+}
+
+#[derive(Serialize)]
+struct AdviceJson {
+    scene: String,
+    frame: f64,
+    tolerance: Option<f64>,
+    safety: f64,
+    omega_max: f64,
+    zeta: f64,
+    limiting_springs: Vec<usize>,
+    reference: Option<String>,
+    recommendation: Option<&'static str>,
+    recommendation_line: String,
+    candidates: Vec<CandidateJson>,
+}
+
+fn to_json(a: &Advice) -> AdviceJson {
+    let checked = a.tolerance.is_some();
+    AdviceJson {
+        scene: a.scene.clone(),
+        frame: a.frame,
+        tolerance: a.tolerance,
+        safety: a.safety,
+        omega_max: a.analysis.omega_max,
+        zeta: a.analysis.zeta,
+        limiting_springs: a.limiting_springs.clone(),
+        reference: a.accuracy.as_ref().map(|c| c.reference.description.clone()),
+        recommendation: a.recommendation().map(|c| c.method),
+        recommendation_line: a.recommendation_line(),
+        candidates: a
+            .candidates
+            .iter()
+            .map(|c| CandidateJson {
+                rank: c.rank,
+                method: c.method,
+                kind: c.kind.as_str(),
+                order: c.order,
+                substeps: c.substeps,
+                dt: c.dt,
+                stable_dt: limit_json(c.stable_dt),
+                confirmed: c.confirmation.as_ref().map(|k| k.stable),
+                step_seconds: c.step_seconds,
+                cost_per_simulated_second: c.cost_per_simulated_second,
+                verdict: c.verdict.as_str(),
+                why: c.why.clone(),
+                error: checked.then(|| c.accuracy.map(|x| x.error)),
+                energy_change: checked.then(|| c.accuracy.map(|x| x.energy_change)),
+            })
+            .collect(),
+    }
+}
+
+fn print_table(a: &Advice) {
+    println!(
+        "scene {}: fastest mode w = {:.6e} rad/s, zeta = {:.4}; limiting springs {:?}",
+        a.scene, a.analysis.omega_max, a.analysis.zeta, a.limiting_springs
+    );
+    print!("frame {} s, safety {}", a.frame, a.safety);
+    match &a.accuracy {
+        Some(check) => println!(
+            ", tolerance {:e} m at t = {} s\nreference: {}",
+            check.tolerance, check.t_end, check.reference.description
+        ),
+        None => println!(", no tolerance (stability and cost decide)"),
+    }
+    let checked = a.tolerance.is_some();
+    print!(
+        "{:>4} {:<26} {:>8} {:>11} {:>11} {:>11} {:>11}",
+        "rank", "method", "substeps", "dt", "stable dt", "step s", "s/sim s"
+    );
+    if checked {
+        print!(" {:>10}", "error m");
+    }
+    println!("  verdict: why");
+    let num = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.3e}"));
+    for c in &a.candidates {
+        print!(
+            "{:>4} {:<26} {:>8} {:>11.3e} {:>11} {:>11} {:>11}",
+            c.rank,
+            c.method,
+            c.substeps,
+            c.dt,
+            limit_text(c.stable_dt).trim_end_matches(" s"),
+            num(c.step_seconds),
+            num(c.cost_per_simulated_second)
+        );
+        if checked {
+            print!(" {:>10}", num(c.accuracy.map(|x| x.error)));
+        }
+        println!("  {}: {}", c.verdict.as_str(), c.why);
+    }
+    println!("{}", a.recommendation_line());
+}
+
+/// `timestep advise`.
+pub fn advise_command(args: &AdviseArgs) -> Result<()> {
+    let scene = load_scene(&args.scene)?;
+    let options = AdviceOptions {
+        frame: args.frame,
+        tolerance: args.tolerance,
+        ..AdviceOptions::default()
+    };
+    let advice = match advise(&scene, &options) {
+        Err(AdviceError::InvalidFrame { value }) => {
+            bail!("--frame must be a finite number > 0 s, got {value}")
+        }
+        Err(AdviceError::InvalidTolerance { value }) => {
+            bail!("--tolerance must be a finite number > 0 m, got {value}")
+        }
+        r => r.with_context(|| format!("advice for {}", scene.name))?,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&to_json(&advice))?);
+    } else {
+        print_table(&advice);
+    }
+    Ok(())
+}

@@ -1,0 +1,178 @@
+//! `timestep advise` (issue 13): the ranked table, the recommendation line, every candidate
+//! in the JSON, and its bad input.
+use crate::util::timestep;
+use serde_json::Value;
+
+/// The fixed-step methods of `timestep methods --json`: every method but the adaptive pairs.
+fn fixed_step_names() -> Vec<String> {
+    let list = timestep(&["methods", "--json"]).json();
+    list.as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap().to_string())
+        .filter(|n| !["bs3", "dopri5", "tsit5"].contains(&n.as_str()))
+        .collect()
+}
+
+#[test]
+fn advise_json_gives_every_candidate_with_its_fields() {
+    let frame = 0.05;
+    let args = [
+        "advise",
+        "--scene",
+        "oscillator",
+        "--frame",
+        "0.05",
+        "--tolerance",
+        "1e-6",
+        "--json",
+    ];
+    let out: Value = timestep(&args).json();
+    let list = out["candidates"].as_array().unwrap();
+    let mut names: Vec<String> = list
+        .iter()
+        .map(|c| c["method"].as_str().unwrap().to_string())
+        .collect();
+    names.sort();
+    let mut expected = fixed_step_names();
+    expected.sort();
+    assert_eq!(names, expected);
+    for (i, c) in list.iter().enumerate() {
+        for k in [
+            "method",
+            "substeps",
+            "dt",
+            "stable_dt",
+            "step_seconds",
+            "cost_per_simulated_second",
+            "rank",
+            "verdict",
+            "why",
+            "error",
+        ] {
+            assert!(c.get(k).is_some(), "{k} missing in {c}");
+        }
+        assert_eq!(c["rank"].as_u64().unwrap(), i as u64 + 1, "{c}");
+        let substeps = c["substeps"].as_f64().unwrap();
+        let dt = c["dt"].as_f64().unwrap();
+        assert!((dt * substeps / frame - 1.0).abs() < 1e-12, "{c}");
+        if let (Some(step), Some(cost)) = (
+            c["step_seconds"].as_f64(),
+            c["cost_per_simulated_second"].as_f64(),
+        ) {
+            // Steps per simulated second: substeps / frame = 1 / dt.
+            assert!((cost * dt / step - 1.0).abs() < 1e-12, "{c}");
+        }
+        assert!(!c["why"].as_str().unwrap().is_empty(), "{c}");
+    }
+    // A tight tolerance: rk4 (order 4, explicit) wins, its measured error within it.
+    let best = &list[0];
+    assert_eq!(out["recommendation"], "rk4");
+    assert_eq!(best["verdict"], "recommended");
+    assert_eq!(
+        (best["kind"].as_str(), best["order"].as_u64()),
+        (Some("explicit"), Some(4))
+    );
+    assert!(best["error"].as_f64().unwrap() <= 1e-6, "{best}");
+    assert_eq!(
+        best["stable_dt"]
+            .as_f64()
+            .map(|v| (v - 8f64.sqrt()).abs() < 1e-6),
+        Some(true)
+    );
+    // Forward Euler, Heun and midpoint grow the undamped mode at every dt.
+    for m in ["forward-euler", "heun", "midpoint"] {
+        let c = list.iter().find(|c| c["method"] == m).unwrap();
+        assert_eq!(
+            (c["verdict"].as_str(), &c["stable_dt"]),
+            (Some("unstable"), &Value::from(0))
+        );
+    }
+    let be = list
+        .iter()
+        .find(|c| c["method"] == "backward-euler")
+        .unwrap();
+    assert_eq!(be["stable_dt"], "inf");
+}
+
+#[test]
+fn advise_prints_a_ranked_table_and_one_recommendation_line() {
+    let out = timestep(&["advise", "--scene", "damped-oscillator"]).ok();
+    let lines: Vec<&str> = out.lines().collect();
+    let last = lines.last().unwrap();
+    assert!(
+        last.starts_with("recommendation: ") && out.matches("recommendation: ").count() == 1,
+        "{out}"
+    );
+    let header = lines
+        .iter()
+        .position(|l| l.starts_with("rank method"))
+        .unwrap();
+    let rows = &lines[header + 1..lines.len() - 1];
+    assert_eq!(rows.len(), fixed_step_names().len(), "{out}");
+    for (i, row) in rows.iter().enumerate() {
+        assert!(
+            row.trim_start().starts_with(&format!("{} ", i + 1)),
+            "{row}"
+        );
+    }
+    // The recommended method is the one of rank 1, named in the line.
+    let first = rows[0].split_whitespace().nth(1).unwrap();
+    assert!(rows[0].contains("recommended: "), "{out}");
+    assert!(
+        last.starts_with(&format!("recommendation: {first} (")),
+        "{out}"
+    );
+}
+
+#[test]
+fn advise_bad_input_is_one_line_and_exit_2() {
+    for (flag, value, message) in [
+        (
+            "--frame",
+            "0",
+            "error: --frame must be a finite number > 0 s, got 0",
+        ),
+        (
+            "--frame",
+            "-0.01",
+            "error: --frame must be a finite number > 0 s, got -0.01",
+        ),
+        (
+            "--frame",
+            "nan",
+            "error: --frame must be a finite number > 0 s, got NaN",
+        ),
+        (
+            "--frame",
+            "inf",
+            "error: --frame must be a finite number > 0 s, got inf",
+        ),
+        (
+            "--tolerance",
+            "0",
+            "error: --tolerance must be a finite number > 0 m, got 0",
+        ),
+        (
+            "--tolerance",
+            "-0.5",
+            "error: --tolerance must be a finite number > 0 m, got -0.5",
+        ),
+        (
+            "--tolerance",
+            "NaN",
+            "error: --tolerance must be a finite number > 0 m, got NaN",
+        ),
+        (
+            "--frame",
+            "fast",
+            "error: invalid value 'fast' for '--frame <FRAME>'",
+        ),
+    ] {
+        timestep(&["advise", "--scene", "oscillator", flag, value]).fails_with(&[message]);
+    }
+    // clap reads `-1e-3` after a flag as short options; `=` passes it as the value.
+    timestep(&["advise", "--scene", "oscillator", "--tolerance=-1e-3"])
+        .fails_with(&["error: --tolerance must be a finite number > 0 m, got -0.001"]);
+    timestep(&["advise", "--scene", "no-such-scene"]).fails_with(&["error: --scene no-such-scene"]);
+}
