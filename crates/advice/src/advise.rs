@@ -7,6 +7,7 @@ use crate::candidate::{
 use crate::cost::{step_cost, CostFailure};
 use crate::rank::{instability_text, limit_text, lose_on_cost, miss, rank, win};
 use crate::{AdviceError, AdviceOptions};
+use std::time::Instant;
 use timestep_integrators::Integrator;
 use timestep_scenes::Scene;
 use timestep_stability::{
@@ -82,7 +83,16 @@ struct Pending {
     method: usize,
     candidate: Candidate,
     retries: usize,
+    /// Confirmed and checked already; back in line because its check run cost more.
+    checked: bool,
 }
+
+/// A Newton method's confirmation run whose time per step exceeds this multiple of the
+/// measured step cost replaces that cost: the first steps did not represent the run (its
+/// iterations or retries grew; on the stiff-spring cloth at 1/60 s BDF2's check run took 2.1x,
+/// backward Euler's 1.5x the sampled steps). The run's energy test costs about one force
+/// evaluation per step, nothing beside a Newton step's factorizations.
+pub const COST_RECHECK_FACTOR: f64 = 1.5;
 
 /// Run `a` and `b`, side by side with the `parallel` feature (untimed work only).
 fn both<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
@@ -139,6 +149,7 @@ pub fn advise_with(
             method: index,
             candidate: Candidate::new(method.as_ref(), k as usize, frame, limit),
             retries: 0,
+            checked: false,
         });
     }
 
@@ -174,6 +185,15 @@ pub fn advise_with(
             .then(pending[a].method.cmp(&pending[b].method))
     }) {
         let method = methods[pending[i].method].as_ref();
+        if pending[i].checked {
+            // Confirmed and within the tolerance already, and still the cheapest at its
+            // corrected cost.
+            let p = pending.swap_remove(i);
+            let mut c = p.candidate;
+            win(&mut c, options.tolerance);
+            winner = Some((p.method, c));
+            break;
+        }
         let (confirmation, checked) = {
             let c = &pending[i].candidate;
             both(
@@ -223,6 +243,33 @@ pub fn advise_with(
                     radius,
                 );
                 decided.push((p.method, c));
+                continue;
+            }
+        }
+        // A check run far costlier per step than the sampled steps: take its cost instead and
+        // let the cheapest candidate win at its corrected cost.
+        // Only Newton methods (those with a linear-solver choice): every other method's step
+        // costs the same all run, and one unrepeated timed run would only add noise.
+        let newton = method.linear_solver().is_some();
+        if let (Some(k), Some(step), true) =
+            (&p.candidate.confirmation, p.candidate.step_seconds, newton)
+        {
+            if k.seconds_per_step > COST_RECHECK_FACTOR * step {
+                p.candidate.step_seconds = Some(k.seconds_per_step);
+                p.candidate.cost_per_simulated_second = Some(k.seconds_per_step / p.candidate.dt);
+                let text = format!(
+                    "its {}-step check run took {:.3e} s per step, {:.1}x the sampled steps: \
+                     costed at the check run",
+                    k.steps,
+                    k.seconds_per_step,
+                    k.seconds_per_step / step
+                );
+                p.candidate.why = if p.candidate.why.is_empty() {
+                    text
+                } else {
+                    format!("{}; {text}", p.candidate.why)
+                };
+                p.checked = true;
                 continue;
             }
         }
@@ -308,10 +355,13 @@ fn confirm(
         Limit::Infinite | Limit::NotApplicable => m.bounded_rise,
     };
     let h = horizon(scene, analysis.omega_max, m);
+    let start = Instant::now();
     let run = check_run(scene, method, c.dt, h, rise, m)?;
+    let seconds = start.elapsed().as_secs_f64();
     Ok(Some(Confirmation {
         stable: run.stable(),
         steps: run.steps,
+        seconds_per_step: seconds / run.steps.max(1) as f64,
         reason: run.instability.as_ref().map(instability_text),
     }))
 }

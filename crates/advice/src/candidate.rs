@@ -70,6 +70,9 @@ pub struct Confirmation {
     pub stable: bool,
     /// Steps of that run.
     pub steps: usize,
+    /// Wall time (s) per step of that run, its energy test included (an upper bound on the
+    /// step cost; untimed work may have run beside it).
+    pub seconds_per_step: f64,
     /// Why it was unstable, when it was.
     pub reason: Option<String>,
 }

@@ -15,7 +15,7 @@ mod options;
 mod rank;
 
 pub use accuracy::{accuracy_t_end, AccuracyCheck, REFERENCE_SHARE};
-pub use advise::{advise, advise_with, Advice, NAMED_SPRINGS};
+pub use advise::{advise, advise_with, Advice, COST_RECHECK_FACTOR, NAMED_SPRINGS};
 pub use candidate::{
     fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict, ADAPTIVE_PAIRS,
 };
