@@ -105,8 +105,13 @@ fn print_table(a: &Advice) {
     print!("frame {} s, safety {}", a.frame, a.safety);
     match &a.accuracy {
         Some(check) => println!(
-            ", tolerance {:e} m at t = {} s\nreference: {}",
-            check.tolerance, check.t_end, check.reference.description
+            ", tolerance {:e} m at t = {} s\nreference: {}\nwithin the tolerance: error + \
+             reference check ({:.3e} m) <= {:e} m",
+            check.tolerance,
+            check.t_end,
+            check.reference.description,
+            check.reference.check_difference,
+            check.tolerance
         ),
         None => println!(", no tolerance (stability and cost decide)"),
     }
