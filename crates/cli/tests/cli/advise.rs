@@ -93,6 +93,24 @@ fn advise_json_gives_every_candidate_with_its_fields() {
         .find(|c| c["method"] == "backward-euler")
         .unwrap();
     assert_eq!(be["stable_dt"], "inf");
+    // Losers on cost were never finalists: no check run, no accuracy run.
+    for c in list.iter().filter(|c| c["verdict"] == "costlier") {
+        assert!(c["confirmed"].is_null() && c["error"].is_null(), "{c}");
+    }
+}
+
+#[test]
+fn advise_json_without_a_tolerance_has_no_error_field() {
+    let out: Value = timestep(&["advise", "--scene", "damped-oscillator", "--json"]).json();
+    assert!(
+        out["tolerance"].is_null() && out["reference"].is_null(),
+        "{out}"
+    );
+    for c in out["candidates"].as_array().unwrap() {
+        assert!(c.get("error").is_none(), "{c}");
+    }
+    assert_eq!(out["candidates"][0]["confirmed"], true);
+    assert_eq!(out["recommendation"], out["candidates"][0]["method"]);
 }
 
 #[test]
