@@ -1,0 +1,95 @@
+//! The short measured step cost: a few steps of the method on the scene itself, one at a time.
+use std::time::Instant;
+use timestep_integrators::{Integrator, StepError};
+use timestep_scenes::Scene;
+
+/// Why a cost could not be measured (the candidate is then unstable at that dt).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CostFailure {
+    /// A step failed for good (an implicit solve that did not converge after its retries).
+    Step(String),
+    /// The state became non-finite within the measured steps.
+    NonFinite,
+}
+
+/// How a step cost is sampled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostSampling {
+    /// Untimed steps first (first-step work, BDF2's start-up).
+    pub warmup_steps: usize,
+    /// Timed samples; their median is the cost (at least one is taken).
+    pub samples: usize,
+    /// A sample runs steps until it has lasted this long (s), at least one step.
+    pub min_sample_seconds: f64,
+    /// Sampling stops early once the samples together have lasted this long (s).
+    pub budget_seconds: f64,
+}
+
+/// Wall time (s) per step of `method` at `dt` on `scene`, from its initial state: the median
+/// over samples, each a batch of steps lasting at least `min_sample_seconds` (set-up not
+/// timed). A batch, not a single step: on a loaded machine a 50 µs step is rarely
+/// interrupted while a 10 ms one is, so single steps would favour cheap steps over what a
+/// whole run costs; the median keeps one interrupted batch from moving it.
+pub fn step_cost(
+    scene: &Scene,
+    method: &dyn Integrator,
+    dt: f64,
+    sampling: &CostSampling,
+) -> Result<Result<f64, CostFailure>, timestep_integrators::IntegratorError> {
+    let system = &scene.system;
+    let mut stepper = method.init(system)?;
+    let mut state = scene.initial.clone();
+    let failed = |e: StepError| CostFailure::Step(e.to_string());
+    for _ in 0..sampling.warmup_steps {
+        if let Err(e) = stepper.step(system, &mut state, dt) {
+            return Ok(Err(failed(e)));
+        }
+    }
+    let mut per_step = Vec::with_capacity(sampling.samples.max(1));
+    let mut total = 0.0;
+    while per_step.len() < sampling.samples.max(1) {
+        let start = Instant::now();
+        let mut steps = 0usize;
+        let seconds = loop {
+            if let Err(e) = stepper.step(system, &mut state, dt) {
+                return Ok(Err(failed(e)));
+            }
+            steps += 1;
+            let seconds = start.elapsed().as_secs_f64();
+            if seconds >= sampling.min_sample_seconds {
+                break seconds;
+            }
+        };
+        if !state.is_finite() {
+            return Ok(Err(CostFailure::NonFinite));
+        }
+        per_step.push(seconds / steps as f64);
+        total += seconds;
+        if total >= sampling.budget_seconds {
+            break;
+        }
+    }
+    Ok(Ok(median(&mut per_step)))
+}
+
+/// Median of a non-empty slice (mean of the middle two for even lengths).
+pub fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_ignores_one_interrupted_step() {
+        assert_eq!(median(&mut [1.0, 100.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+    }
+}
