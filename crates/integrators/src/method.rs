@@ -72,6 +72,21 @@ pub struct StepReport {
     pub start_potential_energy: Option<f64>,
 }
 
+/// What [`Stepper::step_into`] did: the step's report, and what the stepper measured in
+/// its update loop so that `simulate` needs no pass of its own over the states.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepIntoReport {
+    /// The step's own report (as [`Stepper::step`] returns it).
+    pub report: StepReport,
+    /// Kinetic energy (J) of the state the step started from, bit-identical to
+    /// `System::kinetic_energy`, when the update loop summed it while reading the old
+    /// velocities; `None`: not measured.
+    pub start_kinetic_energy: Option<f64>,
+    /// Whether every position and velocity of the new state is finite (the time is not
+    /// included), when the update loop checked each value it wrote; `None`: not checked.
+    pub end_finite: Option<bool>,
+}
+
 /// A method: an algorithm with its options; `init` builds the buffers to step one system.
 pub trait Integrator: Send + Sync {
     /// Name, order, kind, description.
@@ -105,6 +120,28 @@ pub trait Stepper: Send {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, StepError>;
+
+    /// Advance `from` by `dt` seconds into `to`, whose buffers are overwritten (no
+    /// allocation when their lengths match `from`'s): `to` ends bit for bit where
+    /// [`step`](Self::step) would leave a copy of `from`, and `from` is untouched, so a
+    /// caller that keeps `from` has its rollback copy without copying. The default copies
+    /// `from` into `to` and calls `step`, measuring nothing else; a stepper that overrides it
+    /// also reports `from`'s kinetic energy and `to`'s finiteness from its update loop
+    /// ([`StepIntoReport`]). On error `to` is unspecified.
+    fn step_into(
+        &mut self,
+        system: &System,
+        from: &State,
+        to: &mut State,
+        dt: f64,
+    ) -> Result<StepIntoReport, StepError> {
+        to.clone_from(from);
+        let report = self.step(system, to, dt)?;
+        Ok(StepIntoReport {
+            report,
+            ..StepIntoReport::default()
+        })
+    }
 
     /// Work counted since set-up.
     fn stats(&self) -> EvalStats;

@@ -166,6 +166,11 @@ fn close_step(
 /// ([`StepReport::start_potential_energy`](crate::StepReport)) when the stepper computes it
 /// with its forces, so there is no second pass over the springs; the step is closed
 /// (energy test, `observe`) one step late, with the same results as testing at once.
+/// Each step is [`Stepper::step_into`] a spare buffer, so the state before it is kept for
+/// the rollback without a copy; a stepper that overrides it (symplectic Euler) also sums
+/// the kinetic energy and checks finiteness in its update loop, leaving `simulate` no pass
+/// of its own over the particles. (`state`'s vectors may come back exchanged for others of
+/// the same length.)
 pub fn simulate(
     system: &System,
     stepper: &mut dyn Stepper,
@@ -196,7 +201,9 @@ pub fn simulate(
     };
     observe(0, state);
     // `before` is the state before the current step, `older` the one before that: a step
-    // whose energy, known one step late, is non-finite rolls back to `older`.
+    // whose energy, known one step late, is non-finite rolls back to `older`. The three
+    // buffers rotate (swaps, no copies): each step reads `before` and writes the new state
+    // into the buffer of the state three back.
     let mut before = state.clone();
     let mut older = state.clone();
     let mut pending: Option<Pending> = None;
@@ -206,54 +213,60 @@ pub fn simulate(
             break;
         }
         std::mem::swap(&mut older, &mut before);
-        before.clone_from(state);
-        let result = stepper.step(system, state, h);
+        std::mem::swap(&mut before, state);
+        let time_after = before.t + h;
+        let result = stepper.step_into(system, &before, state, h);
         if let Some(p) = pending.take() {
-            let potential = match &result {
-                Ok(report) => report.start_potential_energy,
-                Err(_) => None,
+            let (potential, kinetic) = match &result {
+                Ok(r) => (r.report.start_potential_energy, r.start_kinetic_energy),
+                Err(_) => (None, None),
             };
             let energy = match potential {
-                Some(u) => system.kinetic_energy(&before) + u,
+                Some(u) => kinetic.unwrap_or_else(|| system.kinetic_energy(&before)) + u,
                 None => system.total_energy(&before),
             };
             if !close_step(&mut summary, &p, &before, energy, energy_scale, observe) {
-                state.clone_from(&older);
+                std::mem::swap(state, &mut older);
                 return Ok(summary);
             }
         }
-        match result {
-            Ok(report) => {
-                summary.newton_iterations += u64::from(report.newton_iterations);
-                summary.rejected_steps += u64::from(report.rejected_steps);
+        let end_finite = match result {
+            Ok(r) => {
+                summary.newton_iterations += u64::from(r.report.newton_iterations);
+                summary.rejected_steps += u64::from(r.report.rejected_steps);
+                r.end_finite
             }
             Err(err) => {
-                state.clone_from(&before);
+                std::mem::swap(state, &mut before);
                 summary.diverged_step.get_or_insert(k);
-                summary.diverged_time.get_or_insert(before.t + h);
+                summary.diverged_time.get_or_insert(time_after);
                 summary.failure = Some(err);
                 return Ok(summary);
             }
-        }
+        };
         if k == planned {
             state.t = t_end;
         }
-        if !state.is_finite() {
-            state.clone_from(&before);
+        let finite = match end_finite {
+            Some(values) => values && state.t.is_finite(),
+            None => state.is_finite(),
+        };
+        if !finite {
+            std::mem::swap(state, &mut before);
             summary.non_finite = true;
             summary.diverged_step.get_or_insert(k);
-            summary.diverged_time.get_or_insert(before.t + h);
+            summary.diverged_time.get_or_insert(time_after);
             return Ok(summary);
         }
         pending = Some(Pending {
             k,
-            time_if_non_finite: before.t + h,
+            time_if_non_finite: time_after,
         });
     }
     if let Some(p) = pending {
         let energy = system.total_energy(state);
         if !close_step(&mut summary, &p, state, energy, energy_scale, observe) {
-            state.clone_from(&before);
+            std::mem::swap(state, &mut before);
         }
     }
     Ok(summary)

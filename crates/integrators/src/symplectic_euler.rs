@@ -1,6 +1,7 @@
 use crate::method::check_step;
 use crate::{
-    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
+    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepIntoReport,
+    StepReport, Stepper,
 };
 use timestep_model::{State, System};
 
@@ -9,7 +10,9 @@ use timestep_model::{State, System};
 pub struct SymplecticEuler;
 
 struct SymplecticEulerStepper {
-    a: Vec<f64>,
+    /// Forces (N), flat `3n`; the update multiplies by the inverse mass, so there is no
+    /// separate pass turning them into accelerations.
+    f: Vec<f64>,
     evals: u64,
 }
 
@@ -27,7 +30,7 @@ impl Integrator for SymplecticEuler {
 
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
         Ok(Box::new(SymplecticEulerStepper {
-            a: vec![0.0; system.dof()],
+            f: vec![0.0; system.dof()],
             evals: 0,
         }))
     }
@@ -41,17 +44,68 @@ impl Stepper for SymplecticEulerStepper {
         dt: f64,
     ) -> Result<StepReport, StepError> {
         check_step(system, state, dt)?;
-        let potential =
-            system.accelerations_and_potential_at(&state.x, &state.v, state.t, &mut self.a);
+        let potential = system.forces_and_potential_at(&state.x, &state.v, state.t, &mut self.f);
         self.evals += 1;
-        for ((x, v), a) in state.x.iter_mut().zip(state.v.iter_mut()).zip(&self.a) {
-            *v += dt * a;
-            *x += dt * *v;
+        let inverse = system.particles().inverse_masses();
+        let xv = state.x.chunks_exact_mut(3).zip(state.v.chunks_exact_mut(3));
+        for ((x, v), (f, &w)) in xv.zip(self.f.chunks_exact(3).zip(inverse)) {
+            for c in 0..3 {
+                // a = f / m as `System::accelerations_at` rounds it: f * (1 / m).
+                v[c] += dt * (f[c] * w);
+                x[c] += dt * v[c];
+            }
         }
         state.t += dt;
         Ok(StepReport {
             start_potential_energy: Some(potential),
             ..StepReport::default()
+        })
+    }
+
+    /// The step of [`step`](Stepper::step) written into `to`, with the kinetic energy of
+    /// `from` and the finiteness of `to` measured in the same update loop (one pass over
+    /// the particles: no rollback copy, no finiteness or energy pass in `simulate`).
+    fn step_into(
+        &mut self,
+        system: &System,
+        from: &State,
+        to: &mut State,
+        dt: f64,
+    ) -> Result<StepIntoReport, StepError> {
+        check_step(system, from, dt)?;
+        if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
+            to.clone_from(from);
+        }
+        let potential = system.forces_and_potential_at(&from.x, &from.v, from.t, &mut self.f);
+        self.evals += 1;
+        let particles = system.particles();
+        let per_particle = particles.masses().iter().zip(particles.inverse_masses());
+        let old = from.x.chunks_exact(3).zip(from.v.chunks_exact(3));
+        let new = to.x.chunks_exact_mut(3).zip(to.v.chunks_exact_mut(3));
+        let (mut kinetic, mut finite) = (0.0, true);
+        for (((xo, vo), (xn, vn)), (f, (&m, &w))) in
+            old.zip(new).zip(self.f.chunks_exact(3).zip(per_particle))
+        {
+            // `System::kinetic_energy`'s sum, term for term: free particles only.
+            if m.is_finite() {
+                kinetic += 0.5 * m * (vo[0] * vo[0] + vo[1] * vo[1] + vo[2] * vo[2]);
+            }
+            for c in 0..3 {
+                let v = vo[c] + dt * (f[c] * w);
+                let x = xo[c] + dt * v;
+                vn[c] = v;
+                xn[c] = x;
+                finite &= v.is_finite() & x.is_finite();
+            }
+        }
+        to.t = from.t + dt;
+        Ok(StepIntoReport {
+            report: StepReport {
+                start_potential_energy: Some(potential),
+                ..StepReport::default()
+            },
+            start_kinetic_energy: Some(kinetic),
+            end_finite: Some(finite),
         })
     }
 

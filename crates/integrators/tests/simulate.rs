@@ -1,37 +1,69 @@
-//! `simulate`: the one-pass energy (taken from the next step's force evaluation) gives the
-//! run the two-pass loop gives, bit for bit, on runs that diverge every way; and the work
+//! `simulate`: the one-pass energy (taken from the next step's force evaluation) and the
+//! fused update (kinetic energy, finiteness and rollback buffer from `Stepper::step_into`)
+//! give the run the two-pass loop gives, bit for bit, on runs that diverge every way; and the work
 //! bounds refuse, before the first step, a dt that cannot advance time and runs longer than
 //! `max_steps`. Every test here is bounded in time by construction: the steppers they run
 //! fail after a fixed budget of steps, so a broken guard fails the test instead of hanging it.
 mod common;
 
 use timestep_integrators::{
-    by_name, planned_steps, simulate, RunOptions, RunSummary, StepError, StepReport, Stepper,
-    ENERGY_RISE_FACTOR,
+    by_name, planned_steps, simulate, RunOptions, RunSummary, StepError, StepIntoReport,
+    StepReport, Stepper, ENERGY_RISE_FACTOR,
 };
 use timestep_model::{State, System};
 use timestep_scenes::builtin;
 
-/// Wraps a stepper: hides the start potential energy it reports (so `simulate` computes
-/// every energy itself, the second pass), fails every step from step `fail_at` on, and
-/// fails every step after `budget` steps (so no test can run away).
+/// How `simulate` gets at a wrapped stepper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Way {
+    /// The stepper's own `step_into` (the fused update of symplectic Euler).
+    Fused,
+    /// `step` in place on a copy (the default `step_into`), with the start potential energy.
+    InPlace,
+    /// `step` in place, the start potential energy hidden: `simulate` computes every energy.
+    Hidden,
+}
+
+/// Wraps a stepper: reaches it one [`Way`], fails every step from step `fail_at` on,
+/// multiplies dt by 1e300 at step `blow_at` (positions overflow to inf while the previous
+/// energy is finite), and fails every step after `budget` steps (so no test can run away).
 struct Wrapped {
     inner: Box<dyn Stepper>,
-    hide_energy: bool,
+    way: Way,
     fail_at: Option<usize>,
+    blow_at: Option<usize>,
     budget: usize,
     taken: usize,
 }
 
 impl Wrapped {
-    fn new(inner: Box<dyn Stepper>, hide_energy: bool, fail_at: Option<usize>) -> Self {
+    fn new(inner: Box<dyn Stepper>, way: Way, fail_at: Option<usize>) -> Self {
         Self {
             inner,
-            hide_energy,
+            way,
             fail_at,
+            blow_at: None,
             budget: 100_000,
             taken: 0,
         }
+    }
+
+    /// Count the step; its dt, or the refusal of a test stepper.
+    fn admit(&mut self, t: f64, dt: f64) -> Result<f64, StepError> {
+        self.taken += 1;
+        if self.taken > self.budget || self.fail_at.is_some_and(|k| self.taken >= k) {
+            return Err(StepError::SolveFailed {
+                t,
+                dt,
+                retries: 0,
+                reason: format!("test stepper: step {} refused", self.taken),
+            });
+        }
+        Ok(if self.blow_at == Some(self.taken) {
+            dt * 1e300
+        } else {
+            dt
+        })
     }
 }
 
@@ -42,20 +74,30 @@ impl Stepper for Wrapped {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        self.taken += 1;
-        if self.taken > self.budget || self.fail_at.is_some_and(|k| self.taken >= k) {
-            return Err(StepError::SolveFailed {
-                t: state.t,
-                dt,
-                retries: 0,
-                reason: format!("test stepper: step {} refused", self.taken),
-            });
-        }
+        let dt = self.admit(state.t, dt)?;
         let mut report = self.inner.step(system, state, dt)?;
-        if self.hide_energy {
+        if self.way == Way::Hidden {
             report.start_potential_energy = None;
         }
         Ok(report)
+    }
+
+    fn step_into(
+        &mut self,
+        system: &System,
+        from: &State,
+        to: &mut State,
+        dt: f64,
+    ) -> Result<StepIntoReport, StepError> {
+        if self.way == Way::Fused {
+            let dt = self.admit(from.t, dt)?;
+            return self.inner.step_into(system, from, to, dt);
+        }
+        to.clone_from(from);
+        Ok(StepIntoReport {
+            report: self.step(system, to, dt)?,
+            ..StepIntoReport::default()
+        })
     }
 
     fn stats(&self) -> timestep_integrators::EvalStats {
@@ -143,40 +185,44 @@ fn bits(k: usize, s: &State) -> (usize, Vec<u64>) {
     (k, b)
 }
 
-/// One run three ways: `simulate` with the stepper's own energy, `simulate` with the energy
-/// hidden, and the two-pass reference; all three must agree bit for bit.
-fn three_ways(
+/// One run four ways: `simulate` through the stepper's `step_into`, through `step` with
+/// its own start energy, with that energy hidden, and the two-pass reference; all four
+/// must agree bit for bit.
+fn four_ways(
     system: &System,
     initial: &State,
     method: &str,
     options: &RunOptions,
     fail_at: Option<usize>,
+    blow_at: Option<usize>,
 ) -> RunSummary {
     let integrator = by_name(method).unwrap();
     let mut results: Vec<(RunSummary, State, Trace)> = Vec::new();
-    for way in 0..3 {
-        let mut stepper = Wrapped::new(integrator.init(system).unwrap(), way == 1, fail_at);
+    let ways = [Way::Fused, Way::InPlace, Way::Hidden, Way::InPlace];
+    for (i, way) in ways.into_iter().enumerate() {
+        let mut stepper = Wrapped::new(integrator.init(system).unwrap(), way, fail_at);
+        stepper.blow_at = blow_at;
         let mut state = initial.clone();
         let mut trace = Trace::new();
         let mut observe = |k: usize, s: &State| trace.push(bits(k, s));
-        let summary = if way < 2 {
+        let summary = if i < 3 {
             simulate(system, &mut stepper, &mut state, options, &mut observe).unwrap()
         } else {
             two_pass_reference(system, &mut stepper, &mut state, options, &mut observe)
         };
         results.push((summary, state, trace));
     }
-    let (reference, ref_state, ref_trace) = &results[2];
-    for (way, (summary, state, trace)) in results.iter().enumerate().take(2) {
-        assert_eq!(summary, reference, "{method}, way {way}");
+    let (reference, ref_state, ref_trace) = &results[3];
+    for (way, (summary, state, trace)) in ways.iter().zip(&results).take(3) {
+        assert_eq!(summary, reference, "{method}, {way:?}");
         assert_eq!(
             bits(0, state),
             bits(0, ref_state),
-            "{method}, way {way}: final state"
+            "{method}, {way:?}: final state"
         );
         assert!(
             trace == ref_trace,
-            "{method}, way {way}: observed states differ"
+            "{method}, {way:?}: observed states differ"
         );
     }
     reference.clone()
@@ -193,7 +239,7 @@ fn energy_rise_is_reported_at_the_same_step_as_with_two_passes() {
         ("heun", 3.3e-3),
     ] {
         let options = RunOptions::new(dt, scene.t_end, Some(scene.energy_scale()));
-        let s = three_ways(&scene.system, &scene.initial, method, &options, None);
+        let s = four_ways(&scene.system, &scene.initial, method, &options, None, None);
         let k = s
             .diverged_step
             .unwrap_or_else(|| panic!("{method} at {dt} s did not diverge"));
@@ -216,7 +262,7 @@ fn a_stable_run_matches_two_passes_to_the_last_step() {
     let scene = builtin("cloth-4").unwrap();
     for method in ["symplectic-euler", "rk4", "midpoint", "velocity-verlet"] {
         let options = RunOptions::new(1e-3, 0.3, Some(scene.energy_scale()));
-        let s = three_ways(&scene.system, &scene.initial, method, &options, None);
+        let s = four_ways(&scene.system, &scene.initial, method, &options, None, None);
         assert!(
             !s.diverged() && s.steps == s.planned_steps,
             "{method}: {s:?}"
@@ -231,7 +277,7 @@ fn a_blow_up_stops_at_the_first_non_finite_energy_like_two_passes() {
     // long before they overflow. The run stops there and keeps the state before it.
     let (system, initial) = common::oscillator(1.0, 0.0, 1.0);
     let options = RunOptions::new(1.0, 5000.0, Some(0.5));
-    let s = three_ways(&system, &initial, "forward-euler", &options, None);
+    let s = four_ways(&system, &initial, "forward-euler", &options, None, None);
     assert!(s.non_finite, "{s:?}");
     // E_k = 2^k / 2 passes E0 + 10 * 0.5 = 5.5 J at k = 4; it overflows f64 (2^1024) at
     // k = 1025, where the run stops with the state of step 1024 (finite, |x| < 2^513).
@@ -248,21 +294,23 @@ fn a_blow_up_stops_at_the_first_non_finite_energy_like_two_passes() {
 fn a_failed_step_after_the_energy_rise_is_reported_like_two_passes() {
     let scene = builtin("chain-16").unwrap();
     let options = RunOptions::new(3.64e-3, scene.t_end, Some(scene.energy_scale()));
-    let rise = three_ways(
+    let rise = four_ways(
         &scene.system,
         &scene.initial,
         "symplectic-euler",
         &options,
         None,
+        None,
     );
     let k = rise.diverged_step.unwrap();
     for fail_at in [1, 2, k, k + 1, k + 5] {
-        let s = three_ways(
+        let s = four_ways(
             &scene.system,
             &scene.initial,
             "symplectic-euler",
             &options,
             Some(fail_at),
+            None,
         );
         assert!(
             s.failure.is_some() && s.steps == fail_at - 1,
@@ -270,6 +318,85 @@ fn a_failed_step_after_the_energy_rise_is_reported_like_two_passes() {
         );
         assert_eq!(s.diverged_step, Some(fail_at.min(k)));
     }
+}
+
+#[test]
+fn a_symplectic_euler_blow_up_stops_at_the_first_non_finite_energy_like_two_passes() {
+    // Symplectic Euler on the unit oscillator at dt = 2.5 (past w dt = 2): the amplification
+    // matrix [[1 - h^2, h], [-h, 1]] has eigenvalues -4 and -1/4, so |x| grows 4x per step
+    // and the energy overflows (|x| near 1.3e154, about step 256) long before the state.
+    let (system, initial) = common::oscillator(1.0, 0.0, 1.0);
+    let options = RunOptions::new(2.5, 5000.0, Some(0.5));
+    let s = four_ways(&system, &initial, "symplectic-euler", &options, None, None);
+    assert!(s.non_finite, "{s:?}");
+    assert!(s.diverged_step.is_some_and(|k| k < 5), "{s:?}");
+    assert!((250..262).contains(&s.steps), "stopped after step {}", s.steps);
+    assert!(s.energy_final.is_finite() && s.energy_final > 1e300);
+}
+
+#[test]
+fn a_state_that_overflows_rolls_back_to_the_step_before_like_two_passes() {
+    // At step `blow` the stepper takes dt x 1e300: positions overflow to inf while the
+    // energy of the state before is finite, so the state check (not the energy) stops the
+    // run, through the fused update (symplectic Euler) and through `step` (the others).
+    let scene = builtin("chain-16").unwrap();
+    let options = RunOptions::new(1e-3, scene.t_end, Some(scene.energy_scale()));
+    for method in ["symplectic-euler", "forward-euler", "rk4", "velocity-verlet"] {
+        for blow in [1, 2, 7] {
+            let s = four_ways(
+                &scene.system,
+                &scene.initial,
+                method,
+                &options,
+                None,
+                Some(blow),
+            );
+            assert!(s.non_finite, "{method}, blow at {blow}: {s:?}");
+            assert_eq!(s.diverged_step, Some(blow), "{method}: {s:?}");
+            assert_eq!(s.steps, blow - 1, "{method}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn symplectic_euler_step_into_is_its_step_with_kinetic_energy_and_finiteness() {
+    // cloth-4 has two pinned corners (infinite mass, left out of the kinetic energy).
+    let scene = builtin("cloth-4").unwrap();
+    let system = &scene.system;
+    let integrator = by_name("symplectic-euler").unwrap();
+    let (mut in_place, mut into) = (
+        integrator.init(system).unwrap(),
+        integrator.init(system).unwrap(),
+    );
+    let mut state = scene.initial.clone();
+    // `to` starts empty: step_into sizes it.
+    let mut to = State::default();
+    for _ in 0..20 {
+        let from = state.clone();
+        let expected = in_place.step(system, &mut state, 1e-3).unwrap();
+        let got = into.step_into(system, &from, &mut to, 1e-3).unwrap();
+        assert_eq!(bits(0, &to), bits(0, &state), "the new state");
+        assert_eq!(got.report, expected);
+        let kinetic = got.start_kinetic_energy.expect("measured");
+        assert_eq!(kinetic.to_bits(), system.kinetic_energy(&from).to_bits());
+        assert_eq!(got.end_finite, Some(true));
+    }
+    // A velocity of 1e308 m/s over a step of 1e6 s moves its particle off to infinity (and
+    // its kinetic energy is inf too, bit for bit as `System::kinetic_energy` has it).
+    let mut from = state.clone();
+    from.v[3 * 5] = 1e308;
+    let got = into.step_into(system, &from, &mut to, 1e6).unwrap();
+    assert_eq!(got.end_finite, Some(false));
+    assert!(!to.x[3 * 5].is_finite() && !to.is_finite());
+    assert_eq!(
+        got.start_kinetic_energy.unwrap().to_bits(),
+        system.kinetic_energy(&from).to_bits()
+    );
+    // A NaN velocity: the new velocity and position are NaN.
+    from.v[3 * 5] = f64::NAN;
+    let got = into.step_into(system, &from, &mut to, 1e-3).unwrap();
+    assert_eq!(got.end_finite, Some(false));
+    assert!(to.v[3 * 5].is_nan());
 }
 
 #[test]
@@ -301,7 +428,11 @@ fn bounded_run(
     max_steps: usize,
 ) -> (Result<RunSummary, StepError>, State, State) {
     let (system, initial) = common::oscillator(1.0, 0.0, 1.0);
-    let mut stepper = Wrapped::new(by_name("rk4").unwrap().init(&system).unwrap(), false, None);
+    let mut stepper = Wrapped::new(
+        by_name("rk4").unwrap().init(&system).unwrap(),
+        Way::InPlace,
+        None,
+    );
     stepper.budget = 1000;
     let mut state = initial.clone();
     let options = RunOptions {
