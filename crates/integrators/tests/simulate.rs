@@ -10,7 +10,7 @@ use timestep_integrators::{
     by_name, planned_steps, simulate, RunOptions, RunSummary, StepError, StepIntoReport,
     StepReport, Stepper, ENERGY_RISE_FACTOR,
 };
-use timestep_model::{State, System};
+use timestep_model::{Particles, State, System};
 use timestep_scenes::builtin;
 
 /// How `simulate` gets at a wrapped stepper.
@@ -336,24 +336,27 @@ fn a_symplectic_euler_blow_up_stops_at_the_first_non_finite_energy_like_two_pass
 
 #[test]
 fn a_state_that_overflows_rolls_back_to_the_step_before_like_two_passes() {
-    // At step `blow` the stepper takes dt x 1e300: positions overflow to inf while the
-    // energy of the state before is finite, so the state check (not the energy) stops the
-    // run, through the fused update (symplectic Euler) and through `step` (the others).
-    let scene = builtin("chain-16").unwrap();
-    let options = RunOptions::new(1e-3, scene.t_end, Some(scene.energy_scale()));
-    for method in ["symplectic-euler", "forward-euler", "rk4", "velocity-verlet"] {
-        for blow in [1, 2, 7] {
-            let s = four_ways(
-                &scene.system,
-                &scene.initial,
-                method,
-                &options,
-                None,
-                Some(blow),
-            );
-            assert!(s.non_finite, "{method}, blow at {blow}: {s:?}");
-            assert_eq!(s.diverged_step, Some(blow), "{method}: {s:?}");
-            assert_eq!(s.steps, blow - 1, "{method}: {s:?}");
+    // At step `blow` the stepper takes dt x 1e300: positions overflow to inf, through the
+    // fused update (symplectic Euler) and through `step` (the others). On chain-16 the
+    // energy of that state is not finite either; a free particle with no force keeps a
+    // finite energy (1/2 m v^2, no potential) at x = inf, so there only the state check
+    // stops the run.
+    let chain = builtin("chain-16").unwrap();
+    let free = System::new(Particles::new(vec![1.0], &[]).unwrap());
+    let flying = State::new(vec![0.0; 3], vec![1e12, 0.0, 0.0]).unwrap();
+    let cases = [
+        (&chain.system, &chain.initial, Some(chain.energy_scale())),
+        (&free, &flying, Some(1.0)),
+    ];
+    for (system, initial, scale) in cases {
+        let options = RunOptions::new(1e-3, 0.5, scale);
+        for method in ["symplectic-euler", "forward-euler", "rk4", "velocity-verlet"] {
+            for blow in [1, 2, 7] {
+                let s = four_ways(system, initial, method, &options, None, Some(blow));
+                assert!(s.non_finite, "{method}, blow at {blow}: {s:?}");
+                assert_eq!(s.diverged_step, Some(blow), "{method}: {s:?}");
+                assert_eq!(s.steps, blow - 1, "{method}: {s:?}");
+            }
         }
     }
 }
