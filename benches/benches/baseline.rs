@@ -7,11 +7,10 @@
 //!
 //! Targets (issue #9): both timestep figures within 1.25x of the plain loop.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use timestep_benches::groups::baseline::{plain_loop_body, run_loop_body};
 use timestep_benches::groups::step::step_body;
-use timestep_benches::plain_loop::PlainLoop;
-use timestep_benches::{scene, warmed_stepper, RESTART};
-use timestep_integrators::{simulate, RunOptions};
+use timestep_benches::scene;
 
 const SCENE: &str = "cloth-64";
 const DT: f64 = 7e-5;
@@ -19,79 +18,31 @@ const DT: f64 = 7e-5;
 const RUN: u64 = 1000;
 
 fn baseline(c: &mut Criterion) {
-    let cloth = scene(SCENE);
-    let particles = cloth.system.particle_count() as u64;
-    let (mut stepper, start) = warmed_stepper(&cloth, "symplectic-euler", DT, 2);
-
-    let mut group = c.benchmark_group("baseline");
-    group
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(5))
-        .throughput(Throughput::Elements(particles));
-    let mut plain = PlainLoop::new(&cloth).expect("cloth is springs, damping and gravity");
-    let (mut state, mut taken) = (start.clone(), 0usize);
-    group.bench_function(BenchmarkId::new("plain-loop", SCENE), |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                if taken.is_multiple_of(RESTART) {
-                    state.clone_from(&start);
-                }
-                let t0 = Instant::now();
-                plain.step(&mut state, DT);
-                total += t0.elapsed();
-                taken += 1;
-            }
-            total
-        })
-    });
-    group.finish();
-
-    let mut group = c.benchmark_group("step");
-    group
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(5))
-        .throughput(Throughput::Elements(particles));
-    // The same body as the `step` group's (`groups::step::step_body`), warmed up the same way.
-    let mut body = step_body(SCENE, "symplectic-euler", DT, 2);
-    group.bench_function(BenchmarkId::new("symplectic-euler", SCENE), |b| {
-        b.iter_custom(&mut body)
-    });
-    group.finish();
-
-    let mut group = c.benchmark_group("run-loop");
-    group
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(5))
-        .throughput(Throughput::Elements(particles));
-    let mut state = start.clone();
-    group.bench_function(BenchmarkId::new("symplectic-euler", SCENE), |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            let mut left = iters;
-            while left > 0 {
-                let n = left.min(RUN);
-                state.clone_from(&start);
-                stepper.reset();
-                let options =
-                    RunOptions::new(DT, start.t + n as f64 * DT, Some(cloth.energy_scale()));
-                let t0 = Instant::now();
-                let summary = simulate(
-                    &cloth.system,
-                    stepper.as_mut(),
-                    &mut state,
-                    &options,
-                    &mut |_, _| {},
-                )
-                .unwrap_or_else(|e| panic!("run loop: {e}"));
-                total += t0.elapsed();
-                assert!(!summary.diverged(), "symplectic Euler diverged at {DT} s");
-                left -= n;
-            }
-            total
-        })
-    });
-    group.finish();
+    let particles = scene(SCENE).system.particle_count() as u64;
+    // Each group: one body from `timestep_benches::groups` (run once on cloth-4 by
+    // `tests/bodies.rs`), all from the state 2 steps in.
+    let bodies = [
+        ("baseline", "plain-loop", plain_loop_body(SCENE, DT, 2)),
+        (
+            "step",
+            "symplectic-euler",
+            step_body(SCENE, "symplectic-euler", DT, 2),
+        ),
+        (
+            "run-loop",
+            "symplectic-euler",
+            run_loop_body(SCENE, "symplectic-euler", DT, 2, RUN),
+        ),
+    ];
+    for (group_name, id, mut body) in bodies {
+        let mut group = c.benchmark_group(group_name);
+        group
+            .sample_size(20)
+            .measurement_time(Duration::from_secs(5))
+            .throughput(Throughput::Elements(particles));
+        group.bench_function(BenchmarkId::new(id, SCENE), |b| b.iter_custom(&mut body));
+        group.finish();
+    }
 }
 
 criterion_group!(benches, baseline);

@@ -1,6 +1,6 @@
 //! Every benchmark body runs once on `cloth-4` (no timing), so a broken benchmark fails
 //! `cargo test`; the group plans keep their documented ids and skips.
-use timestep_benches::groups::{at_stable_dt, dt_limit, step};
+use timestep_benches::groups::{at_stable_dt, baseline, dt_limit, step};
 use timestep_integrators::method_names;
 
 const SCENE: &str = "cloth-4";
@@ -81,4 +81,19 @@ fn dt_limit_bodies_run_once() {
     let mut group = dt_limit::group(SCENE);
     assert_eq!(group.cases.len(), method_names().len());
     group.run_each_once(1);
+}
+
+#[test]
+fn baseline_bodies_run_once() {
+    // The three bodies of `benches/benches/baseline.rs` (plain loop, step, run loop); the
+    // run loop in runs of 4 steps, so 10 iterations cross a restart.
+    let dt = 7e-5;
+    let mut bodies = [
+        baseline::plain_loop_body(SCENE, dt, 2),
+        step::step_body(SCENE, "symplectic-euler", dt, 2),
+        baseline::run_loop_body(SCENE, "symplectic-euler", dt, 2, 4),
+    ];
+    for body in &mut bodies {
+        body(10);
+    }
 }

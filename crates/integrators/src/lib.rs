@@ -44,7 +44,9 @@ pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, T
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use implicit::{LinearSolverChoice, MAX_COEFFICIENT_CHANGE};
 pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
-pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper};
+pub use method::{
+    EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper,
+};
 pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, by_name_with, by_name_with_tangent, method_names, registry};
 pub use registry::{registry_with, registry_with_tangent};

@@ -330,7 +330,11 @@ fn a_symplectic_euler_blow_up_stops_at_the_first_non_finite_energy_like_two_pass
     let s = four_ways(&system, &initial, "symplectic-euler", &options, None, None);
     assert!(s.non_finite, "{s:?}");
     assert!(s.diverged_step.is_some_and(|k| k < 5), "{s:?}");
-    assert!((250..262).contains(&s.steps), "stopped after step {}", s.steps);
+    assert!(
+        (250..262).contains(&s.steps),
+        "stopped after step {}",
+        s.steps
+    );
     assert!(s.energy_final.is_finite() && s.energy_final > 1e300);
 }
 
@@ -350,7 +354,12 @@ fn a_state_that_overflows_rolls_back_to_the_step_before_like_two_passes() {
     ];
     for (system, initial, scale) in cases {
         let options = RunOptions::new(1e-3, 0.5, scale);
-        for method in ["symplectic-euler", "forward-euler", "rk4", "velocity-verlet"] {
+        for method in [
+            "symplectic-euler",
+            "forward-euler",
+            "rk4",
+            "velocity-verlet",
+        ] {
             for blow in [1, 2, 7] {
                 let s = four_ways(system, initial, method, &options, None, Some(blow));
                 assert!(s.non_finite, "{method}, blow at {blow}: {s:?}");
