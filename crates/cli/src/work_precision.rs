@@ -6,7 +6,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use timestep_integrators::{by_name, registry, Integrator};
 use timestep_precision::{
-    cheapest_markdown, sweep_with_progress, write_outputs, Progress, SweepOptions, WorkPrecision,
+    cheapest_markdown, sweep_with_progress, write_outputs, Progress, ReferenceOptions,
+    SweepOptions, WorkPrecision,
 };
 
 /// Arguments of `timestep work-precision`.
@@ -28,6 +29,10 @@ pub struct WorkPrecisionArgs {
     /// A run longer than this (s) ends its method's sweep.
     #[arg(long, allow_negative_numbers = true, default_value_t = SweepOptions::default().budget)]
     budget: f64,
+    /// A reference check run longer than this (s) ends the halving of the reference's dt
+    /// (big scenes: cloth-32 needs more than the default).
+    #[arg(long = "reference-budget", allow_negative_numbers = true, default_value_t = ReferenceOptions::default().budget)]
+    reference_budget: f64,
     /// Timed runs per point (median; 1 for runs over 1 s).
     #[arg(long, default_value_t = SweepOptions::default().repeats)]
     repeats: usize,
@@ -115,6 +120,12 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
             args.budget
         );
     }
+    if !(args.reference_budget.is_finite() && args.reference_budget > 0.0) {
+        bail!(
+            "--reference-budget must be a positive finite number of seconds, got {}",
+            args.reference_budget
+        );
+    }
     if args.repeats == 0 {
         bail!("--repeats must be a whole number >= 1, got 0");
     }
@@ -130,6 +141,10 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
         budget: args.budget,
         repeats: args.repeats,
         cache_dir: args.out.clone(),
+        reference: ReferenceOptions {
+            budget: args.reference_budget,
+            ..ReferenceOptions::default()
+        },
         ..SweepOptions::default()
     };
     let bar = std::io::stderr().is_terminal().then(|| {

@@ -228,17 +228,20 @@ impl Reference {
         })
     }
 
-    /// Write the reference as JSON to `path`.
+    /// Write the reference as JSON to `path`, creating its directory if it is missing.
     pub fn save(&self, path: &Path) -> Result<(), PrecisionError> {
-        let io = |source| PrecisionError::Io {
-            path: path.display().to_string(),
+        let io = |at: &Path, source| PrecisionError::Io {
+            path: at.display().to_string(),
             source,
         };
         let text = serde_json::to_string(self).map_err(|source| PrecisionError::Json {
             path: path.display().to_string(),
             source,
         })?;
-        std::fs::write(path, text).map_err(io)
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        }
+        std::fs::write(path, text).map_err(|e| io(path, e))
     }
 
     fn compute(

@@ -116,6 +116,39 @@ fn the_cache_is_reused_for_the_same_content_only() {
 }
 
 #[test]
+fn save_creates_the_missing_directory_and_obtain_caches_there() {
+    let dir = temp_dir("reference-save");
+    let scene = builtin("oscillator").unwrap();
+    let opts = ReferenceOptions::default();
+    let r = Reference::obtain(&scene, 1.0, None, &opts).unwrap();
+    // Two levels that do not exist yet.
+    let path = dir.join("a").join("b").join("reference.json");
+    r.save(&path).unwrap();
+    let back: Reference = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(back.positions, r.positions);
+    assert_eq!(back.description, r.description);
+    // A cache directory that does not exist: made on the first obtain, reused on the second.
+    let cache = dir.join("new-cache");
+    assert!(
+        !Reference::obtain(&scene, 1.0, Some(&cache), &opts)
+            .unwrap()
+            .from_cache
+    );
+    assert!(
+        Reference::obtain(&scene, 1.0, Some(&cache), &opts)
+            .unwrap()
+            .from_cache
+    );
+    // A directory that cannot be made (a file is in the way) is a typed error naming it.
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a directory").unwrap();
+    match r.save(&blocker.join("reference.json")) {
+        Err(PrecisionError::Io { path, .. }) => assert_eq!(path, blocker.display().to_string()),
+        other => panic!("expected Io naming the directory, got {other:?}"),
+    }
+}
+
+#[test]
 fn position_error_is_the_largest_particle_distance() {
     let scene = builtin("chain-3").unwrap();
     let opts = ReferenceOptions {

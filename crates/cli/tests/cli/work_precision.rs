@@ -77,7 +77,7 @@ fn bad_input_is_refused_before_any_work() {
     let blocker = dir.join("a-file");
     std::fs::write(&blocker, "not a directory").unwrap();
     let unwritable = blocker.join("out");
-    let cases: [(Vec<&str>, Vec<&str>); 5] = [
+    let cases: [(Vec<&str>, Vec<&str>); 7] = [
         (
             vec!["--method", "rk5"],
             vec!["--method (or `all`)", "rk5", "forward-euler"],
@@ -87,6 +87,14 @@ fn bad_input_is_refused_before_any_work() {
             vec!["--budget must be a positive", "got 0"],
         ),
         (vec!["--budget", "-1"], vec!["--budget", "got -1"]),
+        (
+            vec!["--reference-budget", "0"],
+            vec!["--reference-budget must be a positive", "got 0"],
+        ),
+        (
+            vec!["--reference-budget", "inf"],
+            vec!["--reference-budget", "got inf"],
+        ),
         (
             vec!["--repeats", "0"],
             vec!["--repeats must be a whole number >= 1"],
@@ -115,4 +123,38 @@ fn bad_input_is_refused_before_any_work() {
             "{args:?} did work first"
         );
     }
+}
+
+#[test]
+fn reference_budget_ends_the_reference_halving() {
+    // On the pendulum (axial mode 100 rad/s) the first reference dt misses the 1e-9 m
+    // check, so the default budget (30 s) lets it halve; a budget of 1e-9 s stops the
+    // halving after the first check run, and the description says why.
+    let dir = temp_dir("cli-work-precision-reference-budget");
+    let base = [
+        "work-precision",
+        "--scene",
+        "pendulum",
+        "--method",
+        "rk4",
+        "--t-end",
+        "0.5",
+        "--repeats",
+        "1",
+        "--json",
+    ];
+    let default = timestep_in(&dir, &base).json();
+    let halvings = default["reference"]["halvings"].as_u64().unwrap();
+    assert!(halvings > 0, "{}", default["reference"]);
+    let mut tight = base.to_vec();
+    tight.extend(["--reference-budget", "1e-9"]);
+    let v = timestep_in(&dir, &tight).json();
+    let r = &v["reference"];
+    assert_eq!(r["halvings"].as_u64(), Some(0), "{r}");
+    assert_eq!(r["checks"].as_array().unwrap().len(), 1, "{r}");
+    let text = r["description"].as_str().unwrap();
+    assert!(
+        text.contains("none after a check run over 0.000000001 s"),
+        "{text}"
+    );
 }
