@@ -2,23 +2,45 @@
 //! ways, for load-independent counts (`valgrind --tool=callgrind`, `perf stat -e task-clock`)
 //! of the loops `benches/benches/baseline.rs` times:
 //!
-//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate} STEPS [SCENE]`
+//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused} STEPS [SCENE]`
 //!
 //! - `plain`: the hand-written loop (`plain_loop.rs`);
 //! - `step`: `Stepper::step` in a loop;
-//! - `simulate`: one `simulate` run of `STEPS` steps (divergence monitoring included).
+//! - `simulate`: one `simulate` run of `STEPS` steps (divergence monitoring included);
+//! - `simulate-unfused`: the same run through a stepper that only has `step`, so `simulate`
+//!   takes the default `Stepper::step_into` (a rollback copy, then `step`) and its own
+//!   kinetic-energy and finiteness passes: the loop before the fused update.
 //!
 //! Set-up (scene, stepper, two warm-up steps) is the same for all three: subtract a run of
 //! 0 steps to get the cost of the steps alone.
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::{scene, warmed_stepper};
-use timestep_integrators::{simulate, RunOptions};
+use timestep_integrators::{simulate, EvalStats, RunOptions, StepError, StepReport, Stepper};
+use timestep_model::{State, System};
 
 const DT: f64 = 7e-5;
 
+/// A stepper reached through `step` only (the default `step_into`).
+struct StepOnly(Box<dyn Stepper>);
+
+impl Stepper for StepOnly {
+    fn step(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        self.0.step(system, state, dt)
+    }
+
+    fn stats(&self) -> EvalStats {
+        self.0.stats()
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: loop_cost {plain|step|simulate} STEPS [SCENE]";
+    let usage = "usage: loop_cost {plain|step|simulate|simulate-unfused} STEPS [SCENE]";
     let (Some(way), Some(steps)) = (args.first(), args.get(1)) else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -43,16 +65,16 @@ fn main() {
                     .unwrap_or_else(|e| panic!("{e}"));
             }
         }
-        "simulate" => {
+        "simulate" | "simulate-unfused" => {
             let options = RunOptions::new(DT, state.t + steps as f64 * DT, Some(sc.energy_scale()));
-            let summary = simulate(
-                &sc.system,
-                stepper.as_mut(),
-                &mut state,
-                &options,
-                &mut |_, _| {},
-            )
-            .unwrap_or_else(|e| panic!("{e}"));
+            let mut step_only = StepOnly(stepper);
+            let stepper: &mut dyn Stepper = if way == "simulate" {
+                step_only.0.as_mut()
+            } else {
+                &mut step_only
+            };
+            let summary = simulate(&sc.system, stepper, &mut state, &options, &mut |_, _| {})
+                .unwrap_or_else(|e| panic!("{e}"));
             assert!(!summary.diverged() && summary.steps == steps, "{summary:?}");
         }
         other => {

@@ -82,7 +82,9 @@ impl Stepper for SymplecticEulerStepper {
         let per_particle = particles.masses().iter().zip(particles.inverse_masses());
         let old = from.x.chunks_exact(3).zip(from.v.chunks_exact(3));
         let new = to.x.chunks_exact_mut(3).zip(to.v.chunks_exact_mut(3));
-        let (mut kinetic, mut finite) = (0.0, true);
+        // `probe` sums `a * 0` over every new value: 0 while all are finite, NaN from the
+        // first inf or NaN on (inf * 0 = NaN), with one add per particle on its chain.
+        let (mut kinetic, mut probe) = (0.0, 0.0);
         for (((xo, vo), (xn, vn)), (f, (&m, &w))) in
             old.zip(new).zip(self.f.chunks_exact(3).zip(per_particle))
         {
@@ -90,14 +92,17 @@ impl Stepper for SymplecticEulerStepper {
             if m.is_finite() {
                 kinetic += 0.5 * m * (vo[0] * vo[0] + vo[1] * vo[1] + vo[2] * vo[2]);
             }
+            let mut zeros = [0.0; 3];
             for c in 0..3 {
                 let v = vo[c] + dt * (f[c] * w);
                 let x = xo[c] + dt * v;
                 vn[c] = v;
                 xn[c] = x;
-                finite &= v.is_finite() & x.is_finite();
+                zeros[c] = v * 0.0 + x * 0.0;
             }
+            probe += (zeros[0] + zeros[1]) + zeros[2];
         }
+        let finite = probe == 0.0;
         to.t = from.t + dt;
         Ok(StepIntoReport {
             report: StepReport {
