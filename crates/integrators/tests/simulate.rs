@@ -519,3 +519,40 @@ fn a_run_over_max_steps_is_refused_naming_count_and_limit() {
         Err(StepError::TooManySteps { limit: 999, .. })
     ));
 }
+
+/// A value of a velocity or position component: ordinary, huge (its step may overflow), or
+/// already non-finite.
+fn component() -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::prelude::*;
+    prop_oneof![
+        4 => -10.0..10.0f64,
+        1 => prop_oneof![Just(1e308), Just(-1e308), Just(f64::MAX)],
+        1 => prop_oneof![Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(f64::NAN)],
+    ]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+    /// The fused update's finiteness flag and kinetic energy are exactly `State::is_finite`
+    /// of the new state and `System::kinetic_energy` of the old one, whatever the values.
+    #[test]
+    fn symplectic_euler_step_into_flags_exactly_the_non_finite_states(
+        picks in proptest::collection::vec((0usize..96, component()), 0..6),
+        dt in proptest::prop_oneof![1e-4..1e-2f64, proptest::strategy::Just(1e300)],
+    ) {
+        let scene = builtin("cloth-4").unwrap();
+        let system = &scene.system;
+        let mut stepper = by_name("symplectic-euler").unwrap().init(system).unwrap();
+        let mut from = scene.initial.clone();
+        for (slot, value) in picks {
+            let (vec, i) = if slot < 48 { (&mut from.x, slot) } else { (&mut from.v, slot - 48) };
+            vec[i] = value;
+        }
+        let mut to = from.clone();
+        let got = stepper.step_into(system, &from, &mut to, dt).unwrap();
+        proptest::prop_assert_eq!(got.end_finite, Some(to.is_finite()));
+        let kinetic = got.start_kinetic_energy.unwrap();
+        proptest::prop_assert_eq!(kinetic.to_bits(), system.kinetic_energy(&from).to_bits());
+    }
+}
