@@ -2,20 +2,25 @@
 //! ways, for load-independent counts (`valgrind --tool=callgrind`, `perf stat -e task-clock`)
 //! of the loops `benches/benches/baseline.rs` times:
 //!
-//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused} STEPS [SCENE]`
+//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]`
 //!
 //! - `plain`: the hand-written loop (`plain_loop.rs`);
 //! - `step`: `Stepper::step` in a loop;
 //! - `simulate`: one `simulate` run of `STEPS` steps (divergence monitoring included);
 //! - `simulate-unfused`: the same run through a stepper that only has `step`, so `simulate`
 //!   takes the default `Stepper::step_into` (a rollback copy, then `step`) and its own
-//!   kinetic-energy and finiteness passes: the loop before the fused update.
+//!   kinetic-energy and finiteness passes: the loop before the fused update;
+//! - `simulate-ledger`: `simulate` observed by an `EnergyLedger` as `timestep run` does; it
+//!   prints the seconds of the run with the ledger's own time left out (`timestep run`'s
+//!   `seconds`) and the ledger's time.
 //!
 //! Set-up (scene, stepper, two warm-up steps) is the same for all three: subtract a run of
 //! 0 steps to get the cost of the steps alone.
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::{scene, warmed_stepper};
-use timestep_integrators::{simulate, EvalStats, RunOptions, StepError, StepReport, Stepper};
+use timestep_integrators::{
+    simulate, EnergyLedger, EvalStats, RunOptions, StepError, StepReport, Stepper,
+};
 use timestep_model::{State, System};
 
 const DT: f64 = 7e-5;
@@ -40,7 +45,8 @@ impl Stepper for StepOnly {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: loop_cost {plain|step|simulate|simulate-unfused} STEPS [SCENE]";
+    let usage =
+        "usage: loop_cost {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]";
     let (Some(way), Some(steps)) = (args.first(), args.get(1)) else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -76,6 +82,27 @@ fn main() {
             let summary = simulate(&sc.system, stepper, &mut state, &options, &mut |_, _| {})
                 .unwrap_or_else(|e| panic!("{e}"));
             assert!(!summary.diverged() && summary.steps == steps, "{summary:?}");
+        }
+        "simulate-ledger" => {
+            let options = RunOptions::new(DT, state.t + steps as f64 * DT, Some(sc.energy_scale()));
+            let mut ledger = EnergyLedger::for_order(&sc.system, 1);
+            let mut ledger_seconds = 0.0;
+            let start = std::time::Instant::now();
+            let summary = simulate(
+                &sc.system,
+                stepper.as_mut(),
+                &mut state,
+                &options,
+                &mut |_, s| {
+                    let t0 = std::time::Instant::now();
+                    ledger.observe(&sc.system, s);
+                    ledger_seconds += t0.elapsed().as_secs_f64();
+                },
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            let seconds = start.elapsed().as_secs_f64() - ledger_seconds;
+            assert!(!summary.diverged() && summary.steps == steps, "{summary:?}");
+            println!("seconds without the ledger {seconds:.4}, ledger {ledger_seconds:.4}");
         }
         other => {
             eprintln!("{usage}: unknown way {other}");
