@@ -81,7 +81,10 @@ fn lower_assembly_is_the_lower_triangle_of_the_full_one() {
 #[test]
 fn mixed_precision_follows_the_f64_trajectory() {
     for scene in ["cloth-16", "cloth-32"] {
-        let double = LinearizedBackwardEuler::default();
+        let double = LinearizedBackwardEuler {
+            precision: FactorPrecision::Double,
+            ..Default::default()
+        };
         let mixed = LinearizedBackwardEuler {
             precision: FactorPrecision::Mixed,
             ..Default::default()
@@ -108,7 +111,11 @@ fn mixed_precision_stays_stable_on_cloth_64() {
         precision: FactorPrecision::Mixed,
         ..Default::default()
     };
-    let (a, rejected_a) = run("cloth-64", &LinearizedBackwardEuler::default(), 20);
+    let double = LinearizedBackwardEuler {
+        precision: FactorPrecision::Double,
+        ..Default::default()
+    };
+    let (a, rejected_a) = run("cloth-64", &double, 20);
     let (b, rejected_b) = run("cloth-64", &mixed, 20);
     assert_eq!((rejected_a, rejected_b), (0, 0));
     let diff =

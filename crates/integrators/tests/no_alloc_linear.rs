@@ -1,4 +1,4 @@
-//! Linearized backward Euler with the default `f64` solver and with mixed precision allocates
+//! Linearized backward Euler with the `f64` solver and with mixed precision (the default) allocates
 //! nothing per step after set-up and one warm-up step, on cloth-16 and cloth-32 at 1/60 s
 //! (counting global allocator, this thread). `threads = 2` is not covered: faer's rayon
 //! kernels allocate their task state per call (6,199 allocations in 10 cloth-32 steps), which

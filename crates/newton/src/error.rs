@@ -95,6 +95,14 @@ pub enum NewtonError {
         /// Static description of the fault.
         detail: &'static str,
     },
+    /// Compressed-column arrays given to [`crate::SparsePattern::from_csc`] are not a valid pattern.
+    #[error("invalid compressed-column pattern at column {col}: {detail}")]
+    InvalidPattern {
+        /// Column at fault.
+        col: usize,
+        /// Static description of the fault.
+        detail: &'static str,
+    },
     /// faer's symbolic analysis failed (out of memory or index overflow).
     #[error("symbolic analysis failed: {detail}")]
     SymbolicAnalysis {

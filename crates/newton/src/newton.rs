@@ -9,6 +9,10 @@ use crate::{
 /// Relative size below which a change of a custom merit is rounding noise (1e-12).
 const MERIT_RESOLUTION: f64 = 1e-12;
 
+/// An iteration is slow when `|r_k| > STALL_RATE |r_{k-1}|` (it removes under 10% of the
+/// residual); [`NewtonOptions::stall_iters`] consecutive slow iterations stop the solve.
+pub const STALL_RATE: f64 = 0.9;
+
 /// A nonlinear system `r(u) = 0` with a fixed-pattern sparse Jacobian `J = dr/du`.
 pub trait NonlinearProblem {
     /// Number of unknowns (and of residual components).
@@ -55,10 +59,14 @@ pub struct NewtonOptions {
     /// Whether a factorization is kept across iterations (modified Newton) or solves (lagged);
     /// default [`JacobianReuse::Never`] (full Newton). Refresh rule: `docs/newton.md`.
     pub reuse: JacobianReuse,
+    /// Stop with [`Termination::Stalled`] (a `NotConverged` error) after this many consecutive
+    /// iterations each slower than [`STALL_RATE`], so a caller that can cut the step does so
+    /// early instead of at `max_iters`; 0 (default) never stops for that.
+    pub stall_iters: usize,
 }
 
 impl Default for NewtonOptions {
-    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never`.
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never, stall_iters 0`.
     fn default() -> Self {
         Self {
             abs_tol: 1e-10,
@@ -71,6 +79,7 @@ impl Default for NewtonOptions {
             divergence_factor: 1e8,
             min_iters: 0,
             reuse: JacobianReuse::Never,
+            stall_iters: 0,
         }
     }
 }
@@ -84,6 +93,9 @@ pub enum Termination {
     StepTolerance,
     /// `max_iters` iterations were performed without convergence.
     MaxIters,
+    /// [`NewtonOptions::stall_iters`] consecutive iterations each removed less than
+    /// `1 - STALL_RATE` of the residual.
+    Stalled,
     /// The residual exceeded `divergence_factor * |r0|`.
     Diverged,
     /// Stopped by an error (singular or non-finite Jacobian, non-finite residual, dimension mismatch).
@@ -393,6 +405,7 @@ impl NewtonSolver {
         // Merit at the current iterate: the problem's if it provides one, else 0.5 |r|^2.
         let mut custom_merit = problem.merit(u, &ws.r).filter(|m| m.is_finite());
 
+        let mut slow_iters = 0usize;
         for k in 1..=opts.max_iters {
             report.iterations = k;
             // A reused factorization gives an inexact Newton direction: its full step is taken
@@ -507,6 +520,12 @@ impl NewtonSolver {
             let prev = res;
             res = norm(&ws.r);
             self.held.after_iteration(res / prev, cuts);
+            // A crawl: each iteration removes less than 1 - STALL_RATE of the residual.
+            slow_iters = if res > STALL_RATE * prev {
+                slow_iters + 1
+            } else {
+                0
+            };
             custom_merit = if use_custom {
                 Some(trial_merit).filter(|m| m.is_finite())
             } else {
@@ -528,6 +547,13 @@ impl NewtonSolver {
             if res > opts.divergence_factor * r0 {
                 report.termination = Termination::Diverged;
                 return Err(NewtonError::Diverged {
+                    iters: k,
+                    residual: res,
+                });
+            }
+            if opts.stall_iters > 0 && slow_iters >= opts.stall_iters {
+                report.termination = Termination::Stalled;
+                return Err(NewtonError::NotConverged {
                     iters: k,
                     residual: res,
                 });

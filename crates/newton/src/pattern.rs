@@ -52,6 +52,64 @@ impl SparsePattern {
         Ok(pattern)
     }
 
+    /// From compressed-column arrays already in canonical form (column `j` holds the rows
+    /// `row_idx[col_ptr[j]..col_ptr[j + 1]]`, strictly ascending), checked in O(nnz) and kept
+    /// as they are: the set-up path of assemblers that know their block structure (no triplet
+    /// sort).
+    ///
+    /// Errors: [`NewtonError::EmptyPattern`] for `n == 0` or no entry,
+    /// [`NewtonError::DimensionMismatch`] when `col_ptr` has not `n + 1` entries,
+    /// [`NewtonError::InvalidPattern`] for pointers that do not start at 0, decrease or end
+    /// elsewhere than `row_idx.len()`, or rows not strictly ascending, and
+    /// [`NewtonError::IndexOutOfRange`] for a row `>= n`.
+    ///
+    /// ```
+    /// use timestep_newton::SparsePattern;
+    /// let p = SparsePattern::from_csc(2, vec![0, 2, 3], vec![0, 1, 1])?;
+    /// assert_eq!(p, SparsePattern::from_entries(2, &[(0, 0), (1, 0), (1, 1)])?);
+    /// # Ok::<(), timestep_newton::NewtonError>(())
+    /// ```
+    pub fn from_csc(
+        n: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+    ) -> Result<Self, NewtonError> {
+        if n == 0 || row_idx.is_empty() {
+            return Err(NewtonError::EmptyPattern);
+        }
+        if col_ptr.len() != n + 1 {
+            return Err(NewtonError::DimensionMismatch {
+                what: "column pointers (n + 1)",
+                expected: n + 1,
+                found: col_ptr.len(),
+            });
+        }
+        let invalid = |col, detail| Err(NewtonError::InvalidPattern { col, detail });
+        if col_ptr[0] != 0 {
+            return invalid(0, "column pointers must start at 0");
+        }
+        if col_ptr[n] != row_idx.len() {
+            return invalid(n - 1, "last column pointer must equal the number of rows");
+        }
+        for j in 0..n {
+            if col_ptr[j + 1] < col_ptr[j] {
+                return invalid(j, "column pointers decrease");
+            }
+            let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+            if let Some(&row) = rows.iter().find(|&&r| r >= n) {
+                return Err(NewtonError::IndexOutOfRange { row, col: j, dim: n });
+            }
+            if !rows.windows(2).all(|w| w[0] < w[1]) {
+                return invalid(j, "rows not strictly ascending");
+            }
+        }
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx,
+        })
+    }
+
     /// Ensures rows are sorted within each column (sprs already does this; kept as a cheap guarantee).
     fn sort_rows(&mut self) {
         for j in 0..self.n {
@@ -94,10 +152,41 @@ impl SparsePattern {
 
     /// True if the pattern equals its transpose (required of `MatrixKind::SymmetricPositiveDefinite`).
     pub fn is_structurally_symmetric(&self) -> bool {
-        (0..self.n).all(|j| {
+        self.first_asymmetric_entry().is_none()
+    }
+
+    /// The first entry `(row, col)` (column by column) whose mirror `(col, row)` is missing,
+    /// `None` for a structurally symmetric pattern. O(nnz + n): the pattern is symmetric
+    /// exactly when its transpose, built by a counting sort (rows come out ascending), has the
+    /// same arrays.
+    pub fn first_asymmetric_entry(&self) -> Option<(usize, usize)> {
+        let n = self.n;
+        let mut t_ptr = vec![0usize; n + 1];
+        for &r in &self.row_idx {
+            t_ptr[r + 1] += 1;
+        }
+        for i in 0..n {
+            t_ptr[i + 1] += t_ptr[i];
+        }
+        if t_ptr == self.col_ptr {
+            let mut next = t_ptr[..n].to_vec();
+            let mut t_rows = vec![0usize; self.row_idx.len()];
+            for j in 0..n {
+                for &r in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                    t_rows[next[r]] = j;
+                    next[r] += 1;
+                }
+            }
+            if t_rows == self.row_idx {
+                return None;
+            }
+        }
+        // Not symmetric: find the first entry without a mirror (binary searches, error path).
+        (0..n).find_map(|j| {
             self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]]
                 .iter()
-                .all(|&i| self.slot(j, i).is_some())
+                .find(|&&i| self.slot(j, i).is_none())
+                .map(|&i| (i, j))
         })
     }
 
@@ -143,6 +232,45 @@ mod tests {
         assert_eq!(p.slot(1, 1), None);
         assert_eq!(p.slot(5, 0), None);
         assert!(!p.is_structurally_symmetric());
+    }
+
+    #[test]
+    fn from_csc_keeps_canonical_arrays_and_rejects_the_rest() {
+        let entries = [(0, 0), (2, 0), (1, 1), (0, 2), (2, 2)];
+        let p = SparsePattern::from_csc(3, vec![0, 2, 3, 5], vec![0, 2, 1, 0, 2]).unwrap();
+        assert_eq!(p, SparsePattern::from_entries(3, &entries).unwrap());
+        assert!(p.is_structurally_symmetric());
+        let bad = |cp: Vec<usize>, ri: Vec<usize>| SparsePattern::from_csc(3, cp, ri).unwrap_err();
+        assert!(matches!(
+            bad(vec![0, 2, 3, 5], vec![2, 0, 1, 0, 2]),
+            NewtonError::InvalidPattern { col: 0, .. }
+        ));
+        assert!(matches!(
+            bad(vec![0, 2, 2, 5], vec![0, 2, 0, 0, 2]),
+            NewtonError::InvalidPattern { col: 2, .. }
+        ));
+        assert!(matches!(
+            bad(vec![0, 2, 3, 4], vec![0, 2, 1, 0, 2]),
+            NewtonError::InvalidPattern { .. }
+        ));
+        assert!(matches!(
+            bad(vec![0, 2, 3, 5], vec![0, 3, 1, 0, 2]),
+            NewtonError::IndexOutOfRange { row: 3, col: 0, dim: 3 }
+        ));
+        assert!(matches!(
+            bad(vec![0, 2, 5], vec![0, 2, 1, 0, 2]),
+            NewtonError::DimensionMismatch { .. }
+        ));
+    }
+
+    #[test]
+    fn asymmetry_found_by_the_transpose_matches_the_first_missing_mirror() {
+        // (2, 0) has no mirror (0, 2); (1, 1) and the diagonal are fine.
+        let p = SparsePattern::from_entries(3, &[(0, 0), (2, 0), (1, 1), (2, 2)]).unwrap();
+        assert_eq!(p.first_asymmetric_entry(), Some((2, 0)));
+        // Same column counts as its transpose, different rows: (1, 0) and (0, 2).
+        let q = SparsePattern::from_entries(3, &[(1, 0), (0, 2), (2, 1)]).unwrap();
+        assert_eq!(q.first_asymmetric_entry(), Some((1, 0)));
     }
 
     #[test]

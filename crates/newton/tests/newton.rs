@@ -490,3 +490,82 @@ fn max_iters_reported() {
     assert_eq!(s.report().termination, Termination::MaxIters);
     assert!(u.iter().all(|x| x.is_finite()));
 }
+
+/// `r(u) = u - c` with a Jacobian reported `scale` times too large: every full step removes
+/// exactly `1 / scale` of the residual, so the residual contracts by `1 - 1 / scale` per
+/// iteration (a crawl for `scale = 20`: rate 0.95 > `STALL_RATE`).
+struct Overdamped {
+    pattern: SparsePattern,
+    c: Vec<f64>,
+    scale: f64,
+}
+
+impl NonlinearProblem for Overdamped {
+    fn dim(&self) -> usize {
+        self.c.len()
+    }
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+    fn matrix_kind(&self) -> MatrixKind {
+        MatrixKind::SymmetricPositiveDefinite
+    }
+    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+        for i in 0..u.len() {
+            r[i] = u[i] - self.c[i];
+        }
+    }
+    fn jacobian(&mut self, _u: &[f64], values: &mut [f64]) {
+        for i in 0..self.c.len() {
+            values[self.pattern.slot(i, i).unwrap()] = self.scale;
+        }
+    }
+}
+
+#[test]
+fn a_crawl_stops_after_stall_iters_slow_iterations_and_only_when_asked() {
+    let diag: Vec<_> = (0..3).map(|i| (i, i)).collect();
+    let problem = |scale| Overdamped {
+        pattern: SparsePattern::from_entries(3, &diag).unwrap(),
+        c: vec![1.0, -2.0, 0.5],
+        scale,
+    };
+    for (stall_iters, scale, expected) in [
+        // rate 0.95 > STALL_RATE: stopped at the 5th slow iteration, not at max_iters.
+        (5, 20.0, Termination::Stalled),
+        (0, 20.0, Termination::MaxIters),
+        // rate 0.8 <= STALL_RATE: never slow, runs to max_iters like before.
+        (5, 5.0, Termination::MaxIters),
+    ] {
+        assert!(1.0 - 1.0 / 20.0 > STALL_RATE && 1.0 - 1.0 / 5.0 <= STALL_RATE);
+        let mut prob = problem(scale);
+        let opts = NewtonOptions {
+            stall_iters,
+            line_search: false,
+            ..NewtonOptions::default()
+        };
+        let mut s = NewtonSolver::new(&prob, opts).unwrap();
+        let mut u = vec![0.0; 3];
+        let err = s.solve(&mut prob, &mut u).unwrap_err();
+        let iters = if expected == Termination::Stalled { 5 } else { 20 };
+        assert!(
+            matches!(err, NewtonError::NotConverged { iters: i, .. } if i == iters),
+            "stall_iters {stall_iters}, scale {scale}: {err:?}"
+        );
+        assert_eq!(s.report().termination, expected);
+    }
+    // A converging solve is untouched by the stall stop: same iterates, same report.
+    let root = [0.5, -1.0, 2.0, 0.0];
+    let run = |stall_iters| {
+        let mut prob = Chain::new(&root, 1.0, 0.0, MatrixKind::SymmetricPositiveDefinite);
+        let opts = NewtonOptions {
+            stall_iters,
+            ..NewtonOptions::default()
+        };
+        let mut s = NewtonSolver::new(&prob, opts).unwrap();
+        let mut u = vec![10.0; 4];
+        let report = s.solve(&mut prob, &mut u).unwrap().clone();
+        (u, report)
+    };
+    assert_eq!(run(0), run(5));
+}

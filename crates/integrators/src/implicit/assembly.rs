@@ -124,39 +124,82 @@ impl TangentAssembler {
         system.jacobian_at(&zeros, &zeros, 0.0, &mut recorder);
 
         let dim = 3 * free_particles.len();
-        // Unique blocks first (forces report the same pair many times), then 9 entries each.
-        let mut blocks: Vec<(u32, u32)> =
-            (0..free_particles.len() as u32).map(|f| (f, f)).collect();
-        for &(_, i, j) in &recorder.0 {
-            let (fi, fj) = (free_of[i], free_of[j]);
-            if fi != NO_SLOT && fj != NO_SLOT {
-                blocks.push((fi, fj));
-                blocks.push((fj, fi));
-            }
+        let nf = free_particles.len();
+        // Block pattern, column by column: every free pair a force reports, both ways, plus
+        // the diagonal; bucketed by block column (counting sort), then each short column
+        // sorted and deduplicated. O(blocks reported), no global sort (docs/benchmarks.md).
+        let pairs = || {
+            recorder.0.iter().filter_map(|&(_, i, j)| {
+                let (fi, fj) = (free_of[i], free_of[j]);
+                (fi != NO_SLOT && fj != NO_SLOT).then_some((fi, fj))
+            })
+        };
+        let mut block_ptr = vec![0usize; nf + 1];
+        for f in 0..nf {
+            block_ptr[f + 1] = 1;
         }
-        blocks.sort_unstable();
-        blocks.dedup();
-        let mut entries: Vec<(usize, usize)> = Vec::with_capacity(9 * blocks.len());
-        for &(a, b) in &blocks {
-            for r in 0..3 {
-                for c in 0..3 {
-                    entries.push((3 * a as usize + r, 3 * b as usize + c));
+        for (fi, fj) in pairs() {
+            block_ptr[fj as usize + 1] += 1;
+            block_ptr[fi as usize + 1] += 1;
+        }
+        for f in 0..nf {
+            block_ptr[f + 1] += block_ptr[f];
+        }
+        let mut next = block_ptr[..nf].to_vec();
+        let mut block_rows = vec![0u32; block_ptr[nf]];
+        let mut push = |col: u32, row: u32| {
+            block_rows[next[col as usize]] = row;
+            next[col as usize] += 1;
+        };
+        for f in 0..nf as u32 {
+            push(f, f);
+        }
+        for (fi, fj) in pairs() {
+            push(fj, fi);
+            push(fi, fj);
+        }
+        // Sort and deduplicate each block column in place, compacting the columns.
+        let mut write = 0usize;
+        let mut col_start = 0usize;
+        for f in 0..nf {
+            let (lo, hi) = (col_start, block_ptr[f + 1]);
+            col_start = hi;
+            block_rows[lo..hi].sort_unstable();
+            let begin = write;
+            for k in lo..hi {
+                if k == lo || block_rows[k] != block_rows[k - 1] {
+                    block_rows[write] = block_rows[k];
+                    write += 1;
                 }
             }
+            block_ptr[f] = begin;
         }
-        let pattern = SparsePattern::from_entries(dim, &entries)?;
+        block_ptr[nf] = write;
+        block_rows.truncate(write);
+        // Entries: block column b holds, in each of its 3 columns, rows 3a..3a+3 for each block row a.
+        let mut col_ptr = vec![0usize; dim + 1];
+        let mut row_idx = Vec::with_capacity(9 * write);
+        for b in 0..nf {
+            let rows = &block_rows[block_ptr[b]..block_ptr[b + 1]];
+            for c in 0..3 {
+                for &a in rows {
+                    let r = 3 * a as usize;
+                    row_idx.extend_from_slice(&[r, r + 1, r + 2]);
+                }
+                col_ptr[3 * b + c + 1] = row_idx.len();
+            }
+        }
+        let pattern = SparsePattern::from_csc(dim, col_ptr, row_idx)?;
+        // Slot of entry (3a, 3b + c): column start + 3 x the position of a in block column b.
         let block_slots = |a: u32, b: u32| -> [u32; 3] {
             if a == NO_SLOT || b == NO_SLOT {
                 return [NO_SLOT; 3];
             }
+            let rows = &block_rows[block_ptr[b as usize]..block_ptr[b as usize + 1]];
+            let k = rows.binary_search(&a).expect("block is in the pattern");
             std::array::from_fn(|c| {
-                let s = pattern
-                    .slot(3 * a as usize, 3 * b as usize + c)
-                    .expect("block is in the pattern");
-                debug_assert_eq!(
-                    pattern.slot(3 * a as usize + 2, 3 * b as usize + c),
-                    Some(s + 2)
-                );
+                let s = pattern.col_ptr()[3 * b as usize + c] + 3 * k;
+                debug_assert_eq!(pattern.slot(3 * a as usize, 3 * b as usize + c), Some(s));
                 s as u32
             })
         };

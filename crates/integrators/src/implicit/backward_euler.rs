@@ -12,8 +12,11 @@ use timestep_newton::{
 };
 
 /// Newton settings the implicit methods use unless told otherwise: residual in N s
-/// (momentum), absolute 1e-11, relative 1e-10, at least one and up to 25 iterations with
-/// line search (the one iteration makes linear problems exact however small the state).
+/// (momentum), absolute 1e-11, relative 1e-8, at least one and up to 25 iterations with
+/// line search (the one iteration makes linear problems exact however small the state), and
+/// a stall stop after 5 iterations in a row that each remove under 10% of the residual: the
+/// step is then halved at once instead of after 25 iterations (cloth-32 from rest: 509 to 428
+/// factorizations in 60 steps, docs/newton.md).
 pub fn implicit_newton_options() -> NewtonOptions {
     NewtonOptions {
         abs_tol: 1e-11,
@@ -21,6 +24,7 @@ pub fn implicit_newton_options() -> NewtonOptions {
         step_tol: 1e-13,
         max_iters: 25,
         min_iters: 1,
+        stall_iters: 5,
         ..NewtonOptions::default()
     }
 }

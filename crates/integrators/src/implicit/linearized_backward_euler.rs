@@ -21,8 +21,9 @@ pub struct LinearizedBackwardEuler {
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
-    /// Precision of the factorization (`docs/newton.md`); default `Double`. `Mixed` factors in
-    /// `f32` and refines in `f64` to the same backward error, with an `f64` fallback.
+    /// Precision of the factorization (`docs/newton.md`); default `Mixed`: an `f32` Cholesky
+    /// factor refined in `f64` to the backward error of the `f64` solve (`f64` fallback,
+    /// counted), 0.87x the CPU time of `Double` per cloth-64 step (docs/benchmarks.md).
     pub precision: FactorPrecision,
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.
@@ -34,7 +35,7 @@ impl Default for LinearizedBackwardEuler {
         Self {
             tangent: TangentMode::Definite,
             max_halvings: 6,
-            precision: FactorPrecision::Double,
+            precision: FactorPrecision::Mixed,
             threads: 1,
         }
     }

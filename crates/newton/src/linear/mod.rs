@@ -586,13 +586,7 @@ impl LinearSolver {
 
 /// First `(row, col)` whose transpose `(col, row)` is missing from the pattern.
 fn first_asymmetric_entry(p: &SparsePattern) -> Option<(usize, usize)> {
-    let (cp, ri) = (p.col_ptr(), p.row_idx());
-    (0..p.dim()).find_map(|j| {
-        ri[cp[j]..cp[j + 1]]
-            .iter()
-            .find(|&&i| p.slot(j, i).is_none())
-            .map(|&i| (i, j))
-    })
+    p.first_asymmetric_entry()
 }
 
 #[cfg(test)]
