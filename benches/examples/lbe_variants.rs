@@ -11,7 +11,6 @@ use timestep_benches::scene;
 use timestep_integrators::{Integrator, LinearizedBackwardEuler};
 use timestep_newton::FactorPrecision;
 
-
 /// CPU seconds of this process so far (all threads), from `/proc/self/stat` (clock ticks of
 /// 10 ms); `NaN` where that file is missing.
 fn cpu_seconds() -> f64 {

@@ -97,7 +97,11 @@ impl SparsePattern {
             }
             let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
             if let Some(&row) = rows.iter().find(|&&r| r >= n) {
-                return Err(NewtonError::IndexOutOfRange { row, col: j, dim: n });
+                return Err(NewtonError::IndexOutOfRange {
+                    row,
+                    col: j,
+                    dim: n,
+                });
             }
             if !rows.windows(2).all(|w| w[0] < w[1]) {
                 return invalid(j, "rows not strictly ascending");
@@ -255,7 +259,11 @@ mod tests {
         ));
         assert!(matches!(
             bad(vec![0, 2, 3, 5], vec![0, 3, 1, 0, 2]),
-            NewtonError::IndexOutOfRange { row: 3, col: 0, dim: 3 }
+            NewtonError::IndexOutOfRange {
+                row: 3,
+                col: 0,
+                dim: 3
+            }
         ));
         assert!(matches!(
             bad(vec![0, 2, 5], vec![0, 2, 1, 0, 2]),

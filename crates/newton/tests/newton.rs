@@ -547,7 +547,11 @@ fn a_crawl_stops_after_stall_iters_slow_iterations_and_only_when_asked() {
         let mut s = NewtonSolver::new(&prob, opts).unwrap();
         let mut u = vec![0.0; 3];
         let err = s.solve(&mut prob, &mut u).unwrap_err();
-        let iters = if expected == Termination::Stalled { 5 } else { 20 };
+        let iters = if expected == Termination::Stalled {
+            5
+        } else {
+            20
+        };
         assert!(
             matches!(err, NewtonError::NotConverged { iters: i, .. } if i == iters),
             "stall_iters {stall_iters}, scale {scale}: {err:?}"
