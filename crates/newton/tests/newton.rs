@@ -530,6 +530,8 @@ fn a_crawl_stops_after_stall_iters_slow_iterations_and_only_when_asked() {
         c: vec![1.0, -2.0, 0.5],
         scale,
     };
+    // Rates 1 - 1/20 = 0.95 and 1 - 1/5 = 0.8 lie either side of STALL_RATE = 0.9.
+    assert_eq!(STALL_RATE, 0.9);
     for (stall_iters, scale, expected) in [
         // rate 0.95 > STALL_RATE: stopped at the 5th slow iteration, not at max_iters.
         (5, 20.0, Termination::Stalled),
@@ -537,7 +539,6 @@ fn a_crawl_stops_after_stall_iters_slow_iterations_and_only_when_asked() {
         // rate 0.8 <= STALL_RATE: never slow, runs to max_iters like before.
         (5, 5.0, Termination::MaxIters),
     ] {
-        assert!(1.0 - 1.0 / 20.0 > STALL_RATE && 1.0 - 1.0 / 5.0 <= STALL_RATE);
         let mut prob = problem(scale);
         let opts = NewtonOptions {
             stall_iters,
