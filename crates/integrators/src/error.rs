@@ -32,6 +32,24 @@ pub enum IntegratorError {
         /// What is wrong.
         problem: String,
     },
+    /// An error tolerance is not a finite number in its range (`rtol > 0`, `atol >= 0`).
+    #[error("{name} must be a finite number {requirement}, got {value}")]
+    InvalidTolerance {
+        /// `rtol` or `atol`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range, in words (`> 0`, `>= 0`).
+        requirement: &'static str,
+    },
+    /// Error-controlled steps were asked of a method without an error estimate.
+    #[error("method '{name}' has no error estimate: tolerances apply to the embedded pairs only ({pairs})")]
+    NotAdaptive {
+        /// The method name.
+        name: String,
+        /// The embedded pairs, comma-separated.
+        pairs: String,
+    },
     /// The system cannot be handled (e.g. nothing is free to move, for an implicit method).
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -90,6 +108,37 @@ pub enum StepError {
         /// The last solver error.
         reason: String,
     },
+
+    /// An error-controlled step fell below the floor (the error test keeps failing).
+    #[error("step size {} s at t = {} s is below the floor of {} s: the error estimate cannot be met", readable_number(*.dt), readable_number(*.t), readable_number(*.floor))]
+    StepSizeTooSmall {
+        /// Time at the start of the step (s).
+        t: f64,
+        /// The step size asked for (s).
+        dt: f64,
+        /// The floor (s).
+        floor: f64,
+    },
+    /// An error-controlled step was rejected too many times in a row.
+    #[error("step at t = {} s rejected {rejections} times in a row (last dt = {} s)", readable_number(*.t), readable_number(*.dt))]
+    TooManyRejections {
+        /// Time at the start of the step (s).
+        t: f64,
+        /// The last step size tried (s).
+        dt: f64,
+        /// Rejections in a row.
+        rejections: usize,
+    },
+    /// An error-controlled run used up its budget of step attempts (`max_steps`).
+    #[error("error-controlled run stopped at t = {} s after {attempts} step attempts (max_steps), last dt = {} s", readable_number(*.t), readable_number(*.dt))]
+    StepBudgetExhausted {
+        /// Time reached (s).
+        t: f64,
+        /// Last step size (s).
+        dt: f64,
+        /// Accepted and rejected steps taken.
+        attempts: usize,
+    },
 }
 
 fn invalid_dt_message(dt: f64, at_time: Option<f64>) -> String {
@@ -111,4 +160,15 @@ pub fn readable_number(x: f64) -> String {
     } else {
         format!("{x:e}")
     }
+}
+
+/// Why an error-controlled run could not start.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AdaptiveError {
+    /// The method or the options do not fit (no error estimate, bad tolerance).
+    #[error(transparent)]
+    Setup(#[from] IntegratorError),
+    /// The initial step or the state does not fit.
+    #[error(transparent)]
+    Step(#[from] StepError),
 }

@@ -26,6 +26,7 @@ struct WorkspaceReadmeDoctests;
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+mod adaptive;
 mod error;
 mod explicit_rk;
 mod implicit;
@@ -38,8 +39,12 @@ mod symplectic_euler;
 mod tableau;
 mod velocity_verlet;
 
-pub use error::{readable_number, IntegratorError, StepError};
-pub use explicit_rk::{ExplicitRk, RkCache};
+pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
+pub use adaptive::{
+    simulate_adaptive, FrameClock, STIFF_STEPS_TO_REPORT, AdaptiveOptions, AdaptiveSummary, Observation, PiController,
+    StiffnessDetector, StiffnessReport, Tolerances, DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS,
+};
+pub use explicit_rk::{ExplicitRk, RkCache, TrialStep};
 pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use implicit::{LinearSolverChoice, MAX_COEFFICIENT_CHANGE};
@@ -47,12 +52,12 @@ pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, by_name_with, by_name_with_tangent, method_names, registry};
-pub use registry::{registry_with, registry_with_tangent};
+pub use registry::{embedded_pair, embedded_pairs, pair_names, registry_with, registry_with_tangent};
 pub use simulation::{
     planned_steps, simulate, step_count, RunOptions, RunSummary, DEFAULT_MAX_STEPS,
     ENERGY_RISE_FACTOR,
 };
 pub use symplectic_euler::SymplecticEuler;
-pub use tableau::ButcherTableau;
+pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};
 pub use timestep_newton::NewtonOptions;
 pub use velocity_verlet::VelocityVerlet;

@@ -46,6 +46,26 @@ pub fn registry_with(
     ]
 }
 
+/// The embedded pairs (`bs3`, `dopri5`, `tsit5`): error-controlled steps through
+/// [`simulate_adaptive`](crate::simulate_adaptive); as [`Integrator`]s they step at a fixed
+/// dt with their higher-order weights. Not in [`registry`], whose methods every fixed-dt
+/// command (report, sweeps, benches) runs; [`by_name`] finds them.
+pub fn embedded_pairs() -> Vec<ExplicitRk> {
+    vec![ExplicitRk::bs3(), ExplicitRk::dopri5(), ExplicitRk::tsit5()]
+}
+
+/// The embedded pair with this CLI name, if it is one.
+pub fn embedded_pair(name: &str) -> Option<ExplicitRk> {
+    embedded_pairs()
+        .into_iter()
+        .find(|m| m.tableau.name == name)
+}
+
+/// CLI names of the embedded pairs.
+pub fn pair_names() -> Vec<&'static str> {
+    embedded_pairs().iter().map(|m| m.tableau.name).collect()
+}
+
 /// The method with this CLI name, its tangent set when `tangent` is given (implicit
 /// methods only: an explicit method with a tangent is `IntegratorError::NoTangent`).
 pub fn by_name_with_tangent(
@@ -65,9 +85,14 @@ pub fn by_name_with(
     let method = registry_with(tangent, linear_solver)
         .into_iter()
         .find(|m| m.info().name == name)
+        .or_else(|| embedded_pair(name).map(|m| Box::new(m) as Box<dyn Integrator>))
         .ok_or_else(|| IntegratorError::UnknownMethod {
             name: name.into(),
-            valid: method_names().join(", "),
+            valid: method_names()
+                .into_iter()
+                .chain(pair_names())
+                .collect::<Vec<_>>()
+                .join(", "),
         })?;
     if tangent.is_some() && method.info().kind != MethodKind::Implicit {
         return Err(IntegratorError::NoTangent { name: name.into() });
@@ -78,7 +103,7 @@ pub fn by_name_with(
     Ok(method)
 }
 
-/// CLI names of every method.
+/// CLI names of every method of [`registry`] (the embedded pairs are in [`pair_names`]).
 pub fn method_names() -> Vec<&'static str> {
     registry().iter().map(|m| m.info().name).collect()
 }
