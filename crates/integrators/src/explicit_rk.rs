@@ -277,7 +277,12 @@ impl ExplicitRk {
         theta: f64,
         out: &mut [f64],
     ) -> bool {
-        let Some(dense) = self.tableau.embedded.as_ref().and_then(|e| e.dense.as_ref()) else {
+        let Some(dense) = self
+            .tableau
+            .embedded
+            .as_ref()
+            .and_then(|e| e.dense.as_ref())
+        else {
             return false;
         };
         out.copy_from_slice(y0);
@@ -316,7 +321,11 @@ impl ExplicitRk {
         let (f0, f1) = (&mut first[0], &mut rest[0]);
         ode.rhs(t, y0, f0);
         let rms = |v: &dyn Fn(usize) -> f64| {
-            ((0..y0.len()).map(|i| (v(i) / scale(i)).powi(2)).sum::<f64>() / n).sqrt()
+            ((0..y0.len())
+                .map(|i| (v(i) / scale(i)).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt()
         };
         let d0 = rms(&|i| y0[i]);
         let d1 = rms(&|i| f0[i]);

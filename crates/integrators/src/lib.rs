@@ -39,11 +39,12 @@ mod symplectic_euler;
 mod tableau;
 mod velocity_verlet;
 
-pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
 pub use adaptive::{
-    simulate_adaptive, FrameClock, STIFF_STEPS_TO_REPORT, AdaptiveOptions, AdaptiveSummary, Observation, PiController,
+    simulate_adaptive, AdaptiveOptions, AdaptiveSummary, FrameClock, Observation, PiController,
     StiffnessDetector, StiffnessReport, Tolerances, DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS,
+    STIFF_STEPS_TO_REPORT,
 };
+pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
 pub use explicit_rk::{ExplicitRk, RkCache, TrialStep};
 pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
@@ -52,7 +53,9 @@ pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
 pub use method::{EvalStats, Integrator, MethodInfo, MethodKind, StepReport, Stepper};
 pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, by_name_with, by_name_with_tangent, method_names, registry};
-pub use registry::{embedded_pair, embedded_pairs, pair_names, registry_with, registry_with_tangent};
+pub use registry::{
+    embedded_pair, embedded_pairs, pair_names, registry_with, registry_with_tangent,
+};
 pub use simulation::{
     planned_steps, simulate, step_count, RunOptions, RunSummary, DEFAULT_MAX_STEPS,
     ENERGY_RISE_FACTOR,

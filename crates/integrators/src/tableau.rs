@@ -223,7 +223,11 @@ fn hermite_dense(b: &[f64]) -> DenseOutput {
         .map(|i| {
             let first = f64::from(u8::from(i == 0));
             let last = f64::from(u8::from(i == s - 1));
-            vec![first, 3.0 * b[i] - 2.0 * first - last, -2.0 * b[i] + first + last]
+            vec![
+                first,
+                3.0 * b[i] - 2.0 * first - last,
+                -2.0 * b[i] + first + last,
+            ]
         })
         .collect();
     DenseOutput {
@@ -388,12 +392,7 @@ impl ButcherTableau {
                 30.33818863028232,
                 -16.548102889244902,
             ],
-            vec![
-                0.0,
-                37.50931341651104,
-                -88.1789048947664,
-                47.37952196281928,
-            ],
+            vec![0.0, 37.50931341651104, -88.1789048947664, 47.37952196281928],
             vec![
                 0.0,
                 -27.896526289197286,

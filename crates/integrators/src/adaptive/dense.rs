@@ -27,11 +27,6 @@ impl FrameClock {
         self.t0 + self.next as f64 * self.interval
     }
 
-    /// Seconds between frames.
-    pub fn interval_len(&self) -> f64 {
-        self.interval
-    }
-
     /// Move past the next frame.
     pub fn advance(&mut self) {
         self.next += 1;

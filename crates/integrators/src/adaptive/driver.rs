@@ -1,8 +1,8 @@
 use super::{FrameClock, PiController, StiffnessDetector, StiffnessReport, Tolerances};
 use crate::error::AdaptiveError;
 use crate::{
-    pair_names, ExplicitRk, IntegratorError, ParticleOde, StepError,
-    DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR,
+    pair_names, ExplicitRk, IntegratorError, ParticleOde, StepError, DEFAULT_MAX_STEPS,
+    ENERGY_RISE_FACTOR,
 };
 use timestep_model::{State, System};
 
@@ -215,6 +215,7 @@ pub fn simulate_adaptive(
     let mut in_a_row = 0;
     let mut attempts = 0;
     let mut last_short = None;
+    let mut last_frame_t = t0;
     while t < t_end {
         let mut last = false;
         // Land on t_end, and do not leave a sliver for a last step (`dopri5.f`: 1.01 h).
@@ -228,11 +229,7 @@ pub fn simulate_adaptive(
             break;
         }
         if attempts >= options.max_steps {
-            summary.failure = Some(StepError::StepBudgetExhausted {
-                t,
-                dt: h,
-                attempts,
-            });
+            summary.failure = Some(StepError::StepBudgetExhausted { t, dt: h, attempts });
             break;
         }
         attempts += 1;
@@ -264,7 +261,9 @@ pub fn simulate_adaptive(
         };
         if !energy.is_finite() {
             summary.non_finite = true;
-            summary.diverged_step.get_or_insert(summary.accepted_steps + 1);
+            summary
+                .diverged_step
+                .get_or_insert(summary.accepted_steps + 1);
             summary.diverged_time.get_or_insert(t_new);
             break;
         }
@@ -305,6 +304,7 @@ pub fn simulate_adaptive(
                     frame.v.copy_from_slice(&dense[n..]);
                 }
                 frame.t = tf.min(t_new);
+                last_frame_t = frame.t;
                 observe(Observation::Frame(c.next_index()), &frame);
                 summary.frames += 1;
                 c.advance();
@@ -320,13 +320,9 @@ pub fn simulate_adaptive(
     }
     if let Some(c) = clock.as_ref() {
         // The end state when it is not on the frame grid (the writer's last frame).
-        if summary.failure.is_none() && !summary.non_finite && t == t_end && summary.frames > 0
-        {
-            let last_frame = c.next_time() - c.interval_len();
-            if last_frame < t_end {
-                observe(Observation::Frame(c.next_index()), state);
-                summary.frames += 1;
-            }
+        if summary.failure.is_none() && !summary.non_finite && t == t_end && last_frame_t < t_end {
+            observe(Observation::Frame(c.next_index()), state);
+            summary.frames += 1;
         }
     }
     if summary.accepted_steps == 1 {

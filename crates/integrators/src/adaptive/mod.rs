@@ -9,7 +9,7 @@ mod stiffness;
 pub use controller::{PiController, Tolerances};
 pub use dense::FrameClock;
 pub use driver::{
-    simulate_adaptive, AdaptiveOptions, AdaptiveSummary, Observation,
-    DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS,
+    simulate_adaptive, AdaptiveOptions, AdaptiveSummary, Observation, DEFAULT_DT_FLOOR,
+    DEFAULT_MAX_REJECTIONS,
 };
 pub use stiffness::{StiffnessDetector, StiffnessReport, STIFF_STEPS_TO_REPORT};
