@@ -4,6 +4,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+mod adaptive_run;
 mod convergence;
 mod dt_limit;
 mod methods;

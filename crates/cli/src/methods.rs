@@ -2,6 +2,7 @@
 use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
+use timestep_integrators::Integrator;
 
 /// Arguments of `timestep methods`.
 #[derive(Args, Debug)]
@@ -17,20 +18,23 @@ struct MethodJson {
     order: u32,
     kind: &'static str,
     description: &'static str,
+    /// True for the embedded pairs: error-controlled steps with --rtol/--atol in `run`.
+    error_controlled: bool,
 }
 
 /// List every registered method.
 pub fn methods(args: &MethodsArgs) -> Result<()> {
+    let pairs = timestep_integrators::embedded_pairs();
     let list: Vec<MethodJson> = timestep_integrators::registry()
         .iter()
-        .map(|m| {
-            let info = m.info();
-            MethodJson {
-                name: info.name,
-                order: info.order,
-                kind: info.kind.as_str(),
-                description: info.description,
-            }
+        .map(|m| (m.info(), false))
+        .chain(pairs.iter().map(|m| (m.info(), true)))
+        .map(|(info, error_controlled)| MethodJson {
+            name: info.name,
+            order: info.order,
+            kind: info.kind.as_str(),
+            description: info.description,
+            error_controlled,
         })
         .collect();
     if args.json {

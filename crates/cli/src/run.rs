@@ -7,8 +7,8 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with, simulate, EnergyLedger, Integrator, LinearSolverChoice, RunOptions, RunSummary,
-    TangentMode,
+    by_name_with, embedded_pair, pair_names, simulate, EnergyLedger, Integrator, IntegratorError,
+    LinearSolverChoice, RunOptions, RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -17,41 +17,50 @@ use timestep_scenes::Scene;
 pub struct RunArgs {
     /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
     #[arg(long)]
-    scene: String,
+    pub(crate) scene: String,
     /// Method name (see `timestep methods`).
     #[arg(long)]
-    method: String,
+    pub(crate) method: String,
     /// Time step (s); defaults to the scene file's `dt` if it has one.
     #[arg(long, allow_negative_numbers = true)]
-    dt: Option<f64>,
+    pub(crate) dt: Option<f64>,
     /// End time (s); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_negative_numbers = true)]
-    t_end: Option<f64>,
+    pub(crate) t_end: Option<f64>,
     /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
     /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Format of --out when its extension does not say (csv, jsonl, obj).
     #[arg(long, value_enum)]
-    format: Option<OutFormat>,
-    /// Write every K-th step to --out (the first and last are always written).
+    pub(crate) format: Option<OutFormat>,
+    /// Write every K-th step to --out (the first and last are always written). With an
+    /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
+    /// output instead.
     #[arg(long, default_value_t = 1)]
-    every: usize,
+    pub(crate) every: usize,
+    /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) rtol: Option<f64>,
+    /// Absolute error tolerance (m, m/s) of an embedded pair's error-controlled steps
+    /// (default 1e-6).
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) atol: Option<f64>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
     /// Tangent of an implicit method's linear systems: exact, symmetric or definite
     /// (default: the method's own; see docs/methods.md).
     #[arg(long, value_enum)]
-    tangent: Option<Tangent>,
+    pub(crate) tangent: Option<Tangent>,
     #[command(flatten)]
-    work: crate::work::MaxSteps,
+    pub(crate) work: crate::work::MaxSteps,
     /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
     /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
     /// lagged (factorizations kept across steps) or full-newton (a factorization every
     /// iteration); see docs/newton.md. Default: direct.
     #[arg(long = "linear-solver", value_enum)]
-    linear_solver: Option<LinearSolverArg>,
+    pub(crate) linear_solver: Option<LinearSolverArg>,
 }
 
 /// The `--linear-solver` choices.
@@ -134,6 +143,18 @@ pub struct RunJson {
     /// Factorizations that refreshed one held for reuse.
     pub refactorizations: u64,
     pub seconds: f64,
+    /// Accepted steps (= steps).
+    pub accepted_steps: usize,
+    /// Smallest and largest step taken (s), leaving out a last step shortened to land on t_end.
+    pub dt_min: f64,
+    pub dt_max: f64,
+    /// True when an embedded pair's stiffness test fired (always false at a fixed dt).
+    pub stiffness_detected: bool,
+    /// The stiffness message with its suggestion, when the test fired.
+    pub stiffness: Option<String>,
+    /// Tolerances of an error-controlled run, else null.
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
 }
@@ -252,6 +273,13 @@ pub fn execute(
         linear_iterations: stats.linear_iterations,
         refactorizations: stats.refactorizations,
         seconds,
+        accepted_steps: summary.steps,
+        dt_min: if summary.steps > 0 { dt } else { 0.0 },
+        dt_max: if summary.steps > 0 { dt } else { 0.0 },
+        stiffness_detected: false,
+        stiffness: None,
+        rtol: None,
+        atol: None,
         final_x: state.x,
         final_v: state.v,
     })
@@ -263,6 +291,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
         bail!("--every must be a whole number >= 1, got 0");
     }
     let scene = load_scene(&args.scene)?;
+    if let Some(rk) = embedded_pair(&args.method) {
+        return crate::adaptive_run::run_pair(args, &scene, rk);
+    }
+    if args.rtol.is_some() || args.atol.is_some() {
+        let flag = if args.rtol.is_some() {
+            "--rtol"
+        } else {
+            "--atol"
+        };
+        let e = IntegratorError::NotAdaptive {
+            name: args.method.clone(),
+            pairs: pair_names().join(", "),
+        };
+        bail!("{flag}: {e}");
+    }
     let dt = match args.dt.or(scene.dt) {
         Some(dt) => positive("--dt", dt)?,
         None => bail!(
@@ -303,7 +346,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
 }
 
 /// The writer `--out` and `--format` ask for (fails before any work on a bad path).
-fn frame_writer(
+pub fn frame_writer(
     path: &std::path::Path,
     format: Option<OutFormat>,
     scene: &Scene,
@@ -326,7 +369,8 @@ fn frame_writer(
     })
 }
 
-fn print_summary(r: &RunJson) {
+/// The human-readable summary of a run.
+pub fn print_summary(r: &RunJson) {
     println!(
         "scene {}  method {}  dt {} s  t_end {} s",
         r.scene, r.method, r.dt, r.t_end
@@ -340,7 +384,15 @@ fn print_summary(r: &RunJson) {
         "energy ledger: damping took {:.6e} J, the integrator changed {:+.6e} J",
         r.energy_physical_loss, r.energy_numerical_change
     );
-    if r.newton_iterations > 0 || r.rejected_steps > 0 {
+    if let (Some(rtol), Some(atol)) = (r.rtol, r.atol) {
+        println!(
+            "error control rtol {rtol:e} atol {atol:e}: accepted {} rejected {}  dt {:.4e} ... {:.4e} s  force evaluations {}",
+            r.accepted_steps, r.rejected_steps, r.dt_min, r.dt_max, r.force_evals
+        );
+        if let Some(msg) = &r.stiffness {
+            println!("{msg}");
+        }
+    } else if r.newton_iterations > 0 || r.rejected_steps > 0 {
         println!(
             "newton iterations {}  rejected steps {}",
             r.newton_iterations, r.rejected_steps
@@ -348,7 +400,9 @@ fn print_summary(r: &RunJson) {
     }
     match (r.diverged_step, r.diverged_time) {
         (Some(k), Some(t)) => {
-            let why = if let Some(f) = &r.failure {
+            let why = if let (Some(f), Some(_)) = (&r.failure, r.rtol) {
+                format!("the error-controlled run stopped: {f}")
+            } else if let Some(f) = &r.failure {
                 format!("an implicit step failed: {f}")
             } else if r.non_finite {
                 "the state became non-finite (run stopped)".into()

@@ -247,7 +247,8 @@ impl OdeSystem for ScalarTestOde {
     }
 }
 
-/// The first-order (Runge-Kutta) form of a registered method, if it has one.
+/// The first-order (Runge-Kutta) form of a registered method or embedded pair, if it has one
+/// (a pair at a fixed step: its higher-order weights).
 pub fn first_order_method(name: &str) -> Option<ExplicitRk> {
     [
         ExplicitRk::forward_euler(),
@@ -256,6 +257,7 @@ pub fn first_order_method(name: &str) -> Option<ExplicitRk> {
         ExplicitRk::rk4(),
     ]
     .into_iter()
+    .chain(timestep_integrators::embedded_pairs())
     .find(|rk| rk.tableau.name == name)
 }
 

@@ -1,6 +1,7 @@
 //! The `timestep` command line: one test binary, modules by command.
 mod util;
 
+mod adaptive;
 mod convergence;
 mod determinism;
 mod errors;

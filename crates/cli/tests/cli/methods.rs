@@ -16,6 +16,9 @@ fn every_method_is_listed_with_order_and_kind() {
         ("linearized-backward-euler", 1, "implicit"),
         ("implicit-midpoint", 2, "implicit"),
         ("bdf2", 2, "implicit"),
+        ("bs3", 3, "explicit"),
+        ("dopri5", 5, "explicit"),
+        ("tsit5", 5, "explicit"),
     ];
     assert_eq!(list.len(), expect.len());
     for (name, order, kind) in expect {
@@ -26,6 +29,8 @@ fn every_method_is_listed_with_order_and_kind() {
         assert_eq!(m["order"], order, "{name}");
         assert_eq!(m["kind"], kind, "{name}");
         assert!(!m["description"].as_str().unwrap().is_empty());
+        let pair = ["bs3", "dopri5", "tsit5"].contains(&name);
+        assert_eq!(m["error_controlled"], pair, "{name}");
     }
     let table = timestep(&["methods"]).ok();
     assert!(table.contains("linearized-backward-euler"));

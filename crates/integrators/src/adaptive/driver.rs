@@ -81,6 +81,8 @@ pub struct AdaptiveSummary {
     pub dt_min: f64,
     /// Largest accepted step (s).
     pub dt_max: f64,
+    /// The first step tried (s): `initial_dt`, or the starting-step heuristic's choice.
+    pub first_dt: f64,
     /// True when the stiffness test fired.
     pub stiffness_detected: bool,
     /// What the stiffness test found, when it fired.
@@ -185,6 +187,7 @@ pub fn simulate_adaptive(
         rejected_steps: 0,
         dt_min: f64::INFINITY,
         dt_max: 0.0,
+        first_dt: 0.0,
         stiffness_detected: false,
         stiffness: None,
         frames: 0,
@@ -209,6 +212,7 @@ pub fn simulate_adaptive(
         Some(dt) => dt.min(dt_max),
         None => method.initial_step(&mut cache, &ode, t0, &y0, rtol, atol, dt_max),
     };
+    summary.first_dt = h;
     // `initial_step` leaves f(t0, y0) as the first stage.
     let mut first_known = options.initial_dt.is_none();
     let mut t = t0;

@@ -1,5 +1,3 @@
-use crate::readable_number;
-
 /// Consecutive accepted steps with `h |lambda|` above the limit before the run is called
 /// stiff (15 in `dopri5.f`); 6 steps below it reset the count.
 pub const STIFF_STEPS_TO_REPORT: usize = 15;
@@ -18,7 +16,8 @@ pub struct StiffnessReport {
     pub h_lambda: f64,
     /// The pair's limit on `h |lambda|`.
     pub limit: f64,
-    /// Estimated stiffest frequency `|lambda|` (rad/s).
+    /// Estimated stiffest frequency `|lambda|` (rad/s): the smallest `h |lambda| / h` over
+    /// the stretch (the estimate errs high when the stage difference is not along the mode).
     pub frequency: f64,
     /// Consecutive accepted steps above the limit.
     pub steps: usize,
@@ -28,13 +27,13 @@ impl std::fmt::Display for StiffnessReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "stiffness detected at t = {} s: for {} accepted steps the step was held by stability, not accuracy (h |lambda| = {:.3} > {}, dt = {} s); stiffest frequency |lambda| ~ {} rad/s",
-            readable_number(self.t),
+            "stiffness detected at t = {:.6} s: for {} accepted steps the step was held by stability, not accuracy (h |lambda| = {:.3} > {}, dt = {:.4e} s); stiffest frequency |lambda| ~ {:.4e} rad/s",
+            self.t,
             self.steps,
             self.h_lambda,
             self.limit,
-            readable_number(self.dt),
-            readable_number(self.frequency),
+            self.dt,
+            self.frequency,
         )
     }
 }
@@ -46,6 +45,7 @@ pub struct StiffnessDetector {
     limit: f64,
     stiff_in_a_row: usize,
     non_stiff_in_a_row: usize,
+    stretch_min_frequency: f64,
     reported: bool,
 }
 
@@ -56,6 +56,7 @@ impl StiffnessDetector {
             limit,
             stiff_in_a_row: 0,
             non_stiff_in_a_row: 0,
+            stretch_min_frequency: f64::INFINITY,
             reported: false,
         }
     }
@@ -65,7 +66,11 @@ impl StiffnessDetector {
     pub fn observe(&mut self, h_lambda: f64, t: f64, dt: f64) -> Option<StiffnessReport> {
         if h_lambda > self.limit {
             self.non_stiff_in_a_row = 0;
+            if self.stiff_in_a_row == 0 {
+                self.stretch_min_frequency = f64::INFINITY;
+            }
             self.stiff_in_a_row += 1;
+            self.stretch_min_frequency = self.stretch_min_frequency.min(h_lambda / dt);
             if self.stiff_in_a_row >= STIFF_STEPS_TO_REPORT && !self.reported {
                 self.reported = true;
                 return Some(StiffnessReport {
@@ -73,7 +78,7 @@ impl StiffnessDetector {
                     dt,
                     h_lambda,
                     limit: self.limit,
-                    frequency: h_lambda / dt,
+                    frequency: self.stretch_min_frequency,
                     steps: self.stiff_in_a_row,
                 });
             }
