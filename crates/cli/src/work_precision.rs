@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use timestep_integrators::{by_name, registry, Integrator};
+use timestep_integrators::{by_name, embedded_pair, pair_names, registry, Integrator};
 use timestep_precision::{
     cheapest_markdown, sweep_with_progress, write_outputs, Progress, SweepOptions, WorkPrecision,
 };
@@ -15,7 +15,8 @@ pub struct WorkPrecisionArgs {
     /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
     #[arg(long)]
     scene: String,
-    /// Method names (see `timestep methods`), repeated or space-separated, or `all`.
+    /// Method names (see `timestep methods`), repeated or space-separated, or `all`. The
+    /// embedded pairs (bs3, dopri5, tsit5) are swept over rtol = atol = 1e-2 ... 1e-8.
     #[arg(long, num_args = 1.., default_value = "all")]
     method: Vec<String>,
     /// End time (s); defaults to the scene's t_end.
@@ -36,17 +37,25 @@ pub struct WorkPrecisionArgs {
     json: bool,
 }
 
-fn methods(names: &[String]) -> Result<Vec<Box<dyn Integrator>>> {
+/// The fixed-dt methods and the embedded pairs (tolerance sweeps) `--method` names.
+fn methods(names: &[String]) -> Result<(Vec<Box<dyn Integrator>>, Vec<String>)> {
     if names.iter().any(|n| n == "all") {
         if names.len() > 1 {
             bail!("--method all cannot be combined with method names");
         }
-        return Ok(registry());
+        let pairs = pair_names().into_iter().map(String::from).collect();
+        return Ok((registry(), pairs));
     }
-    names
-        .iter()
-        .map(|n| by_name(n).context("--method (or `all`)"))
-        .collect()
+    let mut fixed = Vec::new();
+    let mut pairs = Vec::new();
+    for n in names {
+        if embedded_pair(n).is_some() {
+            pairs.push(n.clone());
+        } else {
+            fixed.push(by_name(n).context("--method (or `all`)")?);
+        }
+    }
+    Ok((fixed, pairs))
 }
 
 /// Create `dir` and prove a file can be written there, before any work.
@@ -93,8 +102,11 @@ fn print_tables(wp: &WorkPrecision) {
             (false, false) => "  below the reference's resolution",
             _ => "",
         };
+        let tol = p.rtol.map_or(String::new(), |t| {
+            format!("  rtol = atol = {t:e}, dt is the mean step")
+        });
         println!(
-            "{:<26} {:>11.4e} {:>9} {:>11} {:>11} {:>10.4e}{note}",
+            "{:<26} {:>11.4e} {:>9} {:>11} {:>11} {:>10.4e}{note}{tol}",
             p.method,
             p.dt,
             p.steps,
@@ -108,7 +120,7 @@ fn print_tables(wp: &WorkPrecision) {
 
 /// `timestep work-precision`.
 pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
-    let methods = methods(&args.method)?;
+    let (methods, pairs) = methods(&args.method)?;
     if !(args.budget.is_finite() && args.budget > 0.0) {
         bail!(
             "--budget must be a positive finite number of seconds, got {}",
@@ -130,10 +142,12 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
         budget: args.budget,
         repeats: args.repeats,
         cache_dir: args.out.clone(),
+        pairs,
         ..SweepOptions::default()
     };
     let bar = std::io::stderr().is_terminal().then(|| {
-        let b = indicatif::ProgressBar::new((methods.len() * opts.points) as u64);
+        let pair_points = opts.pairs.len() * opts.tolerances.len().min(opts.points);
+        let b = indicatif::ProgressBar::new((methods.len() * opts.points + pair_points) as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} points  {msg}")
                 .expect("a fixed, valid template"),

@@ -157,6 +157,8 @@ mod tests {
             seconds,
             diverged: false,
             resolved: true,
+            rtol: None,
+            atol: None,
         }
     }
 

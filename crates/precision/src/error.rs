@@ -81,4 +81,7 @@ pub enum RunFailure {
     /// `simulate` refused the run.
     #[error(transparent)]
     Step(#[from] StepError),
+    /// `simulate_adaptive` refused the run.
+    #[error(transparent)]
+    Adaptive(#[from] timestep_integrators::AdaptiveError),
 }

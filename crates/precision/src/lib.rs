@@ -24,10 +24,11 @@ pub use reference::{
     cache_path, energy_error, max_particle_distance, position_error, Reference, ReferenceOptions,
     REFERENCE_METHOD, RESOLVED_FACTOR,
 };
-pub use run::{run_once, run_options, RunOutcome};
+pub use run::{run_adaptive_once, run_once, run_options, AdaptiveOutcome, RunOutcome};
 pub use scene_hash::scene_hash;
 pub use sweep::{
-    start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions, WorkPrecision,
+    start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,
+    WorkPrecision, TOLERANCES,
 };
 /// The chart types the stability crate draws (re-exported: the charts here return them).
 pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};

@@ -1,10 +1,10 @@
 //! dt sweeps: every method from 0.9 x its measured stable dt, halving, each point timed.
 use crate::error::PrecisionError;
 use crate::reference::{energy_error, position_error, Reference, ReferenceOptions};
-use crate::run::run_once;
+use crate::run::{run_adaptive_once, run_once};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use timestep_integrators::Integrator;
+use timestep_integrators::{embedded_pair, Integrator};
 use timestep_scenes::Scene;
 use timestep_stability::{dt_limits, Limit, MeasureOptions};
 
@@ -36,7 +36,15 @@ pub struct SweepOptions {
     pub reference: ReferenceOptions,
     /// Where the reference is cached (`--out`); `None`: not cached.
     pub cache_dir: Option<PathBuf>,
+    /// Embedded pairs (`bs3`, `dopri5`, `tsit5`) swept over `tolerances` instead of dts,
+    /// after the methods (default none).
+    pub pairs: Vec<String>,
+    /// Tolerances `rtol = atol` of the pairs' sweeps, loosest first (default [`TOLERANCES`]).
+    pub tolerances: Vec<f64>,
 }
+
+/// Default tolerances of a pair's sweep: `rtol = atol = 1e-2, 1e-3, ..., 1e-8`.
+pub const TOLERANCES: [f64; 7] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
 
 impl Default for SweepOptions {
     fn default() -> Self {
@@ -52,6 +60,8 @@ impl Default for SweepOptions {
             measure: MeasureOptions::default(),
             reference: ReferenceOptions::default(),
             cache_dir: None,
+            pairs: Vec::new(),
+            tolerances: TOLERANCES.to_vec(),
         }
     }
 }
@@ -86,6 +96,18 @@ impl SweepOptions {
         for &dt in self.dts.iter().flatten() {
             positive("dts", dt)?;
         }
+        for &tol in &self.tolerances {
+            positive("tolerances", tol)?;
+        }
+        for name in &self.pairs {
+            if embedded_pair(name).is_none() {
+                return Err(PrecisionError::InvalidOption {
+                    option: "pairs",
+                    expected: "the name of an embedded pair (bs3, dopri5, tsit5)",
+                    value: f64::NAN,
+                });
+            }
+        }
         self.reference.validate(t_end)?;
         Ok(t_end)
     }
@@ -96,9 +118,9 @@ impl SweepOptions {
 pub struct Point {
     /// Method name.
     pub method: String,
-    /// Step (s).
+    /// Step (s); for a tolerance point the mean accepted step, `t_end / steps`.
     pub dt: f64,
-    /// Steps taken.
+    /// Steps taken (accepted steps for a tolerance point).
     pub steps: usize,
     /// Max over particles of the position error at t_end (m); `None` when diverged.
     pub error: Option<f64>,
@@ -110,6 +132,12 @@ pub struct Point {
     pub diverged: bool,
     /// False when the error is below what the reference resolves (shown apart, not as an error).
     pub resolved: bool,
+    /// Relative tolerance of an error-controlled point (`null` for a fixed-dt point).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of an error-controlled point (`null` for a fixed-dt point).
+    #[serde(default)]
+    pub atol: Option<f64>,
 }
 
 impl Point {
@@ -217,6 +245,45 @@ fn measure_point(
         seconds,
         diverged,
         resolved: error.map_or(true, |e| e >= reference.resolved_error),
+        rtol: None,
+        atol: None,
+    })
+}
+
+/// Measure one tolerance point of a pair, as [`measure_point`] does a dt point; a run that
+/// stopped on a failure (step floor, rejections) counts as diverged.
+fn measure_tolerance_point(
+    scene: &Scene,
+    method: &timestep_integrators::ExplicitRk,
+    tol: f64,
+    t_end: f64,
+    reference: &Reference,
+    opts: &SweepOptions,
+) -> Result<Point, PrecisionError> {
+    let first = run_adaptive_once(scene, method, tol, t_end)?;
+    let diverged = first.summary.diverged();
+    let seconds = if diverged || first.seconds > opts.slow_run {
+        first.seconds
+    } else {
+        let times = (0..opts.repeats)
+            .map(|_| run_adaptive_once(scene, method, tol, t_end).map(|r| r.seconds))
+            .collect::<Result<Vec<_>, _>>()?;
+        median(times)
+    };
+    let error = (!diverged).then(|| position_error(reference, &first.state.x));
+    let energy = scene.system.total_energy(&first.state);
+    let steps = first.summary.accepted_steps;
+    Ok(Point {
+        method: method.tableau.name.to_string(),
+        dt: (first.state.t - scene.initial.t) / steps.max(1) as f64,
+        steps,
+        error,
+        energy_error: (!diverged).then(|| energy_error(reference, energy)),
+        seconds,
+        diverged,
+        resolved: error.map_or(true, |e| e >= reference.resolved_error),
+        rtol: Some(tol),
+        atol: Some(tol),
     })
 }
 
@@ -289,6 +356,40 @@ pub fn sweep_with_progress(
             points: measured,
             stopped_early: stopped,
         });
+    }
+    for name in &opts.pairs {
+        let pair = embedded_pair(name).expect("validated");
+        let mut measured = 0;
+        let mut stopped = false;
+        let tolerances: Vec<f64> = opts.tolerances.iter().copied().take(opts.points).collect();
+        for (k, &tol) in tolerances.iter().enumerate() {
+            let point = measure_tolerance_point(scene, &pair, tol, t_end, &reference, opts)?;
+            progress(Progress::Point(&point));
+            measured += 1;
+            let over = point.seconds > opts.budget;
+            let first_dt = point.dt;
+            points.push(point);
+            if k == 0 {
+                starts.push(MethodStart {
+                    method: name.clone(),
+                    stable_dt: "tolerance".to_string(),
+                    start_dt: first_dt,
+                    points: 0,
+                    stopped_early: false,
+                });
+            }
+            if over {
+                stopped = k + 1 < tolerances.len();
+                break;
+            }
+        }
+        if stopped {
+            stopped_early.push(name.clone());
+        }
+        if let Some(s) = starts.last_mut().filter(|s| &s.method == name) {
+            s.points = measured;
+            s.stopped_early = stopped;
+        }
     }
     Ok(WorkPrecision {
         scene: scene.name.clone(),

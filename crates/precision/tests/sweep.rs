@@ -222,3 +222,66 @@ fn bad_options_are_typed_errors_before_any_run() {
         }
     }
 }
+
+#[test]
+fn pairs_join_as_tolerance_sweeps_whose_error_falls_with_the_tolerance() {
+    let scene = builtin("damped-oscillator").unwrap();
+    let rk4 = by_name("rk4").unwrap();
+    let opts = SweepOptions {
+        dts: Some(vec![1.0 / 16.0]),
+        repeats: 1,
+        pairs: vec!["dopri5".into(), "tsit5".into(), "bs3".into()],
+        tolerances: vec![1e-4, 1e-5, 1e-6, 1e-7],
+        ..SweepOptions::default()
+    };
+    let wp = sweep(&scene, std::slice::from_ref(&rk4), &opts).unwrap();
+    let fixed: Vec<_> = wp.method_points("rk4").collect();
+    assert_eq!(fixed.len(), 1);
+    assert_eq!((fixed[0].rtol, fixed[0].atol), (None, None));
+    for name in ["dopri5", "tsit5", "bs3"] {
+        let pts: Vec<_> = wp.method_points(name).collect();
+        assert_eq!(pts.len(), 4, "{name}");
+        for (p, tol) in pts.iter().zip([1e-4, 1e-5, 1e-6, 1e-7]) {
+            assert_eq!((p.rtol, p.atol), (Some(tol), Some(tol)), "{name}");
+            assert!(!p.diverged && p.resolved, "{name}: {p:?}");
+            // dt is the mean accepted step.
+            assert!(
+                (p.dt * p.steps as f64 - wp.t_end).abs() < 1e-9,
+                "{name}: {p:?}"
+            );
+        }
+        // Global error ~ tol^1 (local extrapolation, docs/methods.md).
+        let s = slope(
+            &pts.iter()
+                .map(|p| (p.rtol.unwrap(), p.error.unwrap()))
+                .collect::<Vec<_>>(),
+        );
+        assert!((0.8..1.2).contains(&s), "{name}: error ~ tol^{s}");
+        let start = wp.starts.iter().find(|s| s.method == name).unwrap();
+        assert_eq!((start.stable_dt.as_str(), start.points), ("tolerance", 4));
+    }
+    // points.json keeps every field and adds rtol/atol; a file without them still parses.
+    let json = wp.points_file().to_json();
+    let back = PointsFile::from_json(&json).unwrap();
+    assert_eq!(back.points, wp.points);
+    let mut old: serde_json::Value = serde_json::from_str(&json).unwrap();
+    for p in old["points"].as_array_mut().unwrap() {
+        let p = p.as_object_mut().unwrap();
+        assert!(p.remove("rtol").is_some() && p.remove("atol").is_some());
+    }
+    let old_file = PointsFile::from_json(&old.to_string()).unwrap();
+    assert_eq!(old_file.points.len(), wp.points.len());
+    assert!(old_file.points.iter().all(|p| p.rtol.is_none()));
+    // An unknown pair is refused before any run.
+    let bad = SweepOptions {
+        pairs: vec!["rk4".into()],
+        ..opts
+    };
+    assert!(matches!(
+        sweep(&scene, &[], &bad),
+        Err(PrecisionError::InvalidOption {
+            option: "pairs",
+            ..
+        })
+    ));
+}

@@ -116,3 +116,43 @@ fn bad_input_is_refused_before_any_work() {
         );
     }
 }
+
+#[test]
+fn embedded_pairs_are_swept_over_tolerances() {
+    let v = timestep(&[
+        "work-precision",
+        "--scene",
+        "damped-oscillator",
+        "--method",
+        "tsit5",
+        "--repeats",
+        "1",
+        "--json",
+    ])
+    .json();
+    let points = v["points"].as_array().unwrap();
+    let tols: Vec<f64> = points.iter().map(|p| p["rtol"].as_f64().unwrap()).collect();
+    assert_eq!(tols, [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]);
+    for p in points {
+        assert_eq!(p["atol"], p["rtol"]);
+        for field in [
+            "method",
+            "dt",
+            "steps",
+            "error",
+            "energy_error",
+            "seconds",
+            "diverged",
+            "resolved",
+        ] {
+            assert!(p.get(field).is_some(), "{field} missing in {p}");
+        }
+    }
+    // Tighter tolerance, smaller error: from 1e-3 on, each decade takes it down.
+    let errs: Vec<f64> = points
+        .iter()
+        .map(|p| p["error"].as_f64().unwrap())
+        .collect();
+    assert!(errs.windows(2).skip(1).all(|w| w[1] < w[0]), "{errs:?}");
+    assert_eq!(v["starts"][0]["stable_dt"], "tolerance");
+}
