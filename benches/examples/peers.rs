@@ -1,6 +1,6 @@
 //! timestep beside the Rust ODE libraries a user would pick instead, side by side in one run.
 //!
-//! `cargo run --release -p timestep-benches --example peers -- [--json] [--out DIR] SCENE...`
+//! `cargo run --release -p timestep-benches --example peers -- [--json] [--out DIR] [--pairs] SCENE...`
 //!
 //! Per scene over 1 s: timestep's work-precision sweep (`timestep-precision`, every method from
 //! 0.9 x its measured stable dt, halving) and the peers, ode_solvers 0.6.2 (Dopri5 at rtol = atol
@@ -11,15 +11,23 @@
 //! code; every error is against the same reference as `timestep work-precision`. Writes
 //! `peers.json` (`{rows, headline}`) and `peers.md` to `--out` (default `target/peers`); `--json`
 //! prints the JSON. Timed runs go one at a time (median of 3, or 1 when a run exceeds 1 s).
+//! timestep's embedded pairs dopri5 and tsit5 run at rtol = atol 1e-3 and 1e-6 through the
+//! same timing as the peers; `--pairs` runs only them and diffsol's tsit45 (no sweep, no other
+//! peer) and writes `pairs.json` and `pairs.md` with the time ratio to tsit45 per tolerance.
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use serde::Serialize;
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::Instant;
-use timestep_integrators::{registry, OdeSystem, ParticleOde};
+use timestep_integrators::{
+    embedded_pair, registry, simulate_adaptive, AdaptiveOptions, OdeSystem, ParticleOde,
+    Tolerances,
+};
 use timestep_model::{JacobianSink, Matrix3, System, Wrt};
-use timestep_precision::{position_error, sweep, Reference, SweepOptions, WorkPrecision};
+use timestep_precision::{
+    position_error, sweep, Reference, ReferenceOptions, SweepOptions, WorkPrecision,
+};
 use timestep_scenes::Scene;
 
 /// Simulated time of every run (s).
@@ -32,6 +40,8 @@ const HEADLINE_SCENE: &str = "cloth-32";
 const REPEATS: usize = 3;
 /// A run longer than this (s) is timed once.
 const SLOW_RUN: f64 = 1.0;
+/// Tolerances (rtol = atol) of timestep's embedded pairs and the peers' adaptive methods.
+const PAIR_TOLERANCES: [f64; 2] = [1e-3, 1e-6];
 
 /// One configuration's run, timestep or peer.
 #[derive(Debug, Clone, Serialize)]
@@ -65,6 +75,8 @@ struct Headline {
     timestep_method: Option<String>,
     timestep_dt: Option<f64>,
     timestep_seconds: Option<f64>,
+    /// The timestep row's settings (`dt = ...` or `rtol = atol = ...`).
+    timestep_settings: Option<String>,
     peer: Option<String>,
     peer_settings: Option<String>,
     peer_seconds: Option<f64>,
@@ -87,15 +99,19 @@ fn main() {
 
 fn run() -> Result<(), String> {
     let mut json = false;
+    let mut pairs_only = false;
     let mut out = default_out();
     let mut scenes = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--json" => json = true,
+            "--pairs" => pairs_only = true,
             "--out" => out = PathBuf::from(args.next().ok_or("--out needs a directory")?),
             flag if flag.starts_with("--") => {
-                return Err(format!("unknown flag {flag} (valid: --json, --out DIR)"))
+                return Err(format!(
+                    "unknown flag {flag} (valid: --json, --out DIR, --pairs)"
+                ))
             }
             _ => scenes.push(a),
         }
@@ -110,6 +126,9 @@ fn run() -> Result<(), String> {
     // Reference::save does not create its directory.
     std::fs::create_dir_all(out.join("reference"))
         .map_err(|e| format!("--out {}: {e}", out.display()))?;
+    if pairs_only {
+        return pairs_run(&loaded, &out, json);
+    }
     let mut rows = Vec::new();
     let mut sweeps = Vec::new();
     for sc in &loaded {
@@ -125,6 +144,7 @@ fn run() -> Result<(), String> {
         let wp = sweep(sc, &registry(), &options).map_err(|e| format!("{}: {e}", sc.name))?;
         eprintln!("{}: reference {}", sc.name, wp.reference.description);
         rows.extend(timestep_rows(sc, &wp));
+        rows.extend(pair_rows(sc, &wp.reference));
         let rk4_dt = wp
             .starts
             .iter()
@@ -199,6 +219,121 @@ fn timestep_rows(sc: &Scene, wp: &WorkPrecision) -> Vec<Row> {
             }
         })
         .collect()
+}
+
+/// timestep's embedded pairs dopri5 and tsit5 at each of [`PAIR_TOLERANCES`], timed as a peer.
+fn pair_rows(sc: &Scene, reference: &Reference) -> Vec<Row> {
+    let mut peers: Vec<Peer> = Vec::new();
+    for tol in PAIR_TOLERANCES {
+        for method in ["dopri5", "tsit5"] {
+            peers.push(Peer {
+                library: "timestep",
+                method,
+                settings: format!("rtol = atol = {tol:e}"),
+                run: Box::new(move || timestep_pair(sc, method, tol)),
+            });
+        }
+    }
+    peers
+        .iter()
+        .map(|p| {
+            eprintln!("{}: {} {} ({})", sc.name, p.library, p.method, p.settings);
+            timed_peer(sc, reference, p)
+        })
+        .collect()
+}
+
+/// One error-controlled run of a timestep pair from the initial state, as a peer run.
+fn timestep_pair(sc: &Scene, method: &str, tol: f64) -> Result<PeerRun, String> {
+    let t0 = Instant::now();
+    let rk = embedded_pair(method).ok_or("not a pair")?;
+    let tolerances = Tolerances::new(tol, tol).map_err(|e| e.to_string())?;
+    let energy_scale = sc.system.is_passive().then(|| sc.energy_scale());
+    let options = AdaptiveOptions::new(tolerances, T_END, energy_scale);
+    let mut state = sc.initial.clone();
+    let setup_seconds = t0.elapsed().as_secs_f64();
+    let s = simulate_adaptive(&sc.system, &rk, &mut state, &options, &mut |_, _| {})
+        .map_err(|e| e.to_string())?;
+    if let Some(f) = s.failure {
+        return Err(f.to_string());
+    }
+    Ok(PeerRun {
+        x: state.x,
+        steps: s.accepted_steps as u64,
+        rhs_evals: s.force_evals,
+        jacobian_evals: None,
+        factorizations: None,
+        setup_seconds,
+    })
+}
+
+/// `--pairs`: timestep's dopri5 and tsit5 beside diffsol's tsit45 at the same tolerances, one
+/// run at a time in one process, with the time ratio to tsit45.
+fn pairs_run(scenes: &[Scene], out: &Path, json: bool) -> Result<(), String> {
+    let mut rows = Vec::new();
+    let mut md = String::from("## timestep's embedded pairs beside diffsol's tsit45\n\n");
+    for sc in scenes {
+        let reference = Reference::obtain(
+            sc,
+            T_END,
+            Some(&out.join("reference")),
+            &ReferenceOptions::default(),
+        )
+        .map_err(|e| format!("{}: {e}", sc.name))?;
+        eprintln!("{}: reference {}", sc.name, reference.description);
+        let mut scene_rows = pair_rows(sc, &reference);
+        for tol in PAIR_TOLERANCES {
+            eprintln!("{}: diffsol 0.19 tsit45 (rtol = atol = {tol:e})", sc.name);
+            let p = Peer {
+                library: "diffsol 0.19",
+                method: "tsit45",
+                settings: format!("rtol = atol = {tol:e}"),
+                run: Box::new(move || diffsol_run(sc, tol, DiffsolMethod::Tsit45)),
+            };
+            scene_rows.push(timed_peer(sc, &reference, &p));
+        }
+        md.push_str(&format!(
+            "### {} over {T_END} s\n\nReference: {}\n\n| tolerance | method | steps | RHS evals | seconds | error (m) | time / tsit45 | error / tsit45 |\n|---|---|---|---|---|---|---|---|\n",
+            sc.name, reference.description
+        ));
+        for tol in PAIR_TOLERANCES {
+            let settings = format!("rtol = atol = {tol:e}");
+            let at: Vec<&Row> = scene_rows.iter().filter(|r| r.settings == settings).collect();
+            let peer = at.iter().find(|r| r.method == "tsit45").copied();
+            for r in &at {
+                let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+                    (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
+                    _ => "-".into(),
+                };
+                md.push_str(&format!(
+                    "| {tol:e} | {} {} | {} | {} | {:.4} | {} | {} | {} |\n",
+                    r.library,
+                    r.method,
+                    opt(r.steps),
+                    opt(r.rhs_evals),
+                    r.seconds,
+                    r.failure
+                        .clone()
+                        .or(r.error.map(|e| format!("{e:.3e}")))
+                        .unwrap_or("-".into()),
+                    ratio(Some(r.seconds), peer.map(|p| p.seconds)),
+                    ratio(r.error, peer.and_then(|p| p.error)),
+                ));
+            }
+        }
+        md.push('\n');
+        rows.extend(scene_rows);
+    }
+    let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
+    write(&out.join("pairs.json"), &text)?;
+    write(&out.join("pairs.md"), &md)?;
+    if json {
+        print!("{text}");
+    } else {
+        print!("{md}");
+        eprintln!("wrote {} and pairs.md", out.join("pairs.json").display());
+    }
+    Ok(())
 }
 
 /// The evaluation counts of a run of `method` at `dt` (untimed).
@@ -577,6 +712,7 @@ fn headline_at(rows: &[Row], scene: &str, error: f64) -> Headline {
         timestep_method: ts.map(|r| r.method.clone()),
         timestep_dt: ts.and_then(|r| r.settings.strip_prefix("dt = ")?.parse().ok()),
         timestep_seconds: ts.map(|r| r.seconds),
+        timestep_settings: ts.map(|r| r.settings.clone()),
         peer: peer.map(|r| format!("{} {}", r.library, r.method)),
         peer_settings: peer.map(|r| r.settings.clone()),
         peer_seconds: peer.map(|r| r.seconds),
@@ -599,8 +735,9 @@ fn markdown(o: &Output, sweeps: &[WorkPrecision]) -> String {
             h.error,
             h.timestep_method
                 .as_ref()
-                .map_or("none reaches it".into(), |m| {
-                    format!("{m} at dt = {:.4e}", h.timestep_dt.unwrap_or(f64::NAN))
+                .map_or("none reaches it".into(), |m| match h.timestep_dt {
+                    Some(dt) => format!("{m} at dt = {dt:.4e}"),
+                    None => format!("{m} ({})", h.timestep_settings.as_deref().unwrap_or("")),
                 }),
             h.timestep_seconds.map_or("-".into(), |t| format!("{t:.4}")),
             h.peer.as_ref().map_or("none reaches it".into(), |p| {
