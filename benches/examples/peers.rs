@@ -21,8 +21,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::Instant;
 use timestep_integrators::{
-    embedded_pair, registry, simulate_adaptive, AdaptiveOptions, OdeSystem, ParticleOde,
-    Tolerances,
+    embedded_pair, registry, simulate_adaptive, AdaptiveOptions, OdeSystem, ParticleOde, Tolerances,
 };
 use timestep_model::{JacobianSink, Matrix3, System, Wrt};
 use timestep_precision::{
@@ -298,7 +297,10 @@ fn pairs_run(scenes: &[Scene], out: &Path, json: bool) -> Result<(), String> {
         ));
         for tol in PAIR_TOLERANCES {
             let settings = format!("rtol = atol = {tol:e}");
-            let at: Vec<&Row> = scene_rows.iter().filter(|r| r.settings == settings).collect();
+            let at: Vec<&Row> = scene_rows
+                .iter()
+                .filter(|r| r.settings == settings)
+                .collect();
             let peer = at.iter().find(|r| r.method == "tsit45").copied();
             for r in &at {
                 let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {

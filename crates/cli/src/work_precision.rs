@@ -37,8 +37,11 @@ pub struct WorkPrecisionArgs {
     json: bool,
 }
 
-/// The fixed-dt methods and the embedded pairs (tolerance sweeps) `--method` names.
-fn methods(names: &[String]) -> Result<(Vec<Box<dyn Integrator>>, Vec<String>)> {
+/// Fixed-dt methods (dt sweeps) and embedded-pair names (tolerance sweeps).
+type Selection = (Vec<Box<dyn Integrator>>, Vec<String>);
+
+/// The fixed-dt methods and the embedded pairs `--method` names.
+fn methods(names: &[String]) -> Result<Selection> {
     if names.iter().any(|n| n == "all") {
         if names.len() > 1 {
             bail!("--method all cannot be combined with method names");

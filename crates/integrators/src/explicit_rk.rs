@@ -160,6 +160,7 @@ impl ExplicitRk {
     /// With `first_stage_known`, `k_1 = f(t, y0)` is taken from the cache as left by
     /// [`reuse_last_stage`](Self::reuse_last_stage) or a rejected trial from the same `y0`.
     /// Allocation-free.
+    #[allow(clippy::too_many_arguments)]
     pub fn trial_step(
         &self,
         cache: &mut RkCache,
@@ -257,9 +258,10 @@ impl ExplicitRk {
         }
         let s = self.tableau.stages();
         let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..y1.len() {
-            let dk = cache.k[s - 1][i] - cache.k[s - 2][i];
-            let dg = y1[i] - cache.penultimate[i];
+        let (k_last, k_prev) = (&cache.k[s - 1], &cache.k[s - 2]);
+        for (i, (&y, &g)) in y1.iter().zip(&cache.penultimate).enumerate() {
+            let dk = k_last[i] - k_prev[i];
+            let dg = y - g;
             num += dk * dk;
             den += dg * dg;
         }

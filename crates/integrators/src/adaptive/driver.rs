@@ -205,7 +205,7 @@ pub fn simulate_adaptive(
         observe(Observation::Frame(0), state);
         summary.frames = 1;
     }
-    if !(t_end > t0) {
+    if t_end.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
         return Ok(summary);
     }
     let mut h = match options.initial_dt {
@@ -228,7 +228,8 @@ pub fn simulate_adaptive(
             last = true;
         }
         let floor = options.dt_floor.max(16.0 * f64::EPSILON * t.abs());
-        if !(h >= floor) {
+        // NaN fails too.
+        if h.is_nan() || h < floor {
             summary.failure = Some(StepError::StepSizeTooSmall { t, dt: h, floor });
             break;
         }
@@ -240,7 +241,8 @@ pub fn simulate_adaptive(
         let report = method.trial_step(&mut cache, &ode, t, &y0, &mut y1, h, first_known);
         first_known = true;
         let err = method.error_norm(&cache, &y0, &y1, h, rtol, atol);
-        if !(err <= 1.0) {
+        // A NaN error (non-finite trial) is a rejection.
+        if err.is_nan() || err > 1.0 {
             summary.rejected_steps += 1;
             in_a_row += 1;
             if in_a_row > options.max_rejections {
