@@ -21,7 +21,7 @@ pub struct AdaptiveOptions {
     pub tolerances: Tolerances,
     /// End time (s), > start time.
     pub t_end: f64,
-    /// First step to try (s); `None`: Hairer's starting-step heuristic ([`initial_step`]).
+    /// First step to try (s); `None`: Hairer's starting-step heuristic ([`ExplicitRk::initial_step`]).
     pub initial_dt: Option<f64>,
     /// Largest step (s); `None`: the whole run.
     pub dt_max: Option<f64>,
