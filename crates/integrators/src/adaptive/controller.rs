@@ -75,15 +75,19 @@ impl PiController {
         }
     }
 
-    /// The usual exponents for `method`: Hairer's `beta2 = 0.04`, `beta1 = 1/5 - 0.75 beta2`
-    /// for `dopri5` (HW II, IV.2; `dopri5.f`), else OrdinaryDiffEq's defaults
-    /// `beta1 = 7 / (10 p)`, `beta2 = 2 / (5 p)` with `p` the pair's order.
+    /// The usual exponents for `method`, Hairer's for every pair: `beta2 = 0.04`,
+    /// `beta1 = 1/k - 0.75 beta2` with `k = q + 1` the order of the error estimate
+    /// (HW II, IV.2, p. 28-29; `BETA` and `EXPO1` of `dopri5.f`): 0.17 for the 5(4) pairs,
+    /// 0.303 for bs3. At a steady step the accepted error settles at
+    /// `0.9^(1 / (beta1 - beta2)) = 0.45` (5(4)) of the tolerance.
     pub fn for_method(method: &ExplicitRk) -> Self {
-        if method.tableau.name == "dopri5" {
-            return Self::new(0.2 - 0.75 * 0.04, 0.04);
-        }
-        let p = f64::from(method.tableau.order);
-        Self::new(0.7 / p, 0.4 / p)
+        let k = method
+            .tableau
+            .embedded
+            .as_ref()
+            .map_or(method.tableau.order, |e| e.order + 1);
+        let beta2 = 0.04;
+        Self::new(1.0 / f64::from(k) - 0.75 * beta2, beta2)
     }
 
     /// Forget the previous error (a fresh start).
