@@ -403,3 +403,44 @@ fn tsit5_detects_stiffness_on_cloth_too() {
         found.frequency
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// For any tolerances and first step, a run ends: at t_end, or stopped with a typed
+    /// failure at the last accepted state, within its attempt budget; the accepted error
+    /// control keeps the oscillator's error within a modest multiple of the tolerance.
+    #[test]
+    fn every_tolerance_ends_at_t_end_or_with_a_typed_stop(
+        log_rtol in -12.0f64..-1.0,
+        atol in proptest::prop_oneof![proptest::strategy::Just(0.0), 1e-12f64..1e-3],
+        log_dt in -9.0f64..1.0,
+        which in 0usize..3,
+    ) {
+        let name = PAIRS[which];
+        let rtol = 10f64.powf(log_rtol);
+        let (system, mut state) = oscillator(1.0, 0.1, 1.0);
+        let options = AdaptiveOptions {
+            initial_dt: Some(10f64.powf(log_dt)),
+            max_steps: 200_000,
+            ..AdaptiveOptions::new(Tolerances::new(rtol, atol).unwrap(), 10.0, Some(0.5))
+        };
+        let s = run(name, &system, &mut state, &options);
+        proptest::prop_assert!(s.accepted_steps + s.rejected_steps <= 200_000);
+        proptest::prop_assert!(state.is_finite());
+        match &s.failure {
+            None => {
+                proptest::prop_assert_eq!(state.t, 10.0);
+                proptest::prop_assert!(!s.diverged());
+                // The damped oscillator's known answer (scenes.md): x(10) within 300x the looser
+                // tolerance (bs3 at atol 6e-4 ends 0.018 m off, 30x).
+                let w = (1.0f64 - 1.0 / 400.0).sqrt();
+                let exact = (-0.5f64).exp() * ((w * 10.0).cos() + (w * 10.0).sin() / (20.0 * w));
+                let err = (state.x[3] - exact).abs();
+                proptest::prop_assert!(err < 300.0 * rtol.max(atol) + 1e-9, "{} rtol {}: err {}", name, rtol, err);
+            }
+            Some(StepError::StepSizeTooSmall { .. } | StepError::StepBudgetExhausted { .. }) => {}
+            Some(other) => proptest::prop_assert!(false, "{name}: unexpected {other}"),
+        }
+    }
+}
