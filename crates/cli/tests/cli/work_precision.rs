@@ -163,7 +163,50 @@ fn reference_budget_ends_the_reference_halving() {
     let r = &timestep_in(&dir, &capped).json()["reference"];
     assert_eq!(r["halvings"].as_u64(), Some(0), "{r}");
     assert!(
-        r["description"].as_str().unwrap().contains("at most 0 halvings"),
+        r["description"]
+            .as_str()
+            .unwrap()
+            .contains("at most 0 halvings"),
         "{r}"
     );
+}
+
+#[test]
+fn embedded_pairs_are_swept_over_tolerances() {
+    let v = timestep(&[
+        "work-precision",
+        "--scene",
+        "damped-oscillator",
+        "--method",
+        "tsit5",
+        "--repeats",
+        "1",
+        "--json",
+    ])
+    .json();
+    let points = v["points"].as_array().unwrap();
+    let tols: Vec<f64> = points.iter().map(|p| p["rtol"].as_f64().unwrap()).collect();
+    assert_eq!(tols, [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]);
+    for p in points {
+        assert_eq!(p["atol"], p["rtol"]);
+        for field in [
+            "method",
+            "dt",
+            "steps",
+            "error",
+            "energy_error",
+            "seconds",
+            "diverged",
+            "resolved",
+        ] {
+            assert!(p.get(field).is_some(), "{field} missing in {p}");
+        }
+    }
+    // Tighter tolerance, smaller error: from 1e-3 on, each decade takes it down.
+    let errs: Vec<f64> = points
+        .iter()
+        .map(|p| p["error"].as_f64().unwrap())
+        .collect();
+    assert!(errs.windows(2).skip(1).all(|w| w[1] < w[0]), "{errs:?}");
+    assert_eq!(v["starts"][0]["stable_dt"], "tolerance");
 }
