@@ -1,8 +1,8 @@
 //! timestep beside the Rust ODE libraries a user would pick instead, side by side in one run.
 //!
 //! `cargo run --release -p timestep-benches --example peers -- [--json] [--out DIR] [--pairs]
-//! [--methods M,M,...] [--budget SECONDS] [--reference-budget SECONDS] [--reference-halvings N]
-//! SCENE...`
+//! [--no-bdf] [--methods M,M,...] [--budget SECONDS] [--reference-budget SECONDS]
+//! [--reference-halvings N] SCENE...`
 //!
 //! Per scene over 1 s: timestep's work-precision sweep (`timestep-precision`, every method, or
 //! the `--methods` subset, from 0.9 x its measured stable dt, halving; `--budget` ends a method's
@@ -108,6 +108,8 @@ fn main() {
 fn run() -> Result<(), String> {
     let mut json = false;
     let mut pairs_only = false;
+    // `--no-bdf`: leave out diffsol's BDF rows (minutes per row on cloth-32, never the fastest).
+    let mut with_bdf = true;
     let mut out = default_out();
     let mut scenes = Vec::new();
     let mut methods: Option<Vec<String>> = None;
@@ -127,6 +129,7 @@ fn run() -> Result<(), String> {
         match a.as_str() {
             "--json" => json = true,
             "--pairs" => pairs_only = true,
+            "--no-bdf" => with_bdf = false,
             "--out" => out = PathBuf::from(args.next().ok_or("--out needs a directory")?),
             "--methods" => {
                 let list = args
@@ -146,7 +149,7 @@ fn run() -> Result<(), String> {
             }
             flag if flag.starts_with("--") => {
                 return Err(format!(
-                    "unknown flag {flag} (valid: --json, --out DIR, --pairs, --methods M,M,..., \
+                    "unknown flag {flag} (valid: --json, --out DIR, --pairs, --no-bdf, --methods M,M,..., \
                      --budget SECONDS, --reference-budget SECONDS, --reference-halvings N)"
                 ))
             }
@@ -195,7 +198,7 @@ fn run() -> Result<(), String> {
             .find(|s| s.method == "rk4")
             .map(|s| s.start_dt)
             .ok_or("the sweep has no rk4 start")?;
-        rows.extend(peer_rows(sc, &wp.reference, rk4_dt));
+        rows.extend(peer_rows(sc, &wp.reference, rk4_dt, with_bdf));
         sweeps.push(wp);
         // Each scene's rows as soon as they are measured, so a later scene's failure keeps them.
         let scene_rows: Vec<&Row> = rows.iter().filter(|r| r.scene == sc.name).collect();
@@ -419,7 +422,7 @@ struct Peer<'a> {
     run: Box<dyn Fn() -> Result<PeerRun, String> + 'a>,
 }
 
-fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64) -> Vec<Row> {
+fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64, with_bdf: bool) -> Vec<Row> {
     let mut peers: Vec<Peer> = Vec::new();
     for tol in ADAPTIVE_TOLERANCES {
         peers.push(Peer {
@@ -446,7 +449,7 @@ fn peer_rows(sc: &Scene, reference: &Reference, rk4_dt: f64) -> Vec<Row> {
             run: Box::new(move || diffsol_run(sc, tol, DiffsolMethod::Tsit45)),
         });
     }
-    for tol in [1e-3, 1e-6] {
+    for tol in [1e-3, 1e-6].into_iter().filter(|_| with_bdf) {
         peers.push(Peer {
             library: "diffsol 0.19",
             method: "bdf",
