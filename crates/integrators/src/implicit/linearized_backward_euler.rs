@@ -21,9 +21,10 @@ pub struct LinearizedBackwardEuler {
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
-    /// Precision of the factorization (`docs/newton.md`); default `Mixed`: an `f32` Cholesky
-    /// factor refined in `f64` to the backward error of the `f64` solve (`f64` fallback,
-    /// counted), 0.87x the CPU time of `Double` per cloth-64 step (docs/benchmarks.md).
+    /// Precision of the factorization (`docs/newton.md`); default `Double`. `Mixed` (an `f32`
+    /// Cholesky factor refined in `f64` to a normwise backward error of 1e-14, `f64` fallback
+    /// counted) measured 0.82-0.87x the CPU time per cloth-64 step, but on badly scaled
+    /// matrices its solution is only as accurate as `cond x 1e-14` (docs/benchmarks.md).
     pub precision: FactorPrecision,
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.
@@ -35,7 +36,7 @@ impl Default for LinearizedBackwardEuler {
         Self {
             tangent: TangentMode::Definite,
             max_halvings: 6,
-            precision: FactorPrecision::Mixed,
+            precision: FactorPrecision::Double,
             threads: 1,
         }
     }
