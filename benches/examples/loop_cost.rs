@@ -2,7 +2,7 @@
 //! ways, for load-independent counts (`valgrind --tool=callgrind`, `perf stat -e task-clock`)
 //! of the loops `benches/benches/baseline.rs` times:
 //!
-//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]`
+//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused|simulate-ledger|simulate-observed} STEPS [SCENE]`
 //!
 //! - `plain`: the hand-written loop (`plain_loop.rs`);
 //! - `step`: `Stepper::step` in a loop;
@@ -12,14 +12,18 @@
 //!   kinetic-energy and finiteness passes: the loop before the fused update;
 //! - `simulate-ledger`: `simulate` observed by an `EnergyLedger` as `timestep run` does; it
 //!   prints the seconds of the run with the ledger's own time left out (`timestep run`'s
-//!   `seconds`) and the ledger's time.
+//!   `seconds`) and the ledger's time (the ledger computing everything itself, `observe`);
+//! - `simulate-observed`: the same through `simulate_observed` and `observe_with`, the
+//!   ledger taking each state's energy and damping power from the run, as `timestep run`
+//!   does now.
 //!
 //! Set-up (scene, stepper, two warm-up steps) is the same for all three: subtract a run of
 //! 0 steps to get the cost of the steps alone.
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::{scene, warmed_stepper};
 use timestep_integrators::{
-    simulate, EnergyLedger, EvalStats, RunOptions, StepError, StepReport, Stepper,
+    simulate, simulate_observed, EnergyLedger, EvalStats, RunOptions, StepError, StepReport,
+    Stepper,
 };
 use timestep_model::{State, System};
 
@@ -46,7 +50,7 @@ impl Stepper for StepOnly {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage =
-        "usage: loop_cost {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]";
+        "usage: loop_cost {plain|step|simulate|simulate-unfused|simulate-ledger|simulate-observed} STEPS [SCENE]";
     let (Some(way), Some(steps)) = (args.first(), args.get(1)) else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -83,19 +87,24 @@ fn main() {
                 .unwrap_or_else(|e| panic!("{e}"));
             assert!(!summary.diverged() && summary.steps == steps, "{summary:?}");
         }
-        "simulate-ledger" => {
+        "simulate-ledger" | "simulate-observed" => {
             let options = RunOptions::new(DT, state.t + steps as f64 * DT, Some(sc.energy_scale()));
             let mut ledger = EnergyLedger::for_order(&sc.system, 1);
             let mut ledger_seconds = 0.0;
             let start = std::time::Instant::now();
-            let summary = simulate(
+            let observed = way == "simulate-observed";
+            let summary = simulate_observed(
                 &sc.system,
                 stepper.as_mut(),
                 &mut state,
                 &options,
-                &mut |_, s| {
+                &mut |_, s, seen| {
                     let t0 = std::time::Instant::now();
-                    ledger.observe(&sc.system, s);
+                    if observed {
+                        ledger.observe_with(&sc.system, s, seen.energy, seen.damping_power);
+                    } else {
+                        ledger.observe(&sc.system, s);
+                    }
                     ledger_seconds += t0.elapsed().as_secs_f64();
                 },
             )

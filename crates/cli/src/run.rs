@@ -7,8 +7,8 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with, simulate, EnergyLedger, Integrator, LinearSolverChoice, RunOptions, RunSummary,
-    TangentMode,
+    by_name_with, simulate_observed, EnergyLedger, Integrator, LinearSolverChoice, RunOptions,
+    RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -181,21 +181,23 @@ pub fn execute(
     let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
         .then(|| indicatif::ProgressBar::new(planned as u64));
     let mut ledger = EnergyLedger::for_order(system, integrator.order());
-    // The ledger's own evaluations are timed apart and left out of `seconds`.
+    // The ledger's own evaluations are timed apart and left out of `seconds`. It takes each
+    // state's energy (and, from symplectic Euler, the damping power) from the run's
+    // `Observation`, so for the trapezoid rule it makes no pass of its own over the forces.
     let mut ledger_seconds = 0.0;
     let start = Instant::now();
-    let summary: RunSummary = simulate(
+    let summary: RunSummary = simulate_observed(
         system,
         stepper.as_mut(),
         &mut state,
         &options,
-        &mut |k, s| {
+        &mut |k, s, seen| {
             let ledger_start = Instant::now();
-            ledger.observe(system, s);
+            ledger.observe_with(system, s, seen.energy, seen.damping_power);
             ledger_seconds += ledger_start.elapsed().as_secs_f64();
             if let Some((w, every)) = writer.as_mut() {
                 if k % *every == 0 || k == planned {
-                    w.write(k, s, system.total_energy(s));
+                    w.write(k, s, seen.energy);
                 }
             }
             if let Some(b) = &bar {

@@ -1,8 +1,12 @@
 //! The energy ledger: each step's change of total energy split into the work of the physical
 //! damping forces and the rest, the integrator's numerical dissipation or injection.
 //!
-//! Fed from the states a run observes (the `observe` callback of [`simulate`](crate::simulate)),
-//! so no stepper changes. Formulas and their orders: `docs/report.md`, "Energy ledger".
+//! Fed from the states a run observes: [`EnergyLedger::observe`] from the `observe` callback
+//! of [`simulate`](crate::simulate) computes everything itself (a pass over the forces for
+//! the energy, one over the dampers for the power); [`EnergyLedger::observe_with`] from the
+//! callback of [`simulate_observed`](crate::simulate_observed) takes the energy and, where
+//! the stepper summed it with its forces, the damping power, and computes only what is
+//! missing. Formulas and their orders: `docs/report.md`, "Energy ledger".
 use timestep_model::{JacobianSink, Matrix3, State, System, Wrt};
 
 /// The rule that integrates the damping power `P = F_damp . v` over one step.
@@ -151,8 +155,13 @@ impl EnergyLedger {
         }
     }
 
-    fn sample(&mut self, system: &System, state: &State) -> Sample {
-        let energy = system.total_energy(state);
+    fn sample(
+        &mut self,
+        system: &System,
+        state: &State,
+        energy: f64,
+        known_power: Option<f64>,
+    ) -> Sample {
         if self.damping.is_empty() {
             return Sample {
                 t: state.t,
@@ -161,9 +170,15 @@ impl EnergyLedger {
                 power_rate: 0.0,
             };
         }
-        let power = self.damping_power(system, state);
+        let hermite = self.quadrature == Quadrature::Hermite;
+        let power = match known_power {
+            // The trapezoid needs nothing else: no pass over the dampers.
+            Some(p) if !hermite => p,
+            // The Hermite term needs the damping force itself (in `F_damp . a`).
+            _ => self.damping_power(system, state),
+        };
         let mut power_rate = 0.0;
-        if self.quadrature == Quadrature::Hermite {
+        if hermite {
             // dP/dt = (dF/dt) . v + F . a with dF/dt = J_x v + J_v a (the damping forces
             // do not depend on t), a = M^-1 F_total.
             system.accelerations_at(&state.x, &state.v, state.t, &mut self.accel);
@@ -191,7 +206,24 @@ impl EnergyLedger {
     /// Record the next observed state (the first call records the initial state and returns
     /// `None`); returns the split of the step that led to it.
     pub fn observe(&mut self, system: &System, state: &State) -> Option<LedgerStep> {
-        let now = self.sample(system, state);
+        let energy = system.total_energy(state);
+        self.observe_with(system, state, energy, None)
+    }
+
+    /// [`observe`](Self::observe) with what the run already knows of `state`: its total
+    /// `energy` (J, as `System::total_energy` gives it) and, when known, its damping power
+    /// `P = F_damp . v` (W, e.g. [`Observation`](crate::Observation)`::damping_power`). Only
+    /// what is missing is computed: nothing for a trapezoid ledger given the power, the
+    /// power (a pass over the dampers) when it is `None`, and for the Hermite rule its
+    /// `dP/dt` term (a force evaluation and the dampers' Jacobian) in any case.
+    pub fn observe_with(
+        &mut self,
+        system: &System,
+        state: &State,
+        energy: f64,
+        damping_power: Option<f64>,
+    ) -> Option<LedgerStep> {
+        let now = self.sample(system, state, energy, damping_power);
         let before = self.last.replace(now)?;
         let h = now.t - before.t;
         let mut work = 0.5 * h * (before.power + now.power);

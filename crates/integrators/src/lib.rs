@@ -51,8 +51,8 @@ pub use ode::{OdeSystem, ParticleOde};
 pub use registry::{by_name, by_name_with, by_name_with_tangent, method_names, registry};
 pub use registry::{registry_with, registry_with_tangent};
 pub use simulation::{
-    planned_steps, simulate, step_count, RunOptions, RunSummary, DEFAULT_MAX_STEPS,
-    ENERGY_RISE_FACTOR,
+    planned_steps, simulate, simulate_observed, step_count, Observation, RunOptions, RunSummary,
+    DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR,
 };
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::ButcherTableau;

@@ -70,6 +70,12 @@ pub struct StepReport {
     /// in the same pass as its first forces (bit-identical to `System::potential_energy`);
     /// `simulate` then needs no second pass over the springs for its divergence test.
     pub start_potential_energy: Option<f64>,
+    /// Damping power `P = F_damp . v` (W) at the state the step started from, when the step
+    /// summed it in the same pass as its first forces
+    /// ([`System::forces_potential_and_damping_power_at`](timestep_model::System)); the
+    /// energy ledger then needs no pass of its own over the dampers. Equal to the ledger's
+    /// own `F_damp . v` to round-off (the summation order differs).
+    pub start_damping_power: Option<f64>,
 }
 
 /// What [`Stepper::step_into`] did: the step's report, and what the stepper measured in

@@ -112,6 +112,18 @@ pub fn planned_steps(
     Ok(steps as usize)
 }
 
+/// What `simulate` knows of an accepted state besides the state itself, handed to the
+/// observer of [`simulate_observed`] so it need not recompute it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Total energy (J): the bits of `System::total_energy` of the state.
+    pub energy: f64,
+    /// Damping power `P = F_damp . v` (W) at the state, when the next step computed it with
+    /// its forces ([`StepReport::start_damping_power`](crate::StepReport)); `None` otherwise
+    /// (the initial state, the last state, steppers that do not report it).
+    pub damping_power: Option<f64>,
+}
+
 /// A step taken and checked for finiteness whose energy is not known yet: the energy of a
 /// state comes with the next step's first force evaluation (one pass over the springs).
 struct Pending {
@@ -129,8 +141,9 @@ fn close_step(
     p: &Pending,
     s: &State,
     energy: f64,
+    damping_power: Option<f64>,
     energy_scale: Option<f64>,
-    observe: &mut dyn FnMut(usize, &State),
+    observe: &mut dyn FnMut(usize, &State, &Observation),
 ) -> bool {
     if !energy.is_finite() {
         summary.non_finite = true;
@@ -149,7 +162,11 @@ fn close_step(
             summary.diverged_time = Some(s.t);
         }
     }
-    observe(p.k, s);
+    let observation = Observation {
+        energy,
+        damping_power,
+    };
+    observe(p.k, s, &observation);
     true
 }
 
@@ -178,6 +195,22 @@ pub fn simulate(
     options: &RunOptions,
     observe: &mut dyn FnMut(usize, &State),
 ) -> Result<RunSummary, StepError> {
+    simulate_observed(system, stepper, state, options, &mut |k, s, _| {
+        observe(k, s)
+    })
+}
+
+/// [`simulate`], whose observer also receives what the run knows of each state
+/// ([`Observation`]: its total energy, and the damping power where the next step computed
+/// it), so an observer such as the energy ledger needs no pass of its own over the forces.
+/// Same steps, same summary, same bits as `simulate`.
+pub fn simulate_observed(
+    system: &System,
+    stepper: &mut dyn Stepper,
+    state: &mut State,
+    options: &RunOptions,
+    observe: &mut dyn FnMut(usize, &State, &Observation),
+) -> Result<RunSummary, StepError> {
     let RunOptions {
         dt,
         t_end,
@@ -199,7 +232,14 @@ pub fn simulate(
         rejected_steps: 0,
         failure: None,
     };
-    observe(0, state);
+    observe(
+        0,
+        state,
+        &Observation {
+            energy: e0,
+            damping_power: None,
+        },
+    );
     // `before` is the state before the current step, `older` the one before that: a step
     // whose energy, known one step late, is non-finite rolls back to `older`. The three
     // buffers rotate (swaps, no copies): each step reads `before` and writes the new state
@@ -217,15 +257,27 @@ pub fn simulate(
         let time_after = before.t + h;
         let result = stepper.step_into(system, &before, state, h);
         if let Some(p) = pending.take() {
-            let (potential, kinetic) = match &result {
-                Ok(r) => (r.report.start_potential_energy, r.start_kinetic_energy),
-                Err(_) => (None, None),
+            let (potential, kinetic, power) = match &result {
+                Ok(r) => (
+                    r.report.start_potential_energy,
+                    r.start_kinetic_energy,
+                    r.report.start_damping_power,
+                ),
+                Err(_) => (None, None, None),
             };
             let energy = match potential {
                 Some(u) => kinetic.unwrap_or_else(|| system.kinetic_energy(&before)) + u,
                 None => system.total_energy(&before),
             };
-            if !close_step(&mut summary, &p, &before, energy, energy_scale, observe) {
+            if !close_step(
+                &mut summary,
+                &p,
+                &before,
+                energy,
+                power,
+                energy_scale,
+                observe,
+            ) {
                 std::mem::swap(state, &mut older);
                 return Ok(summary);
             }
@@ -265,7 +317,7 @@ pub fn simulate(
     }
     if let Some(p) = pending {
         let energy = system.total_energy(state);
-        if !close_step(&mut summary, &p, state, energy, energy_scale, observe) {
+        if !close_step(&mut summary, &p, state, energy, None, energy_scale, observe) {
             std::mem::swap(state, &mut before);
         }
     }

@@ -44,7 +44,8 @@ impl Stepper for SymplecticEulerStepper {
         dt: f64,
     ) -> Result<StepReport, StepError> {
         check_step(system, state, dt)?;
-        let potential = system.forces_and_potential_at(&state.x, &state.v, state.t, &mut self.f);
+        let (potential, power) =
+            system.forces_potential_and_damping_power_at(&state.x, &state.v, state.t, &mut self.f);
         self.evals += 1;
         let inverse = system.particles().inverse_masses();
         let xv = state.x.chunks_exact_mut(3).zip(state.v.chunks_exact_mut(3));
@@ -58,6 +59,7 @@ impl Stepper for SymplecticEulerStepper {
         state.t += dt;
         Ok(StepReport {
             start_potential_energy: Some(potential),
+            start_damping_power: power,
             ..StepReport::default()
         })
     }
@@ -76,7 +78,8 @@ impl Stepper for SymplecticEulerStepper {
         if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
             to.clone_from(from);
         }
-        let potential = system.forces_and_potential_at(&from.x, &from.v, from.t, &mut self.f);
+        let (potential, power) =
+            system.forces_potential_and_damping_power_at(&from.x, &from.v, from.t, &mut self.f);
         self.evals += 1;
         let particles = system.particles();
         let per_particle = particles.masses().iter().zip(particles.inverse_masses());
@@ -107,6 +110,7 @@ impl Stepper for SymplecticEulerStepper {
         Ok(StepIntoReport {
             report: StepReport {
                 start_potential_energy: Some(potential),
+                start_damping_power: power,
                 ..StepReport::default()
             },
             start_kinetic_energy: Some(kinetic),

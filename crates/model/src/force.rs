@@ -42,6 +42,17 @@ pub trait Force: Send + Sync {
         self.potential_energy(s)
     }
 
+    /// Add this force's contribution to `f` as [`add_forces_and_potential`]
+    /// (same bits for `f` and the energy), and return with its potential energy the power
+    /// `F_damp . v` (W) of its velocity-dependent part at the same snapshot, summed in the
+    /// same pass. The default: power 0 for a force that does not depend on velocity, `None`
+    /// (not known: the caller computes it) for one that does.
+    ///
+    /// [`add_forces_and_potential`]: Force::add_forces_and_potential
+    fn add_forces_potential_and_power(&self, s: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
+        let u = self.add_forces_and_potential(s, f);
+        (u, (!self.depends_on_velocity()).then_some(0.0))
+    }
     /// Add the Jacobian blocks `dF/dx` and `dF/dv` (3x3 per particle pair) to `sink`.
     fn add_jacobian(&self, _s: &Snapshot, _sink: &mut dyn JacobianSink) {}
 

@@ -156,6 +156,28 @@ impl System {
         u
     }
 
+    /// [`forces_and_potential_at`](Self::forces_and_potential_at) (same bits for `f` and the
+    /// energy), and the damping power `P = F_damp . v` (W) at `(x, v, t)` from the same pass:
+    /// `None` when some velocity-dependent force does not report its power.
+    pub fn forces_potential_and_damping_power_at(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        t: f64,
+        f: &mut [f64],
+    ) -> (f64, Option<f64>) {
+        f.fill(0.0);
+        let s = self.snapshot_of(x, v, t);
+        let mut u = 0.0;
+        let mut power = Some(0.0);
+        for force in &self.forces {
+            let (du, dp) = force.add_forces_potential_and_power(&s, f);
+            u += du;
+            power = power.zip(dp).map(|(p, dp)| p + dp);
+        }
+        (u, power)
+    }
+
     /// Accelerations `M^-1 F` at raw `(x, v, t)` into `a` (overwritten); 0 on pinned particles.
     pub fn accelerations_at(&self, x: &[f64], v: &[f64], t: f64, a: &mut [f64]) {
         self.forces_at(x, v, t, a);

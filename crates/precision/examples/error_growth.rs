@@ -25,7 +25,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let fine = run_once(&scene, method.as_ref(), dt / 2.0, t_end)?;
         let (a, b) = (&coarse.state.x, &fine.state.x);
         let worst = (0..a.len() / 3)
-            .map(|i| (i, max_particle_distance(&a[3 * i..3 * i + 3], &b[3 * i..3 * i + 3])))
+            .map(|i| {
+                (
+                    i,
+                    max_particle_distance(&a[3 * i..3 * i + 3], &b[3 * i..3 * i + 3]),
+                )
+            })
             .fold((0, 0.0), |w, p| if p.1 > w.1 { p } else { w });
         let d = max_particle_distance(a, b);
         let growth = previous.map_or(String::new(), |p| format!("  x{:.1}", d / p));

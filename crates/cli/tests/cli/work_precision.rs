@@ -163,7 +163,10 @@ fn reference_budget_ends_the_reference_halving() {
     let r = &timestep_in(&dir, &capped).json()["reference"];
     assert_eq!(r["halvings"].as_u64(), Some(0), "{r}");
     assert!(
-        r["description"].as_str().unwrap().contains("at most 0 halvings"),
+        r["description"]
+            .as_str()
+            .unwrap()
+            .contains("at most 0 halvings"),
         "{r}"
     );
 }

@@ -55,6 +55,21 @@ impl Force for Drag {
         }
     }
 
+    // P = sum_i f_i . v_i = -c |v_i|^2 over the free particles, from the force just added.
+    fn add_forces_potential_and_power(&self, s: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
+        let mut power = 0.0;
+        for (i, &m) in s.mass.iter().enumerate() {
+            if m.is_finite() {
+                for k in 0..3 {
+                    let fk = self.c * s.v[3 * i + k];
+                    f[3 * i + k] -= fk;
+                    power -= fk * s.v[3 * i + k];
+                }
+            }
+        }
+        (0.0, Some(power))
+    }
+
     fn add_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
         let block = Matrix3::identity() * -self.c;
         for (i, &m) in s.mass.iter().enumerate() {

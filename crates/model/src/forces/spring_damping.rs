@@ -113,6 +113,24 @@ impl Force for SpringDamping {
         }
     }
 
+    // P = f_i . v_i + f_j . v_j = f_i . (v_i - v_j) per damper, with `add_forces`' f_i.
+    fn add_forces_potential_and_power(&self, st: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
+        let mut power = 0.0;
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            if l == 0.0 {
+                continue;
+            }
+            let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
+            let fi = d * (-p.c * (vr.dot(&d) / l) / l);
+            add3(f, p.i, &fi);
+            add3(f, p.j, &-fi);
+            power += fi.dot(&vr);
+        }
+        (0.0, Some(power))
+    }
+
     fn add_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for p in &self.dampers {
             let d = vec3(st.x, p.i) - vec3(st.x, p.j);
