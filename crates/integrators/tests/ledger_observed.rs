@@ -51,9 +51,15 @@ fn run(scene: &Scene, method: &str, dt: f64, t_end: f64, observed: bool) -> Reco
             },
         )
     } else {
-        simulate(system, stepper.as_mut(), &mut state, &options, &mut |_, s| {
-            steps.extend(ledger.observe(system, s));
-        })
+        simulate(
+            system,
+            stepper.as_mut(),
+            &mut state,
+            &options,
+            &mut |_, s| {
+                steps.extend(ledger.observe(system, s));
+            },
+        )
     }
     .unwrap();
     assert!(!summary.diverged(), "{method} diverged on {}", scene.name);
@@ -78,7 +84,12 @@ fn compare(scene_name: &str, method: &str, dt: f64, t_end: f64) -> Record {
     assert_eq!(own.summary, fed.summary, "{what}: summaries differ");
     assert_eq!(own.steps.len(), fed.steps.len(), "{what}");
     for (a, b) in own.steps.iter().zip(&fed.steps) {
-        assert_eq!(a.energy.to_bits(), b.energy.to_bits(), "{what} at t = {}", a.t);
+        assert_eq!(
+            a.energy.to_bits(),
+            b.energy.to_bits(),
+            "{what} at t = {}",
+            a.t
+        );
         assert_eq!(
             a.energy_change.to_bits(),
             b.energy_change.to_bits(),
@@ -87,7 +98,10 @@ fn compare(scene_name: &str, method: &str, dt: f64, t_end: f64) -> Record {
         );
         assert_eq!(a.dt.to_bits(), b.dt.to_bits(), "{what}");
     }
-    assert!(own.physical_loss > 0.0, "{what}: no damping work to compare");
+    assert!(
+        own.physical_loss > 0.0,
+        "{what}: no damping work to compare"
+    );
     assert!(
         close(own.physical_loss, fed.physical_loss),
         "{what}: physical loss {} against {}",

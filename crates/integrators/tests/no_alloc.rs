@@ -12,8 +12,9 @@ use std::cell::Cell;
 use std::hint::black_box;
 use std::sync::atomic::{AtomicU64, Ordering};
 use timestep_integrators::{
-    by_name, by_name_with_tangent, registry, simulate, BackwardEuler, Bdf2, ImplicitOptions,
-    Integrator, LinearizedBackwardEuler, MethodKind, RunOptions, Stepper, TangentMode,
+    by_name, by_name_with_tangent, registry, simulate, simulate_observed, BackwardEuler, Bdf2,
+    EnergyLedger, ImplicitOptions, Integrator, LinearizedBackwardEuler, MethodKind, RunOptions,
+    Stepper, TangentMode,
 };
 use timestep_model::{State, System};
 use timestep_scenes::{builtin, Scene};
@@ -344,6 +345,40 @@ fn simulate_allocates_only_at_set_up(cloth: &Scene) {
     assert_eq!(count(10), count(500));
 }
 
+/// `timestep run`'s loop: `simulate_observed` feeding an energy ledger (`observe_with`)
+/// allocates nothing per step, for the trapezoid ledger (symplectic Euler, which hands over
+/// the damping power) and the Hermite one (rk4, which computes its `dP/dt` term).
+fn observed_ledger_run_allocates_only_at_set_up(cloth: &Scene) {
+    for method in ["symplectic-euler", "rk4"] {
+        let integrator = by_name(method).unwrap();
+        let count = |steps: usize| {
+            let mut stepper = integrator.init(&cloth.system).unwrap();
+            let mut ledger = EnergyLedger::for_order(&cloth.system, integrator.order());
+            let mut state = cloth.initial.clone();
+            let opts = RunOptions::new(1e-4, steps as f64 * 1e-4, Some(cloth.energy_scale()));
+            counted(|| {
+                simulate_observed(
+                    &cloth.system,
+                    stepper.as_mut(),
+                    &mut state,
+                    &opts,
+                    &mut |_, s, seen| {
+                        black_box(ledger.observe_with(
+                            &cloth.system,
+                            s,
+                            seen.energy,
+                            seen.damping_power,
+                        ));
+                    },
+                )
+                .unwrap()
+            })
+            .0
+        };
+        assert_eq!(count(10), count(500), "{method}");
+    }
+}
+
 #[test]
 fn no_path_users_hit_allocates_after_set_up() {
     wait_until_quiet();
@@ -357,4 +392,5 @@ fn no_path_users_hit_allocates_after_set_up() {
     bdf2_restart(&cloth);
     shortened_last_step(&cloth);
     simulate_allocates_only_at_set_up(&cloth);
+    observed_ledger_run_allocates_only_at_set_up(&cloth);
 }
