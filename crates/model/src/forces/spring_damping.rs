@@ -113,7 +113,9 @@ impl Force for SpringDamping {
         }
     }
 
-    // P = f_i . v_i + f_j . v_j = f_i . (v_i - v_j) per damper, with `add_forces`' f_i.
+    // P = f_i . v_i + f_j . v_j = f_i . (v_i - v_j) = -c s^2 per damper, s = v_r . d^ (the
+    // force's own factor): one multiply-add more than `add_forces`, whose bits f_i keeps
+    // ((-c) s = -(c s) exactly).
     fn add_forces_potential_and_power(&self, st: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
         let mut power = 0.0;
         for p in &self.dampers {
@@ -123,10 +125,12 @@ impl Force for SpringDamping {
                 continue;
             }
             let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
-            let fi = d * (-p.c * (vr.dot(&d) / l) / l);
+            let speed = vr.dot(&d) / l;
+            let cs = p.c * speed;
+            let fi = d * (-cs / l);
             add3(f, p.i, &fi);
             add3(f, p.j, &-fi);
-            power += fi.dot(&vr);
+            power -= cs * speed;
         }
         (0.0, Some(power))
     }
