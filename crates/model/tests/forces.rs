@@ -301,3 +301,80 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// `add_forces_potential_and_power` adds the bits of `add_forces_and_potential` and
+    /// returns `F_damp . v` of the force it just added (to round-off): 0 without velocity
+    /// dependence, and for a velocity-dependent force that does not override it, `None`.
+    #[test]
+    fn forces_potential_and_power_keep_the_forces_bits_and_give_f_dot_v(
+        (x, v) in configuration(),
+        pinned in 0usize..4,
+    ) {
+        // One particle pinned (infinite mass) or none (pinned = 3).
+        let mut mass = vec![1.0, 0.5, 2.0];
+        if pinned < 3 {
+            mass[pinned] = f64::INFINITY;
+        }
+        for force in forces_under_test() {
+            let s = snapshot(&x, &v, &mass);
+            let (mut f1, mut f2) = (vec![0.1; 9], vec![0.1; 9]);
+            let u1 = force.add_forces_and_potential(&s, &mut f1);
+            let (u2, power) = force.add_forces_potential_and_power(&s, &mut f2);
+            prop_assert_eq!(u1.to_bits(), u2.to_bits(), "{}", force.name());
+            for c in 0..9 {
+                prop_assert_eq!(f1[c].to_bits(), f2[c].to_bits(), "{}", force.name());
+            }
+            let mut alone = vec![0.0; 9];
+            force.add_forces(&s, &mut alone);
+            let expected: f64 = alone.iter().zip(&v).map(|(f, v)| f * v).sum();
+            // Round-off bound of that sum (its terms may cancel: f_j = -f_i).
+            let scale: f64 = alone.iter().zip(&v).map(|(f, v)| (f * v).abs()).sum();
+            let power = power.expect("every built-in force reports its power");
+            if force.depends_on_velocity() {
+                prop_assert!(expected < 0.0, "{}: passive damping takes energy", force.name());
+                prop_assert!(
+                    (power - expected).abs() <= 1e-12 * scale,
+                    "{}: {} against F . v = {}", force.name(), power, expected
+                );
+            } else {
+                prop_assert_eq!(power, 0.0, "{}", force.name());
+            }
+        }
+    }
+}
+
+/// A velocity-dependent force that keeps the default reports its power as unknown.
+#[test]
+fn a_damping_force_without_the_method_reports_no_power() {
+    struct Viscous;
+    impl Force for Viscous {
+        fn name(&self) -> &'static str {
+            "viscous"
+        }
+        fn validate(&self, _n: usize) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn add_forces(&self, s: &Snapshot, f: &mut [f64]) {
+            for (f, v) in f.iter_mut().zip(s.v) {
+                *f -= v;
+            }
+        }
+        fn depends_on_velocity(&self) -> bool {
+            true
+        }
+    }
+    let (x, v, mass) = ([0.0; 3], [1.0, 2.0, 3.0], [1.0]);
+    let mut f = [0.0; 3];
+    let (u, power) = Viscous.add_forces_potential_and_power(&snapshot(&x, &v, &mass), &mut f);
+    assert_eq!((u, power), (0.0, None));
+    assert_eq!(f, [-1.0, -2.0, -3.0]);
+    let mut sys = System::new(Particles::new(vec![1.0], &[]).unwrap());
+    sys.add_force(Viscous).unwrap();
+    sys.add_force(Drag::new(0.5)).unwrap();
+    let mut f = [0.0; 3];
+    let (_, power) = sys.forces_potential_and_damping_power_at(&x, &v, 0.0, &mut f);
+    assert_eq!(power, None, "one unknown power makes the system's unknown");
+}
