@@ -18,7 +18,8 @@
 //!   does now.
 //!
 //! Set-up (scene, stepper, two warm-up steps) is the same for all three: subtract a run of
-//! 0 steps to get the cost of the steps alone.
+//! 0 steps to get the cost of the steps alone. Each way also prints the wall time of its
+//! steps alone (`wall seconds`).
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::{scene, warmed_stepper};
 use timestep_integrators::{
@@ -61,6 +62,7 @@ fn main() {
     };
     let sc = scene(args.get(2).map_or("cloth-64", String::as_str));
     let (mut stepper, mut state) = warmed_stepper(&sc, "symplectic-euler", DT, 2);
+    let wall = std::time::Instant::now();
     match way.as_str() {
         "plain" => {
             let mut plain = PlainLoop::new(&sc).unwrap_or_else(|e| panic!("{e}"));
@@ -118,6 +120,8 @@ fn main() {
             std::process::exit(2);
         }
     }
+    // Wall time of the steps (set-up and warm-up excluded), comparable with `run`'s `seconds`.
+    println!("wall seconds {:.4}", wall.elapsed().as_secs_f64());
     // Keep the result observable.
     println!(
         "{way} {steps} steps: x[0..3] of the last free particle = {:?}",
