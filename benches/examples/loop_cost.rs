@@ -2,7 +2,7 @@
 //! ways, for load-independent counts (`valgrind --tool=callgrind`, `perf stat -e task-clock`)
 //! of the loops `benches/benches/baseline.rs` times:
 //!
-//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]`
+//! `cargo run --release -p timestep-benches --example loop_cost -- {plain|step|simulate|simulate-unfused|simulate-ledger|simulate-observed} STEPS [SCENE]`
 //!
 //! - `plain`: the hand-written loop (`plain_loop.rs`);
 //! - `step`: `Stepper::step` in a loop;
@@ -12,14 +12,19 @@
 //!   kinetic-energy and finiteness passes: the loop before the fused update;
 //! - `simulate-ledger`: `simulate` observed by an `EnergyLedger` as `timestep run` does; it
 //!   prints the seconds of the run with the ledger's own time left out (`timestep run`'s
-//!   `seconds`) and the ledger's time.
+//!   `seconds`) and the ledger's time (the ledger computing everything itself, `observe`);
+//! - `simulate-observed`: the same through `simulate_observed` and `observe_with`, the
+//!   ledger taking each state's energy and damping power from the run, as `timestep run`
+//!   does now.
 //!
 //! Set-up (scene, stepper, two warm-up steps) is the same for all three: subtract a run of
-//! 0 steps to get the cost of the steps alone.
+//! 0 steps to get the cost of the steps alone. Each way also prints the wall time of its
+//! steps alone (`wall seconds`).
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::{scene, warmed_stepper};
 use timestep_integrators::{
-    simulate, EnergyLedger, EvalStats, RunOptions, StepError, StepReport, Stepper,
+    simulate, simulate_observed, EnergyLedger, EvalStats, RunOptions, StepError, StepReport,
+    Stepper,
 };
 use timestep_model::{State, System};
 
@@ -46,7 +51,7 @@ impl Stepper for StepOnly {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage =
-        "usage: loop_cost {plain|step|simulate|simulate-unfused|simulate-ledger} STEPS [SCENE]";
+        "usage: loop_cost {plain|step|simulate|simulate-unfused|simulate-ledger|simulate-observed} STEPS [SCENE]";
     let (Some(way), Some(steps)) = (args.first(), args.get(1)) else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -57,6 +62,7 @@ fn main() {
     };
     let sc = scene(args.get(2).map_or("cloth-64", String::as_str));
     let (mut stepper, mut state) = warmed_stepper(&sc, "symplectic-euler", DT, 2);
+    let wall = std::time::Instant::now();
     match way.as_str() {
         "plain" => {
             let mut plain = PlainLoop::new(&sc).unwrap_or_else(|e| panic!("{e}"));
@@ -83,19 +89,24 @@ fn main() {
                 .unwrap_or_else(|e| panic!("{e}"));
             assert!(!summary.diverged() && summary.steps == steps, "{summary:?}");
         }
-        "simulate-ledger" => {
+        "simulate-ledger" | "simulate-observed" => {
             let options = RunOptions::new(DT, state.t + steps as f64 * DT, Some(sc.energy_scale()));
             let mut ledger = EnergyLedger::for_order(&sc.system, 1);
             let mut ledger_seconds = 0.0;
             let start = std::time::Instant::now();
-            let summary = simulate(
+            let observed = way == "simulate-observed";
+            let summary = simulate_observed(
                 &sc.system,
                 stepper.as_mut(),
                 &mut state,
                 &options,
-                &mut |_, s| {
+                &mut |_, s, seen| {
                     let t0 = std::time::Instant::now();
-                    ledger.observe(&sc.system, s);
+                    if observed {
+                        ledger.observe_with(&sc.system, s, seen.energy, seen.damping_power);
+                    } else {
+                        ledger.observe(&sc.system, s);
+                    }
                     ledger_seconds += t0.elapsed().as_secs_f64();
                 },
             )
@@ -109,6 +120,8 @@ fn main() {
             std::process::exit(2);
         }
     }
+    // Wall time of the steps (set-up and warm-up excluded), comparable with `run`'s `seconds`.
+    println!("wall seconds {:.4}", wall.elapsed().as_secs_f64());
     // Keep the result observable.
     println!(
         "{way} {steps} steps: x[0..3] of the last free particle = {:?}",

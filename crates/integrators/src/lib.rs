@@ -59,8 +59,8 @@ pub use registry::{
     embedded_pair, embedded_pairs, pair_names, registry_with, registry_with_tangent,
 };
 pub use simulation::{
-    planned_steps, simulate, step_count, RunOptions, RunSummary, DEFAULT_MAX_STEPS,
-    ENERGY_RISE_FACTOR,
+    planned_steps, simulate, simulate_observed, step_count, ObservedEnergy, RunOptions, RunSummary,
+    DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR,
 };
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};

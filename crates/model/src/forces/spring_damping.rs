@@ -113,6 +113,28 @@ impl Force for SpringDamping {
         }
     }
 
+    // P = f_i . v_i + f_j . v_j = f_i . (v_i - v_j) = -c s^2 per damper, s = v_r . d^ (the
+    // force's own factor): one multiply-add more than `add_forces`, whose bits f_i keeps
+    // ((-c) s = -(c s) exactly).
+    fn add_forces_potential_and_power(&self, st: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
+        let mut power = 0.0;
+        for p in &self.dampers {
+            let d = vec3(st.x, p.i) - vec3(st.x, p.j);
+            let l = d.norm();
+            if l == 0.0 {
+                continue;
+            }
+            let vr = vec3(st.v, p.i) - vec3(st.v, p.j);
+            let speed = vr.dot(&d) / l;
+            let cs = p.c * speed;
+            let fi = d * (-cs / l);
+            add3(f, p.i, &fi);
+            add3(f, p.j, &-fi);
+            power -= cs * speed;
+        }
+        (0.0, Some(power))
+    }
+
     fn add_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for p in &self.dampers {
             let d = vec3(st.x, p.i) - vec3(st.x, p.j);
