@@ -157,13 +157,24 @@ fn run() -> Result<(), String> {
         }
     }
     // The timestep methods of the sweep: all, or the `--methods` subset (checked by name).
+    // The fixed-dt methods of the sweep, and the embedded pairs it sweeps over tolerances
+    // (as `timestep work-precision` splits `--method`).
+    let pair_names = timestep_integrators::pair_names();
     let integrators: Vec<Box<dyn timestep_integrators::Integrator>> = match &methods {
         None => registry(),
         Some(names) => names
             .iter()
+            .filter(|n| !pair_names.contains(&n.as_str()))
             .map(|n| timestep_integrators::by_name(n).map_err(|e| format!("--methods: {e}")))
             .collect::<Result<_, _>>()?,
     };
+    if let Some(names) = &methods {
+        options.pairs = names
+            .iter()
+            .filter(|n| pair_names.contains(&n.as_str()))
+            .cloned()
+            .collect();
+    }
     if scenes.is_empty() {
         return Err("give at least one scene, e.g. cloth-16 cloth-32".into());
     }
@@ -248,16 +259,33 @@ fn timestep_rows(sc: &Scene, wp: &WorkPrecision) -> Vec<Row> {
     wp.points
         .iter()
         .map(|p| {
-            let stats = work_of(sc, &p.method, p.dt);
+            // A pair's point is a tolerance, its dt the mean step; count its work by a run of
+            // the pair at that tolerance, not by a fixed-step run.
+            let (settings, stats) = match p.rtol {
+                Some(tol) => (
+                    format!(
+                        "rtol = atol = {tol:e} (sweep point, mean dt = {:.4e})",
+                        p.dt
+                    ),
+                    timestep_pair(sc, &p.method, tol)
+                        .ok()
+                        .map(|r| (r.rhs_evals, 0, 0)),
+                ),
+                None => (
+                    format!("dt = {:.4e}", p.dt),
+                    work_of(sc, &p.method, p.dt)
+                        .map(|s| (s.force_evals, s.jacobian_evals, s.factorizations)),
+                ),
+            };
             Row {
                 scene: sc.name.clone(),
                 library: "timestep",
                 method: p.method.clone(),
-                settings: format!("dt = {:.4e}", p.dt),
+                settings,
                 steps: Some(p.steps as u64),
-                rhs_evals: stats.map(|s| s.force_evals),
-                jacobian_evals: stats.map(|s| s.jacobian_evals),
-                factorizations: stats.map(|s| s.factorizations),
+                rhs_evals: stats.map(|s| s.0),
+                jacobian_evals: stats.map(|s| s.1),
+                factorizations: stats.map(|s| s.2),
                 seconds: p.seconds,
                 setup_seconds: None,
                 error: p.error,
