@@ -1,14 +1,12 @@
 //! The advice: candidates from the spectrum, costs measured on the scene, finalists
 //! confirmed (stability, and accuracy when a tolerance is given) in order of cost.
 use crate::accuracy::{accuracy_t_end, AccuracyCheck};
-use crate::candidate::{
-    fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict,
-};
+use crate::candidate::{substeps_for, Accuracy, Candidate, Confirmation, Verdict};
 use crate::cost::{step_cost, CostFailure};
 use crate::rank::{instability_text, limit_text, lose_on_cost, miss, rank, win};
 use crate::{AdviceError, AdviceOptions};
 use std::time::Instant;
-use timestep_integrators::Integrator;
+use timestep_integrators::{registry, Integrator};
 use timestep_scenes::Scene;
 use timestep_stability::{
     analyse, check_run, horizon, oscillator_radius, predicted_dt, Limit, ModeAnalysis,
@@ -75,7 +73,9 @@ impl Advice {
 
 /// Advice for `scene` over the registry's fixed-step methods.
 pub fn advise(scene: &Scene, options: &AdviceOptions) -> Result<Advice, AdviceError> {
-    advise_with(scene, &fixed_step_methods(), options)
+    // The registry holds the fixed-step methods only; the embedded pairs stand apart
+    // (`timestep_integrators::embedded_pairs`), and advice is over fixed steps per frame.
+    advise_with(scene, &registry(), options)
 }
 
 /// A candidate still in the running, and the method it steps with.

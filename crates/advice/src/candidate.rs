@@ -1,18 +1,6 @@
 //! A candidate: one method with a number of substeps per frame, and what became of it.
-use timestep_integrators::{registry, Integrator, MethodKind};
+use timestep_integrators::{Integrator, MethodKind};
 use timestep_stability::Limit;
-
-/// CLI names of the error-controlled pairs of issue 13. Advice is over fixed steps per frame,
-/// so these are skipped until the registry marks adaptive methods itself (then filter on that).
-pub const ADAPTIVE_PAIRS: [&str; 3] = ["bs3", "dopri5", "tsit5"];
-
-/// The registry's fixed-step methods, in registry order: every method but the adaptive pairs.
-pub fn fixed_step_methods() -> Vec<Box<dyn Integrator>> {
-    registry()
-        .into_iter()
-        .filter(|m| !ADAPTIVE_PAIRS.contains(&m.info().name))
-        .collect()
-}
 
 /// Substeps per frame for a predicted stable dt: `ceil(frame / (safety * limit))`, at least 1;
 /// `None` when the method is unstable at every dt (limit 0).

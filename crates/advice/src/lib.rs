@@ -16,9 +16,7 @@ mod rank;
 
 pub use accuracy::{accuracy_t_end, AccuracyCheck, REFERENCE_SHARE};
 pub use advise::{advise, advise_with, Advice, COST_RECHECK_FACTOR, NAMED_SPRINGS};
-pub use candidate::{
-    fixed_step_methods, substeps_for, Accuracy, Candidate, Confirmation, Verdict, ADAPTIVE_PAIRS,
-};
+pub use candidate::{substeps_for, Accuracy, Candidate, Confirmation, Verdict};
 pub use cost::{median, step_cost, CostFailure, CostSampling};
 pub use error::AdviceError;
 pub use options::{AdviceOptions, DEFAULT_FRAME};
