@@ -232,13 +232,19 @@ fn run() -> Result<(), String> {
     let output = Output { rows, headline };
     let text = serde_json::to_string_pretty(&output).map_err(|e| e.to_string())? + "\n";
     let md = markdown(&output, &sweeps);
-    write(&out.join("peers.json"), &text)?;
-    write(&out.join("peers.md"), &md)?;
+    emit(&out, "peers", &text, &md, json)
+}
+
+/// Write `{stem}.json` and `{stem}.md` to `out`, and print the JSON (`--json`) or the Markdown.
+fn emit(out: &Path, stem: &str, text: &str, md: &str, json: bool) -> Result<(), String> {
+    let json_path = out.join(format!("{stem}.json"));
+    write(&json_path, text)?;
+    write(&out.join(format!("{stem}.md")), md)?;
     if json {
         print!("{text}");
     } else {
         print!("{md}");
-        eprintln!("wrote {} and peers.md", out.join("peers.json").display());
+        eprintln!("wrote {} and {stem}.md", json_path.display());
     }
     Ok(())
 }
@@ -403,15 +409,7 @@ fn pairs_run(scenes: &[Scene], out: &Path, json: bool) -> Result<(), String> {
         rows.extend(scene_rows);
     }
     let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())? + "\n";
-    write(&out.join("pairs.json"), &text)?;
-    write(&out.join("pairs.md"), &md)?;
-    if json {
-        print!("{text}");
-    } else {
-        print!("{md}");
-        eprintln!("wrote {} and pairs.md", out.join("pairs.json").display());
-    }
-    Ok(())
+    emit(out, "pairs", &text, &md, json)
 }
 
 /// The evaluation counts of a run of `method` at `dt` (untimed).
