@@ -70,10 +70,30 @@ fn col_of(p: &SparsePattern, slot: usize) -> usize {
 fn cloth_llt_n16_n32() {
     for m in [16, 32] {
         let ls = check(m, MatrixKind::SymmetricPositiveDefinite);
-        // faer's flop-ratio heuristic keeps N = 16 simplicial; from N = 32 on it is supernodal.
-        assert_eq!(ls.cholesky_is_supernodal(), Some(m >= 32), "N = {m}");
+        // SUPERNODAL_THRESHOLD (0.25 of faer's default): cloths from N = 8 on are supernodal.
+        assert_eq!(ls.cholesky_is_supernodal(), Some(true), "N = {m}");
         assert_eq!(ls.lu_is_supernodal(), None, "no LU fallback needed");
     }
+}
+
+#[test]
+fn a_chain_stays_simplicial() {
+    // A chain of 16 particles (3x3 blocks on the block tridiagonal, as chain-16's springs):
+    // little fill, where faer's simplicial Cholesky measured 2x faster than supernodal.
+    let n = 3 * 15;
+    let mut entries = Vec::new();
+    for bi in 0..15usize {
+        for bj in bi.saturating_sub(1)..(bi + 2).min(15) {
+            for a in 0..3 {
+                for b in 0..3 {
+                    entries.push((3 * bi + a, 3 * bj + b));
+                }
+            }
+        }
+    }
+    let p = SparsePattern::from_entries(n, &entries).unwrap();
+    let ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    assert_eq!(ls.cholesky_is_supernodal(), Some(false));
 }
 
 #[test]

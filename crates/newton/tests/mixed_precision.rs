@@ -117,8 +117,8 @@ fn laplacian_cloth(m: usize, delta: f64) -> (SparsePattern, Vec<f64>) {
 
 #[test]
 fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
-    // cond ~ 1e10 > 1 / eps_f32: the f32 factor exists but refinement cannot contract.
-    let (p, v) = laplacian_cloth(16, 1e-8);
+    // cond ~ 1e9 > 1 / eps_f32: the f32 factor exists but refinement cannot contract.
+    let (p, v) = laplacian_cloth(16, 1e-7);
     let b = rhs(p.dim());
     let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
     ls.set_precision(FactorPrecision::Mixed);
@@ -136,6 +136,17 @@ fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
     assert_eq!(x, y);
     assert_eq!(ls.stats().f64_fallbacks, 1);
     assert_eq!(ls.stats().linear_iterations, s.linear_iterations);
+
+    // cond ~ 1e10: the f32 factorization itself fails (a non-positive pivot); same fallback.
+    let (p, v) = laplacian_cloth(16, 1e-8);
+    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    ls.set_precision(FactorPrecision::Mixed);
+    ls.factorize(&v).unwrap();
+    let mut x = b.clone();
+    ls.solve_in_place(&mut x).unwrap();
+    let s = ls.stats().clone();
+    assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (0, 1), "{s:?}");
+    assert!(backward_error(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
 }
 
 #[test]

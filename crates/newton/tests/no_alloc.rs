@@ -101,6 +101,10 @@ fn check_linear(m: usize, diag: f64, kind: MatrixKind, expect: FactorizationKind
     let (p, v) = grid(m, diag);
     let n = p.dim();
     let mut ls = LinearSolver::new(&p, kind).unwrap();
+    if kind == MatrixKind::SymmetricPositiveDefinite {
+        // 4^3 exercises the simplicial Cholesky, 12^3 the supernodal one.
+        assert_eq!(ls.cholesky_is_supernodal(), Some(m >= 12), "{m}^3 grid");
+    }
     let mut b = vec![1.0; n];
     assert_eq!(factor_solve(&mut ls, &v, &mut b), expect); // warm-up
     let mut v2 = v.clone();

@@ -8,11 +8,19 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::SparseColMatRef;
 use faer::{Par, Side};
 
 use super::{square_pattern, symbolic_err, LinearSolver, LDLT_PIVOT_TOL};
 use crate::NewtonError;
+
+/// When the symbolic analysis picks the supernodal factorization: faer's rule is supernodal when
+/// its flop estimate per nonzero of `L` exceeds `40 x threshold`; its default threshold (1.0)
+/// kept cloth-8 and cloth-16 simplicial, which factored 1.6x and 2.2x slower than supernodal
+/// (`lbe_variants`, docs/newton.md "Simplicial or supernodal"). At 0.25 the cloths go
+/// supernodal and chain-16 (a band, 2x faster simplicial) stays simplicial.
+pub(super) const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold(0.25);
 
 pub(super) struct CholeskyState {
     pub(super) symbolic: SymbolicCholesky<usize>,
@@ -35,7 +43,10 @@ impl LinearSolver {
             self.symbolic_matrix(),
             Side::Lower,
             ordering,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SUPERNODAL_THRESHOLD,
+                ..Default::default()
+            },
         )
         .map_err(symbolic_err)?;
         self.stats.symbolic_analyses += 1;
