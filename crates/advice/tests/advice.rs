@@ -8,15 +8,32 @@ mod common;
 use common::{stiff_spring, stiff_spring_cloth};
 
 #[test]
+fn the_stiff_spring_cloth_at_a_sixtieth_of_a_second_gets_an_implicit_method() {
+    // docs/stability.md's stiff-spring cloth (k' = 5e5): symplectic Euler needs 155 substeps
+    // per 1/60 s frame, which cost about 3x one linearized-backward-Euler step (docs/advice.md).
+    let scene = stiff_spring_cloth(5e5);
+    let advice = advise(&scene, &AdviceOptions::default()).unwrap();
+    assert_eq!(advice.frame, 1.0 / 60.0);
+    let best = advice.recommendation().expect("a recommendation");
+    assert_eq!(best.kind, MethodKind::Implicit, "{:#?}", advice.candidates);
+    assert_eq!(best.substeps, 1, "{best:?}");
+    assert_eq!(advice.limiting_springs[0], stiff_spring(&scene));
+    let se = advice
+        .candidates
+        .iter()
+        .find(|c| c.method == "symplectic-euler")
+        .unwrap();
+    assert!(se.substeps > 100, "{se:?}");
+    assert_eq!(se.verdict, Verdict::TooManySubsteps, "{se:?}");
+}
+
+#[test]
 fn a_much_stiffer_spring_in_the_cloth_gets_an_implicit_method() {
-    // docs/stability.md's stiff-spring cloth (k' = 5e5) is a near-tie between symplectic Euler
-    // with 155 substeps and linearized backward Euler (tests/cost.rs); at k' = 5e6 the
-    // substeps grow by sqrt(10) and an implicit method at the frame dt wins by far.
+    // At k' = 5e6 the substeps grow by sqrt(10) and an implicit method wins by far.
     let scene = stiff_spring_cloth(5e6);
     let advice = advise(&scene, &AdviceOptions::default()).unwrap();
     let best = advice.recommendation().expect("a recommendation");
     assert_eq!(best.kind, MethodKind::Implicit, "{:#?}", advice.candidates);
-    assert_eq!(advice.limiting_springs[0], stiff_spring(&scene));
     let se = advice
         .candidates
         .iter()

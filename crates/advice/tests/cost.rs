@@ -8,48 +8,43 @@ use timestep_scenes::{builtin, Scene};
 
 static TIMING: Mutex<()> = Mutex::new(());
 
-/// The advice on `scene` and the measured cost (s per simulated second, median of 3 runs of
-/// 1 s) of its symplectic-Euler and linearized-backward-Euler candidates, as (winner, other).
-fn winner_against_the_other(scene: &Scene) -> ((String, f64, f64), (String, f64)) {
+/// The advice's recommendation on `scene` against symplectic Euler with its substeps and one
+/// linearized-backward-Euler step per frame, all run for 1 s (median of 3 runs): the
+/// recommendation's (method, predicted, measured) cost per simulated second and the measured
+/// cost of each of the two.
+fn recommendation_against_the_two(scene: &Scene) -> ((String, f64, f64), Vec<(String, f64)>) {
     let advice = advise(scene, &AdviceOptions::default()).unwrap();
     let best = advice.recommendation().expect("a recommendation").clone();
-    let pair = ["symplectic-euler", "linearized-backward-euler"];
-    assert!(
-        pair.contains(&best.method),
-        "recommended {} ({:#?})",
-        best.method,
-        advice.candidates
-    );
-    let other = advice
-        .candidates
-        .iter()
-        .find(|c| pair.contains(&c.method) && c.method != best.method)
-        .unwrap();
     let frame = advice.frame;
     let measured_best = measured_cost(scene, best.method, best.substeps, frame, 3);
-    let measured_other = measured_cost(scene, other.method, other.substeps, frame, 3);
+    let two = ["symplectic-euler", "linearized-backward-euler"]
+        .iter()
+        .map(|m| {
+            let c = advice.candidates.iter().find(|c| c.method == *m).unwrap();
+            (m.to_string(), measured_cost(scene, m, c.substeps, frame, 3))
+        })
+        .collect();
     (
         (
             best.method.to_string(),
             best.cost_per_simulated_second.unwrap(),
             measured_best,
         ),
-        (other.method.to_string(), measured_other),
+        two,
     )
 }
 
-#[test]
-fn on_cloth_16_the_cheaper_of_substepped_symplectic_euler_and_linearized_backward_euler_wins_as_predicted(
-) {
-    let _serial = TIMING.lock().unwrap_or_else(|e| e.into_inner());
-    let scene = builtin("cloth-16").unwrap();
-    let ((best, predicted, measured), (other, measured_other)) = winner_against_the_other(&scene);
-    // The winner is the cheaper one when both are actually run (25% for timing noise) ...
-    assert!(
-        measured <= 1.25 * measured_other,
-        "{best} {measured:.4e} s/s vs {other} {measured_other:.4e} s/s"
-    );
-    // ... and its predicted cost per simulated second is within 2x of the measured one.
+/// The recommendation costs no more than either of the two when run (within `noise`; itself
+/// excluded, timed once), and its
+/// predicted cost is within 2x of its measured one.
+fn check_against_the_two(scene: &Scene, noise: f64) {
+    let ((best, predicted, measured), two) = recommendation_against_the_two(scene);
+    for (other, measured_other) in two.iter().filter(|(m, _)| *m != best) {
+        assert!(
+            measured <= noise * measured_other,
+            "{best} {measured:.4e} s/s vs {other} {measured_other:.4e} s/s"
+        );
+    }
     let ratio = predicted / measured;
     assert!(
         (0.5..=2.0).contains(&ratio),
@@ -58,21 +53,18 @@ fn on_cloth_16_the_cheaper_of_substepped_symplectic_euler_and_linearized_backwar
 }
 
 #[test]
-fn on_the_stiff_spring_cloth_the_near_tie_goes_to_the_measured_cheaper() {
-    // docs/stability.md's cloth-16 with spring 119-120 at 5e5 N/m: symplectic Euler needs about
-    // 155 substeps, and then costs about as much per frame as one linearized-backward-Euler
-    // step (docs/advice.md). The advice must pick the one a measured run finds cheaper, within
-    // the noise of timing on a shared machine (50%).
+fn on_cloth_16_the_recommendation_is_no_costlier_than_substepped_symplectic_euler_or_linearized_backward_euler(
+) {
+    // cloth-16 at 1/60 s: symplectic Euler x 40 and one linearized-backward-Euler step cost
+    // about the same (docs/advice.md), velocity Verlet x 38 close by; 25% for timing noise.
     let _serial = TIMING.lock().unwrap_or_else(|e| e.into_inner());
-    let scene = stiff_spring_cloth(5e5);
-    let ((best, predicted, measured), (other, measured_other)) = winner_against_the_other(&scene);
-    assert!(
-        measured <= 1.5 * measured_other,
-        "{best} {measured:.4e} s/s vs {other} {measured_other:.4e} s/s"
-    );
-    let ratio = predicted / measured;
-    assert!(
-        (0.5..=2.0).contains(&ratio),
-        "{best}: predicted {predicted:.4e} s/s, measured {measured:.4e} s/s"
-    );
+    check_against_the_two(&builtin("cloth-16").unwrap(), 1.25);
+}
+
+#[test]
+fn on_the_stiff_spring_cloth_the_recommendation_is_no_costlier_than_the_two() {
+    // docs/stability.md's cloth-16 with spring 119-120 at 5e5 N/m: symplectic Euler needs 155
+    // substeps, about 3x one linearized-backward-Euler step (docs/advice.md).
+    let _serial = TIMING.lock().unwrap_or_else(|e| e.into_inner());
+    check_against_the_two(&stiff_spring_cloth(5e5), 1.25);
 }
