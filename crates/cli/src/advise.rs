@@ -15,11 +15,11 @@ pub struct AdviseArgs {
     #[arg(long)]
     scene: String,
     /// Frame time (s), stepped as equal substeps.
-    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_FRAME)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FRAME)]
     frame: f64,
     /// Largest position error (m) at the scene's t_end against a converged reference; checked
     /// with a short run of each finalist.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Print every candidate as JSON instead of the table.
     #[arg(long)]

@@ -20,7 +20,7 @@ pub struct DtLimitArgs {
     #[arg(long, default_value = "all")]
     method: String,
     /// Horizon of each classification run in periods of the fastest mode (at least t_end).
-    #[arg(long, default_value_t = MeasureOptions::default().periods)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = MeasureOptions::default().periods)]
     periods: f64,
     /// Print JSON instead of a table.
     #[arg(long)]

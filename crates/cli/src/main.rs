@@ -68,7 +68,19 @@ fn exit_on_parse_error(err: clap::Error) -> ! {
     std::process::exit(2);
 }
 
+/// Restore the default action of SIGPIPE (terminate quietly), which Rust's runtime sets to
+/// "ignore": otherwise `timestep methods --json | head` panics on the first write after `head`
+/// exits ("failed printing to stdout: Broken pipe"). What every Unix filter does.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in `main`, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    restore_sigpipe();
     let cli = Cli::try_parse().unwrap_or_else(|err| exit_on_parse_error(err));
     let result: Result<()> = match cli.command {
         Command::Run(args) => run::run(&args),

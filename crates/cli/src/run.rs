@@ -22,10 +22,10 @@ pub struct RunArgs {
     #[arg(long)]
     pub(crate) method: String,
     /// Time step (s); defaults to the scene file's `dt` if it has one.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub(crate) dt: Option<f64>,
     /// End time (s); defaults to the scene's t_end.
-    #[arg(long = "t-end", allow_negative_numbers = true)]
+    #[arg(long = "t-end", allow_hyphen_values = true)]
     pub(crate) t_end: Option<f64>,
     /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
     /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
@@ -40,11 +40,11 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1)]
     pub(crate) every: usize,
     /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub(crate) rtol: Option<f64>,
     /// Absolute error tolerance (m, m/s) of an embedded pair's error-controlled steps
     /// (default 1e-6).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub(crate) atol: Option<f64>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]

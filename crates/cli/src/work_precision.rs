@@ -21,18 +21,18 @@ pub struct WorkPrecisionArgs {
     #[arg(long, num_args = 1.., default_value = "all")]
     method: Vec<String>,
     /// End time (s); defaults to the scene's t_end.
-    #[arg(long = "t-end", allow_negative_numbers = true)]
+    #[arg(long = "t-end", allow_hyphen_values = true)]
     t_end: Option<f64>,
     /// Write work-precision.svg, error-vs-dt.svg, points.json and cheapest.md here, and cache
     /// the reference here.
     #[arg(long)]
     out: Option<PathBuf>,
     /// A run longer than this (s) ends its method's sweep.
-    #[arg(long, allow_negative_numbers = true, default_value_t = SweepOptions::default().budget)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = SweepOptions::default().budget)]
     budget: f64,
     /// A reference check run longer than this (s) ends the halving of the reference's dt
     /// (big scenes: cloth-32 needs more than the default).
-    #[arg(long = "reference-budget", allow_negative_numbers = true, default_value_t = ReferenceOptions::default().budget)]
+    #[arg(long = "reference-budget", allow_hyphen_values = true, default_value_t = ReferenceOptions::default().budget)]
     reference_budget: f64,
     /// Most halvings of the reference's dt while its check exceeds the target (each doubles
     /// the reference's cost).

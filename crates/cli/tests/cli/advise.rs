@@ -189,8 +189,21 @@ fn advise_bad_input_is_one_line_and_exit_2() {
     ] {
         timestep(&["advise", "--scene", "oscillator", flag, value]).fails_with(&[message]);
     }
-    // clap reads `-1e-3` after a flag as short options; `=` passes it as the value.
-    timestep(&["advise", "--scene", "oscillator", "--tolerance=-1e-3"])
-        .fails_with(&["error: --tolerance must be a finite number > 0 m, got -0.001"]);
+    // Negative values in scientific notation reach the check (clap's own negative-number test
+    // does not know exponents: numeric flags take hyphen values), with or without `=`.
+    for args in [["--tolerance", "-1e-3"], ["--tolerance=-1e-3", "--json"]] {
+        timestep(&["advise", "--scene", "oscillator", args[0], args[1]])
+            .fails_with(&["error: --tolerance must be a finite number > 0 m, got -0.001"]);
+    }
+    timestep(&[
+        "run",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "--dt",
+        "-1e-3",
+    ])
+    .fails_with(&["error: --dt must be a positive finite number of seconds, got -0.001"]);
     timestep(&["advise", "--scene", "no-such-scene"]).fails_with(&["error: --scene no-such-scene"]);
 }

@@ -35,3 +35,38 @@ fn every_method_is_listed_with_order_and_kind() {
     let table = timestep(&["methods"]).ok();
     assert!(table.contains("linearized-backward-euler"));
 }
+
+#[test]
+fn a_closed_stdout_ends_the_run_quietly_not_with_a_panic() {
+    // `timestep methods --json | head -c 1`: the reader is gone before timestep writes.
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_timestep"))
+        .args(["methods", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn timestep");
+    drop(child.stdout.take());
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_ne!(status.code(), Some(101), "{stderr}");
+    // Killed by SIGPIPE, or (rarely) a clean exit when a child forked by a parallel test held
+    // the pipe open for an instant and the write went through.
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        const SIGPIPE: i32 = 13;
+        assert!(
+            status.signal() == Some(SIGPIPE) || status.success(),
+            "{status:?} {stderr}"
+        );
+    }
+}
