@@ -56,7 +56,9 @@ impl MethodRegions {
     }
 }
 
-pub(crate) const PALETTE: [RGBColor; 10] = [
+/// Matplotlib's ten colours, then three more so that all thirteen methods of a chart
+/// (ten fixed-step, three embedded pairs) differ.
+pub(crate) const PALETTE: [RGBColor; 13] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -67,6 +69,9 @@ pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 0),
+    RGBColor(230, 171, 2),
+    RGBColor(0, 109, 91),
 ];
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -470,4 +475,21 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), StabilityErr
     foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
         .map_err(|x| err(&x))?;
     root.present().map_err(|x| err(&x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PALETTE;
+
+    #[test]
+    fn every_method_of_a_chart_gets_its_own_colour() {
+        let methods =
+            timestep_integrators::registry().len() + timestep_integrators::pair_names().len();
+        assert!(methods <= PALETTE.len(), "{methods} methods");
+        for (i, a) in PALETTE.iter().enumerate() {
+            for b in &PALETTE[..i] {
+                assert_ne!((a.0, a.1, a.2), (b.0, b.1, b.2));
+            }
+        }
+    }
 }

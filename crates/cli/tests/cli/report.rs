@@ -90,6 +90,25 @@ fn quick_report_has_every_section_chart_and_number() {
             .unwrap()
     };
     assert!(final_energy("forward-euler") > 0.5 && final_energy("backward-euler") < 0.5);
+    // The embedded pairs join every work-precision sweep, and tightening the tolerance
+    // lowers the error.
+    for wp in summary["work_precision"].as_array().unwrap() {
+        for pair in ["bs3", "dopri5", "tsit5"] {
+            let errors: Vec<f64> = wp["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|p| p["method"] == pair)
+                .filter_map(|p| p["error"].as_f64())
+                .collect();
+            assert!(errors.len() >= 2, "{pair} on {}: {errors:?}", wp["scene"]);
+            assert!(
+                errors.last() < errors.first(),
+                "{pair} on {}: {errors:?}",
+                wp["scene"]
+            );
+        }
+    }
     // The replay's failing method fails, the other holds.
     for s in summary["replay"]["scenes"].as_array().unwrap() {
         assert!(

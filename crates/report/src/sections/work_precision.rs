@@ -6,6 +6,7 @@ use crate::html::{command, escape, figure, table};
 use crate::numbers::{format_number, round4};
 use crate::ReportError;
 use serde::Serialize;
+use timestep_integrators::pair_names;
 use timestep_precision::{
     cheapest, start_dt, sweep, write_work_precision_svg, ReferenceOptions, SweepOptions,
     WorkPrecision, ERROR_LEVELS,
@@ -85,9 +86,10 @@ fn scene_sweep(
         cache_dir: Some(ctx.out.to_path_buf()),
         ..SweepOptions::default()
     };
+    let pairs = pair_names();
     let bar = ctx.progress.phase(
         &format!("work-precision on {name} (timed)"),
-        ctx.methods.len(),
+        ctx.methods.len() + 1,
     );
     let mut joined: Option<WorkPrecision> = None;
     for m in ctx.methods {
@@ -116,8 +118,21 @@ fn scene_sweep(
         }
         bar.inc(1);
     }
+    // The embedded pairs, each swept over rtol = atol = 1e-2, 1e-3, ... (as many tolerances
+    // as dt points), by the same budget rule.
+    let opts = SweepOptions {
+        dts: Some(Vec::new()),
+        pairs: pairs.iter().map(|p| p.to_string()).collect(),
+        ..base.clone()
+    };
+    let wp = sweep(&s, &[], &opts)?;
+    bar.inc(1);
     bar.finish_and_clear();
-    Ok(joined.expect("at least one method"))
+    let mut joined = joined.expect("at least one method");
+    joined.points.extend(wp.points);
+    joined.starts.extend(wp.starts);
+    joined.stopped_early.extend(wp.stopped_early);
+    Ok(joined)
 }
 
 /// The sweeps, charts and cheapest tables of the three scenes.
@@ -129,7 +144,9 @@ pub fn build(
         "<p>Speed against accuracy: for each method, dt halves from 0.9 x its measured stable \
          dt (capped at 1/30 s), and each run gives the max over particles of the position \
          error at t_end against a converged rk4 reference (metres) and its wall time, set-up \
-         included (seconds, one timed run after the untimed one that gives the error, one run at a time; `timestep work-precision` takes the median of 3). Lower left is \
+         included (seconds, one timed run after the untimed one that gives the error, one run at a time; `timestep work-precision` takes the median of 3). The embedded \
+         pairs (bs3, dopri5, tsit5) control their own steps: they are swept over rtol = atol = \
+         1e-2, 1e-3, ... instead, each point at its mean step. Lower left is \
          better. Crosses on the top edge: diverged runs. The sweep of a method stops once one \
          run exceeds the budget.</p>\n",
     );
