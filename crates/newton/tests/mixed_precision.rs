@@ -1,11 +1,12 @@
 //! Mixed precision (`f32` factor + `f64` iterative refinement) and the factor-preconditioned
 //! iterations (`solve_preconditioned`): residual tolerance, `f64` fallback on ill-conditioned
-//! matrices, CG in one iteration with a factor of the same matrix, fallbacks on indefinite ones.
+//! matrices, CG in one iteration with a factor of the same matrix, fallbacks on indefinite ones,
+//! and the componentwise stop on badly scaled matrices (the stability probe's).
 
 #![allow(clippy::needless_range_loop)] // index loops over CSC columns read clearer here
 use timestep_newton::{
     FactorPrecision, FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern,
-    MIXED_BACKWARD_ERROR_TOL,
+    MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL,
 };
 
 include!("common/cloth_matrix.rs");
@@ -27,6 +28,24 @@ fn backward_error(p: &SparsePattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
     }
     let inf = |y: &[f64]| y.iter().fold(0.0f64, |m, a| m.max(a.abs()));
     r / (inf(&row) * inf(x) + inf(b))
+}
+
+/// Componentwise (Oettli-Prager) backward error `max_i |b - A x|_i / (|A| |x| + |b|)_i`
+/// (full values; a row with a zero denominator has a zero residual and counts 0).
+fn omega(p: &SparsePattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let mut r = b.to_vec();
+    let mut s: Vec<f64> = b.iter().map(|a| a.abs()).collect();
+    for j in 0..p.dim() {
+        for k in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+            let i = p.row_idx()[k];
+            r[i] -= v[k] * x[j];
+            s[i] += (v[k] * x[j]).abs();
+        }
+    }
+    r.iter()
+        .zip(&s)
+        .map(|(r, s)| if *s == 0.0 { 0.0 } else { r.abs() / s })
+        .fold(0.0, f64::max)
 }
 
 fn rhs(n: usize) -> Vec<f64> {
@@ -66,7 +85,7 @@ fn mixed_meets_the_f64_residual_tolerance_on_cloth_matrices() {
         direct.factorize(&v).unwrap();
         let mut x64 = b.clone();
         direct.solve_in_place(&mut x64).unwrap();
-        let e64 = backward_error(&p, &v, &x64, &b);
+        let e64 = omega(&p, &v, &x64, &b);
         assert!(
             e64 <= MIXED_BACKWARD_ERROR_TOL,
             "f64 m={m} delta={delta}: {e64:e}"
@@ -78,11 +97,13 @@ fn mixed_meets_the_f64_residual_tolerance_on_cloth_matrices() {
         assert!(mixed.factor_is_f32());
         let mut x = b.clone();
         mixed.solve_in_place(&mut x).unwrap();
-        let e = backward_error(&p, &v, &x, &b);
+        let e = omega(&p, &v, &x, &b);
         assert!(
             e <= MIXED_BACKWARD_ERROR_TOL,
             "mixed m={m} delta={delta}: {e:e}"
         );
+        // The normwise backward error is at most the componentwise one.
+        assert!(backward_error(&p, &v, &x, &b) <= e);
         let s = mixed.stats();
         assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (1, 0));
         assert!(
@@ -128,7 +149,7 @@ fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
     let s = ls.stats().clone();
     assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (1, 1), "{s:?}");
     assert!(!ls.factor_is_f32());
-    let e = backward_error(&p, &v, &x, &b);
+    let e = omega(&p, &v, &x, &b);
     assert!(e <= MIXED_BACKWARD_ERROR_TOL, "{e:e}");
     // The fallback factor serves later solves directly (no further fallback or refinement).
     let mut y = b.clone();
@@ -146,7 +167,7 @@ fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
     ls.solve_in_place(&mut x).unwrap();
     let s = ls.stats().clone();
     assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (0, 1), "{s:?}");
-    assert!(backward_error(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
+    assert!(omega(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
 }
 
 #[test]
@@ -164,7 +185,7 @@ fn matrix_outside_the_f32_range_falls_back_at_factorize() {
     );
     let mut x = b.clone();
     ls.solve_in_place(&mut x).unwrap();
-    assert!(backward_error(&p, &big, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
+    assert!(omega(&p, &big, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
 }
 
 #[test]
@@ -224,7 +245,7 @@ fn mixed_reads_only_the_lower_triangle() {
     ls.factorize(&garbage).unwrap();
     let mut x = b.clone();
     ls.solve_in_place(&mut x).unwrap();
-    assert!(backward_error(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
+    assert!(omega(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
     let mut y = b.clone();
     ls.solve_preconditioned(&garbage, &mut y, 1e-12, 20)
         .unwrap();
@@ -269,5 +290,75 @@ fn indefinite_matrices_fall_back_as_in_double_precision() {
             0
         };
         assert_eq!(s.f64_fallbacks, fallbacks, "{precision:?}");
+    }
+}
+
+/// The matrix of the oscillator stability probe (`crates/stability/tests/regions.rs`) for
+/// linearized backward Euler at `w dt = 1e4`, `zeta = 0.7`: `(1 + 2 zeta w dt + (w dt)^2) I_3`,
+/// with the right-hand sides of its two probe steps. The probe reads `x_1 = 1 + dv ~ 1e-8`, so
+/// a relative error `e` in `dv` is `1e8 e` in the amplification: the probe needs `dv` as
+/// accurate as the `f64` solve gives it (a few `u`). The normwise stop at `1e-14` left
+/// `8e-15` (and failed the probe); the componentwise stop iterates to `f64` round-off.
+#[test]
+fn mixed_is_as_accurate_as_f64_on_the_stability_probe_matrix() {
+    let a = 1.0 + 1.4e4 + 1e8;
+    let p = SparsePattern::from_entries(3, &[(0, 0), (1, 1), (2, 2)]).unwrap();
+    let v = [a; 3];
+    for b0 in [-1e8, -(a - 1.0)] {
+        let b = [b0, 0.0, 0.0];
+        let exact = b0 / a; // one correctly rounded division
+        for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
+            let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+            ls.set_precision(precision);
+            ls.factorize(&v).unwrap();
+            assert_eq!(ls.factor_is_f32(), precision == FactorPrecision::Mixed);
+            let mut x = b;
+            ls.solve_in_place(&mut x).unwrap();
+            // f64 Cholesky: a rounded square root and two divisions, within 4u.
+            let error = (x[0] - exact).abs() / exact.abs();
+            assert!(
+                error <= 2.0 * f64::EPSILON,
+                "{precision:?} b0={b0}: relative error {error:e}"
+            );
+            assert_eq!(&x[1..], &[0.0, 0.0]);
+            assert!(omega(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TARGET);
+            assert_eq!(ls.stats().f64_fallbacks, 0);
+        }
+    }
+}
+
+/// A cloth matrix with rows of about 1 and about 1e8 (`D A D` with `D` = 1 or 1e4 on
+/// alternating nodes, like a soft cloth pinned to stiff springs): the normwise stop measures
+/// every row against `|A|_inf ~ 1e8`, so the rows of 1 could keep residuals of `1e-6`; the
+/// componentwise stop gives every row the backward error of the `f64` solve.
+#[test]
+fn mixed_meets_the_f64_componentwise_backward_error_on_badly_scaled_rows() {
+    for m in [8, 16] {
+        let (p, mut v) = cloth_matrix(m, 0.0);
+        let d: Vec<f64> = (0..p.dim())
+            .map(|i| if (i / 3) % 2 == 0 { 1.0 } else { 1e4 })
+            .collect();
+        for j in 0..p.dim() {
+            for k in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+                v[k] *= d[p.row_idx()[k]] * d[j];
+            }
+        }
+        let b = rhs(p.dim());
+        let mut errors = Vec::new();
+        for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
+            let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+            ls.set_precision(precision);
+            ls.factorize(&v).unwrap();
+            let mut x = b.clone();
+            ls.solve_in_place(&mut x).unwrap();
+            assert_eq!(ls.stats().f64_fallbacks, 0, "m={m} {precision:?}");
+            errors.push(omega(&p, &v, &x, &b));
+        }
+        let (e64, e_mixed) = (errors[0], errors[1]);
+        assert!(e64 <= MIXED_BACKWARD_ERROR_TOL, "m={m} f64: {e64:e}");
+        assert!(
+            e_mixed <= MIXED_BACKWARD_ERROR_TOL,
+            "m={m} mixed: {e_mixed:e}"
+        );
     }
 }

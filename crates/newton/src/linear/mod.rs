@@ -17,7 +17,10 @@ use cholesky::CholeskyState;
 use lu::{LuNumeric, LuState};
 pub use ordering::{nested_dissection, Ordering, ND_LEAF};
 use refinement::{IterWork, MixedState};
-pub use refinement::{MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TOL, REFINEMENT_CONTRACTION};
+pub use refinement::{
+    MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL,
+    REFINEMENT_CONTRACTION,
+};
 
 /// An `LDL^T` pivot `d_j` is rejected (fall back to LU) when `|d_j| <= LDLT_PIVOT_TOL * max|A|`.
 ///

@@ -5,10 +5,13 @@
 //! Iterative refinement (Wilkinson; Higham, *Accuracy and Stability of Numerical Algorithms*,
 //! 2nd ed., ch. 12): with `x_0 = 0`, `r_k = b - A x_k` in `f64`, `x_{k+1} = x_k + M^-1 r_k`
 //! where `M = L L^T` is the `f32` factor of `A`. The error contracts by about
-//! `cond(A) * eps_f32` per step, so it converges while `cond(A) << 1 / eps_f32 ~ 1.7e7`; it stops
-//! when the normwise backward error `|r|_inf / (|A|_inf |x|_inf + |b|_inf)` is at most
-//! [`MIXED_BACKWARD_ERROR_TOL`], and is declared stalled (the caller falls back to an `f64`
-//! factor) when a step fails to halve `|r|_inf` or after [`MAX_REFINEMENT_STEPS`] steps.
+//! `cond(A) * eps_f32` per step, so it converges while `cond(A) << 1 / eps_f32 ~ 1.7e7`. The
+//! stopping test is the componentwise (Oettli-Prager) backward error
+//! `omega = max_i |r_i| / (|A| |x| + |b|)_i` (Higham ch. 7.2), as in LAPACK's `xPORFS`: done
+//! at `omega <=` [`MIXED_BACKWARD_ERROR_TARGET`] (`f64` round-off), or when a step fails to
+//! halve `omega` (the residual's own round-off floor) with `omega <=`
+//! [`MIXED_BACKWARD_ERROR_TOL`]; a step that fails to halve `omega` above that, or
+//! [`MAX_REFINEMENT_STEPS`] steps, is a stall (the caller falls back to an `f64` factor).
 
 use faer::dyn_stack::MemStack;
 use faer::sparse::linalg::cholesky::LltRef;
@@ -17,17 +20,27 @@ use faer::{Conj, MatMut, Par};
 use super::{LinearSolver, MatrixKind};
 use crate::NewtonError;
 
-/// Mixed-precision solves stop when the normwise backward error
-/// `|b - A x|_inf / (|A|_inf |x|_inf + |b|_inf)` is at most this (an `f64` Cholesky solve of the
-/// cloth matrices reaches about `1e-16`; this is the residual tolerance both paths must meet).
-pub const MIXED_BACKWARD_ERROR_TOL: f64 = 1e-14;
+/// Mixed-precision refinement stops as converged when the componentwise backward error
+/// `omega = max_i |b - A x|_i / (|A| |x| + |b|)_i` is at most this, `2^-52 = 2u` (`u` the unit
+/// round-off of `f64`; LAPACK's `xPORFS` stops at the same `eps`): no `f64` solve does better.
+pub const MIXED_BACKWARD_ERROR_TARGET: f64 = f64::EPSILON;
+
+/// When a refinement step fails to halve `omega` (the computed residual has reached its own
+/// round-off floor, about `u` times the nonzeros of a row), the solve is accepted if `omega` is at
+/// most this, and falls back to the `f64` factorization otherwise. `1e-15 = 9u`: the `f64`
+/// Cholesky solve of the cloth matrices and of the stability probe's reaches `omega` of
+/// `1e-16` to `5e-16` (docs/newton.md, "Mixed precision: the componentwise stop"), so a mixed
+/// solution accepted here has a backward error within a small multiple of the `f64` one in every
+/// component, however badly the rows are scaled.
+pub const MIXED_BACKWARD_ERROR_TOL: f64 = 1e-15;
 
 /// Refinement steps (corrections after the first `f32` solve) before a mixed solve falls back
 /// to the `f64` factorization.
 pub const MAX_REFINEMENT_STEPS: usize = 10;
 
-/// A refinement step must multiply `|r|_inf` by at most this, or the solve falls back to `f64`
-/// (the contraction factor is about `cond(A) eps_f32`, so 0.5 means `cond(A)` near `1e7`).
+/// A refinement step must multiply the backward error (`omega` for mixed precision, `|r|_inf`
+/// for Richardson) by at most this, or the iteration has stopped contracting (the contraction
+/// factor is about `cond(A) eps_f32`, so 0.5 means `cond(A)` near `1e7`).
 pub const REFINEMENT_CONTRACTION: f64 = 0.5;
 
 /// Buffers of the mixed-precision path, allocated by `set_precision(Mixed)`.
@@ -38,8 +51,6 @@ pub(super) struct MixedState {
     pub(super) a32: Vec<f32>,
     /// The matrix of the last `factorize` in `f64` (residuals; refactorized on a fallback).
     pub(super) a: Vec<f64>,
-    /// `|A|_inf` of that matrix.
-    pub(super) a_norm: f64,
     /// `f32` right-hand side / correction.
     pub(super) w: Vec<f32>,
 }
@@ -50,7 +61,6 @@ impl MixedState {
             l32: vec![0.0; factor_len],
             a32: vec![0.0; nnz],
             a: vec![0.0; nnz],
-            a_norm: 0.0,
             w: vec![0.0; n],
         }
     }
@@ -64,7 +74,7 @@ pub(super) struct IterWork {
     pub(super) r: Vec<f64>,
     /// Preconditioned residual / correction.
     pub(super) z: Vec<f64>,
-    /// CG search direction.
+    /// CG search direction; `|A| |x| + |b|` of the componentwise stop.
     pub(super) p: Vec<f64>,
     /// `A p`.
     pub(super) q: Vec<f64>,
@@ -89,6 +99,21 @@ enum Refinement {
     /// Stopped contracting (or produced a non-finite value) after this many corrections.
     Stalled(usize),
 }
+
+/// What ends a refinement loop.
+#[derive(Clone, Copy)]
+enum Stop {
+    /// Mixed precision: the componentwise backward error `omega` (see the module docs).
+    Componentwise,
+    /// Richardson iteration: `|r|_inf <= tol |b|_inf`.
+    Relative(f64),
+}
+
+/// Denominators `(|A| |x| + |b|)_i` below this count as this in `omega` (so an exactly zero row,
+/// `r_i = 0`, contributes 0): below `f64::MIN_POSITIVE / eps` the subnormal spacing exceeds `eps`
+/// of the denominator, and a residual there is round-off (LAPACK's `safe2`, without its factor
+/// `nz`).
+const OMEGA_SAFE_DENOMINATOR: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 fn norm_inf(x: &[f64]) -> f64 {
     x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
@@ -133,28 +158,57 @@ impl LinearSolver {
         m
     }
 
-    /// Copies `values` into the mixed state (`f64` and `f32`) and computes `|A|_inf`
-    /// (row sums of `|a_ij|`, the lower triangle counted twice off the diagonal for SPD).
-    pub(super) fn store_mixed_matrix(&mut self, values: &[f64]) {
-        let m = self.mixed.as_mut().expect("mixed state");
-        let row_sum = &mut self.work.r;
-        row_sum.fill(0.0);
+    /// `r = b - A x` and `omega = max_i |r_i| / (|A| |x| + |b|)_i` (the componentwise backward
+    /// error, zero denominators guarded by [`OMEGA_SAFE_DENOMINATOR`]), in one pass over `A`
+    /// (lower triangle only for SPD); `s` is scratch for `|A| |x|`.
+    fn residual_componentwise(
+        &self,
+        values: &[f64],
+        x: &[f64],
+        b: &[f64],
+        r: &mut [f64],
+        s: &mut [f64],
+    ) -> f64 {
+        r.fill(0.0);
+        s.fill(0.0);
+        let lower_only = self.kind == MatrixKind::SymmetricPositiveDefinite;
         for j in 0..self.n {
             let range = self.col_ptr[j]..self.col_ptr[j + 1];
-            let rows = self.row_idx[range.clone()].iter();
-            let slots = m.a[range.clone()].iter_mut().zip(&mut m.a32[range.clone()]);
-            for ((&i, &v), (a, a32)) in rows.zip(&values[range]).zip(slots) {
-                *a = v;
-                *a32 = v as f32;
-                if i >= j {
-                    row_sum[i] += v.abs();
-                    if i > j {
-                        row_sum[j] += v.abs();
-                    }
+            let xj = x[j];
+            let (mut rj, mut sj) = (0.0, 0.0);
+            for (&i, &a) in self.row_idx[range.clone()].iter().zip(&values[range]) {
+                if !lower_only {
+                    r[i] += a * xj;
+                    s[i] += (a * xj).abs();
+                } else if i > j {
+                    r[i] += a * xj;
+                    s[i] += (a * xj).abs();
+                    rj += a * x[i];
+                    sj += (a * x[i]).abs();
+                } else if i == j {
+                    rj += a * xj;
+                    sj += (a * xj).abs();
                 }
             }
+            r[j] += rj;
+            s[j] += sj;
         }
-        m.a_norm = norm_inf(row_sum);
+        let mut omega = 0.0f64;
+        for ((ri, &si), &bi) in r.iter_mut().zip(s.iter()).zip(b) {
+            *ri = bi - *ri;
+            let denominator = (si + bi.abs()).max(OMEGA_SAFE_DENOMINATOR);
+            omega = omega.max(ri.abs() / denominator);
+        }
+        omega
+    }
+
+    /// Copies `values` into the mixed state (`f64` and `f32`).
+    pub(super) fn store_mixed_matrix(&mut self, values: &[f64]) {
+        let m = self.mixed.as_mut().expect("mixed state");
+        m.a.copy_from_slice(values);
+        for (a32, &v) in m.a32.iter_mut().zip(values) {
+            *a32 = v as f32;
+        }
     }
 
     /// `x <- M^-1 x` with the current factorization (the `f32` factor when the last
@@ -182,14 +236,13 @@ impl LinearSolver {
     }
 
     /// Preconditioned Richardson iteration `x += M^-1 (b - A x)` from `x = 0` on the matrix
-    /// `values`, `b = work.b`, result in `x`. Converged when the backward error is at most `tol`
-    /// (with `a_norm = |A|_inf`), or, for `a_norm = 0`, when `|r|_inf <= tol |b|_inf`.
+    /// `values`, `b = work.b`, result in `x`, until `stop` (see [`Stop`] and the module docs)
+    /// or `max_steps` corrections after the first.
     fn refine(
         &mut self,
         values: &[f64],
-        a_norm: f64,
         x: &mut [f64],
-        tol: f64,
+        stop: Stop,
         max_steps: usize,
     ) -> Refinement {
         let mut work = std::mem::replace(&mut self.work, IterWork::new(0));
@@ -199,7 +252,8 @@ impl LinearSolver {
             self.work = work;
             return Refinement::Converged(0);
         }
-        let mut r_norm = b_norm;
+        // The error measure of the last iterate: omega, or |r|_inf.
+        let mut previous = f64::INFINITY;
         work.r.copy_from_slice(&work.b);
         let mut outcome = Refinement::Stalled(max_steps);
         for k in 0..=max_steps {
@@ -208,21 +262,35 @@ impl LinearSolver {
             for (xi, &zi) in x.iter_mut().zip(&work.z) {
                 *xi += zi;
             }
-            let new_norm = self.residual(values, x, &work.b, &mut work.r);
-            let scale = a_norm * norm_inf(x) + b_norm;
-            if !new_norm.is_finite() || !scale.is_finite() {
+            let (error, converged, accept_on_stall) = match stop {
+                Stop::Componentwise => {
+                    let omega =
+                        self.residual_componentwise(values, x, &work.b, &mut work.r, &mut work.p);
+                    let accept = omega <= MIXED_BACKWARD_ERROR_TOL;
+                    (omega, omega <= MIXED_BACKWARD_ERROR_TARGET, accept)
+                }
+                Stop::Relative(tol) => {
+                    let r_norm = self.residual(values, x, &work.b, &mut work.r);
+                    (r_norm, r_norm <= tol * b_norm, false)
+                }
+            };
+            if !error.is_finite() {
                 outcome = Refinement::Stalled(k);
                 break;
             }
-            if new_norm <= tol * scale {
+            if converged {
                 outcome = Refinement::Converged(k);
                 break;
             }
-            if k > 0 && new_norm > REFINEMENT_CONTRACTION * r_norm {
-                outcome = Refinement::Stalled(k);
+            if error > REFINEMENT_CONTRACTION * previous {
+                outcome = if accept_on_stall {
+                    Refinement::Converged(k)
+                } else {
+                    Refinement::Stalled(k)
+                };
                 break;
             }
-            r_norm = new_norm;
+            previous = error;
         }
         self.work = work;
         outcome
@@ -233,14 +301,8 @@ impl LinearSolver {
     pub(super) fn solve_mixed(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
         self.work.b.copy_from_slice(rhs);
         let m = self.mixed.as_mut().expect("mixed state");
-        let (a, a_norm) = (std::mem::take(&mut m.a), m.a_norm);
-        let outcome = self.refine(
-            &a,
-            a_norm,
-            rhs,
-            MIXED_BACKWARD_ERROR_TOL,
-            MAX_REFINEMENT_STEPS,
-        );
+        let a = std::mem::take(&mut m.a);
+        let outcome = self.refine(&a, rhs, Stop::Componentwise, MAX_REFINEMENT_STEPS);
         let result = match outcome {
             Refinement::Converged(steps) => {
                 self.stats.linear_iterations += steps;
@@ -304,7 +366,8 @@ impl LinearSolver {
         let iters = if self.kind == MatrixKind::SymmetricPositiveDefinite {
             self.cg(values, rhs, tol, max_iters)
         } else {
-            match self.refine(values, 0.0, rhs, tol, max_iters.saturating_sub(1)) {
+            let stop = Stop::Relative(tol);
+            match self.refine(values, rhs, stop, max_iters.saturating_sub(1)) {
                 Refinement::Converged(k) => Ok(k + 1),
                 Refinement::Stalled(k) => Err(k + 1),
             }
