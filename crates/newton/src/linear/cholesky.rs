@@ -5,7 +5,7 @@ use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
+    factorize_symbolic_cholesky, supernodal, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
@@ -21,6 +21,56 @@ use crate::NewtonError;
 /// (`lbe_variants`, docs/newton.md "Simplicial or supernodal"). At 0.25 the cloths go
 /// supernodal and chain-16 (a band, 2x faster simplicial) stays simplicial.
 pub(super) const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold(0.25);
+
+/// The lower triangle of `P A P^T` (`P` the symbolic analysis's ordering) as a compressed-column
+/// pattern, with the slot of `A` each entry comes from: one gather per factorization
+/// (`a_perm[k] = values[source[k]] as f32`) replaces the `f64` to `f32` copy of the values and
+/// faer's `permute_self_adjoint_to_unsorted` (a counting sort per call) of the mixed-precision
+/// supernodal factorization, which then calls faer's low-level supernodal `LL^T` directly.
+pub(super) struct PermutedLower {
+    pub(super) col_ptr: Vec<usize>,
+    pub(super) row_idx: Vec<usize>,
+    /// `source[k]`: the slot of `A` (lower triangle, `row >= col`) entry `k` holds.
+    pub(super) source: Vec<usize>,
+}
+
+impl PermutedLower {
+    /// Built at set-up from `A`'s pattern and `perm_inv` (old index -> new index); rows sorted
+    /// within each column.
+    pub(super) fn new(n: usize, col_ptr: &[usize], row_idx: &[usize], perm_inv: &[usize]) -> Self {
+        // (new column, new row, source slot) of every lower-triangle entry of A.
+        let entries = (0..n).flat_map(|j| {
+            (col_ptr[j]..col_ptr[j + 1])
+                .filter(move |&s| row_idx[s] >= j)
+                .map(move |s| {
+                    let (pi, pj) = (perm_inv[row_idx[s]], perm_inv[j]);
+                    (pi.min(pj), pi.max(pj), s)
+                })
+        });
+        let mut new_col_ptr = vec![0usize; n + 1];
+        for (c, _, _) in entries.clone() {
+            new_col_ptr[c + 1] += 1;
+        }
+        for j in 0..n {
+            new_col_ptr[j + 1] += new_col_ptr[j];
+        }
+        let nnz = new_col_ptr[n];
+        let mut next = new_col_ptr.clone();
+        let mut pairs = vec![(0usize, 0usize); nnz];
+        for (c, r, s) in entries {
+            pairs[next[c]] = (r, s);
+            next[c] += 1;
+        }
+        for j in 0..n {
+            pairs[new_col_ptr[j]..new_col_ptr[j + 1]].sort_unstable();
+        }
+        Self {
+            col_ptr: new_col_ptr,
+            row_idx: pairs.iter().map(|p| p.0).collect(),
+            source: pairs.iter().map(|p| p.1).collect(),
+        }
+    }
+}
 
 pub(super) struct CholeskyState {
     pub(super) symbolic: SymbolicCholesky<usize>,
@@ -146,9 +196,20 @@ pub(super) fn cholesky_scratch(
     if !mixed {
         return f64_req;
     }
+    let supernodal_f32 = match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f32>(
+                s,
+                par,
+                Default::default(),
+            )
+        }
+        SymbolicCholeskyRaw::Simplicial(_) => StackReq::EMPTY,
+    };
     StackReq::any_of(&[
         f64_req,
         symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()),
+        supernodal_f32,
         symbolic.solve_in_place_scratch::<f32>(1, par),
     ])
 }

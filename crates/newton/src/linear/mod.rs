@@ -343,7 +343,18 @@ impl LinearSolver {
         self.precision = precision;
         if precision == FactorPrecision::Mixed && self.mixed.is_none() {
             if let Some(c) = &self.chol {
-                let state = MixedState::new(self.nnz(), c.symbolic.len_val(), self.n);
+                let permuted = match (c.symbolic.raw(), c.symbolic.perm()) {
+                    (SymbolicCholeskyRaw::Supernodal(_), Some(perm)) => {
+                        Some(cholesky::PermutedLower::new(
+                            self.n,
+                            &self.col_ptr,
+                            &self.row_idx,
+                            perm.arrays().1,
+                        ))
+                    }
+                    _ => None,
+                };
+                let state = MixedState::new(self.nnz(), c.symbolic.len_val(), self.n, permuted);
                 let req = cholesky::cholesky_scratch(&c.symbolic, self.par, true);
                 self.mixed = Some(state);
                 self.grow_mem(req);
@@ -670,5 +681,66 @@ mod tests {
         let a = [4.0, 1.0, 0.5, 1.0, 4.0, 1.0, 0.5, 1.0, 4.0];
         ls.factorize(&a).unwrap();
         assert_eq!(ls.factor_flops(), 14.0);
+    }
+
+    #[test]
+    fn fused_f32_gather_gives_the_bits_of_faers_permuting_factorization() {
+        // A 2D grid Laplacian plus identity, 3 dofs per node, under AMD: supernodal.
+        let m = 12;
+        let mut entries = Vec::new();
+        for y in 0..m {
+            for x in 0..m {
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (x2, y2) = (x + dx, y + dy);
+                    if x2 < m && y2 < m {
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                let (i, j) = (3 * (x + m * y) + a, 3 * (x2 + m * y2) + b);
+                                entries.extend([(i, j), (j, i)]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let p = SparsePattern::from_entries(3 * m * m, &entries).unwrap();
+        let values: Vec<f64> = (0..p.dim())
+            .flat_map(|j| (p.col_ptr()[j]..p.col_ptr()[j + 1]).map(move |s| (j, s)))
+            .map(|(j, s)| {
+                let i = p.row_idx()[s];
+                if i == j {
+                    40.0
+                } else {
+                    -1.0 / (1.0 + ((i * 7 + j * 3) % 5) as f64)
+                }
+            })
+            .collect();
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        assert_eq!(ls.cholesky_is_supernodal(), Some(true));
+        ls.set_precision(FactorPrecision::Mixed);
+        assert!(ls.mixed.as_ref().unwrap().permuted.is_some());
+        ls.factorize(&values).unwrap();
+        assert!(ls.factor_is_f32());
+        // faer's own path: f32 values in slot order, permuted inside factorize_numeric_llt.
+        let a32: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+        let c = ls.chol.as_ref().unwrap();
+        let mut l32 = vec![0.0f32; c.symbolic.len_val()];
+        let mut mem = MemBuffer::new(cholesky::cholesky_scratch(&c.symbolic, Par::Seq, true));
+        c.symbolic
+            .factorize_numeric_llt::<f32>(
+                &mut l32,
+                faer::sparse::SparseColMatRef::new(ls.symbolic_matrix(), &a32[..]),
+                faer::Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .unwrap();
+        let fused = &ls.mixed.as_ref().unwrap().l32;
+        assert!(fused
+            .iter()
+            .zip(&l32)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }

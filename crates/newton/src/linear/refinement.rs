@@ -14,7 +14,8 @@
 //! [`MAX_REFINEMENT_STEPS`] steps, is a stall (the caller falls back to an `f64` factor).
 
 use faer::dyn_stack::MemStack;
-use faer::sparse::linalg::cholesky::LltRef;
+use faer::sparse::linalg::cholesky::{supernodal, LltRef, SymbolicCholeskyRaw};
+use faer::sparse::SparseColMatRef;
 use faer::{Conj, MatMut, Par};
 
 use super::{LinearSolver, MatrixKind};
@@ -47,8 +48,11 @@ pub const REFINEMENT_CONTRACTION: f64 = 0.5;
 pub(super) struct MixedState {
     /// `f32` values of the factor, on the `f64` Cholesky's symbolic structure.
     pub(super) l32: Vec<f32>,
-    /// The matrix of the last `factorize`, rounded to `f32` (what the `f32` factorization reads).
+    /// The matrix of the last `factorize`, rounded to `f32` (what the `f32` factorization reads):
+    /// in slot order, or, with `permuted`, the lower triangle of `P A P^T` in its order.
     pub(super) a32: Vec<f32>,
+    /// The gather into the permuted lower triangle (supernodal symbolic analyses).
+    pub(super) permuted: Option<super::cholesky::PermutedLower>,
     /// The matrix of the last `factorize` in `f64` (residuals; refactorized on a fallback).
     pub(super) a: Vec<f64>,
     /// `f32` right-hand side / correction.
@@ -56,10 +60,17 @@ pub(super) struct MixedState {
 }
 
 impl MixedState {
-    pub(super) fn new(nnz: usize, factor_len: usize, n: usize) -> Self {
+    pub(super) fn new(
+        nnz: usize,
+        factor_len: usize,
+        n: usize,
+        permuted: Option<super::cholesky::PermutedLower>,
+    ) -> Self {
+        let a32_len = permuted.as_ref().map_or(nnz, |p| p.source.len());
         Self {
             l32: vec![0.0; factor_len],
-            a32: vec![0.0; nnz],
+            a32: vec![0.0; a32_len],
+            permuted,
             a: vec![0.0; nnz],
             w: vec![0.0; n],
         }
@@ -202,12 +213,22 @@ impl LinearSolver {
         omega
     }
 
-    /// Copies `values` into the mixed state (`f64` and `f32`).
+    /// Copies `values` into the mixed state: `f64` in slot order, `f32` in slot order or
+    /// gathered straight into the permuted lower triangle.
     pub(super) fn store_mixed_matrix(&mut self, values: &[f64]) {
         let m = self.mixed.as_mut().expect("mixed state");
         m.a.copy_from_slice(values);
-        for (a32, &v) in m.a32.iter_mut().zip(values) {
-            *a32 = v as f32;
+        match &m.permuted {
+            Some(p) => {
+                for (a32, &s) in m.a32.iter_mut().zip(&p.source) {
+                    *a32 = values[s] as f32;
+                }
+            }
+            None => {
+                for (a32, &v) in m.a32.iter_mut().zip(values) {
+                    *a32 = v as f32;
+                }
+            }
         }
     }
 
@@ -450,22 +471,37 @@ impl LinearSolver {
         debug_assert!(kind_ok);
         let c = self.chol.as_ref().expect("Cholesky state");
         let m = self.mixed.as_mut().expect("mixed state");
-        let a = faer::sparse::SparseColMatRef::new(
-            super::square_pattern(self.n, &self.col_ptr, &self.row_idx),
-            &m.a32[..],
-        );
-        let ok = c
-            .symbolic
-            .factorize_numeric_llt::<f32>(
-                &mut m.l32,
-                a,
-                faer::Side::Lower,
-                Default::default(),
-                self.par,
-                MemStack::new(&mut self.mem),
-                Default::default(),
-            )
-            .is_ok();
+        let stack = MemStack::new(&mut self.mem);
+        let ok = match (c.symbolic.raw(), &m.permuted) {
+            (SymbolicCholeskyRaw::Supernodal(sn), Some(p)) => {
+                let pattern = super::square_pattern(self.n, &p.col_ptr, &p.row_idx);
+                supernodal::factorize_supernodal_numeric_llt::<usize, f32>(
+                    &mut m.l32,
+                    SparseColMatRef::new(pattern, &m.a32[..]),
+                    Default::default(),
+                    sn,
+                    self.par,
+                    stack,
+                    Default::default(),
+                )
+                .is_ok()
+            }
+            _ => c
+                .symbolic
+                .factorize_numeric_llt::<f32>(
+                    &mut m.l32,
+                    SparseColMatRef::new(
+                        super::square_pattern(self.n, &self.col_ptr, &self.row_idx),
+                        &m.a32[..],
+                    ),
+                    faer::Side::Lower,
+                    Default::default(),
+                    self.par,
+                    stack,
+                    Default::default(),
+                )
+                .is_ok(),
+        };
         let ok = ok && m.l32.iter().all(|v| v.is_finite());
         if ok {
             self.stats.last_factor_flops = c.flops;
