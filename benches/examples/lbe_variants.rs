@@ -63,13 +63,14 @@ fn main() {
     let speed: f64 = state.v.iter().map(|v| v * v).sum::<f64>().sqrt();
     println!(
         "{name} {precision:?} threads {threads}: set-up {:.1} ms wall, {:.0} ms cpu; \
-         step {:.2} ms wall, {:.2} ms cpu; factorizations {}, halvings {}, \
+         step {:.2} ms wall, {:.2} ms cpu; factorizations {}, refinement steps {}, halvings {}, \
          sum x {checksum:.15e}, |v| {speed:.15e}",
         1e3 * (wall1 - wall0).as_secs_f64(),
         1e3 * (cpu1 - cpu0),
         1e3 * (wall2 - wall1).as_secs_f64() / steps as f64,
         1e3 * (cpu2 - cpu1) / steps as f64,
         stats.factorizations,
+        stats.linear_iterations,
         stats.rejected_steps,
     );
 }

@@ -21,10 +21,10 @@ pub struct LinearizedBackwardEuler {
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
-    /// Precision of the factorization (`docs/newton.md`); default `Double`. `Mixed` (an `f32`
-    /// Cholesky factor refined in `f64` to a normwise backward error of 1e-14, `f64` fallback
-    /// counted) measured 0.82-0.87x the CPU time per cloth-64 step, but on badly scaled
-    /// matrices its solution is only as accurate as `cond x 1e-14` (docs/benchmarks.md).
+    /// Precision of the factorization (`docs/newton.md`); default `Mixed`: an `f32` Cholesky
+    /// factor refined in `f64` to the componentwise backward error of the `f64` solve (`f64`
+    /// fallback counted in `factorizations`), 0.84-0.91x the CPU time of `Double` per cloth-64
+    /// step (docs/benchmarks.md). `Double` factors and solves in `f64`.
     pub precision: FactorPrecision,
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.
@@ -36,7 +36,7 @@ impl Default for LinearizedBackwardEuler {
         Self {
             tangent: TangentMode::Definite,
             max_halvings: 6,
-            precision: FactorPrecision::Double,
+            precision: FactorPrecision::Mixed,
             threads: 1,
         }
     }
@@ -132,7 +132,6 @@ impl ImplicitAttempt for LinearizedStepper {
             return Err(NewtonError::NonFiniteResidual { iter: 0 });
         }
         self.solver.factorize(&self.values)?;
-        self.stats.factorizations += 1;
         self.solver.solve_in_place(&mut self.rhs)?;
         for (fi, &p) in self.asm.free_particles.iter().enumerate() {
             for k in 0..3 {
@@ -161,8 +160,13 @@ impl Stepper for LinearizedStepper {
     }
 
     fn stats(&self) -> EvalStats {
+        let solver = self.solver.stats();
         EvalStats {
-            cholesky_fallbacks: self.solver.stats().llt_failures as u64,
+            cholesky_fallbacks: solver.llt_failures as u64,
+            // The solver's count: a mixed-precision solve that stalls refactorizes in f64.
+            factorizations: solver.factorizations as u64,
+            // Refinement corrections after the first f32 solve (0 with an f64 factor).
+            linear_iterations: solver.linear_iterations as u64,
             rejected_steps: self.retries.total,
             ..self.stats
         }

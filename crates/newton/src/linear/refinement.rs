@@ -22,9 +22,12 @@ use super::{LinearSolver, MatrixKind};
 use crate::NewtonError;
 
 /// Mixed-precision refinement stops as converged when the componentwise backward error
-/// `omega = max_i |b - A x|_i / (|A| |x| + |b|)_i` is at most this, `2^-52 = 2u` (`u` the unit
-/// round-off of `f64`; LAPACK's `xPORFS` stops at the same `eps`): no `f64` solve does better.
-pub const MIXED_BACKWARD_ERROR_TARGET: f64 = f64::EPSILON;
+/// `omega = max_i |b - A x|_i / (|A| |x| + |b|)_i` is at most this, `2^-51 = 4u` (`u` the unit
+/// round-off of `f64`): the `f64` Cholesky solve of a diagonal matrix (a rounded square root and
+/// two divisions) is within `3u` of the exact solution, and a row's computed residual carries
+/// round-off of about `u` times the square root of its nonzeros, so below `4u` another step
+/// cannot be told from noise (LAPACK's `xPORFS` stops at `u`, or on a step that fails to halve).
+pub const MIXED_BACKWARD_ERROR_TARGET: f64 = 2.0 * f64::EPSILON;
 
 /// When a refinement step fails to halve `omega` (the computed residual has reached its own
 /// round-off floor, about `u` times the nonzeros of a row), the solve is accepted if `omega` is at
