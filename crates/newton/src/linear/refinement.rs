@@ -30,11 +30,11 @@ use crate::NewtonError;
 pub const MIXED_BACKWARD_ERROR_TARGET: f64 = 2.0 * f64::EPSILON;
 
 /// When a refinement step fails to halve `omega` (the computed residual has reached its own
-/// round-off floor, about `u` times the nonzeros of a row), the solve is accepted if `omega` is at
-/// most this, and falls back to the `f64` factorization otherwise. `1e-15 = 9u`: the `f64`
-/// Cholesky solve of the cloth matrices and of the stability probe's reaches `omega` of
-/// `1e-16` to `5e-16` (docs/newton.md, "Mixed precision: the componentwise stop"), so a mixed
-/// solution accepted here has a backward error within a small multiple of the `f64` one in every
+/// round-off floor, about `u` times the square root of a row's nonzeros), the solve is accepted if
+/// `omega` is at most this, and falls back to the `f64` factorization otherwise. `1e-15 = 9u`:
+/// the `f64` Cholesky solve of cloth matrices reaches `omega` of `4e-16` (cloth-8) to `1.1e-15`
+/// (cloth-64), also with rows of 1 and 1e8 (docs/newton.md, "Mixed precision: the componentwise
+/// stop"), so a mixed solution accepted here has the `f64` solve's backward error in every
 /// component, however badly the rows are scaled.
 pub const MIXED_BACKWARD_ERROR_TOL: f64 = 1e-15;
 
