@@ -23,8 +23,8 @@ pub struct LinearizedBackwardEuler {
     pub max_halvings: u32,
     /// Precision of the factorization (`docs/newton.md`); default `Mixed`: an `f32` Cholesky
     /// factor refined in `f64` to the componentwise backward error of the `f64` solve (`f64`
-    /// fallback counted in `factorizations`), 0.84-0.91x the CPU time of `Double` per cloth-64
-    /// step (docs/benchmarks.md). `Double` factors and solves in `f64`.
+    /// fallback counted in `factorizations`), 0.81-1.01x (median 0.90) the CPU time of `Double` per
+    /// cloth-64 step (docs/benchmarks.md). `Double` factors and solves in `f64`.
     pub precision: FactorPrecision,
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.

@@ -67,7 +67,8 @@ pub enum FactorPrecision {
     #[default]
     Double,
     /// `f32` Cholesky factor plus `f64` iterative refinement against the `f64` matrix until the
-    /// backward error is at most [`MIXED_BACKWARD_ERROR_TOL`]; an `f64` factorization (counted in
+    /// componentwise backward error is that of an `f64` solve ([`MIXED_BACKWARD_ERROR_TARGET`],
+    /// or [`MIXED_BACKWARD_ERROR_TOL`] where refinement stops contracting); an `f64` factorization (counted in
     /// [`LinearSolverStats::f64_fallbacks`]) when the `f32` `LL^T` fails or refinement stalls.
     /// Only for [`MatrixKind::SymmetricPositiveDefinite`]; a general solver ignores it.
     Mixed,
@@ -483,7 +484,8 @@ impl LinearSolver {
     /// Solves `A x = rhs` in place with the factorization computed by the last
     /// [`factorize`](Self::factorize) (no refactorization: factor once, solve many times);
     /// does not allocate. With an `f32` factor (mixed precision) the solve refines in `f64`
-    /// to [`MIXED_BACKWARD_ERROR_TOL`] and, if refinement stalls, refactorizes the same matrix in
+    /// to a componentwise backward error of [`MIXED_BACKWARD_ERROR_TARGET`] (or
+    /// [`MIXED_BACKWARD_ERROR_TOL`] once refinement stops contracting) and, if refinement stalls, refactorizes the same matrix in
     /// `f64` (counted in [`LinearSolverStats::f64_fallbacks`]; later solves then use that factor).
     ///
     /// Errors: [`NewtonError::NotFactorized`] without a successful factorization,
