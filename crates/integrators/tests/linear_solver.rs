@@ -1,9 +1,10 @@
 //! The linear-solver side of the implicit steps: lower-triangle assembly equals the lower
-//! triangle of the full assembly; linearized backward Euler with mixed precision follows the
+//! triangle of the full assembly; the one-pass pair path equals the block-by-block one;
+//! linearized backward Euler with mixed precision follows the
 //! `f64` trajectory and stays stable on cloth-64 at 1/60 s; two threads give the same bits.
 
 use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
-use timestep_model::State;
+use timestep_model::{Force, JacobianSink, Matrix3, ModelError, Snapshot, State, System, Wrt};
 use timestep_newton::FactorPrecision;
 use timestep_scenes::builtin;
 
@@ -75,6 +76,118 @@ fn lower_assembly_is_the_lower_triangle_of_the_full_one() {
             }
         }
         assert!(upper_entries > 0);
+    }
+}
+
+/// Forwards only `add_block`, so `add_pair` takes the trait's default (four blocks).
+struct BlocksOnlySink<'a>(&'a mut dyn JacobianSink);
+
+impl JacobianSink for BlocksOnlySink<'_> {
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        self.0.add_block(wrt, i, j, block);
+    }
+}
+
+/// A force of another system, reporting its pairs through `add_pair` or, with
+/// `blocks_only`, block by block.
+struct Borrowed {
+    force: &'static dyn Force,
+    blocks_only: bool,
+}
+
+impl Borrowed {
+    fn report(&self, sink: &mut dyn JacobianSink, f: impl Fn(&mut dyn JacobianSink)) {
+        if self.blocks_only {
+            f(&mut BlocksOnlySink(sink))
+        } else {
+            f(sink)
+        }
+    }
+}
+
+impl Force for Borrowed {
+    fn name(&self) -> &'static str {
+        self.force.name()
+    }
+    fn validate(&self, n: usize) -> Result<(), ModelError> {
+        self.force.validate(n)
+    }
+    fn add_forces(&self, s: &Snapshot, f: &mut [f64]) {
+        self.force.add_forces(s, f)
+    }
+    fn add_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
+        self.report(sink, |k| self.force.add_jacobian(s, k))
+    }
+    fn add_definite_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
+        self.report(sink, |k| self.force.add_definite_jacobian(s, k))
+    }
+    fn jacobian_is_symmetric(&self) -> bool {
+        self.force.jacobian_is_symmetric()
+    }
+}
+
+/// The assembler's one-pass `add_pair` (springs, spring damping) writes what the four
+/// separate blocks wrote: every mode, full and lower, `K v`, pinned corners included.
+#[test]
+fn pair_assembly_equals_block_by_block_assembly() {
+    let sc: &'static _ = Box::leak(Box::new(builtin("cloth-16").unwrap()));
+    let (state, _) = run("cloth-16", &LinearizedBackwardEuler::default(), 10);
+    let (x, v, t) = (&state.x, &state.v, state.t);
+    // All forces (asymmetric exact tangent), then the springs and gravity only (symmetric).
+    for keep_damping in [true, false] {
+        let systems = [false, true].map(|blocks_only| {
+            let mut system = System::new(sc.system.particles().clone());
+            for force in sc.system.force_list() {
+                if keep_damping || !force.depends_on_velocity() {
+                    let force = force.as_ref();
+                    system.add_force(Borrowed { force, blocks_only }).unwrap();
+                }
+            }
+            system
+        });
+        let [pairs, blocks] = &systems;
+        for mode in [
+            TangentMode::Definite,
+            TangentMode::Symmetric,
+            TangentMode::Exact,
+        ] {
+            let symmetric = mode != TangentMode::Exact || !keep_damping;
+            let a = TangentAssembler::new(pairs, mode).unwrap();
+            let b = TangentAssembler::new(blocks, mode).unwrap();
+            assert_eq!(a.pattern(), b.pattern(), "{mode:?}");
+            for lower in [false, true] {
+                if lower && !symmetric {
+                    continue;
+                }
+                let nnz = a.pattern().nnz();
+                let (mut va, mut vb) = (vec![7.0; nnz], vec![7.0; nnz]);
+                let (mut ka, mut kb) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+                for (asm, sys, vals, kv) in [
+                    (&a, pairs, &mut va, &mut ka),
+                    (&b, blocks, &mut vb, &mut kb),
+                ] {
+                    if lower {
+                        asm.assemble_lower(sys, x, v, t, DT, DT * DT, vals, Some((v, kv)));
+                    } else {
+                        asm.assemble(sys, x, v, t, DT, DT * DT, vals, Some((v, kv)));
+                    }
+                }
+                let scale = va.iter().fold(1.0f64, |m, e| m.max(e.abs()));
+                for (s, (ea, eb)) in va.iter().zip(&vb).enumerate() {
+                    assert!(
+                        (ea - eb).abs() <= 1e-14 * scale,
+                        "{mode:?} lower {lower} damping {keep_damping}: slot {s}: {ea} vs {eb}"
+                    );
+                }
+                let kscale = kb.iter().fold(1e-300f64, |m, e| m.max(e.abs()));
+                for (ea, eb) in ka.iter().zip(&kb) {
+                    assert!(
+                        (ea - eb).abs() <= 1e-13 * kscale,
+                        "{mode:?}: K v {ea} vs {eb}"
+                    );
+                }
+            }
+        }
     }
 }
 

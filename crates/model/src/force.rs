@@ -15,8 +15,8 @@ pub struct Snapshot<'a> {
 
 /// A force acting on some particles: a small composable piece of a scene.
 ///
-/// Contract for implementors: `add_jacobian` must report the same sequence of blocks
-/// (same calls, same `(i, j)` in the same order) for every state of a given system, so
+/// Contract for implementors: `add_jacobian` must report the same sequence of blocks and
+/// pairs (same calls, same `(i, j)` in the same order) for every state of a given system, so
 /// the sparse solver can reuse its pattern and slot map; report zero blocks rather than
 /// skipping them.
 pub trait Force: Send + Sync {

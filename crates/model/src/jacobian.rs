@@ -13,6 +13,20 @@ pub enum Wrt {
 pub trait JacobianSink {
     /// Add `block` to the (i, j) block of `dF/dx` or `dF/dv`.
     fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>);
+
+    /// Add the four blocks of a two-particle force whose `f_i` depends on `x_i - x_j` (or
+    /// `v_i - v_j`) and `f_j = -f_i`, given `block = d f_i / d (x or v)_i`: `+block` at
+    /// `(i, i)` and `(j, j)`, `-block` at `(i, j)` and `(j, i)`. `block` need not be
+    /// symmetric. The default makes the four [`add_block`](Self::add_block) calls in the order
+    /// ii, ij, ji, jj; a sink may override it to write the pair in one pass (the tangent
+    /// assembler of the implicit methods does).
+    fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        let nb = -block;
+        self.add_block(wrt, i, i, block);
+        self.add_block(wrt, i, j, &nb);
+        self.add_block(wrt, j, i, &nb);
+        self.add_block(wrt, j, j, block);
+    }
 }
 
 /// Dense `3n x 3n` Jacobians, for tests and small systems.

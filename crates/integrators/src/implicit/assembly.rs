@@ -19,6 +19,23 @@ struct Emission {
     side: BlockSide,
 }
 
+/// One pair a force reports through [`JacobianSink::add_pair`] (`+B` at ii and jj, `-B` at
+/// ij and ji), with the slots its off-diagonal blocks go to.
+#[derive(Debug, Clone, Copy)]
+struct PairEmission {
+    wrt: Wrt,
+    i: u32,
+    j: u32,
+    /// Free indices of `i` and `j`, `NO_SLOT` when pinned.
+    fi: u32,
+    fj: u32,
+    /// Slots of the off-diagonal block below the block diagonal, `(max(fi, fj), min(fi, fj))`,
+    /// per column as in [`Emission::slots`]; `NO_SLOT` when either end is pinned.
+    lower: [u32; 3],
+    /// Slots of the block above it, `(min, max)`.
+    upper: [u32; 3],
+}
+
 /// Position of a 3x3 block `(fi, fj)` of free unknowns relative to the block diagonal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum BlockSide {
@@ -67,6 +84,8 @@ pub struct TangentAssembler {
     /// Mass of each free unknown (kg).
     pub(crate) mass: Vec<f64>,
     emissions: Vec<Emission>,
+    /// The pairs reported through `add_pair`, in their order (a sequence apart from the blocks).
+    pair_emissions: Vec<PairEmission>,
     /// Which tangent to assemble.
     mode: TangentMode,
 }
@@ -92,12 +111,25 @@ impl TangentMode {
     }
 }
 
-/// Records the sequence of blocks the forces report.
-struct Recorder(Vec<(Wrt, usize, usize)>);
+/// Records the sequences of blocks and of pairs the forces report.
+#[derive(Default)]
+struct Recorder {
+    blocks: Vec<(Wrt, usize, usize)>,
+    pairs: Vec<(Wrt, usize, usize)>,
+}
 
 impl JacobianSink for Recorder {
     fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, _block: &Matrix3<f64>) {
-        self.0.push((wrt, i, j));
+        self.blocks.push((wrt, i, j));
+    }
+
+    fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, _block: &Matrix3<f64>) {
+        if i == j {
+            // Degenerate: four blocks on one diagonal block (the sink does the same).
+            self.blocks.extend([(wrt, i, i); 4]);
+        } else {
+            self.pairs.push((wrt, i, j));
+        }
     }
 }
 
@@ -120,7 +152,7 @@ impl TangentAssembler {
             .flat_map(|&p| [particles.masses()[p]; 3])
             .collect();
         let zeros = vec![0.0; system.dof()];
-        let mut recorder = Recorder(Vec::new());
+        let mut recorder = Recorder::default();
         system.jacobian_at(&zeros, &zeros, 0.0, &mut recorder);
 
         let dim = 3 * free_particles.len();
@@ -129,10 +161,14 @@ impl TangentAssembler {
         // the diagonal; bucketed by block column (counting sort), then each short column
         // sorted and deduplicated. O(blocks reported), no global sort (docs/benchmarks.md).
         let pairs = || {
-            recorder.0.iter().filter_map(|&(_, i, j)| {
-                let (fi, fj) = (free_of[i], free_of[j]);
-                (fi != NO_SLOT && fj != NO_SLOT).then_some((fi, fj))
-            })
+            recorder
+                .blocks
+                .iter()
+                .chain(&recorder.pairs)
+                .filter_map(|&(_, i, j)| {
+                    let (fi, fj) = (free_of[i], free_of[j]);
+                    (fi != NO_SLOT && fj != NO_SLOT).then_some((fi, fj))
+                })
         };
         let mut block_ptr = vec![0usize; nf + 1];
         for f in 0..nf {
@@ -203,8 +239,25 @@ impl TangentAssembler {
                 s as u32
             })
         };
+        let pair_emissions = recorder
+            .pairs
+            .iter()
+            .map(|&(wrt, i, j)| {
+                let (fi, fj) = (free_of[i], free_of[j]);
+                let (a, b) = (fi.max(fj), fi.min(fj));
+                PairEmission {
+                    wrt,
+                    i: i as u32,
+                    j: j as u32,
+                    fi,
+                    fj,
+                    lower: block_slots(a, b),
+                    upper: block_slots(b, a),
+                }
+            })
+            .collect();
         let emissions = recorder
-            .0
+            .blocks
             .iter()
             .map(|&(wrt, i, j)| Emission {
                 wrt,
@@ -229,6 +282,7 @@ impl TangentAssembler {
             diag_slots,
             mass,
             emissions,
+            pair_emissions,
             mode,
         })
     }
@@ -318,6 +372,7 @@ impl TangentAssembler {
             coef_x: -beta,
             coef_v: -alpha,
             next: 0,
+            next_pair: 0,
             outside_pattern: false,
             kv,
             lower_only,
@@ -365,6 +420,7 @@ struct AssemblySink<'a> {
     coef_x: f64,
     coef_v: f64,
     next: usize,
+    next_pair: usize,
     outside_pattern: bool,
     kv: Option<(&'a [f64], &'a mut [f64])>,
     lower_only: bool,
@@ -411,10 +467,10 @@ impl AssemblySink<'_> {
     }
 }
 
-impl JacobianSink for AssemblySink<'_> {
-    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        let e = self.next;
-        self.next += 1;
+impl AssemblySink<'_> {
+    /// Accumulate `block v_j` into `out_i` for a position block, when `K v` is asked for.
+    #[inline]
+    fn add_kv_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
         if wrt == Wrt::Position {
             if let Some((v, out)) = self.kv.as_mut() {
                 for r in 0..3 {
@@ -426,26 +482,25 @@ impl JacobianSink for AssemblySink<'_> {
                 }
             }
         }
-        let coef = match wrt {
+    }
+
+    fn coef(&self, wrt: Wrt) -> f64 {
+        match wrt {
             Wrt::Position => self.coef_x,
             Wrt::Velocity => self.coef_v,
-        };
-        let (slots, slots_t, side) = match self.asm.emissions.get(e) {
-            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                (em.slots, em.slots_t, em.side)
-            }
-            _ => match (self.asm.lookup(i, j), self.asm.lookup(j, i)) {
-                (Some(a), Some(b)) => (
-                    a,
-                    b,
-                    BlockSide::of(self.asm.free_of[i], self.asm.free_of[j]),
-                ),
-                _ => {
-                    self.outside_pattern = true;
-                    return;
-                }
-            },
-        };
+        }
+    }
+
+    /// One reported block into its slots (`slots_t`: the transposed block's).
+    fn write_block(
+        &mut self,
+        wrt: Wrt,
+        block: &Matrix3<f64>,
+        slots: [u32; 3],
+        slots_t: [u32; 3],
+        side: BlockSide,
+    ) {
+        let coef = self.coef(wrt);
         if self.lower_only {
             let sym = self.asm.mode.symmetrizes();
             match side {
@@ -462,6 +517,116 @@ impl JacobianSink for AssemblySink<'_> {
             self.write(slots_t, block, 0.5 * coef, true);
         } else {
             self.write(slots, block, coef, false);
+        }
+    }
+
+    /// A block off the recorded sequence: slots looked up in the pattern (binary searches);
+    /// a block outside it poisons the values.
+    fn add_block_looked_up(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        self.add_kv_block(wrt, i, j, block);
+        match (self.asm.lookup(i, j), self.asm.lookup(j, i)) {
+            (Some(a), Some(b)) => {
+                let side = BlockSide::of(self.asm.free_of[i], self.asm.free_of[j]);
+                self.write_block(wrt, block, a, b, side);
+            }
+            _ => self.outside_pattern = true,
+        }
+    }
+
+    /// A recorded pair in one pass: with `M = coef B` (`coef (B + B^T)/2` when symmetrizing),
+    /// `+M` into the diagonal blocks `(fi, fi)` and `(fj, fj)` and `-M` into the off-diagonal
+    /// block(s), each entry written once (`A_ij = A_ji = -B`, so no transpose is needed); and
+    /// `K v` as `B (v_i - v_j)` to `i`, its negative to `j`.
+    #[inline]
+    fn write_pair(&mut self, em: &PairEmission, block: &Matrix3<f64>) {
+        let (i, j) = (em.i as usize, em.j as usize);
+        if em.wrt == Wrt::Position {
+            if let Some((v, out)) = self.kv.as_mut() {
+                let dv = [
+                    v[3 * i] - v[3 * j],
+                    v[3 * i + 1] - v[3 * j + 1],
+                    v[3 * i + 2] - v[3 * j + 2],
+                ];
+                for r in 0..3 {
+                    let w = block[(r, 0)] * dv[0] + block[(r, 1)] * dv[1] + block[(r, 2)] * dv[2];
+                    out[3 * i + r] += w;
+                    out[3 * j + r] -= w;
+                }
+            }
+        }
+        let coef = self.coef(em.wrt);
+        let m = if self.asm.mode.symmetrizes() {
+            (block + block.transpose()) * (0.5 * coef)
+        } else {
+            block * coef
+        };
+        let first_row = |c: usize| if self.lower_only { c } else { 0 };
+        for f in [em.fi, em.fj] {
+            if f == NO_SLOT {
+                continue;
+            }
+            for c in 0..3 {
+                // Slot of the diagonal entry (3f + c, 3f + c); rows 3f.. lie at `d - c + r`.
+                let d = self.asm.diag_slots[3 * f as usize + c] as usize;
+                for r in first_row(c)..3 {
+                    self.values[d + r - c] += m[(r, c)];
+                }
+            }
+        }
+        if em.lower[0] == NO_SLOT {
+            return;
+        }
+        let off: &[[u32; 3]] = if self.lower_only {
+            std::slice::from_ref(&em.lower)
+        } else {
+            &[em.lower, em.upper]
+        };
+        for slots in off {
+            for (c, &s) in slots.iter().enumerate() {
+                let s = s as usize;
+                for r in 0..3 {
+                    self.values[s + r] -= m[(r, c)];
+                }
+            }
+        }
+    }
+}
+
+impl JacobianSink for AssemblySink<'_> {
+    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        let e = self.next;
+        self.next += 1;
+        match self.asm.emissions.get(e) {
+            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
+                let (slots, slots_t, side) = (em.slots, em.slots_t, em.side);
+                self.add_kv_block(wrt, i, j, block);
+                self.write_block(wrt, block, slots, slots_t, side);
+            }
+            _ => self.add_block_looked_up(wrt, i, j, block),
+        }
+    }
+
+    fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
+        let nb = -block;
+        if i == j {
+            // Recorded as four blocks (see `Recorder`).
+            for b in [block, &nb, &nb, block] {
+                self.add_block(wrt, i, i, b);
+            }
+            return;
+        }
+        let e = self.next_pair;
+        self.next_pair += 1;
+        match self.asm.pair_emissions.get(e) {
+            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
+                let em = *em;
+                self.write_pair(&em, block);
+            }
+            _ => {
+                for (a, b, blk) in [(i, i, block), (i, j, &nb), (j, i, &nb), (j, j, block)] {
+                    self.add_block_looked_up(wrt, a, b, blk);
+                }
+            }
         }
     }
 }

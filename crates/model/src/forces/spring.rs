@@ -128,12 +128,7 @@ impl Force for SpringForce {
     fn add_definite_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
-            let b = s.definite_block(&d);
-            let nb = -b;
-            sink.add_block(Wrt::Position, s.i, s.i, &b);
-            sink.add_block(Wrt::Position, s.i, s.j, &nb);
-            sink.add_block(Wrt::Position, s.j, s.i, &nb);
-            sink.add_block(Wrt::Position, s.j, s.j, &b);
+            sink.add_pair(Wrt::Position, s.i, s.j, &s.definite_block(&d));
         }
     }
 
@@ -192,11 +187,7 @@ impl Force for SpringForce {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
             let (_, b) = s.force_and_block(&d);
-            let nb = -b;
-            sink.add_block(Wrt::Position, s.i, s.i, &b);
-            sink.add_block(Wrt::Position, s.i, s.j, &nb);
-            sink.add_block(Wrt::Position, s.j, s.i, &nb);
-            sink.add_block(Wrt::Position, s.j, s.j, &b);
+            sink.add_pair(Wrt::Position, s.i, s.j, &b);
         }
     }
 

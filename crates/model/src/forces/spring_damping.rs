@@ -74,14 +74,8 @@ impl Force for SpringDamping {
                 let u = d / l;
                 u * u.transpose() * -p.c
             };
-            let nbv = -bv;
-            for (i, j) in [(p.i, p.i), (p.i, p.j), (p.j, p.i), (p.j, p.j)] {
-                sink.add_block(Wrt::Position, i, j, &zero);
-            }
-            sink.add_block(Wrt::Velocity, p.i, p.i, &bv);
-            sink.add_block(Wrt::Velocity, p.i, p.j, &nbv);
-            sink.add_block(Wrt::Velocity, p.j, p.i, &nbv);
-            sink.add_block(Wrt::Velocity, p.j, p.j, &bv);
+            sink.add_pair(Wrt::Position, p.i, p.j, &zero);
+            sink.add_pair(Wrt::Velocity, p.i, p.j, &bv);
         }
     }
 
@@ -151,15 +145,8 @@ impl Force for SpringDamping {
                 let bv = u * u.transpose() * -p.c;
                 (bx, bv)
             };
-            let (nbx, nbv) = (-bx, -bv);
-            sink.add_block(Wrt::Position, p.i, p.i, &bx);
-            sink.add_block(Wrt::Position, p.i, p.j, &nbx);
-            sink.add_block(Wrt::Position, p.j, p.i, &nbx);
-            sink.add_block(Wrt::Position, p.j, p.j, &bx);
-            sink.add_block(Wrt::Velocity, p.i, p.i, &bv);
-            sink.add_block(Wrt::Velocity, p.i, p.j, &nbv);
-            sink.add_block(Wrt::Velocity, p.j, p.i, &nbv);
-            sink.add_block(Wrt::Velocity, p.j, p.j, &bv);
+            sink.add_pair(Wrt::Position, p.i, p.j, &bx);
+            sink.add_pair(Wrt::Velocity, p.i, p.j, &bv);
         }
     }
 
