@@ -67,3 +67,81 @@ pub fn time_steps(
     }
     total
 }
+
+/// A force of a leaked scene that reports its pairs block by block (four `add_block` calls
+/// through the trait's default `add_pair`): the assembly path before `add_pair` existed, for
+/// side-by-side measurement (docs/benchmarks.md, issue 10).
+struct BlockByBlock(&'static dyn timestep_model::Force);
+
+/// Forwards `add_block` only, so `add_pair` falls back to the four blocks.
+struct BlocksOnlySink<'a>(&'a mut dyn timestep_model::JacobianSink);
+
+impl timestep_model::JacobianSink for BlocksOnlySink<'_> {
+    fn add_block(
+        &mut self,
+        wrt: timestep_model::Wrt,
+        i: usize,
+        j: usize,
+        block: &timestep_model::Matrix3<f64>,
+    ) {
+        self.0.add_block(wrt, i, j, block);
+    }
+}
+
+impl timestep_model::Force for BlockByBlock {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn validate(&self, n: usize) -> Result<(), timestep_model::ModelError> {
+        self.0.validate(n)
+    }
+    fn add_forces(&self, s: &timestep_model::Snapshot, f: &mut [f64]) {
+        self.0.add_forces(s, f)
+    }
+    fn add_jacobian(
+        &self,
+        s: &timestep_model::Snapshot,
+        sink: &mut dyn timestep_model::JacobianSink,
+    ) {
+        self.0.add_jacobian(s, &mut BlocksOnlySink(sink))
+    }
+    fn add_definite_jacobian(
+        &self,
+        s: &timestep_model::Snapshot,
+        sink: &mut dyn timestep_model::JacobianSink,
+    ) {
+        self.0.add_definite_jacobian(s, &mut BlocksOnlySink(sink))
+    }
+    fn jacobian_is_symmetric(&self) -> bool {
+        self.0.jacobian_is_symmetric()
+    }
+    fn depends_on_velocity(&self) -> bool {
+        self.0.depends_on_velocity()
+    }
+}
+
+/// The forces of `system` (leaked, so they live for the process) reporting block by block.
+pub fn block_by_block(system: &'static timestep_model::System) -> timestep_model::System {
+    let mut out = timestep_model::System::new(system.particles().clone());
+    for force in system.force_list() {
+        out.add_force(BlockByBlock(force.as_ref()))
+            .expect("forces of a valid system");
+    }
+    out
+}
+
+/// CPU seconds of this process so far (all threads), from `/proc/self/stat` (clock ticks of
+/// 10 ms); `NaN` where that file is missing.
+pub fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name in parentheses: state is field 3, utime 14, stime 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| fields.get(k).and_then(|f| f.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}

@@ -565,11 +565,13 @@ impl AssemblySink<'_> {
             if f == NO_SLOT {
                 continue;
             }
-            for c in 0..3 {
+            let diag = &self.asm.diag_slots[3 * f as usize..3 * f as usize + 3];
+            for (c, &d) in diag.iter().enumerate() {
                 // Slot of the diagonal entry (3f + c, 3f + c); rows 3f.. lie at `d - c + r`.
-                let d = self.asm.diag_slots[3 * f as usize + c] as usize;
-                for r in first_row(c)..3 {
-                    self.values[d + r - c] += m[(r, c)];
+                let r0 = first_row(c);
+                let col = &mut self.values[d as usize + r0 - c..d as usize + 3 - c];
+                for (r, e) in (r0..3).zip(col) {
+                    *e += m[(r, c)];
                 }
             }
         }
@@ -583,9 +585,9 @@ impl AssemblySink<'_> {
         };
         for slots in off {
             for (c, &s) in slots.iter().enumerate() {
-                let s = s as usize;
-                for r in 0..3 {
-                    self.values[s + r] -= m[(r, c)];
+                let col = &mut self.values[s as usize..s as usize + 3];
+                for (r, e) in col.iter_mut().enumerate() {
+                    *e -= m[(r, c)];
                 }
             }
         }
@@ -619,8 +621,12 @@ impl JacobianSink for AssemblySink<'_> {
         self.next_pair += 1;
         match self.asm.pair_emissions.get(e) {
             Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                let em = *em;
-                self.write_pair(&em, block);
+                // A zero pair (spring damping's position blocks in the definite tangent)
+                // adds nothing: skip its 21 scattered writes.
+                if block.iter().any(|&b| b != 0.0) {
+                    let em = *em;
+                    self.write_pair(&em, block);
+                }
             }
             _ => {
                 for (a, b, blk) in [(i, i, block), (i, j, &nb), (j, i, &nb), (j, j, block)] {

@@ -94,10 +94,14 @@ impl Spring {
         if l <= COINCIDENT * self.rest_length {
             return Matrix3::zeros();
         }
-        let u = d / l;
-        let uu = u * u.transpose();
-        let transverse = (1.0 - self.rest_length / l).max(0.0);
-        ((Matrix3::identity() - uu) * transverse + uu) * -self.k
+        // -k [t I + (1 - t) d d^T / |d|^2] with t = max(0, 1 - L/|d|): one division.
+        let inv = 1.0 / l;
+        let transverse = (1.0 - self.rest_length * inv).max(0.0);
+        let mut block = d * d.transpose() * (-self.k * (1.0 - transverse) * (inv * inv));
+        for a in 0..3 {
+            block[(a, a)] -= self.k * transverse;
+        }
+        block
     }
 }
 

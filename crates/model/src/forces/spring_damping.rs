@@ -71,7 +71,7 @@ impl Force for SpringDamping {
             let bv = if l == 0.0 {
                 zero
             } else {
-                let u = d / l;
+                let u = d * (1.0 / l);
                 u * u.transpose() * -p.c
             };
             sink.add_pair(Wrt::Position, p.i, p.j, &zero);
