@@ -4,7 +4,7 @@
 //! interleaved in one process and timed by CPU time, for a loaded machine.
 //!
 //! `cargo run --release -p timestep-benches --example assembly_cpu -- cloth-64 400 3`
-//! (arguments: scene, assemblies per round, rounds).
+//! (arguments: scene, assemblies per round, rounds, optionally `pairs` or `block-by-block` alone).
 use timestep_benches::{block_by_block, cpu_seconds, scene, warmed_stepper};
 use timestep_integrators::{TangentAssembler, TangentMode};
 
@@ -13,12 +13,17 @@ fn main() {
     let name = args.first().map_or("cloth-64", String::as_str);
     let reps: usize = args.get(1).map_or(Ok(400), |t| t.parse()).expect("reps");
     let rounds: usize = args.get(2).map_or(Ok(3), |t| t.parse()).expect("rounds");
+    // Optional: only the variant with this label (for a profile).
+    let only = args.get(3);
     let dt = 1.0 / 60.0;
     let sc: &'static _ = Box::leak(Box::new(scene(name)));
     let (_, state) = warmed_stepper(sc, "linearized-backward-euler", dt, 5);
     let blocks = block_by_block(&sc.system);
     for round in 0..rounds {
         for (label, system) in [("pairs", &sc.system), ("block-by-block", &blocks)] {
+            if only.is_some_and(|o| o != label) {
+                continue;
+            }
             let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
             let mut values = vec![0.0; asm.pattern().nnz()];
             let mut f = vec![0.0; system.dof()];

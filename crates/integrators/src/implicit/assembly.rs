@@ -609,9 +609,9 @@ impl JacobianSink for AssemblySink<'_> {
     }
 
     fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        let nb = -block;
         if i == j {
             // Recorded as four blocks (see `Recorder`).
+            let nb = -block;
             for b in [block, &nb, &nb, block] {
                 self.add_block(wrt, i, i, b);
             }
@@ -629,6 +629,7 @@ impl JacobianSink for AssemblySink<'_> {
                 }
             }
             _ => {
+                let nb = -block;
                 for (a, b, blk) in [(i, i, block), (i, j, &nb), (j, i, &nb), (j, j, block)] {
                     self.add_block_looked_up(wrt, a, b, blk);
                 }
