@@ -27,6 +27,13 @@ pub trait JacobianSink {
         self.add_block(wrt, j, i, &nb);
         self.add_block(wrt, j, j, block);
     }
+
+    /// A pair whose block is zero at this state, reported to keep the sequence of blocks the
+    /// same for every state (the `Force` contract). Default: [`add_pair`](Self::add_pair)
+    /// with zeros; a sink may skip the arithmetic.
+    fn add_zero_pair(&mut self, wrt: Wrt, i: usize, j: usize) {
+        self.add_pair(wrt, i, j, &Matrix3::zeros());
+    }
 }
 
 /// Dense `3n x 3n` Jacobians, for tests and small systems.

@@ -595,6 +595,16 @@ impl AssemblySink<'_> {
 }
 
 impl JacobianSink for AssemblySink<'_> {
+    fn add_zero_pair(&mut self, wrt: Wrt, i: usize, j: usize) {
+        // Adds nothing: only the place in the sequence is taken (and checked).
+        match self.asm.pair_emissions.get(self.next_pair) {
+            Some(em) if i != j && em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
+                self.next_pair += 1;
+            }
+            _ => self.add_pair(wrt, i, j, &Matrix3::zeros()),
+        }
+    }
+
     fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
         let e = self.next;
         self.next += 1;
@@ -621,12 +631,8 @@ impl JacobianSink for AssemblySink<'_> {
         self.next_pair += 1;
         match self.asm.pair_emissions.get(e) {
             Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                // A zero pair (spring damping's position blocks in the definite tangent)
-                // adds nothing: skip its 21 scattered writes.
-                if block.iter().any(|&b| b != 0.0) {
-                    let em = *em;
-                    self.write_pair(&em, block);
-                }
+                let em = *em;
+                self.write_pair(&em, block);
             }
             _ => {
                 let nb = -block;

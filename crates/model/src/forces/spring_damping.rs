@@ -74,7 +74,7 @@ impl Force for SpringDamping {
                 let u = d * (1.0 / l);
                 u * u.transpose() * -p.c
             };
-            sink.add_pair(Wrt::Position, p.i, p.j, &zero);
+            sink.add_zero_pair(Wrt::Position, p.i, p.j);
             sink.add_pair(Wrt::Velocity, p.i, p.j, &bv);
         }
     }
