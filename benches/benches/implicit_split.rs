@@ -3,8 +3,9 @@
 //! analysis, numeric factorization, solve.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
-use timestep_benches::{scene, time_steps, warmed_stepper};
+use timestep_benches::{block_by_block, scene, time_steps, warmed_stepper};
 use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
+use timestep_model::System;
 use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, Ordering};
 
 const DT: f64 = 1.0 / 60.0;
@@ -159,14 +160,15 @@ fn linear_split(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(4));
     for name in ["cloth-64", "cloth-128"] {
-        let sc = scene(name);
-        let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
+        // Leaked: the block-by-block view of its forces borrows them for the process.
+        let sc: &'static _ = Box::leak(Box::new(scene(name)));
+        let (_, state) = warmed_stepper(sc, "linearized-backward-euler", DT, 5);
         let system = &sc.system;
         let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
         let mut values = vec![0.0; asm.pattern().nnz()];
         let mut f = vec![0.0; system.dof()];
         let mut kv = vec![0.0; system.dof()];
-        let mut assemble = |values: &mut [f64]| {
+        let mut assemble = |system: &System, asm: &TangentAssembler, values: &mut [f64]| {
             system.forces_at(&state.x, &state.v, state.t, &mut f);
             kv.fill(0.0);
             asm.assemble_lower(
@@ -180,10 +182,18 @@ fn linear_split(c: &mut Criterion) {
                 Some((&state.v, &mut kv)),
             );
         };
-        assemble(&mut values);
+        assemble(system, &asm, &mut values);
         group.bench_function(BenchmarkId::new("assembly-lower", name), |b| {
-            b.iter(|| assemble(&mut values))
+            b.iter(|| assemble(system, &asm, &mut values))
         });
+        // The same forces reporting each pair as four blocks (the path before `add_pair`).
+        let blocks = block_by_block(system);
+        let blocks_asm = TangentAssembler::new(&blocks, TangentMode::Definite).expect("assembler");
+        let mut blocks_values = vec![0.0; blocks_asm.pattern().nnz()];
+        group.bench_function(
+            BenchmarkId::new("assembly-lower-block-by-block", name),
+            |b| b.iter(|| assemble(&blocks, &blocks_asm, &mut blocks_values)),
+        );
         let kind = MatrixKind::SymmetricPositiveDefinite;
         group.bench_function(BenchmarkId::new("set-up", name), |b| {
             b.iter(|| {
