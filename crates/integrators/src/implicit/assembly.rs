@@ -555,10 +555,13 @@ impl AssemblySink<'_> {
             }
         }
         let coef = self.coef(em.wrt);
+        // Entry by entry: nalgebra's `&Matrix3 + Matrix3` was an out-of-line call here (14%
+        // of the assembly in a profile).
         let m = if self.asm.mode.symmetrizes() {
-            (block + block.transpose()) * (0.5 * coef)
+            let h = 0.5 * coef;
+            Matrix3::from_fn(|r, c| h * (block[(r, c)] + block[(c, r)]))
         } else {
-            block * coef
+            Matrix3::from_fn(|r, c| coef * block[(r, c)])
         };
         let first_row = |c: usize| if self.lower_only { c } else { 0 };
         for f in [em.fi, em.fj] {
