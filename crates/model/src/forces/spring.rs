@@ -94,10 +94,14 @@ impl Spring {
         if l <= COINCIDENT * self.rest_length {
             return Matrix3::zeros();
         }
-        let u = d / l;
-        let uu = u * u.transpose();
-        let transverse = (1.0 - self.rest_length / l).max(0.0);
-        ((Matrix3::identity() - uu) * transverse + uu) * -self.k
+        // -k [t I + (1 - t) d d^T / |d|^2] with t = max(0, 1 - L/|d|): one division.
+        let inv = 1.0 / l;
+        let transverse = (1.0 - self.rest_length * inv).max(0.0);
+        let mut block = d * d.transpose() * (-self.k * (1.0 - transverse) * (inv * inv));
+        for a in 0..3 {
+            block[(a, a)] -= self.k * transverse;
+        }
+        block
     }
 }
 
@@ -128,12 +132,7 @@ impl Force for SpringForce {
     fn add_definite_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
-            let b = s.definite_block(&d);
-            let nb = -b;
-            sink.add_block(Wrt::Position, s.i, s.i, &b);
-            sink.add_block(Wrt::Position, s.i, s.j, &nb);
-            sink.add_block(Wrt::Position, s.j, s.i, &nb);
-            sink.add_block(Wrt::Position, s.j, s.j, &b);
+            sink.add_pair(Wrt::Position, s.i, s.j, &s.definite_block(&d));
         }
     }
 
@@ -192,11 +191,7 @@ impl Force for SpringForce {
         for s in &self.springs {
             let d = vec3(st.x, s.i) - vec3(st.x, s.j);
             let (_, b) = s.force_and_block(&d);
-            let nb = -b;
-            sink.add_block(Wrt::Position, s.i, s.i, &b);
-            sink.add_block(Wrt::Position, s.i, s.j, &nb);
-            sink.add_block(Wrt::Position, s.j, s.i, &nb);
-            sink.add_block(Wrt::Position, s.j, s.j, &b);
+            sink.add_pair(Wrt::Position, s.i, s.j, &b);
         }
     }
 
