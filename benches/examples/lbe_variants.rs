@@ -7,25 +7,9 @@
 //! (arguments: scene, `double` or `mixed`, threads, steps (default 60); docs/benchmarks.md runs the variants
 //! interleaved, several rounds).
 use std::time::Instant;
-use timestep_benches::scene;
+use timestep_benches::{cpu_seconds, scene};
 use timestep_integrators::{Integrator, LinearizedBackwardEuler};
 use timestep_newton::FactorPrecision;
-
-/// CPU seconds of this process so far (all threads), from `/proc/self/stat` (clock ticks of
-/// 10 ms); `NaN` where that file is missing.
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return f64::NAN;
-    };
-    // Fields after the command name in parentheses: state is field 3, utime 14, stime 15.
-    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |k: usize| fields.get(k).and_then(|f| f.parse::<f64>().ok());
-    match (ticks(11), ticks(12)) {
-        (Some(u), Some(s)) => (u + s) / 100.0,
-        _ => f64::NAN,
-    }
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -1,5 +1,5 @@
 //! Assembly of `M - alpha dF/dv - beta dF/dx` on the free degrees of freedom, into the slots of
-//! a fixed sparse pattern (see docs/implicit.md).
+//! a fixed sparse pattern (docs/methods.md, "The implicit methods"; the pair path: docs/benchmarks.md, "Pairs written in one pass").
 use timestep_model::{JacobianSink, Matrix3, System, Wrt};
 use timestep_newton::{NewtonError, SparsePattern};
 

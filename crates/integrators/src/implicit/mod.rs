@@ -1,4 +1,4 @@
-//! Implicit methods in velocity form on the free degrees of freedom (docs/implicit.md).
+//! Implicit methods in velocity form on the free degrees of freedom (docs/methods.md, "The implicit methods").
 //!
 //! Backward Euler, implicit midpoint and BDF2 all solve one stage equation for the new
 //! velocity `w` of the free particles:
