@@ -136,16 +136,25 @@ fn laplacian_cloth(m: usize, delta: f64) -> (SparsePattern, Vec<f64>) {
     (p, v)
 }
 
-#[test]
-fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
-    // cond ~ 1e9 > 1 / eps_f32: the f32 factor exists but refinement cannot contract.
-    let (p, v) = laplacian_cloth(16, 1e-7);
+/// Factor `laplacian_cloth(16, delta)` with mixed precision and solve once: the solver (for
+/// later solves), the matrix, the right-hand side and the solution.
+fn mixed_solve_laplacian(
+    delta: f64,
+) -> (LinearSolver, SparsePattern, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (p, v) = laplacian_cloth(16, delta);
     let b = rhs(p.dim());
     let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
     ls.set_precision(FactorPrecision::Mixed);
     ls.factorize(&v).unwrap();
     let mut x = b.clone();
     ls.solve_in_place(&mut x).unwrap();
+    (ls, p, v, b, x)
+}
+
+#[test]
+fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
+    // cond ~ 1e9 > 1 / eps_f32: the f32 factor exists but refinement cannot contract.
+    let (mut ls, p, v, b, x) = mixed_solve_laplacian(1e-7);
     let s = ls.stats().clone();
     assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (1, 1), "{s:?}");
     assert!(!ls.factor_is_f32());
@@ -159,12 +168,7 @@ fn ill_conditioned_matrix_takes_the_counted_f64_fallback() {
     assert_eq!(ls.stats().linear_iterations, s.linear_iterations);
 
     // cond ~ 1e10: the f32 factorization itself fails (a non-positive pivot); same fallback.
-    let (p, v) = laplacian_cloth(16, 1e-8);
-    let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
-    ls.set_precision(FactorPrecision::Mixed);
-    ls.factorize(&v).unwrap();
-    let mut x = b.clone();
-    ls.solve_in_place(&mut x).unwrap();
+    let (ls, p, v, b, x) = mixed_solve_laplacian(1e-8);
     let s = ls.stats().clone();
     assert_eq!((s.mixed_factorizations, s.f64_fallbacks), (0, 1), "{s:?}");
     assert!(omega(&p, &v, &x, &b) <= MIXED_BACKWARD_ERROR_TOL);
