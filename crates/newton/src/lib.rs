@@ -17,6 +17,7 @@ mod linear;
 mod newton;
 mod pattern;
 mod reuse;
+mod shift;
 
 pub use error::NewtonError;
 pub use linear::{
@@ -30,6 +31,7 @@ pub use newton::{
 };
 pub use pattern::SparsePattern;
 pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};
+pub use shift::{SHIFT_INITIAL, SHIFT_LOWER, SHIFT_MAX, SHIFT_MIN, SHIFT_RAISE};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -1,6 +1,7 @@
 //! Newton-Raphson with a backtracking Armijo line search on a fixed-pattern sparse Jacobian.
 
 use crate::reuse::HeldFactorization;
+use crate::shift::HessianShift;
 use crate::{
     FactorPrecision, FactorizationKind, JacobianReuse, LinearSolver, MatrixKind, NewtonError,
     SparsePattern,
@@ -30,6 +31,12 @@ pub trait NonlinearProblem {
     /// `r` is the residual already evaluated at `u`.
     fn merit(&mut self, _u: &[f64], _r: &[f64]) -> Option<f64> {
         None
+    }
+    /// Optional positive diagonal metric `D` of the Levenberg-Marquardt shift `J + mu D`
+    /// ([`NewtonOptions::hessian_shift`]), e.g. the mass matrix; `false` (default) => `|diag J|`
+    /// (Marquardt's scaling).
+    fn shift_metric(&mut self, _d: &mut [f64]) -> bool {
+        false
     }
 }
 
@@ -63,10 +70,15 @@ pub struct NewtonOptions {
     /// iterations each slower than [`STALL_RATE`], so a caller that can cut the step does so
     /// early instead of at `max_iters`; 0 (default) never stops for that.
     pub stall_iters: usize,
+    /// Levenberg-Marquardt shift for indefinite Hessians: when the problem has a custom merit
+    /// (`r = grad merit`), factorize `J + mu D` with `mu` raised while the direction is not a
+    /// descent direction or the line search cuts, lowered after full steps (rule and constants:
+    /// `docs/newton.md`, "Levenberg-Marquardt shift"). Default `false` (plain Newton).
+    pub hessian_shift: bool,
 }
 
 impl Default for NewtonOptions {
-    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never, stall_iters 0`.
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never, stall_iters 0, hessian_shift false`.
     fn default() -> Self {
         Self {
             abs_tol: 1e-10,
@@ -80,6 +92,7 @@ impl Default for NewtonOptions {
             min_iters: 0,
             reuse: JacobianReuse::Never,
             stall_iters: 0,
+            hessian_shift: false,
         }
     }
 }
@@ -147,6 +160,9 @@ pub struct NewtonReport {
     pub factorization_kind: Option<FactorizationKind>,
     /// Iterations in this solve whose factorization was not `LL^T` (an SPD fallback or a General LU).
     pub non_llt_factorizations: usize,
+    /// Factorizations redone with a larger Levenberg-Marquardt shift because the shifted
+    /// direction was not a descent direction of the merit (included in `factorizations`).
+    pub shift_raises: usize,
 }
 
 impl NewtonReport {
@@ -164,6 +180,7 @@ impl NewtonReport {
             termination: Termination::Failed,
             factorization_kind: None,
             non_llt_factorizations: 0,
+            shift_raises: 0,
         }
     }
 
@@ -180,6 +197,7 @@ impl NewtonReport {
         self.termination = Termination::Failed;
         self.factorization_kind = None;
         self.non_llt_factorizations = 0;
+        self.shift_raises = 0;
     }
 
     /// Residual 2-norm at the initial guess (NaN before any solve).
@@ -217,6 +235,14 @@ struct NewtonWorkspace {
     du: Vec<f64>,
     u_trial: Vec<f64>,
     jac_values: Vec<f64>,
+    /// Slot of each diagonal entry (`usize::MAX` where the pattern has none).
+    diag_slots: Vec<usize>,
+    /// The unshifted diagonal of `J` at the current factorization.
+    jac_diag: Vec<f64>,
+    /// The shift metric `D`.
+    metric: Vec<f64>,
+    /// True when `metric` holds the problem's own metric for this solve.
+    problem_metric: bool,
 }
 
 /// Newton-Raphson solver owning its options, workspace, linear solver and last report.
@@ -252,6 +278,7 @@ pub struct NewtonSolver {
     ws: NewtonWorkspace,
     linear: LinearSolver,
     held: HeldFactorization,
+    shift: HessianShift,
     report: NewtonReport,
 }
 
@@ -268,6 +295,30 @@ fn negate_into(out: &mut [f64], v: &[f64]) {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Keeps the unshifted diagonal of the freshly evaluated `J`, and `|diag J|` (1 where it is 0)
+/// as the metric when the problem gives none; returns `max(0, max_i(-J_ii / D_i))`.
+fn save_diagonal(ws: &mut NewtonWorkspace) -> f64 {
+    let mut negative = 0.0f64;
+    for (i, &s) in ws.diag_slots.iter().enumerate() {
+        let d = if s == usize::MAX { 0.0 } else { ws.jac_values[s] };
+        ws.jac_diag[i] = d;
+        if !ws.problem_metric {
+            ws.metric[i] = if d == 0.0 { 1.0 } else { d.abs() };
+        }
+        negative = negative.max(-d / ws.metric[i]);
+    }
+    negative
+}
+
+/// Writes `diag(J) + mu D` into the diagonal slots of the value buffer.
+fn apply_shift(ws: &mut NewtonWorkspace, mu: f64) {
+    for (i, &s) in ws.diag_slots.iter().enumerate() {
+        if s != usize::MAX {
+            ws.jac_values[s] = ws.jac_diag[i] + mu * ws.metric[i];
+        }
+    }
 }
 
 impl NewtonSolver {
@@ -295,9 +346,16 @@ impl NewtonSolver {
                 du: vec![0.0; n],
                 u_trial: vec![0.0; n],
                 jac_values: vec![0.0; pattern.nnz()],
+                diag_slots: (0..n)
+                    .map(|i| pattern.slot(i, i).unwrap_or(usize::MAX))
+                    .collect(),
+                jac_diag: vec![0.0; n],
+                metric: vec![0.0; n],
+                problem_metric: false,
             },
             linear,
             held: HeldFactorization::default(),
+            shift: HessianShift::default(),
             report,
         })
     }
@@ -402,6 +460,10 @@ impl NewtonSolver {
             return Ok(());
         }
         let mut res = r0;
+        if opts.hessian_shift {
+            ws.problem_metric = problem.shift_metric(&mut ws.metric)
+                && ws.metric.iter().all(|&d| d > 0.0 && d.is_finite());
+        }
         // Merit at the current iterate: the problem's if it provides one, else 0.5 |r|^2.
         let mut custom_merit = problem.merit(u, &ws.r).filter(|m| m.is_finite());
 
@@ -434,27 +496,42 @@ impl NewtonSolver {
 
             let (mut t, mut cuts, mut use_custom, mut trial_merit) =
                 (1.0f64, 0usize, false, f64::NAN);
+            // The Levenberg-Marquardt shift applies to iterations minimizing a custom merit.
+            let shifting = opts.hessian_shift && custom_merit.is_some();
             if !reused {
                 ws.jac_values.fill(0.0);
                 problem.jacobian(u, &mut ws.jac_values);
-                let refresh = self.held.is_refresh(reuse);
-                self.held.discard();
-                let kind = self
-                    .linear
-                    .factorize(&ws.jac_values)
-                    .map_err(|e| e.at_iter(k))?;
-                self.held.factorized();
-                report.factorizations += 1;
-                report.refactorizations += usize::from(refresh);
-                report.factorization_kind = Some(kind);
-                if kind != FactorizationKind::Llt {
-                    report.non_llt_factorizations += 1;
+                let negative = if shifting { save_diagonal(ws) } else { 0.0 };
+                let mut refresh = self.held.is_refresh(reuse);
+                loop {
+                    if shifting {
+                        apply_shift(ws, self.shift.mu);
+                    }
+                    self.held.discard();
+                    let kind = self
+                        .linear
+                        .factorize(&ws.jac_values)
+                        .map_err(|e| e.at_iter(k))?;
+                    self.held.factorized();
+                    report.factorizations += 1;
+                    report.refactorizations += usize::from(refresh);
+                    refresh = false;
+                    report.factorization_kind = Some(kind);
+                    if kind != FactorizationKind::Llt {
+                        report.non_llt_factorizations += 1;
+                    }
+                    negate_into(&mut ws.du, &ws.r);
+                    self.linear
+                        .solve_in_place(&mut ws.du)
+                        .map_err(|e| e.at_iter(k))?;
+                    report.linear_iterations += 1;
+                    // Not a descent direction of the merit (r . du >= 0): the shifted matrix is
+                    // still indefinite along du; raise mu and factorize again (N-W Alg. 3.3).
+                    if !shifting || dot(&ws.r, &ws.du) < 0.0 || !self.shift.raise(negative) {
+                        break;
+                    }
+                    report.shift_raises += 1;
                 }
-                negate_into(&mut ws.du, &ws.r);
-                self.linear
-                    .solve_in_place(&mut ws.du)
-                    .map_err(|e| e.at_iter(k))?;
-                report.linear_iterations += 1;
 
                 // Armijo slope phi'(0) along du. For 0.5|r|^2 with J du = -r it is -|r|^2. For a custom
                 // merit phi with grad phi = r (an incremental potential) it is r.du; if that is not a
@@ -512,6 +589,14 @@ impl NewtonSolver {
                     t *= 0.5;
                     cuts += 1;
                     report.line_search_cuts += 1;
+                }
+                if shifting {
+                    // A cut step: the model H + mu D was trusted too far; a full one: less shift.
+                    if cuts > 0 {
+                        self.shift.raise(negative);
+                    } else {
+                        self.shift.lower();
+                    }
                 }
             }
 

@@ -130,6 +130,12 @@ impl NonlinearProblem for StageProblem<'_> {
         Some(kinetic + c.a / c.b * u + c.a / c.c * r)
     }
 
+    /// The mass matrix (on the free unknowns) as the metric of the Levenberg-Marquardt shift.
+    fn shift_metric(&mut self, d: &mut [f64]) -> bool {
+        d.copy_from_slice(&self.asm.mass);
+        true
+    }
+
     fn jacobian(&mut self, w: &[f64], values: &mut [f64]) {
         self.arguments(w);
         let c = self.coef;

@@ -1,0 +1,208 @@
+//! Levenberg-Marquardt shift (`NewtonOptions::hessian_shift`): on a potential whose Hessian is
+//! negative definite at the initial guess, plain Newton with backtracking crawls into a
+//! non-root minimum of `|r|^2`, while the shifted iteration descends the potential to its
+//! minimizer and meets the same tolerances.
+
+use timestep_newton::*;
+
+/// Coupling of neighbours, `phi += EPS/2 sum (u_i - u_{i+1})^2`.
+const EPS: f64 = 0.05;
+
+/// `phi(u) = sum (u_i^4/4 - u_i^2 + 2 u_i) + EPS/2 sum (u_i - u_{i+1})^2`, `r = grad phi`,
+/// `J = Hess phi` (tridiagonal). Each uncoupled term has its only root (and global minimum)
+/// at u = -1.7693 (`u^3 - 2u + 2 = 0`); its Hessian `3u^2 - 2` is negative for `|u| < 0.816`,
+/// where `|r|^2` has a local minimum with `r != 0` (at `u = 0.816`, `r = 0.911`).
+struct DoubleWell {
+    pattern: SparsePattern,
+    n: usize,
+    /// The metric given to the shift, if any.
+    metric: Option<Vec<f64>>,
+    /// Report `phi` as the merit (false: the solver's default `|r|^2 / 2`).
+    potential_merit: bool,
+}
+
+impl DoubleWell {
+    fn new(n: usize, metric: Option<Vec<f64>>) -> Self {
+        let mut e = Vec::new();
+        for i in 0..n {
+            e.push((i, i));
+            if i > 0 {
+                e.push((i, i - 1));
+                e.push((i - 1, i));
+            }
+        }
+        Self {
+            pattern: SparsePattern::from_entries(n, &e).unwrap(),
+            n,
+            metric,
+            potential_merit: true,
+        }
+    }
+
+    fn hessian_diagonal(&self, u: &[f64], i: usize) -> f64 {
+        let links = usize::from(i > 0) + usize::from(i + 1 < self.n);
+        3.0 * u[i] * u[i] - 2.0 + EPS * links as f64
+    }
+}
+
+impl NonlinearProblem for DoubleWell {
+    fn dim(&self) -> usize {
+        self.n
+    }
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+    fn matrix_kind(&self) -> MatrixKind {
+        MatrixKind::SymmetricPositiveDefinite
+    }
+    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+        for i in 0..self.n {
+            let mut ri = u[i].powi(3) - 2.0 * u[i] + 2.0;
+            if i > 0 {
+                ri += EPS * (u[i] - u[i - 1]);
+            }
+            if i + 1 < self.n {
+                ri += EPS * (u[i] - u[i + 1]);
+            }
+            r[i] = ri;
+        }
+    }
+    fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
+        for i in 0..self.n {
+            v[self.pattern.slot(i, i).unwrap()] = self.hessian_diagonal(u, i);
+            if i > 0 {
+                v[self.pattern.slot(i, i - 1).unwrap()] = -EPS;
+                v[self.pattern.slot(i - 1, i).unwrap()] = -EPS;
+            }
+        }
+    }
+    fn merit(&mut self, u: &[f64], _r: &[f64]) -> Option<f64> {
+        if !self.potential_merit {
+            return None;
+        }
+        let mut phi = 0.0;
+        for i in 0..self.n {
+            phi += u[i].powi(4) / 4.0 - u[i] * u[i] + 2.0 * u[i];
+            if i + 1 < self.n {
+                phi += 0.5 * EPS * (u[i] - u[i + 1]).powi(2);
+            }
+        }
+        Some(phi)
+    }
+    fn shift_metric(&mut self, d: &mut [f64]) -> bool {
+        match &self.metric {
+            Some(m) => {
+                d.copy_from_slice(m);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+const N: usize = 8;
+
+/// All unknowns inside the negative-curvature region (`J` negative definite).
+fn start() -> Vec<f64> {
+    (0..N).map(|i| 0.2 + 0.05 * i as f64).collect()
+}
+
+fn options(shift: bool) -> NewtonOptions {
+    NewtonOptions {
+        max_iters: 40,
+        hessian_shift: shift,
+        ..NewtonOptions::default()
+    }
+}
+
+fn residual_norm(p: &mut DoubleWell, u: &[f64]) -> f64 {
+    let mut r = vec![0.0; u.len()];
+    p.residual(u, &mut r);
+    r.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[test]
+fn plain_newton_crawls_where_the_shifted_iteration_converges() {
+    let mut p = DoubleWell::new(N, None);
+    let u0 = start();
+    for i in 0..N {
+        assert!(p.hessian_diagonal(&u0, i) < -1.0, "J(u0) negative definite");
+    }
+
+    // Plain Newton: the direction is not a descent direction of phi, the line search falls
+    // back to |r|^2, which has a non-root minimum in the well; the iteration wanders there
+    // (residual between 1 and 11 for 20 iterations) before it escapes.
+    let mut plain = NewtonSolver::new(&p, options(false)).unwrap();
+    let mut u = u0.clone();
+    let _ = plain.solve(&mut p, &mut u);
+    let crawl = plain.report().clone();
+    assert!(crawl.iterations >= 20, "{} iterations", crawl.iterations);
+    assert!(crawl.residual_history[..20].iter().all(|&r| r > 0.5));
+
+    // Shifted: converges to the minimizer of phi in a handful of iterations.
+    let mut shifted = NewtonSolver::new(&p, options(true)).unwrap();
+    let mut u = u0.clone();
+    let report = shifted.solve(&mut p, &mut u).unwrap().clone();
+    assert_eq!(report.termination, Termination::Converged);
+    assert!(
+        2 * report.iterations <= crawl.iterations,
+        "{} against {} iterations",
+        report.iterations,
+        crawl.iterations
+    );
+    assert!(2 * report.factorizations <= crawl.factorizations);
+    assert!(report.shift_raises >= 1, "the indefinite start raised mu");
+    let opts = options(true);
+    let tol = opts.abs_tol.max(opts.rel_tol * report.initial_residual());
+    assert!(residual_norm(&mut p, &u) <= tol);
+    for i in 0..N {
+        // The uncoupled root; coupling vanishes at the symmetric solution u_i = const.
+        assert!((u[i] + 1.769_292_354_238_631).abs() < 1e-9, "u[{i}] = {}", u[i]);
+        assert!(p.hessian_diagonal(&u, i) > 0.0, "a minimizer, not a saddle");
+    }
+}
+
+#[test]
+fn a_problem_metric_is_used_and_converges_to_the_same_minimizer() {
+    let metric: Vec<f64> = (0..N).map(|i| 1.0 + 0.5 * i as f64).collect();
+    let mut p = DoubleWell::new(N, Some(metric));
+    let mut s = NewtonSolver::new(&p, options(true)).unwrap();
+    let mut u = start();
+    let report = s.solve(&mut p, &mut u).unwrap();
+    assert_eq!(report.termination, Termination::Converged);
+    for ui in &u {
+        assert!((ui + 1.769_292_354_238_631).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn without_a_potential_merit_the_shift_changes_no_bit() {
+    let run = |shift: bool| {
+        let mut p = DoubleWell::new(N, None);
+        p.potential_merit = false;
+        let mut s = NewtonSolver::new(&p, options(shift)).unwrap();
+        let mut u = start();
+        let ok = s.solve(&mut p, &mut u).is_ok();
+        (ok, s.report().clone(), u.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+    };
+    let (plain, shifted) = (run(false), run(true));
+    assert_eq!(plain, shifted);
+    assert_eq!(shifted.1.shift_raises, 0);
+}
+
+#[test]
+fn the_shift_is_deterministic() {
+    // Same input, same bits (mu is carried from solve to solve the same way each run).
+    let run = || {
+        let mut p = DoubleWell::new(N, None);
+        let mut s = NewtonSolver::new(&p, options(true)).unwrap();
+        let mut out = Vec::new();
+        for k in 0..3 {
+            let mut u: Vec<f64> = start().iter().map(|x| x + 0.01 * k as f64).collect();
+            s.solve(&mut p, &mut u).unwrap();
+            out.extend(u.iter().map(|x| x.to_bits()));
+        }
+        out
+    };
+    assert_eq!(run(), run());
+}
