@@ -3,7 +3,48 @@
 //! non-root minimum of `|r|^2`, while the shifted iteration descends the potential to its
 //! minimizer and meets the same tolerances.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
 use timestep_newton::*;
+
+/// Counts this thread's heap allocations (as in `tests/no_alloc.rs`).
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCS.with(|c| c.get());
+    let r = f();
+    (ALLOCS.with(|c| c.get()) - before, r)
+}
 
 /// Coupling of neighbours, `phi += EPS/2 sum (u_i - u_{i+1})^2`.
 const EPS: f64 = 0.05;
@@ -205,4 +246,30 @@ fn the_shift_is_deterministic() {
         out
     };
     assert_eq!(run(), run());
+}
+
+#[test]
+fn shifted_solves_do_not_allocate_after_warm_up() {
+    for reuse in [JacobianReuse::Never, JacobianReuse::WithinSolve] {
+        let mut p = DoubleWell::new(N, Some(vec![1.0; N]));
+        let opts = NewtonOptions {
+            reuse,
+            ..options(true)
+        };
+        let mut s = NewtonSolver::new(&p, opts).unwrap();
+        let u0 = start();
+        let mut u = u0.clone();
+        s.solve(&mut p, &mut u).unwrap();
+        let (count, raises) = allocations(|| {
+            let mut raises = 0;
+            for k in 0..3 {
+                u.copy_from_slice(&u0);
+                u[0] += 0.01 * k as f64;
+                raises += s.solve(&mut p, &mut u).unwrap().shift_raises;
+            }
+            raises
+        });
+        assert_eq!(count, 0, "{reuse:?}");
+        assert!(raises > 0, "the shifted path ran ({reuse:?})");
+    }
 }
