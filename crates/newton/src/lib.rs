@@ -27,7 +27,7 @@ pub use linear::{
 };
 pub use newton::{
     NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,
-    NonlinearProblem, Termination, STALL_RATE,
+    NonlinearProblem, Termination, NONMONOTONE_MAX_MEMORY, STALL_RATE,
 };
 pub use pattern::SparsePattern;
 pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};

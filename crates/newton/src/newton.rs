@@ -14,6 +14,10 @@ const MERIT_RESOLUTION: f64 = 1e-12;
 /// residual); [`NewtonOptions::stall_iters`] consecutive slow iterations stop the solve.
 pub const STALL_RATE: f64 = 0.9;
 
+/// Longest memory of the nonmonotone line search ([`NewtonOptions::nonmonotone_memory`] is
+/// clamped to `1..=NONMONOTONE_MAX_MEMORY`; the recent merits live in a fixed array).
+pub const NONMONOTONE_MAX_MEMORY: usize = 16;
+
 /// A nonlinear system `r(u) = 0` with a fixed-pattern sparse Jacobian `J = dr/du`.
 pub trait NonlinearProblem {
     /// Number of unknowns (and of residual components).
@@ -75,10 +79,16 @@ pub struct NewtonOptions {
     /// descent direction or the line search cuts, lowered after full steps (rule and constants:
     /// `docs/newton.md`, "Levenberg-Marquardt shift"). Default `false` (plain Newton).
     pub hessian_shift: bool,
+    /// Memory `M` of the nonmonotone line search on the default merit `0.5 |r|^2` (Grippo,
+    /// Lampariello & Lucidi 1986): a trial is accepted when its merit is below the **largest**
+    /// merit of the last `M` iterates (the current one included) plus the Armijo term, so the
+    /// residual may rise for a while. `1` (default) is the monotone Armijo search; clamped to
+    /// `1..=`[`NONMONOTONE_MAX_MEMORY`]; the implicit methods use 4 (`docs/newton.md`).
+    pub nonmonotone_memory: usize,
 }
 
 impl Default for NewtonOptions {
-    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never, stall_iters 0, hessian_shift false`.
+    /// `abs_tol 1e-10, rel_tol 1e-10, step_tol 1e-12, max_iters 20, line_search true, armijo_c1 1e-4, max_backtracks 10, divergence_factor 1e8, min_iters 0, reuse Never, stall_iters 0, hessian_shift false, nonmonotone_memory 1`.
     fn default() -> Self {
         Self {
             abs_tol: 1e-10,
@@ -93,6 +103,7 @@ impl Default for NewtonOptions {
             reuse: JacobianReuse::Never,
             stall_iters: 0,
             hessian_shift: false,
+            nonmonotone_memory: 1,
         }
     }
 }
@@ -302,7 +313,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 fn save_diagonal(ws: &mut NewtonWorkspace) -> f64 {
     let mut negative = 0.0f64;
     for (i, &s) in ws.diag_slots.iter().enumerate() {
-        let d = if s == usize::MAX { 0.0 } else { ws.jac_values[s] };
+        let d = if s == usize::MAX {
+            0.0
+        } else {
+            ws.jac_values[s]
+        };
         ws.jac_diag[i] = d;
         if !ws.problem_metric {
             ws.metric[i] = if d == 0.0 { 1.0 } else { d.abs() };
@@ -468,6 +483,11 @@ impl NewtonSolver {
         let mut custom_merit = problem.merit(u, &ws.r).filter(|m| m.is_finite());
 
         let mut slow_iters = 0usize;
+        // Default merits 0.5 |r|^2 of the latest iterates, newest first (nonmonotone search).
+        let memory = opts.nonmonotone_memory.clamp(1, NONMONOTONE_MAX_MEMORY);
+        let mut recent = [0.0f64; NONMONOTONE_MAX_MEMORY];
+        recent[0] = 0.5 * r0 * r0;
+        let mut recent_len = 1usize;
         for k in 1..=opts.max_iters {
             report.iterations = k;
             // A reused factorization gives an inexact Newton direction: its full step is taken
@@ -549,6 +569,15 @@ impl NewtonSolver {
                     None => (false, 0.5 * r_sq, -r_sq),
                 };
                 use_custom = custom;
+                // Armijo reference: phi(u) for a custom merit; for 0.5 |r|^2 the largest of the
+                // last `memory` merits (GLL 1986; memory 1 gives phi(u) itself).
+                let reference = if use_custom {
+                    m0
+                } else {
+                    recent[..recent_len.min(memory)]
+                        .iter()
+                        .fold(m0, |a, &b| a.max(b))
+                };
 
                 loop {
                     for ((ut, &ui), &di) in ws.u_trial.iter_mut().zip(u.iter()).zip(&ws.du) {
@@ -573,7 +602,7 @@ impl NewtonSolver {
                         if !opts.line_search
                             || unresolved
                             || (trial_merit.is_finite()
-                                && trial_merit <= m0 + opts.armijo_c1 * t * slope)
+                                && trial_merit <= reference + opts.armijo_c1 * t * slope)
                         {
                             break;
                         }
@@ -616,6 +645,9 @@ impl NewtonSolver {
             } else {
                 problem.merit(u, &ws.r).filter(|m| m.is_finite())
             };
+            recent.copy_within(0..NONMONOTONE_MAX_MEMORY - 1, 1);
+            recent[0] = 0.5 * res * res;
+            recent_len = (recent_len + 1).min(NONMONOTONE_MAX_MEMORY);
             report.residual_history.push(res);
             observer.observe_iter(&NewtonState {
                 iter: k,

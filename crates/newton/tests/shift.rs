@@ -198,7 +198,11 @@ fn plain_newton_crawls_where_the_shifted_iteration_converges() {
     assert!(residual_norm(&mut p, &u) <= tol);
     for i in 0..N {
         // The uncoupled root; coupling vanishes at the symmetric solution u_i = const.
-        assert!((u[i] + 1.769_292_354_238_631).abs() < 1e-9, "u[{i}] = {}", u[i]);
+        assert!(
+            (u[i] + 1.769_292_354_238_631).abs() < 1e-9,
+            "u[{i}] = {}",
+            u[i]
+        );
         assert!(p.hessian_diagonal(&u, i) > 0.0, "a minimizer, not a saddle");
     }
 }
@@ -224,7 +228,11 @@ fn without_a_potential_merit_the_shift_changes_no_bit() {
         let mut s = NewtonSolver::new(&p, options(shift)).unwrap();
         let mut u = start();
         let ok = s.solve(&mut p, &mut u).is_ok();
-        (ok, s.report().clone(), u.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        (
+            ok,
+            s.report().clone(),
+            u.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        )
     };
     let (plain, shifted) = (run(false), run(true));
     assert_eq!(plain, shifted);

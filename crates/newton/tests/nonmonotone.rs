@@ -1,0 +1,142 @@
+//! Nonmonotone line search (`NewtonOptions::nonmonotone_memory`, Grippo, Lampariello & Lucidi
+//! 1986): an accepted iterate's merit `0.5 |r|^2` stays below the largest of the last `M`
+//! merits, the residual may rise in between, memory 1 is the monotone search, and converged
+//! solves meet the same tolerances.
+
+use timestep_newton::*;
+
+/// `r_i = u_i^3 - 2 u_i + 2 + EPS (2 u_i - u_{i-1} - u_{i+1})` (free ends): a gradient system
+/// whose Jacobian is negative definite for `|u_i| < 0.8`, where `|r|^2` has non-root minima.
+struct Wells {
+    pattern: SparsePattern,
+    n: usize,
+}
+
+const EPS: f64 = 0.05;
+
+impl Wells {
+    fn new(n: usize) -> Self {
+        let mut e = Vec::new();
+        for i in 0..n {
+            e.push((i, i));
+            if i > 0 {
+                e.push((i, i - 1));
+                e.push((i - 1, i));
+            }
+        }
+        Self {
+            pattern: SparsePattern::from_entries(n, &e).unwrap(),
+            n,
+        }
+    }
+}
+
+impl NonlinearProblem for Wells {
+    fn dim(&self) -> usize {
+        self.n
+    }
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+    fn matrix_kind(&self) -> MatrixKind {
+        MatrixKind::SymmetricPositiveDefinite
+    }
+    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+        for i in 0..self.n {
+            let mut ri = u[i].powi(3) - 2.0 * u[i] + 2.0;
+            if i > 0 {
+                ri += EPS * (u[i] - u[i - 1]);
+            }
+            if i + 1 < self.n {
+                ri += EPS * (u[i] - u[i + 1]);
+            }
+            r[i] = ri;
+        }
+    }
+    fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
+        for i in 0..self.n {
+            let links = usize::from(i > 0) + usize::from(i + 1 < self.n);
+            v[self.pattern.slot(i, i).unwrap()] = 3.0 * u[i] * u[i] - 2.0 + EPS * links as f64;
+            if i > 0 {
+                v[self.pattern.slot(i, i - 1).unwrap()] = -EPS;
+                v[self.pattern.slot(i - 1, i).unwrap()] = -EPS;
+            }
+        }
+    }
+}
+
+/// Runs from `start` with memory `m`; returns (converged, report, u).
+fn run(n: usize, start: f64, m: usize) -> (bool, NewtonReport, Vec<f64>) {
+    let mut p = Wells::new(n);
+    let opts = NewtonOptions {
+        nonmonotone_memory: m,
+        max_iters: 100,
+        ..NewtonOptions::default()
+    };
+    let mut s = NewtonSolver::new(&p, opts).unwrap();
+    let mut u: Vec<f64> = (0..n).map(|i| start + 0.05 * i as f64).collect();
+    let ok = s.solve(&mut p, &mut u).is_ok();
+    (ok, s.report().clone(), u)
+}
+
+#[test]
+fn accepted_merits_stay_below_the_largest_of_the_last_m() {
+    let mut rises = 0;
+    for m in [1usize, 2, 4, 8] {
+        for start in [0.0, 0.3, 0.5, 2.0, -0.5] {
+            let (_, report, _) = run(4, start, m);
+            let phi: Vec<f64> = report
+                .residual_history
+                .iter()
+                .map(|r| 0.5 * r * r)
+                .collect();
+            if report.line_search_failures > 0 {
+                continue; // a forced smallest step is exempt
+            }
+            for k in 1..phi.len() {
+                let window = &phi[k.saturating_sub(m)..k];
+                let reference = window.iter().cloned().fold(f64::MIN, f64::max);
+                assert!(
+                    phi[k] < reference,
+                    "m {m} start {start}: phi[{k}] = {} >= {reference}",
+                    phi[k]
+                );
+                if phi[k] > phi[k - 1] {
+                    assert!(m > 1, "memory 1 is monotone: start {start}, k {k}");
+                    rises += 1;
+                }
+            }
+        }
+    }
+    assert!(rises > 0, "memory > 1 let the residual rise somewhere");
+}
+
+#[test]
+fn memory_is_clamped_to_one_and_the_maximum() {
+    let bits = |r: (bool, NewtonReport, Vec<f64>)| {
+        (
+            r.0,
+            r.1,
+            r.2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        )
+    };
+    assert_eq!(bits(run(4, -0.5, 0)), bits(run(4, -0.5, 1)));
+    assert_eq!(
+        bits(run(4, -0.5, 1000)),
+        bits(run(4, -0.5, NONMONOTONE_MAX_MEMORY))
+    );
+}
+
+#[test]
+fn converged_solves_meet_the_same_tolerance() {
+    let opts = NewtonOptions::default();
+    for m in [1usize, 4] {
+        let (ok, report, u) = run(4, 2.0, m);
+        assert!(ok, "m {m}");
+        let mut p = Wells::new(4);
+        let mut r = vec![0.0; 4];
+        p.residual(&u, &mut r);
+        let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(norm <= opts.abs_tol.max(opts.rel_tol * report.initial_residual()));
+    }
+}
