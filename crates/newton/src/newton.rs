@@ -81,7 +81,7 @@ pub struct NewtonOptions {
     pub hessian_shift: bool,
     /// Memory `M` of the nonmonotone line search on the default merit `0.5 |r|^2` (Grippo,
     /// Lampariello & Lucidi 1986): a trial is accepted when its merit is below the **largest**
-    /// merit of the last `M` iterates (the current one included) plus the Armijo term, so the
+    /// merit of the last `M` Newton iterates (the current one included, the initial guess not) plus the Armijo term, so the
     /// residual may rise for a while. `1` (default) is the monotone Armijo search; clamped to
     /// `1..=`[`NONMONOTONE_MAX_MEMORY`]; the implicit methods use 4 (`docs/newton.md`).
     pub nonmonotone_memory: usize,
@@ -483,11 +483,12 @@ impl NewtonSolver {
         let mut custom_merit = problem.merit(u, &ws.r).filter(|m| m.is_finite());
 
         let mut slow_iters = 0usize;
-        // Default merits 0.5 |r|^2 of the latest iterates, newest first (nonmonotone search).
+        // Default merits 0.5 |r|^2 of the latest Newton iterates, newest first (nonmonotone
+        // search). The initial guess is not one of them: a rise up to its residual (the
+        // predictor's error) would let the first, poorest linearizations wander.
         let memory = opts.nonmonotone_memory.clamp(1, NONMONOTONE_MAX_MEMORY);
         let mut recent = [0.0f64; NONMONOTONE_MAX_MEMORY];
-        recent[0] = 0.5 * r0 * r0;
-        let mut recent_len = 1usize;
+        let mut recent_len = 0usize;
         for k in 1..=opts.max_iters {
             report.iterations = k;
             // A reused factorization gives an inexact Newton direction: its full step is taken

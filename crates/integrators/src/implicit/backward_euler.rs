@@ -16,7 +16,9 @@ use timestep_newton::{
 /// line search (the one iteration makes linear problems exact however small the state), and
 /// a stall stop after 5 iterations in a row that each remove under 10% of the residual: the
 /// step is then halved at once instead of after 25 iterations (cloth-32 from rest: 509 to 428
-/// factorizations in 60 steps, docs/newton.md).
+/// factorizations in 60 steps, docs/newton.md), and a nonmonotone line search of memory 4
+/// (Grippo et al. 1986), which lets `|r|` rise for a few iterations in the folds of a falling
+/// cloth instead of crawling (cloth-32 from rest: 428 to 274 factorizations, docs/newton.md).
 pub fn implicit_newton_options() -> NewtonOptions {
     NewtonOptions {
         abs_tol: 1e-11,
@@ -25,6 +27,7 @@ pub fn implicit_newton_options() -> NewtonOptions {
         max_iters: 25,
         min_iters: 1,
         stall_iters: 5,
+        nonmonotone_memory: 4,
         ..NewtonOptions::default()
     }
 }
