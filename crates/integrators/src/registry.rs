@@ -41,7 +41,12 @@ pub fn registry_with(
         Box::new(VelocityVerlet),
         Box::new(BackwardEuler { options }),
         Box::new(linearized),
-        Box::new(ImplicitMidpoint { options }),
+        Box::new(ImplicitMidpoint {
+            options: ImplicitOptions {
+                newton: ImplicitOptions::midpoint().newton,
+                ..options
+            },
+        }),
         Box::new(Bdf2 { options }),
     ]
 }

@@ -18,7 +18,9 @@ use timestep_newton::{
 /// step is then halved at once instead of after 25 iterations (cloth-32 from rest: 509 to 428
 /// factorizations in 60 steps, docs/newton.md), and a nonmonotone line search of memory 4
 /// (Grippo et al. 1986), which lets `|r|` rise for a few iterations in the folds of a falling
-/// cloth instead of crawling (cloth-32 from rest: 428 to 274 factorizations, docs/newton.md).
+/// cloth instead of crawling (cloth-32 from rest: 428 to 385 factorizations, cloth-64 over 60
+/// steps 1742 to 1307, docs/newton.md); implicit midpoint keeps the monotone search
+/// ([`ImplicitOptions::midpoint`]).
 pub fn implicit_newton_options() -> NewtonOptions {
     NewtonOptions {
         abs_tol: 1e-11,
@@ -103,6 +105,23 @@ pub struct ImplicitOptions {
     pub energy_merit: bool,
 }
 
+impl ImplicitOptions {
+    /// The defaults of implicit midpoint: as [`ImplicitOptions::default`] with the monotone
+    /// line search (`nonmonotone_memory = 1`): the nonmonotone one, which wins for backward
+    /// Euler and BDF2, did not on implicit midpoint (cloth-32 from rest, 120 steps at 1/120 s:
+    /// 6205 against 5206 factorizations; cloth-64, 40 steps: 544 against 552; docs/newton.md).
+    pub fn midpoint() -> Self {
+        let defaults = Self::default();
+        Self {
+            newton: NewtonOptions {
+                nonmonotone_memory: 1,
+                ..defaults.newton
+            },
+            ..defaults
+        }
+    }
+}
+
 impl Default for ImplicitOptions {
     fn default() -> Self {
         Self {
@@ -116,12 +135,18 @@ impl Default for ImplicitOptions {
 }
 
 macro_rules! implicit_method {
-    ($(#[$doc:meta])* $name:ident, $scheme:expr, $info:expr) => {
+    ($(#[$doc:meta])* $name:ident, $scheme:expr, $info:expr, $defaults:expr) => {
         $(#[$doc])*
-        #[derive(Debug, Clone, Copy, Default, PartialEq)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct $name {
             /// Solver options.
             pub options: ImplicitOptions,
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self { options: $defaults }
+            }
         }
 
         impl Integrator for $name {
@@ -154,7 +179,8 @@ implicit_method!(
         kind: MethodKind::Implicit,
         description: "full Newton on M (v' - v) = dt F(x + dt v', v'): order 1, L-stable, damps",
         first_order_form: false,
-    }
+    },
+    ImplicitOptions::default()
 );
 
 implicit_method!(
@@ -167,7 +193,8 @@ implicit_method!(
         kind: MethodKind::Implicit,
         description: "Newton on the midpoint rule: order 2, symplectic, A-stable (linear theory only)",
         first_order_form: false,
-    }
+    },
+    ImplicitOptions::midpoint()
 );
 
 implicit_method!(
@@ -181,7 +208,8 @@ implicit_method!(
         kind: MethodKind::Implicit,
         description: "two-step backward differentiation, Newton solve: order 2, L-stable",
         first_order_form: false,
-    }
+    },
+    ImplicitOptions::default()
 );
 
 /// An implicit method set up for one system.
