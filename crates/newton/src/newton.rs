@@ -83,7 +83,7 @@ pub struct NewtonOptions {
     /// Lampariello & Lucidi 1986): a trial is accepted when its merit is below the **largest**
     /// merit of the last `M` Newton iterates (the current one included, the initial guess not) plus the Armijo term, so the
     /// residual may rise for a while. `1` (default) is the monotone Armijo search; clamped to
-    /// `1..=`[`NONMONOTONE_MAX_MEMORY`]; the implicit methods use 4 (`docs/newton.md`).
+    /// `1..=`[`NONMONOTONE_MAX_MEMORY`]; backward Euler and BDF2 use 4 (`docs/newton.md`).
     pub nonmonotone_memory: usize,
 }
 
