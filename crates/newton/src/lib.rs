@@ -17,6 +17,7 @@ mod linear;
 mod newton;
 mod pattern;
 mod reuse;
+mod shift;
 
 pub use error::NewtonError;
 pub use linear::{
@@ -26,10 +27,11 @@ pub use linear::{
 };
 pub use newton::{
     NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,
-    NonlinearProblem, Termination, STALL_RATE,
+    NonlinearProblem, Termination, NONMONOTONE_MAX_MEMORY, STALL_RATE,
 };
 pub use pattern::SparsePattern;
 pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};
+pub use shift::{SHIFT_INITIAL, SHIFT_LOWER, SHIFT_MAX, SHIFT_MIN, SHIFT_RAISE};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]
