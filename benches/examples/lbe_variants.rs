@@ -4,7 +4,7 @@
 //! machine. Prints the set-up and step costs and a checksum of the final state.
 //!
 //! `cargo run --release -p timestep-benches --example lbe_variants -- cloth-64 mixed 1`
-//! (arguments: scene, `double` or `mixed`, threads, steps (default 60); docs/benchmarks.md runs the variants
+//! (arguments: scene, `double`, `mixed` or `auto`, threads, steps (default 60); docs/benchmarks.md runs the variants
 //! interleaved, several rounds).
 use std::time::Instant;
 use timestep_benches::{cpu_seconds, scene};
@@ -17,7 +17,8 @@ fn main() {
     let precision = match args.get(1).map_or("double", String::as_str) {
         "double" => FactorPrecision::Double,
         "mixed" => FactorPrecision::Mixed,
-        other => panic!("precision must be double or mixed, not {other}"),
+        "auto" => FactorPrecision::Auto,
+        other => panic!("precision must be double, mixed or auto, not {other}"),
     };
     let threads: usize = args
         .get(2)

@@ -23,7 +23,8 @@ pub use error::NewtonError;
 pub use linear::{
     nested_dissection, FactorPrecision, FactorizationKind, LinearSolver, LinearSolverStats,
     MatrixKind, Ordering, LDLT_PIVOT_TOL, LU_PIVOT_TOL_PER_DIM, MAX_REFINEMENT_STEPS,
-    MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL, ND_LEAF, REFINEMENT_CONTRACTION,
+    MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL, MIXED_MIN_FLOPS, ND_LEAF,
+    REFINEMENT_CONTRACTION,
 };
 pub use newton::{
     NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,

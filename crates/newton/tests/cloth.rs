@@ -1,7 +1,9 @@
 //! Cloth-like 3x3-block matrices (2D grid, neighbours up to 2 apart): LLT and (supernodal) LU
 //! solve to a small residual at N = 16 and N = 32; the analysis picks supernodal factorizations.
 
-use timestep_newton::{FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern};
+use timestep_newton::{
+    FactorPrecision, FactorizationKind, LinearSolver, MatrixKind, NewtonError, SparsePattern,
+};
 
 include!("common/cloth_matrix.rs");
 
@@ -110,10 +112,25 @@ fn cloth64_analysis_is_supernodal() {
     // cloth-64: 12288 unknowns; symbolic analyses only (the numeric runs are in the example).
     let (p, _) = cloth_matrix(64, 0.0);
     assert_eq!(p.dim(), 12288);
-    let spd = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+    let mut spd = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
     assert_eq!(spd.cholesky_is_supernodal(), Some(true));
+    // Auto precision: mixed from MIXED_MIN_FLOPS on (cloth-64: 4.3e8 flops).
+    spd.set_precision(FactorPrecision::Auto);
+    assert_eq!(spd.precision(), FactorPrecision::Mixed);
     let general = LinearSolver::new(&p, MatrixKind::General).unwrap();
     assert_eq!(general.lu_is_supernodal(), Some(true));
+}
+
+#[test]
+fn auto_precision_stays_double_below_mixed_min_flops() {
+    // cloth-16 (3.8e6 flops) and cloth-32 (5.0e7): the refinement steps cost more than the
+    // f32 factorization saves (docs/benchmarks.md).
+    for m in [16, 32] {
+        let (p, _) = cloth_matrix(m, 0.0);
+        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
+        ls.set_precision(FactorPrecision::Auto);
+        assert_eq!(ls.precision(), FactorPrecision::Double, "N = {m}");
+    }
 }
 
 #[test]

@@ -21,10 +21,11 @@ pub struct LinearizedBackwardEuler {
     pub tangent: TangentMode,
     /// How many times a step whose linear solve fails may be halved; default 6.
     pub max_halvings: u32,
-    /// Precision of the factorization (`docs/newton.md`); default `Mixed`: an `f32` Cholesky
-    /// factor refined in `f64` to the componentwise backward error of the `f64` solve (`f64`
-    /// fallback counted in `factorizations`), 0.81-1.01x (median 0.90) the CPU time of `Double` per
-    /// cloth-64 step (docs/benchmarks.md). `Double` factors and solves in `f64`.
+    /// Precision of the factorization (`docs/newton.md`); default `Auto`: `Mixed` (an `f32`
+    /// Cholesky factor refined in `f64` to the componentwise backward error of the `f64` solve,
+    /// `f64` fallback counted in `factorizations`) from `MIXED_MIN_FLOPS` factorization flops
+    /// on (cloth-64: 0.95x the time of `Double` per step), `Double` below (cloth-16: mixed was
+    /// 1.04-1.14x); docs/benchmarks.md. `Double` factors and solves in `f64`.
     pub precision: FactorPrecision,
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.
@@ -36,7 +37,7 @@ impl Default for LinearizedBackwardEuler {
         Self {
             tangent: TangentMode::Definite,
             max_halvings: 6,
-            precision: FactorPrecision::Mixed,
+            precision: FactorPrecision::Auto,
             threads: 1,
         }
     }

@@ -72,7 +72,18 @@ pub enum FactorPrecision {
     /// [`LinearSolverStats::f64_fallbacks`]) when the `f32` `LL^T` fails or refinement stalls.
     /// Only for [`MatrixKind::SymmetricPositiveDefinite`]; a general solver ignores it.
     Mixed,
+    /// `Mixed` when the symbolic Cholesky's flop count is at least [`MIXED_MIN_FLOPS`],
+    /// `Double` below (where the refinement steps cost more than the `f32` factorization
+    /// saves); resolved by [`LinearSolver::set_precision`], which [`LinearSolver::precision`]
+    /// then reports.
+    Auto,
 }
+
+/// Smallest Cholesky flop count at which [`FactorPrecision::Auto`] takes mixed precision.
+/// Measured per linearized-backward-Euler step (docs/benchmarks.md, "Mixed precision at equal
+/// accuracy"): mixed / `f64` was 1.04-1.14 on cloth-16 (3.8e6 flops), about 1 on cloth-32
+/// (5.0e7) and 0.95 on cloth-64 (4.3e8); the threshold sits between cloth-32 and cloth-64.
+pub const MIXED_MIN_FLOPS: f64 = 1e8;
 
 /// Counters kept by a [`LinearSolver`] over its lifetime.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -341,6 +352,13 @@ impl LinearSolver {
     /// `Mixed` allocates its buffers (an `f32` copy of the matrix and of the factor, an `f64`
     /// copy of the matrix) here, once; a General solver keeps `f64` (LU has no mixed path).
     pub fn set_precision(&mut self, precision: FactorPrecision) {
+        let precision = match precision {
+            FactorPrecision::Auto => match &self.chol {
+                Some(c) if c.flops >= MIXED_MIN_FLOPS => FactorPrecision::Mixed,
+                _ => FactorPrecision::Double,
+            },
+            p => p,
+        };
         self.precision = precision;
         if precision == FactorPrecision::Mixed && self.mixed.is_none() {
             if let Some(c) = &self.chol {
@@ -397,7 +415,7 @@ impl LinearSolver {
         }
     }
 
-    /// The precision chosen by [`set_precision`](Self::set_precision).
+    /// The precision chosen by [`set_precision`](Self::set_precision) (`Auto` resolved).
     pub fn precision(&self) -> FactorPrecision {
         self.precision
     }
