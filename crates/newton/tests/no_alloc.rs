@@ -16,49 +16,9 @@
 //! pivot sequence), **constant** from call to call, never growing; `solve_in_place` stays at zero.
 //! `check_supernodal_lu` asserts exactly that.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use timestep_newton::*;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    // `try_with` so allocations during thread teardown never panic.
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc(layout)
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc_zeroed(layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        System.realloc(ptr, layout, new_size)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Heap allocations made by `f` on this thread.
-fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
-    let before = ALLOCS.with(|c| c.get());
-    let r = f();
-    (ALLOCS.with(|c| c.get()) - before, r)
-}
+include!("common/counting_alloc.rs");
 
 /// 7-point stencil on an m^3 grid with diagonal `diag`; full symmetric pattern.
 fn grid(m: usize, diag: f64) -> (SparsePattern, Vec<f64>) {

@@ -3,48 +3,9 @@
 //! non-root minimum of `|r|^2`, while the shifted iteration descends the potential to its
 //! minimizer and meets the same tolerances.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use timestep_newton::*;
 
-/// Counts this thread's heap allocations (as in `tests/no_alloc.rs`).
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc(layout)
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc_zeroed(layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        System.realloc(ptr, layout, new_size)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
-    let before = ALLOCS.with(|c| c.get());
-    let r = f();
-    (ALLOCS.with(|c| c.get()) - before, r)
-}
+include!("common/counting_alloc.rs");
 
 /// Coupling of neighbours, `phi += EPS/2 sum (u_i - u_{i+1})^2`.
 const EPS: f64 = 0.05;
