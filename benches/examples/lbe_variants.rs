@@ -4,7 +4,10 @@
 //! machine. Prints the set-up and step costs and a checksum of the final state.
 //!
 //! `cargo run --release -p timestep-benches --example lbe_variants -- cloth-64 mixed 1`
-//! (arguments: scene, `double`, `mixed` or `auto`, threads, steps (default 60); docs/benchmarks.md runs the variants
+//! (arguments: scene, `double`, `mixed` or `auto`, threads, steps (default 60), `lagged` or
+//! `fresh` (default) factorizations across steps, settling steps (default 0: from rest; else
+//! the timed steps start from the state after that many default steps, e.g. 600 for a cloth
+//! that has come nearly to rest); docs/benchmarks.md runs the variants
 //! interleaved, several rounds).
 use std::time::Instant;
 use timestep_benches::{cpu_seconds, scene};
@@ -28,17 +31,38 @@ fn main() {
         .get(3)
         .map_or(Ok(60), |t| t.parse())
         .expect("steps: a whole number");
+    let lagged = match args.get(4).map_or("fresh", String::as_str) {
+        "fresh" => false,
+        "lagged" => true,
+        other => panic!("reuse must be fresh or lagged, not {other}"),
+    };
+    let settle: usize = args
+        .get(5)
+        .map_or(Ok(0), |t| t.parse())
+        .expect("settling steps: a whole number");
     let sc = scene(name);
+    let dt = 1.0 / 60.0;
+    let mut state = sc.initial.clone();
+    if settle > 0 {
+        let mut settler = LinearizedBackwardEuler::default()
+            .init(&sc.system)
+            .expect("set-up");
+        for _ in 0..settle {
+            settler
+                .step(&sc.system, &mut state, dt)
+                .expect("settling step");
+        }
+    }
+    let start_speed: f64 = state.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let method = LinearizedBackwardEuler {
         precision,
         threads,
+        lagged,
         ..Default::default()
     };
     let (cpu0, wall0) = (cpu_seconds(), Instant::now());
     let mut stepper = method.init(&sc.system).expect("set-up");
     let (cpu1, wall1) = (cpu_seconds(), Instant::now());
-    let mut state = sc.initial.clone();
-    let dt = 1.0 / 60.0;
     for _ in 0..steps {
         stepper.step(&sc.system, &mut state, dt).expect("step");
     }
@@ -47,8 +71,9 @@ fn main() {
     let checksum: f64 = state.x.iter().sum();
     let speed: f64 = state.v.iter().map(|v| v * v).sum::<f64>().sqrt();
     println!(
-        "{name} {precision:?} threads {threads}: set-up {:.1} ms wall, {:.0} ms cpu; \
-         step {:.2} ms wall, {:.2} ms cpu; factorizations {}, refinement steps {}, halvings {}, \
+        "{name} {precision:?} threads {threads} lagged {lagged} settled {settle} \
+         (max |v_i| {start_speed:.2e} m/s): set-up {:.1} ms wall, {:.0} ms cpu; \
+         step {:.2} ms wall, {:.2} ms cpu; factorizations {}, linear iterations {}, CG failures {}, halvings {}, \
          sum x {checksum:.15e}, |v| {speed:.15e}",
         1e3 * (wall1 - wall0).as_secs_f64(),
         1e3 * (cpu1 - cpu0),
@@ -56,6 +81,7 @@ fn main() {
         1e3 * (cpu2 - cpu1) / steps as f64,
         stats.factorizations,
         stats.linear_iterations,
+        stats.refactorizations,
         stats.rejected_steps,
     );
 }

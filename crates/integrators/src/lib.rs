@@ -49,6 +49,7 @@ pub use explicit_rk::{ExplicitRk, RkCache, TrialStep};
 pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
 pub use implicit::{LinearSolverChoice, MAX_COEFFICIENT_CHANGE};
+pub use implicit::{LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS};
 pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
 pub use method::{
     EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper,

@@ -1,14 +1,23 @@
 //! The linear-solver side of the implicit steps: lower-triangle assembly equals the lower
 //! triangle of the full assembly; the one-pass pair path equals the block-by-block one;
 //! linearized backward Euler with mixed precision follows the
-//! `f64` trajectory and stays stable on cloth-64 at 1/60 s; two threads give the same bits.
+//! `f64` trajectory and stays stable on cloth-64 at 1/60 s; two threads give the same bits;
+//! lagged steps keep one factorization on a cloth at rest, back off on a falling one, and
+//! follow the fresh trajectory on both.
 
-use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
+mod common;
+use timestep_integrators::{
+    EvalStats, Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode,
+    LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF,
+};
 use timestep_model::{Force, JacobianSink, Matrix3, ModelError, Snapshot, State, System, Wrt};
 use timestep_newton::FactorPrecision;
 use timestep_scenes::builtin;
 
 const DT: f64 = 1.0 / 60.0;
+/// Steps and step size that bring cloth-16 to rest (below 1e-6 m/s).
+const SETTLING_STEPS: usize = 400;
+const SETTLING_DT: f64 = 0.1;
 
 /// `steps` steps of `method` on `scene` from its initial state.
 fn run(scene: &str, method: &LinearizedBackwardEuler, steps: usize) -> (State, u64) {
@@ -19,6 +28,98 @@ fn run(scene: &str, method: &LinearizedBackwardEuler, steps: usize) -> (State, u
         stepper.step(&sc.system, &mut state, DT).unwrap();
     }
     (state, stepper.stats().rejected_steps)
+}
+
+/// `steps` steps of `method` from `state`; the final state and the stepper's counts.
+fn run_from(
+    sc_name: &str,
+    state: &State,
+    method: &LinearizedBackwardEuler,
+    steps: usize,
+) -> (State, EvalStats) {
+    let sc = builtin(sc_name).unwrap();
+    let mut stepper = method.init(&sc.system).unwrap();
+    let mut state = state.clone();
+    for _ in 0..steps {
+        stepper.step(&sc.system, &mut state, DT).unwrap();
+    }
+    (state, stepper.stats())
+}
+
+/// Largest position difference of two states.
+fn max_position_difference(a: &State, b: &State) -> f64 {
+    a.x.iter()
+        .zip(&b.x)
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+}
+
+#[test]
+fn lagged_steps_keep_one_factorization_on_a_cloth_at_rest() {
+    let sc = builtin("cloth-16").unwrap();
+    let rest = common::settled(&sc.system, &sc.initial, SETTLING_STEPS, SETTLING_DT);
+    let speed = rest.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        speed < 1e-6,
+        "not at rest: a particle moves at {speed:e} m/s"
+    );
+    for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
+        let method = |lagged| LinearizedBackwardEuler {
+            precision,
+            lagged,
+            ..Default::default()
+        };
+        let (fresh, fresh_stats) = run_from("cloth-16", &rest, &method(false), 60);
+        let (lagged, lagged_stats) = run_from("cloth-16", &rest, &method(true), 60);
+        assert_eq!(fresh_stats.factorizations, 60, "{precision:?}");
+        // The first step factorizes; every later one converges by CG on that factor.
+        assert_eq!(
+            (lagged_stats.factorizations, lagged_stats.refactorizations),
+            (1, 0),
+            "{precision:?}: {lagged_stats:?}"
+        );
+        let diff = max_position_difference(&fresh, &lagged);
+        assert!(
+            diff < 1e-12,
+            "{precision:?}: positions differ by {diff:e} m"
+        );
+        let dv = fresh
+            .v
+            .iter()
+            .zip(&lagged.v)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(dv < 1e-10, "{precision:?}: velocities differ by {dv:e} m/s");
+    }
+}
+
+#[test]
+fn lagged_steps_back_off_on_a_falling_cloth_and_follow_the_fresh_trajectory() {
+    let sc = builtin("cloth-16").unwrap();
+    let steps = 60;
+    let method = |lagged| LinearizedBackwardEuler {
+        precision: FactorPrecision::Double,
+        lagged,
+        ..Default::default()
+    };
+    let (fresh, _) = run_from("cloth-16", &sc.initial, &method(false), steps);
+    let (lagged, stats) = run_from("cloth-16", &sc.initial, &method(true), steps);
+    // After m failed tries in a row the next 2^m - 1 steps factorize without trying, so a
+    // scene on which CG always fails tries at steps 2, 4, 8, 16, 32, ...: log2(steps) tries.
+    let bound = (steps as f64).log2().ceil() as u64;
+    assert!(
+        stats.refactorizations <= bound,
+        "{} failed CG tries in {steps} steps (bound {bound}, back-off up to 2^{LAGGED_MAX_BACKOFF})",
+        stats.refactorizations
+    );
+    assert!(
+        stats.refactorizations > 0,
+        "CG never failed on a falling cloth"
+    );
+    // Each converged CG solve has a relative residual of at most LAGGED_CG_TOLERANCE.
+    let diff = max_position_difference(&fresh, &lagged);
+    assert!(
+        diff < 1e3 * LAGGED_CG_TOLERANCE,
+        "positions differ by {diff:e} m"
+    );
 }
 
 #[test]

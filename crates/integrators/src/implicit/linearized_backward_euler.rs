@@ -30,7 +30,23 @@ pub struct LinearizedBackwardEuler {
     /// Threads for the Cholesky factorization's dense kernels; default 1. Results are
     /// bit-identical for any count.
     pub threads: usize,
+    /// Reuse the factorization across steps; default false (a fresh factorization every
+    /// step). When true a step first solves by conjugate gradient preconditioned by the last
+    /// factorization (an earlier step's) to a relative residual of [`LAGGED_CG_TOLERANCE`],
+    /// and factorizes its own matrix only when [`LAGGED_MAX_CG_ITERATIONS`] do not suffice
+    /// (docs/newton.md, "Lagged factorizations in linearized backward Euler").
+    pub lagged: bool,
 }
+
+/// Relative residual `|b - A x|_2 / |b|_2` a lagged linearized backward Euler step solves to.
+pub const LAGGED_CG_TOLERANCE: f64 = 1e-10;
+
+/// Conjugate-gradient iterations a lagged step tries before it factorizes its own matrix.
+pub const LAGGED_MAX_CG_ITERATIONS: usize = 12;
+
+/// Largest back-off exponent of lagged steps: after failures, at most `2^5 - 1 = 31` attempts
+/// in a row factorize without trying CG.
+pub const LAGGED_MAX_BACKOFF: u32 = 5;
 
 impl Default for LinearizedBackwardEuler {
     fn default() -> Self {
@@ -39,6 +55,7 @@ impl Default for LinearizedBackwardEuler {
             max_halvings: 6,
             precision: FactorPrecision::Auto,
             threads: 1,
+            lagged: false,
         }
     }
 }
@@ -80,6 +97,9 @@ impl Integrator for LinearizedBackwardEuler {
             f: vec![0.0; dof],
             kv: vec![0.0; dof],
             rhs: vec![0.0; dim],
+            rhs_saved: vec![0.0; if self.lagged { dim } else { 0 }],
+            lagged: self.lagged,
+            backoff: LaggedBackoff::default(),
             retries: Retries::new(self.max_halvings, dof),
             stats: EvalStats::default(),
         }))
@@ -96,6 +116,10 @@ pub(crate) struct LinearizedStepper {
     f: Vec<f64>,
     kv: Vec<f64>,
     rhs: Vec<f64>,
+    /// The right-hand side kept for the direct solve when lagged CG does not converge.
+    rhs_saved: Vec<f64>,
+    lagged: bool,
+    backoff: LaggedBackoff,
     retries: Retries,
     stats: EvalStats,
 }
@@ -132,8 +156,10 @@ impl ImplicitAttempt for LinearizedStepper {
         if self.rhs.iter().any(|r| !r.is_finite()) {
             return Err(NewtonError::NonFiniteResidual { iter: 0 });
         }
-        self.solver.factorize(&self.values)?;
-        self.solver.solve_in_place(&mut self.rhs)?;
+        if !self.lagged_solve()? {
+            self.solver.factorize(&self.values)?;
+            self.solver.solve_in_place(&mut self.rhs)?;
+        }
         for (fi, &p) in self.asm.free_particles.iter().enumerate() {
             for k in 0..3 {
                 let q = 3 * p + k;
@@ -144,6 +170,56 @@ impl ImplicitAttempt for LinearizedStepper {
         state.t += h;
         Ok(0)
     }
+}
+
+impl LinearizedStepper {
+    /// Lagged steps: CG on this step's matrix preconditioned by the last factorization.
+    /// `Ok(true)` when it converged (the solution is in `rhs`), `Ok(false)` when the step must
+    /// factorize: not lagged, no factorization yet, backing off, or CG did not converge (`rhs`
+    /// restored). After `m` failures in a row the next `2^m - 1` attempts factorize without
+    /// trying CG (`m` at most [`LAGGED_MAX_BACKOFF`]), so moving scenes waste few iterations.
+    fn lagged_solve(&mut self) -> Result<bool, NewtonError> {
+        if !self.lagged {
+            return Ok(false);
+        }
+        if self.backoff.skip > 0 {
+            self.backoff.skip -= 1;
+            return Ok(false);
+        }
+        self.rhs_saved.copy_from_slice(&self.rhs);
+        match self.solver.solve_preconditioned(
+            &self.values,
+            &mut self.rhs,
+            LAGGED_CG_TOLERANCE,
+            LAGGED_MAX_CG_ITERATIONS,
+        ) {
+            Ok(_) => {
+                self.backoff.failures = 0;
+                Ok(true)
+            }
+            Err(e @ (NewtonError::NotFactorized | NewtonError::LinearNotConverged { .. })) => {
+                if matches!(e, NewtonError::LinearNotConverged { .. }) {
+                    self.backoff.failures = (self.backoff.failures + 1).min(LAGGED_MAX_BACKOFF);
+                    self.backoff.skip = (1 << self.backoff.failures) - 1;
+                    self.backoff.cg_failures += 1;
+                }
+                self.rhs.copy_from_slice(&self.rhs_saved);
+                Ok(false)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+/// The back-off state of lagged steps.
+#[derive(Debug, Default)]
+struct LaggedBackoff {
+    /// CG failures in a row (capped at [`LAGGED_MAX_BACKOFF`]).
+    failures: u32,
+    /// Attempts left that factorize without trying CG.
+    skip: u32,
+    /// Every CG attempt that did not converge.
+    cg_failures: u64,
 }
 
 impl Stepper for LinearizedStepper {
@@ -166,9 +242,12 @@ impl Stepper for LinearizedStepper {
             cholesky_fallbacks: solver.llt_failures as u64,
             // The solver's count: a mixed-precision solve that stalls refactorizes in f64.
             factorizations: solver.factorizations as u64,
-            // Refinement corrections after the first f32 solve (0 with an f64 factor).
+            // Refinement corrections after the first f32 solve (0 with an f64 factor), plus
+            // every factor application of lagged CG.
             linear_iterations: solver.linear_iterations as u64,
             rejected_steps: self.retries.total,
+            // Lagged steps: CG tries that did not converge, so the step refactorized.
+            refactorizations: self.backoff.cg_failures,
             ..self.stats
         }
     }

@@ -15,7 +15,9 @@ pub use backward_euler::{
     implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions,
     LinearSolverChoice, MAX_COEFFICIENT_CHANGE,
 };
-pub use linearized_backward_euler::LinearizedBackwardEuler;
+pub use linearized_backward_euler::{
+    LinearizedBackwardEuler, LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS,
+};
 
 pub use assembly::{TangentAssembler, TangentMode};
 use timestep_model::System;

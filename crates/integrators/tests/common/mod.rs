@@ -80,3 +80,16 @@ pub fn oscillator_error(state: &State) -> f64 {
     let e = [state.x[3] - t.cos(), state.x[4], state.x[5]];
     (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
 }
+
+/// `initial` after `steps` default linearized backward Euler steps of `dt`: a large `dt` damps
+/// a cloth nearly to rest in few steps (the method's numerical damping).
+pub fn settled(system: &System, initial: &State, steps: usize, dt: f64) -> State {
+    let mut stepper = timestep_integrators::LinearizedBackwardEuler::default()
+        .init(system)
+        .unwrap();
+    let mut state = initial.clone();
+    for _ in 0..steps {
+        stepper.step(system, &mut state, dt).unwrap();
+    }
+    state
+}
