@@ -1,7 +1,8 @@
 //! Newton-based implicit steps by linear-solver choice (full Newton, modified Newton `direct`,
 //! `mixed`, `lagged`): mean cost per step over 60 steps from rest, refreshes included, on
 //! `cloth-64` (backward Euler and BDF2 at 1/60 s, implicit midpoint at 1/120 s) and on a
-//! nearly static cloth (`cloth-16` that has come to rest); plus the unit costs of the split
+//! nearly static cloth (`cloth-16` after 4 s, still swinging slowly) and a static one
+//! (`cloth-16` settled below 1e-6 m/s, `newton-step-settled`); plus the unit costs of the split
 //! (assembly, factorization, solve, residual) on `cloth-64`.
 //!
 //! Filter with criterion's name filter, e.g.
@@ -12,7 +13,7 @@ use std::time::{Duration, Instant};
 use timestep_benches::scene;
 use timestep_integrators::{
     BackwardEuler, Bdf2, EvalStats, ImplicitMidpoint, ImplicitOptions, Integrator,
-    LinearSolverChoice, Stepper, TangentAssembler, TangentMode,
+    LinearSolverChoice, LinearizedBackwardEuler, Stepper, TangentAssembler, TangentMode,
 };
 use timestep_model::{State, System};
 use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind};
@@ -159,6 +160,38 @@ fn cloth16_at_rest(c: &mut Criterion) {
     );
 }
 
+/// The static case: cloth-16 brought to rest by 400 linearized backward Euler steps of 0.1 s
+/// (every particle below 1e-6 m/s; the largest speed is printed), where a held factorization
+/// stays exact.
+fn cloth16_settled(c: &mut Criterion) {
+    let sc = scene("cloth-16");
+    let mut stepper = LinearizedBackwardEuler::default()
+        .init(&sc.system)
+        .expect("set-up");
+    let mut rest = sc.initial.clone();
+    for _ in 0..400 {
+        stepper.step(&sc.system, &mut rest, 0.1).expect("settling");
+    }
+    let vmax = rest.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    eprintln!(
+        "cloth-16 settled: t {:.2} s, max |v| {vmax:.2e} m/s",
+        rest.t
+    );
+    let plan: [(&str, &[(&str, LinearSolverChoice)]); 3] = [
+        ("backward-euler", &CHOICES),
+        ("bdf2", &CHOICES),
+        ("implicit-midpoint", &CHOICES),
+    ];
+    bench_choices(
+        c,
+        "newton-step-settled",
+        "cloth-16",
+        &rest,
+        1.0 / 60.0,
+        &plan,
+    );
+}
+
 /// Unit costs on cloth-64 (symmetric tangent of backward Euler at 1/60 s, after 5 steps).
 fn unit_costs(c: &mut Criterion) {
     let dt = 1.0 / 60.0;
@@ -234,5 +267,11 @@ fn unit_costs(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, unit_costs, cloth16_at_rest, cloth64_from_rest);
+criterion_group!(
+    benches,
+    unit_costs,
+    cloth16_at_rest,
+    cloth16_settled,
+    cloth64_from_rest
+);
 criterion_main!(benches);
