@@ -133,31 +133,9 @@ fn cloth64_from_rest(c: &mut Criterion) {
 /// rest: the largest speed is printed).
 fn cloth16_at_rest(c: &mut Criterion) {
     let sc = scene("cloth-16");
-    let mut stepper = method("backward-euler", LinearSolverChoice::Direct)
-        .init(&sc.system)
-        .expect("set-up");
-    let mut rest = sc.initial.clone();
-    for _ in 0..80 {
-        stepper.step(&sc.system, &mut rest, 0.05).expect("settling");
-    }
-    let vmax = rest.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    eprintln!(
-        "cloth-16 at rest: t {:.2} s, max |v| {vmax:.2e} m/s",
-        rest.t
-    );
-    let plan: [(&str, &[(&str, LinearSolverChoice)]); 3] = [
-        ("backward-euler", &CHOICES),
-        ("bdf2", &CHOICES),
-        ("implicit-midpoint", &CHOICES),
-    ];
-    bench_choices(
-        c,
-        "newton-step-at-rest",
-        "cloth-16",
-        &rest,
-        1.0 / 60.0,
-        &plan,
-    );
+    let stepper = method("backward-euler", LinearSolverChoice::Direct);
+    let rest = settle(&sc, stepper.as_ref(), 80, 0.05, "at rest");
+    bench_every_choice(c, "newton-step-at-rest", &rest);
 }
 
 /// The static case: cloth-16 brought to rest by 400 linearized backward Euler steps of 0.1 s
@@ -165,31 +143,42 @@ fn cloth16_at_rest(c: &mut Criterion) {
 /// stays exact.
 fn cloth16_settled(c: &mut Criterion) {
     let sc = scene("cloth-16");
-    let mut stepper = LinearizedBackwardEuler::default()
-        .init(&sc.system)
-        .expect("set-up");
+    let rest = settle(
+        &sc,
+        &LinearizedBackwardEuler::default(),
+        400,
+        0.1,
+        "settled",
+    );
+    bench_every_choice(c, "newton-step-settled", &rest);
+}
+
+/// `sc`'s initial state after `steps` steps of `dt` with `integrator`; prints its largest speed.
+fn settle(
+    sc: &timestep_scenes::Scene,
+    integrator: &dyn Integrator,
+    steps: usize,
+    dt: f64,
+    what: &str,
+) -> State {
+    let mut stepper = integrator.init(&sc.system).expect("set-up");
     let mut rest = sc.initial.clone();
-    for _ in 0..400 {
-        stepper.step(&sc.system, &mut rest, 0.1).expect("settling");
+    for _ in 0..steps {
+        stepper.step(&sc.system, &mut rest, dt).expect("settling");
     }
     let vmax = rest.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    eprintln!(
-        "cloth-16 settled: t {:.2} s, max |v| {vmax:.2e} m/s",
-        rest.t
-    );
+    eprintln!("cloth-16 {what}: t {:.2} s, max |v| {vmax:.2e} m/s", rest.t);
+    rest
+}
+
+/// Every Newton method with every linear-solver choice on cloth-16 from `rest`.
+fn bench_every_choice(c: &mut Criterion, group: &str, rest: &State) {
     let plan: [(&str, &[(&str, LinearSolverChoice)]); 3] = [
         ("backward-euler", &CHOICES),
         ("bdf2", &CHOICES),
         ("implicit-midpoint", &CHOICES),
     ];
-    bench_choices(
-        c,
-        "newton-step-settled",
-        "cloth-16",
-        &rest,
-        1.0 / 60.0,
-        &plan,
-    );
+    bench_choices(c, group, "cloth-16", rest, 1.0 / 60.0, &plan);
 }
 
 /// Unit costs on cloth-64 (symmetric tangent of backward Euler at 1/60 s, after 5 steps).

@@ -5,69 +5,20 @@
 
 use timestep_newton::*;
 
-/// `r_i = u_i^3 - 2 u_i + 2 + EPS (2 u_i - u_{i-1} - u_{i+1})` (free ends): a gradient system
-/// whose Jacobian is negative definite for `|u_i| < 0.8`, where `|r|^2` has non-root minima.
-struct Wells {
-    pattern: SparsePattern,
-    n: usize,
-}
+#[path = "common/double_well.rs"]
+mod double_well;
+use double_well::DoubleWell;
 
-const EPS: f64 = 0.05;
-
-impl Wells {
-    fn new(n: usize) -> Self {
-        let mut e = Vec::new();
-        for i in 0..n {
-            e.push((i, i));
-            if i > 0 {
-                e.push((i, i - 1));
-                e.push((i - 1, i));
-            }
-        }
-        Self {
-            pattern: SparsePattern::from_entries(n, &e).unwrap(),
-            n,
-        }
-    }
-}
-
-impl NonlinearProblem for Wells {
-    fn dim(&self) -> usize {
-        self.n
-    }
-    fn jacobian_pattern(&self) -> &SparsePattern {
-        &self.pattern
-    }
-    fn matrix_kind(&self) -> MatrixKind {
-        MatrixKind::SymmetricPositiveDefinite
-    }
-    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
-        for i in 0..self.n {
-            let mut ri = u[i].powi(3) - 2.0 * u[i] + 2.0;
-            if i > 0 {
-                ri += EPS * (u[i] - u[i - 1]);
-            }
-            if i + 1 < self.n {
-                ri += EPS * (u[i] - u[i + 1]);
-            }
-            r[i] = ri;
-        }
-    }
-    fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
-        for i in 0..self.n {
-            let links = usize::from(i > 0) + usize::from(i + 1 < self.n);
-            v[self.pattern.slot(i, i).unwrap()] = 3.0 * u[i] * u[i] - 2.0 + EPS * links as f64;
-            if i > 0 {
-                v[self.pattern.slot(i, i - 1).unwrap()] = -EPS;
-                v[self.pattern.slot(i - 1, i).unwrap()] = -EPS;
-            }
-        }
-    }
+/// The chain of double wells with the solver's default merit `|r|^2 / 2`.
+fn wells(n: usize) -> DoubleWell {
+    let mut p = DoubleWell::new(n, None);
+    p.potential_merit = false;
+    p
 }
 
 /// Runs from `start` with memory `m`; returns (converged, report, u).
 fn run(n: usize, start: f64, m: usize) -> (bool, NewtonReport, Vec<f64>) {
-    let mut p = Wells::new(n);
+    let mut p = wells(n);
     let opts = NewtonOptions {
         nonmonotone_memory: m,
         max_iters: 100,
@@ -139,7 +90,7 @@ fn converged_solves_meet_the_same_tolerance() {
                 continue;
             }
             converged += 1;
-            let mut p = Wells::new(4);
+            let mut p = wells(4);
             let mut r = vec![0.0; 4];
             p.residual(&u, &mut r);
             let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
