@@ -58,7 +58,9 @@ pub struct RunArgs {
     /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
     /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
     /// lagged (factorizations kept across steps) or full-newton (a factorization every
-    /// iteration); see docs/newton.md. Default: direct.
+    /// iteration); default direct. For linearized-backward-euler: direct (f64), mixed (f32
+    /// refined in f64) or lagged (CG preconditioned by an earlier step's factor); default
+    /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
 }

@@ -18,8 +18,9 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
-    /// A linear-solver choice was given for a method without Newton iterations.
-    #[error("method '{name}' has no Newton iteration: --linear-solver applies to backward-euler, implicit-midpoint and bdf2 only")]
+    /// A linear-solver choice was given for a method without Newton iterations (or
+    /// `full-newton` for linearized backward Euler, which solves once per step).
+    #[error("method '{name}' has no Newton iteration: --linear-solver applies to backward-euler, implicit-midpoint and bdf2, and direct, mixed or lagged to linearized-backward-euler")]
     NoLinearSolver {
         /// The method name.
         name: String,

@@ -108,7 +108,8 @@ pub trait Integrator: Send + Sync {
         None
     }
 
-    /// How a Newton-based method solves its linear systems (`None` for the others).
+    /// How a Newton-based method solves its linear systems, or linearized backward Euler with a
+    /// fixed precision or lagged factorizations (`None` for the others and for its default).
     fn linear_solver(&self) -> Option<crate::LinearSolverChoice> {
         None
     }

@@ -15,8 +15,8 @@ pub fn registry_with_tangent(tangent: Option<TangentMode>) -> Vec<Box<dyn Integr
     registry_with(tangent, None)
 }
 
-/// The registry with the implicit methods set to `tangent` and the Newton methods to
-/// `linear_solver` (their defaults when `None`).
+/// The registry with the implicit methods set to `tangent` and the Newton methods and
+/// linearized backward Euler to `linear_solver` (their defaults when `None`).
 pub fn registry_with(
     tangent: Option<TangentMode>,
     linear_solver: Option<LinearSolverChoice>,
@@ -32,6 +32,10 @@ pub fn registry_with(
         tangent: tangent.unwrap_or(linearized.tangent),
         ..linearized
     };
+    // `full-newton` does not apply: left at the default, which `by_name_with` reports.
+    let linearized = linear_solver
+        .and_then(|choice| linearized.with_linear_solver(choice))
+        .unwrap_or(linearized);
     vec![
         Box::new(ExplicitRk::forward_euler()),
         Box::new(SymplecticEuler),

@@ -366,6 +366,59 @@ fn a_run_that_overflows_stops_at_the_last_finite_state() {
 }
 
 #[test]
+fn linearized_backward_euler_takes_direct_mixed_and_lagged_but_not_full_newton() {
+    let run = |choice: Option<&str>| {
+        let mut args = vec![
+            "run",
+            "--scene",
+            "cloth-8",
+            "--method",
+            "linearized-backward-euler",
+            "--dt",
+            "0.02",
+            "--json",
+        ];
+        if let Some(c) = choice {
+            args.extend(["--linear-solver", c]);
+        }
+        timestep(&args).json()
+    };
+    let count = |j: &serde_json::Value, k: &str| j[k].as_u64().unwrap();
+    let default = run(None);
+    assert!(default["linear_solver"].is_null(), "{default}");
+    for choice in ["direct", "mixed", "lagged"] {
+        let j = run(Some(choice));
+        assert_eq!(j["linear_solver"], choice);
+        assert!(count(&j, "refactorizations") <= count(&j, "factorizations"));
+        // The same trajectory as the default's f64 factorization (cloth-8 is below the
+        // mixed threshold) to the solves' tolerance.
+        for (a, b) in j["final_x"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(default["final_x"].as_array().unwrap())
+        {
+            assert!(
+                (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-7,
+                "{choice}"
+            );
+        }
+    }
+    timestep(&[
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "linearized-backward-euler",
+        "--dt",
+        "0.02",
+        "--linear-solver",
+        "full-newton",
+    ])
+    .fails_with(&["--method", "has no Newton iteration"]);
+}
+
+#[test]
 fn linear_solver_flag_reports_factorizations_refreshes_and_linear_iterations() {
     let run = |choice: &str| {
         timestep(&[

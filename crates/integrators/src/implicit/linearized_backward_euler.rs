@@ -3,7 +3,8 @@ use super::assembly::TangentAssembler;
 use super::retry::{ImplicitAttempt, Retries};
 use super::{matrix_kind, TangentMode};
 use crate::{
-    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
+    EvalStats, Integrator, IntegratorError, LinearSolverChoice, MethodInfo, MethodKind, StepError,
+    StepReport, Stepper,
 };
 use timestep_model::{ModelError, State, System};
 use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, NewtonError};
@@ -60,6 +61,32 @@ impl Default for LinearizedBackwardEuler {
     }
 }
 
+impl LinearizedBackwardEuler {
+    /// This method with a `--linear-solver` choice: `Direct` factors in `f64` every step,
+    /// `Mixed` in `f32` refined in `f64` every step, `Lagged` keeps the factorization across
+    /// steps (precision unchanged); `None` for `FullNewton` (one linear solve per step: there is
+    /// no Newton iteration to choose for).
+    pub fn with_linear_solver(self, choice: LinearSolverChoice) -> Option<Self> {
+        match choice {
+            LinearSolverChoice::FullNewton => None,
+            LinearSolverChoice::Direct => Some(Self {
+                precision: FactorPrecision::Double,
+                lagged: false,
+                ..self
+            }),
+            LinearSolverChoice::Mixed => Some(Self {
+                precision: FactorPrecision::Mixed,
+                lagged: false,
+                ..self
+            }),
+            LinearSolverChoice::Lagged => Some(Self {
+                lagged: true,
+                ..self
+            }),
+        }
+    }
+}
+
 impl Integrator for LinearizedBackwardEuler {
     fn info(&self) -> MethodInfo {
         MethodInfo {
@@ -73,6 +100,17 @@ impl Integrator for LinearizedBackwardEuler {
 
     fn tangent(&self) -> Option<TangentMode> {
         Some(self.tangent)
+    }
+
+    /// `Lagged` when lagged, else `Direct` / `Mixed` for a fixed precision; `None` for the
+    /// default `Auto` precision, which is none of the `--linear-solver` choices.
+    fn linear_solver(&self) -> Option<LinearSolverChoice> {
+        match (self.lagged, self.precision) {
+            (true, _) => Some(LinearSolverChoice::Lagged),
+            (false, FactorPrecision::Double) => Some(LinearSolverChoice::Direct),
+            (false, FactorPrecision::Mixed) => Some(LinearSolverChoice::Mixed),
+            (false, FactorPrecision::Auto) => None,
+        }
     }
 
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
