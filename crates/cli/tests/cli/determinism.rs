@@ -161,20 +161,7 @@ fn every_implicit_method_and_linear_solver_is_deterministic() {
         }
     }
     for linear in [None, Some("lagged")] {
-        let mut args = vec![
-            "run",
-            "--scene",
-            "cloth-8",
-            "--method",
-            "linearized-backward-euler",
-            "--dt",
-            "0.02",
-            "--json",
-        ];
-        if let Some(l) = linear {
-            args.extend(["--linear-solver", l]);
-        }
-        assert_deterministic(&args);
+        assert_deterministic(&linearized_cloth8_args(linear));
     }
 }
 

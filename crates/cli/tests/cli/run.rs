@@ -281,17 +281,7 @@ fn tangent_flag_picks_the_implicit_systems_tangent() {
         iterations(&exact),
         iterations(&default)
     );
-    let lbe = timestep(&[
-        "run",
-        "--scene",
-        "cloth-8",
-        "--method",
-        "linearized-backward-euler",
-        "--dt",
-        "0.02",
-        "--json",
-    ])
-    .json();
+    let lbe = timestep(&linearized_cloth8_args(None)).json();
     assert_eq!(lbe["tangent"], "definite");
     let rk4 = timestep(&[
         "run", "--scene", "cloth-8", "--method", "rk4", "--dt", "0.001", "--json",
@@ -367,22 +357,7 @@ fn a_run_that_overflows_stops_at_the_last_finite_state() {
 
 #[test]
 fn linearized_backward_euler_takes_direct_mixed_and_lagged_but_not_full_newton() {
-    let run = |choice: Option<&str>| {
-        let mut args = vec![
-            "run",
-            "--scene",
-            "cloth-8",
-            "--method",
-            "linearized-backward-euler",
-            "--dt",
-            "0.02",
-            "--json",
-        ];
-        if let Some(c) = choice {
-            args.extend(["--linear-solver", c]);
-        }
-        timestep(&args).json()
-    };
+    let run = |choice: Option<&str>| timestep(&linearized_cloth8_args(choice)).json();
     let count = |j: &serde_json::Value, k: &str| j[k].as_u64().unwrap();
     let default = run(None);
     assert!(default["linear_solver"].is_null(), "{default}");
@@ -404,18 +379,8 @@ fn linearized_backward_euler_takes_direct_mixed_and_lagged_but_not_full_newton()
             );
         }
     }
-    timestep(&[
-        "run",
-        "--scene",
-        "cloth-8",
-        "--method",
-        "linearized-backward-euler",
-        "--dt",
-        "0.02",
-        "--linear-solver",
-        "full-newton",
-    ])
-    .fails_with(&["--method", "has no Newton iteration"]);
+    timestep(&linearized_cloth8_args(Some("full-newton")))
+        .fails_with(&["--method", "has no Newton iteration"]);
 }
 
 #[test]

@@ -142,3 +142,22 @@ pub fn timestep_within(limit: Duration, args: &[&str]) -> Run {
         },
     }
 }
+
+/// `run --json` of linearized backward Euler on cloth-8 at dt 0.02 s, with `--linear-solver`
+/// when given.
+pub fn linearized_cloth8_args(linear_solver: Option<&str>) -> Vec<&str> {
+    let mut args = vec![
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "linearized-backward-euler",
+        "--dt",
+        "0.02",
+        "--json",
+    ];
+    if let Some(l) = linear_solver {
+        args.extend(["--linear-solver", l]);
+    }
+    args
+}
