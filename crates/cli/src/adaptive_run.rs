@@ -4,8 +4,8 @@ use crate::run::{frame_writer, print_summary, RunArgs, RunJson};
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with, simulate_adaptive, AdaptiveOptions, EnergyLedger, ExplicitRk, Integrator,
-    LinearSolverChoice, Observation, StiffnessReport, TangentMode, Tolerances,
+    by_name_configured, simulate_adaptive, AdaptiveOptions, EnergyLedger, ExplicitRk, Integrator,
+    Observation, StiffnessReport, Tolerances,
 };
 use timestep_scenes::Scene;
 
@@ -43,13 +43,9 @@ fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) ->
 
 /// `timestep run --method <pair>`.
 pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
-    // --tangent and --linear-solver do not apply: the registry says so in its own words.
-    by_name_with(
-        &args.method,
-        args.tangent.map(TangentMode::from),
-        args.linear_solver.map(LinearSolverChoice::from),
-    )
-    .context("--method")?;
+    // --tangent, --linear-solver and --threads do not apply: the registry says so in its own
+    // words.
+    by_name_configured(&args.method, &args.method_settings()).context("--method")?;
     let tol = tolerances(args.rtol, args.atol)?;
     let t_end = crate::run::positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
     let dt = match args.dt.or(scene.dt) {
@@ -132,6 +128,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
         method: rk.tableau.name.to_string(),
         tangent: None,
         linear_solver: None,
+        threads: None,
         dt: summary.first_dt,
         steps: summary.accepted_steps,
         t_end,

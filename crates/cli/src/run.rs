@@ -7,8 +7,8 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_with, embedded_pair, pair_names, simulate_observed, EnergyLedger, Integrator,
-    IntegratorError, LinearSolverChoice, RunOptions, RunSummary, TangentMode,
+    by_name_configured, embedded_pair, pair_names, simulate_observed, EnergyLedger, Integrator,
+    IntegratorError, LinearSolverChoice, MethodSettings, RunOptions, RunSummary, TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -63,6 +63,22 @@ pub struct RunArgs {
     /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
+    /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
+    /// the large supernodes; default 1). The results are the same bits for any count; see
+    /// docs/newton.md, "Two threads".
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+}
+
+impl RunArgs {
+    /// The implicit-method settings these flags give.
+    pub(crate) fn method_settings(&self) -> MethodSettings {
+        MethodSettings {
+            tangent: self.tangent.map(TangentMode::from),
+            linear_solver: self.linear_solver.map(LinearSolverChoice::from),
+            threads: self.threads,
+        }
+    }
 }
 
 /// The `--linear-solver` choices.
@@ -119,6 +135,8 @@ pub struct RunJson {
     pub tangent: Option<&'static str>,
     /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
     pub linear_solver: Option<&'static str>,
+    /// Threads of an implicit method's factorizations, else null.
+    pub threads: Option<usize>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -255,6 +273,7 @@ pub fn execute(
             LinearSolverChoice::Mixed => "mixed",
             LinearSolverChoice::Lagged => "lagged",
         }),
+        threads: integrator.threads(),
         dt,
         steps: summary.steps,
         t_end,
@@ -319,12 +338,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let t_end = positive("--t-end", args.t_end.unwrap_or(scene.t_end))?;
     crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
-    let integrator = by_name_with(
-        &args.method,
-        args.tangent.map(TangentMode::from),
-        args.linear_solver.map(LinearSolverChoice::from),
-    )
-    .context("--method")?;
+    let integrator =
+        by_name_configured(&args.method, &args.method_settings()).context("--method")?;
     let mut writer = match &args.out {
         Some(path) => Some(frame_writer(path, args.format, &scene)?),
         None => None,

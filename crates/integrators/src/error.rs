@@ -25,6 +25,15 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
+    /// A thread count was given for a method without a linear solve.
+    #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2")]
+    NoThreads {
+        /// The method name.
+        name: String,
+    },
+    /// A thread count of zero.
+    #[error("threads must be at least 1, not 0")]
+    ZeroThreads,
     /// A Butcher tableau's arrays do not fit together.
     #[error("Butcher tableau '{name}': {problem}")]
     BadTableau {

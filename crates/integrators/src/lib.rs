@@ -55,9 +55,13 @@ pub use method::{
     EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper,
 };
 pub use ode::{OdeSystem, ParticleOde};
-pub use registry::{by_name, by_name_with, by_name_with_tangent, method_names, registry};
 pub use registry::{
-    embedded_pair, embedded_pairs, pair_names, registry_with, registry_with_tangent,
+    by_name, by_name_configured, by_name_with, by_name_with_tangent, method_names, registry,
+    MethodSettings,
+};
+pub use registry::{
+    embedded_pair, embedded_pairs, pair_names, registry_configured, registry_with,
+    registry_with_tangent,
 };
 pub use simulation::{
     planned_steps, simulate, simulate_observed, step_count, ObservedEnergy, RunOptions, RunSummary,

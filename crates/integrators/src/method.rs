@@ -114,6 +114,12 @@ pub trait Integrator: Send + Sync {
         None
     }
 
+    /// Threads of the implicit methods' Cholesky factorizations (`None` for methods without
+    /// a linear solve).
+    fn threads(&self) -> Option<usize> {
+        None
+    }
+
     /// Allocate everything needed to step `system`; `step` then allocates nothing.
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError>;
 }

@@ -21,18 +21,46 @@ pub fn registry_with(
     tangent: Option<TangentMode>,
     linear_solver: Option<LinearSolverChoice>,
 ) -> Vec<Box<dyn Integrator>> {
+    registry_configured(&MethodSettings {
+        tangent,
+        linear_solver,
+        threads: None,
+    })
+}
+
+/// What `timestep run` can set on the implicit methods; each `None` keeps every method's own
+/// default.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MethodSettings {
+    /// The tangent the implicit methods assemble (`--tangent`).
+    pub tangent: Option<TangentMode>,
+    /// How the linear systems are solved (`--linear-solver`).
+    pub linear_solver: Option<LinearSolverChoice>,
+    /// Threads of the Cholesky factorizations (`--threads`; the same bits for any count).
+    pub threads: Option<usize>,
+}
+
+/// The registry with the implicit methods set as `settings` says.
+pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>> {
+    let MethodSettings {
+        tangent,
+        linear_solver,
+        threads,
+    } = *settings;
     let defaults = ImplicitOptions::default();
     let options = ImplicitOptions {
         tangent: tangent.unwrap_or(defaults.tangent),
         linear_solver: linear_solver.unwrap_or(defaults.linear_solver),
+        threads: threads.unwrap_or(defaults.threads),
         ..defaults
     };
     let linearized = LinearizedBackwardEuler::default();
     let linearized = LinearizedBackwardEuler {
         tangent: tangent.unwrap_or(linearized.tangent),
+        threads: threads.unwrap_or(linearized.threads),
         ..linearized
     };
-    // `full-newton` does not apply: left at the default, which `by_name_with` reports.
+    // `full-newton` does not apply: left at the default, which `by_name_configured` reports.
     let linearized = linear_solver
         .and_then(|choice| linearized.with_linear_solver(choice))
         .unwrap_or(linearized);
@@ -91,7 +119,28 @@ pub fn by_name_with(
     tangent: Option<TangentMode>,
     linear_solver: Option<LinearSolverChoice>,
 ) -> Result<Box<dyn Integrator>, IntegratorError> {
-    let method = registry_with(tangent, linear_solver)
+    by_name_configured(
+        name,
+        &MethodSettings {
+            tangent,
+            linear_solver,
+            threads: None,
+        },
+    )
+}
+
+/// The method with this CLI name, set as `settings` says. A setting the method has no use
+/// for is an error: a tangent for an explicit method `NoTangent`, a linear solver for a method
+/// without Newton iterations `NoLinearSolver`, threads for a method without a linear solve
+/// `NoThreads`; zero threads is `ZeroThreads`.
+pub fn by_name_configured(
+    name: &str,
+    settings: &MethodSettings,
+) -> Result<Box<dyn Integrator>, IntegratorError> {
+    if settings.threads == Some(0) {
+        return Err(IntegratorError::ZeroThreads);
+    }
+    let method = registry_configured(settings)
         .into_iter()
         .find(|m| m.info().name == name)
         .or_else(|| embedded_pair(name).map(|m| Box::new(m) as Box<dyn Integrator>))
@@ -103,11 +152,14 @@ pub fn by_name_with(
                 .collect::<Vec<_>>()
                 .join(", "),
         })?;
-    if tangent.is_some() && method.info().kind != MethodKind::Implicit {
+    if settings.tangent.is_some() && method.info().kind != MethodKind::Implicit {
         return Err(IntegratorError::NoTangent { name: name.into() });
     }
-    if linear_solver.is_some() && method.linear_solver().is_none() {
+    if settings.linear_solver.is_some() && method.linear_solver().is_none() {
         return Err(IntegratorError::NoLinearSolver { name: name.into() });
+    }
+    if settings.threads.is_some() && method.threads().is_none() {
+        return Err(IntegratorError::NoThreads { name: name.into() });
     }
     Ok(method)
 }

@@ -720,6 +720,12 @@ impl NewtonSolver {
         self.held.discard();
     }
 
+    /// Threads for the Cholesky factorizations ([`LinearSolver::set_threads`]: the same bits
+    /// for any count; 1 is sequential, the default).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.linear.set_threads(threads);
+    }
+
     /// The current options.
     pub fn options(&self) -> &NewtonOptions {
         &self.options

@@ -228,3 +228,43 @@ fn an_interrupted_run_leaves_no_file_under_the_final_name() {
     assert!(temp.exists(), "the run never started writing");
     assert!(!out.exists(), "a truncated file carries the final name");
 }
+
+#[test]
+fn threads_flag_gives_the_same_bits_for_every_implicit_method() {
+    // On cloth-64 faer's parallel kernels run on large supernodes, where its parallel
+    // triangular solves would change last bits (docs/newton.md, "Threads"): only the
+    // factorizations take the threads. The JSON differs only in `threads`.
+    for method in [
+        "backward-euler",
+        "bdf2",
+        "implicit-midpoint",
+        "linearized-backward-euler",
+    ] {
+        let run = |threads: &str| {
+            let args = [
+                "run",
+                "--scene",
+                "cloth-64",
+                "--method",
+                method,
+                "--dt",
+                "0.02",
+                "--t-end",
+                "0.04",
+                "--json",
+                "--threads",
+                threads,
+            ];
+            let cwd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+            String::from_utf8(stdout_with_threads(cwd, &args, "2")).unwrap()
+        };
+        let (one, two) = (run("1"), run("2"));
+        assert!(one.contains("\"threads\":1,"), "{one}");
+        assert!(two.contains("\"threads\":2,"), "{two}");
+        assert_eq!(
+            strip_wall_clock(&one),
+            strip_wall_clock(&two).replace("\"threads\":2,", "\"threads\":1,"),
+            "{method}: --threads 2 changed the result"
+        );
+    }
+}

@@ -460,3 +460,42 @@ fn linear_solver_flag_reports_factorizations_refreshes_and_linear_iterations() {
     ])
     .fails_with(&["--method", "has no Newton iteration"]);
 }
+
+#[test]
+fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
+    let run = |method: &str, threads: &str| {
+        timestep(&[
+            "run",
+            "--scene",
+            "cloth-8",
+            "--method",
+            method,
+            "--dt",
+            "0.02",
+            "--t-end",
+            "0.1",
+            "--json",
+            "--threads",
+            threads,
+        ])
+    };
+    assert_eq!(run("backward-euler", "2").json()["threads"], 2);
+    assert_eq!(run("linearized-backward-euler", "3").json()["threads"], 3);
+    let default = timestep(&[
+        "run", "--scene", "cloth-8", "--method", "bdf2", "--dt", "0.02", "--t-end", "0.1", "--json",
+    ])
+    .json();
+    assert_eq!(default["threads"], 1);
+    let explicit = timestep(&[
+        "run", "--scene", "cloth-8", "--method", "rk4", "--dt", "0.001", "--t-end", "0.1", "--json",
+    ])
+    .json();
+    assert!(explicit["threads"].is_null(), "{explicit}");
+    run("rk4", "2").fails_with(&[
+        "--method",
+        "solves no linear system",
+        "--threads applies to",
+    ]);
+    run("tsit5", "2").fails_with(&["--method", "solves no linear system"]);
+    run("backward-euler", "0").fails_with(&["--method", "threads must be at least 1, not 0"]);
+}

@@ -103,6 +103,10 @@ pub struct ImplicitOptions {
     /// Use the incremental potential as the line-search merit when every force is variational
     /// (default true); otherwise, and when false, `|r|^2 / 2`.
     pub energy_merit: bool,
+    /// Threads for the Cholesky factorizations (faer's `Par::rayon`): the same bits for any
+    /// count. Default 1 (sequential; more threads allocate per factorization in faer's
+    /// kernels). Without the crate's `parallel` feature every count means one.
+    pub threads: usize,
 }
 
 impl ImplicitOptions {
@@ -130,6 +134,7 @@ impl Default for ImplicitOptions {
             max_halvings: 6,
             tangent: TangentMode::Symmetric,
             energy_merit: true,
+            threads: 1,
         }
     }
 }
@@ -160,6 +165,10 @@ macro_rules! implicit_method {
 
             fn linear_solver(&self) -> Option<LinearSolverChoice> {
                 Some(self.options.linear_solver)
+            }
+
+            fn threads(&self) -> Option<usize> {
+                Some(self.options.threads)
             }
 
             fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
@@ -274,6 +283,7 @@ impl ImplicitStepper {
         let mut solver = NewtonSolver::new(&problem, newton)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
         solver.set_precision(options.linear_solver.precision());
+        solver.set_threads(options.threads);
         let dim = asm.dim();
         Ok(Self {
             scheme,

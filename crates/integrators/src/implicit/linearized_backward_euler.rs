@@ -113,6 +113,10 @@ impl Integrator for LinearizedBackwardEuler {
         }
     }
 
+    fn threads(&self) -> Option<usize> {
+        Some(self.threads)
+    }
+
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
         if system.particles().free_count() == 0 {
             return Err(ModelError::AllPinned {
