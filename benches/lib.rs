@@ -8,7 +8,7 @@ pub mod harness;
 pub mod plain_loop;
 pub mod scene_size;
 
-use timestep_integrators::{by_name, Stepper};
+use timestep_integrators::{by_name, Integrator, Stepper};
 use timestep_model::State;
 use timestep_scenes::{builtin, Scene};
 
@@ -25,6 +25,17 @@ pub fn warmed_stepper(
     warmup: usize,
 ) -> (Box<dyn Stepper>, State) {
     let integrator = by_name(method).unwrap_or_else(|e| panic!("{e}"));
+    warmed(scene, integrator.as_ref(), dt, warmup)
+}
+
+/// [`warmed_stepper`] for a method built in code (e.g. with non-default options).
+pub fn warmed(
+    scene: &Scene,
+    integrator: &dyn Integrator,
+    dt: f64,
+    warmup: usize,
+) -> (Box<dyn Stepper>, State) {
+    let method = integrator.info().name;
     let mut stepper = integrator
         .init(&scene.system)
         .unwrap_or_else(|e| panic!("{method} on {}: {e}", scene.name));

@@ -3,8 +3,11 @@
 //! analysis, numeric factorization, solve.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
-use timestep_benches::{block_by_block, scene, time_steps, warmed_stepper};
-use timestep_integrators::{Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode};
+use timestep_benches::{block_by_block, scene, time_steps, warmed, warmed_stepper};
+use timestep_integrators::{
+    by_name_configured, Integrator, LinearizedBackwardEuler, MethodSettings, TangentAssembler,
+    TangentMode,
+};
 use timestep_model::System;
 use timestep_newton::{FactorPrecision, LinearSolver, MatrixKind, Ordering};
 
@@ -51,6 +54,20 @@ fn implicit_steps(c: &mut Criterion) {
                 start,
             );
         }
+        // `run --threads 2`: the factorizations on two threads (the same bits).
+        let two = MethodSettings {
+            threads: Some(2),
+            ..Default::default()
+        };
+        let method = by_name_configured("backward-euler", &two).expect("backward-euler");
+        let (stepper, start) = warmed(&sc, method.as_ref(), DT, 1);
+        bench_steps(
+            &mut group,
+            BenchmarkId::new("backward-euler-2t", name),
+            &sc,
+            stepper,
+            start,
+        );
     }
     group.finish();
 }
