@@ -144,20 +144,13 @@ fn every_implicit_method_and_linear_solver_is_deterministic() {
     let methods = ["backward-euler", "implicit-midpoint", "bdf2"];
     for method in methods {
         for linear in ["direct", "lagged", "full-newton"] {
-            assert_deterministic(&[
-                "run",
-                "--scene",
+            assert_deterministic(&run_args(
                 "cloth-8",
-                "--method",
                 method,
-                "--dt",
                 "0.02",
-                "--t-end",
                 "0.5",
-                "--linear-solver",
-                linear,
-                "--json",
-            ]);
+                &["--linear-solver", linear, "--json"],
+            ));
         }
     }
     for linear in [None, Some("lagged")] {
@@ -241,20 +234,13 @@ fn threads_flag_gives_the_same_bits_for_every_implicit_method() {
         "linearized-backward-euler",
     ] {
         let run = |threads: &str| {
-            let args = [
-                "run",
-                "--scene",
+            let args = run_args(
                 "cloth-64",
-                "--method",
                 method,
-                "--dt",
                 "0.02",
-                "--t-end",
                 "0.04",
-                "--json",
-                "--threads",
-                threads,
-            ];
+                &["--json", "--threads", threads],
+            );
             let cwd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
             String::from_utf8(stdout_with_threads(cwd, &args, "2")).unwrap()
         };

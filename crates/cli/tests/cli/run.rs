@@ -464,32 +464,19 @@ fn linear_solver_flag_reports_factorizations_refreshes_and_linear_iterations() {
 #[test]
 fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
     let run = |method: &str, threads: &str| {
-        timestep(&[
-            "run",
-            "--scene",
+        timestep(&run_args(
             "cloth-8",
-            "--method",
             method,
-            "--dt",
             "0.02",
-            "--t-end",
             "0.1",
-            "--json",
-            "--threads",
-            threads,
-        ])
+            &["--json", "--threads", threads],
+        ))
     };
     assert_eq!(run("backward-euler", "2").json()["threads"], 2);
     assert_eq!(run("linearized-backward-euler", "3").json()["threads"], 3);
-    let default = timestep(&[
-        "run", "--scene", "cloth-8", "--method", "bdf2", "--dt", "0.02", "--t-end", "0.1", "--json",
-    ])
-    .json();
+    let default = timestep(&run_args("cloth-8", "bdf2", "0.02", "0.1", &["--json"])).json();
     assert_eq!(default["threads"], 1);
-    let explicit = timestep(&[
-        "run", "--scene", "cloth-8", "--method", "rk4", "--dt", "0.001", "--t-end", "0.1", "--json",
-    ])
-    .json();
+    let explicit = timestep(&run_args("cloth-8", "rk4", "0.001", "0.1", &["--json"])).json();
     assert!(explicit["threads"].is_null(), "{explicit}");
     run("rk4", "2").fails_with(&[
         "--method",

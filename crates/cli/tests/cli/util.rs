@@ -161,3 +161,18 @@ pub fn linearized_cloth8_args(linear_solver: Option<&str>) -> Vec<&str> {
     }
     args
 }
+
+/// `run --scene scene --method method --dt dt --t-end t_end`, then `extra`.
+pub fn run_args<'a>(
+    scene: &'a str,
+    method: &'a str,
+    dt: &'a str,
+    t_end: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec![
+        "run", "--scene", scene, "--method", method, "--dt", dt, "--t-end", t_end,
+    ];
+    args.extend_from_slice(extra);
+    args
+}
