@@ -65,7 +65,7 @@ pub struct RunArgs {
     pub(crate) linear_solver: Option<LinearSolverArg>,
     /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
     /// the large supernodes; default 1). The results are the same bits for any count; see
-    /// docs/newton.md, "Two threads".
+    /// docs/newton.md, "Threads".
     #[arg(long)]
     pub(crate) threads: Option<usize>,
 }
