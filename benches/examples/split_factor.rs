@@ -6,8 +6,9 @@
 //! the last block of its factor gives the half's Schur complement contribution; the global
 //! factor then needs the dense `S = L_1 L_1^T + L_2 L_2^T - A_SS` and its Cholesky
 //! (docs/newton.md, "Threads"). Prints the flops and wall times of the whole factorization
-//! (minimum degree, one thread), of each half, of both halves on two threads, and of the dense
-//! separator work, each the median of the repetitions.
+//! (minimum degree, one thread), of each half, of both halves on two threads (and their CPU
+//! time, the mean per repetition), and of the dense separator work; wall times are the median
+//! of the repetitions.
 //!
 //! `cargo run --release -p timestep-benches --example split_factor -- cloth-64 [REPS]`
 use faer::dyn_stack::{MemBuffer, MemStack};
