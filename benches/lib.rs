@@ -156,3 +156,16 @@ pub fn cpu_seconds() -> f64 {
         _ => f64::NAN,
     }
 }
+
+/// Median wall time in ms of `reps` runs of `f` (`reps >= 1`).
+pub fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let s = std::time::Instant::now();
+            f();
+            1e3 * s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}

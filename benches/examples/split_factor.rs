@@ -15,25 +15,11 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::{Mat, Side};
-use std::time::Instant;
-use timestep_benches::{cpu_seconds, scene, warmed_stepper};
+use timestep_benches::{cpu_seconds, median_ms, scene, warmed_stepper};
 use timestep_integrators::{TangentAssembler, TangentMode};
 use timestep_newton::{LinearSolver, MatrixKind, Ordering, SparsePattern};
 
 const DT: f64 = 1.0 / 60.0;
-
-/// Median wall time in ms of `reps` runs of `f`.
-fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            1e3 * s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
-}
 
 /// The principal submatrix of the symmetric `(p, values)` on the unknowns `idx` (in that
 /// order): its pattern and values.
