@@ -187,6 +187,89 @@ fn an_indefinite_matrix_falls_back_as_before_under_every_strategy() {
     }
 }
 
+/// Pairs `(a, b) = (u_2i, u_2i+1)` with `r_a = b + 0.1 a^3 - 1`, `r_b = a + 0.1 b^3 - 2`: the
+/// gradient of `a b + (a^4 + b^4) / 40 - a - 2 b`, so `J = [[0.3 a^2, 1], [1, 0.3 b^2]]` is
+/// symmetric, indefinite near the origin, and has a zero diagonal at `u = 0`.
+struct ZeroDiagonal {
+    pattern: SparsePattern,
+}
+
+impl ZeroDiagonal {
+    fn new(pairs: usize) -> Self {
+        let e: Vec<_> = (0..pairs)
+            .flat_map(|i| {
+                let (a, b) = (2 * i, 2 * i + 1);
+                [(a, a), (a, b), (b, a), (b, b)]
+            })
+            .collect();
+        Self {
+            pattern: SparsePattern::from_entries(2 * pairs, &e).unwrap(),
+        }
+    }
+}
+
+impl NonlinearProblem for ZeroDiagonal {
+    fn dim(&self) -> usize {
+        self.pattern.dim()
+    }
+    fn jacobian_pattern(&self) -> &SparsePattern {
+        &self.pattern
+    }
+    fn matrix_kind(&self) -> MatrixKind {
+        MatrixKind::SymmetricPositiveDefinite
+    }
+    fn residual(&mut self, u: &[f64], r: &mut [f64]) {
+        for i in 0..u.len() / 2 {
+            let (a, b) = (u[2 * i], u[2 * i + 1]);
+            r[2 * i] = b + 0.1 * a.powi(3) - 1.0;
+            r[2 * i + 1] = a + 0.1 * b.powi(3) - 2.0;
+        }
+    }
+    fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
+        let p = &self.pattern;
+        for i in 0..u.len() / 2 {
+            let (a, b) = (2 * i, 2 * i + 1);
+            v[p.slot(a, a).unwrap()] += 0.3 * u[a] * u[a];
+            v[p.slot(b, b).unwrap()] += 0.3 * u[b] * u[b];
+            v[p.slot(a, b).unwrap()] += 1.0;
+            v[p.slot(b, a).unwrap()] += 1.0;
+        }
+    }
+}
+
+#[test]
+fn a_zero_pivot_falls_back_to_lu_under_every_strategy() {
+    let mut solutions = Vec::new();
+    for reuse in STRATEGIES {
+        // At u = 0 the diagonal is zero: LL^T fails, LDL^T (no pivoting) meets a zero pivot,
+        // LU with partial pivoting factors it; the solve still meets the tolerance.
+        let mut p = ZeroDiagonal::new(3);
+        let mut s = NewtonSolver::new(&p, options(reuse)).unwrap();
+        let mut u = vec![0.0; 6];
+        let report = s.solve(&mut p, &mut u).unwrap().clone();
+        assert_eq!(report.termination, Termination::Converged, "{reuse:?}");
+        let stats = s.linear_solver().stats();
+        assert!(stats.llt_failures >= 1, "{reuse:?}: {stats:?}");
+        assert!(stats.ldlt_failures >= 1, "{reuse:?}: {stats:?}");
+        assert!(stats.lu_factorizations >= 1, "{reuse:?}: {stats:?}");
+        assert!(report.non_llt_factorizations >= 1, "{reuse:?}");
+        let mut r = vec![0.0; 6];
+        p.residual(&u, &mut r);
+        let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(norm <= 1e-12, "{reuse:?}: |r| {norm:e}");
+        solutions.push(u);
+    }
+    // Started at the same point, every strategy reaches the same root.
+    for u in &solutions[1..] {
+        let diff = u
+            .iter()
+            .zip(&solutions[0])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff <= 1e-10, "{diff:e}");
+    }
+}
+
 /// r(u) = 1 with J = 0 on `Cubic`'s pattern: no root, a singular Jacobian everywhere.
 struct Rootless<'a>(&'a SparsePattern);
 
