@@ -143,7 +143,7 @@ fn trajectory_files_are_byte_identical() {
 fn every_implicit_method_and_linear_solver_is_deterministic() {
     let methods = ["backward-euler", "implicit-midpoint", "bdf2"];
     for method in methods {
-        for linear in ["direct", "lagged", "full-newton"] {
+        for linear in ["direct", "mixed", "lagged", "full-newton"] {
             assert_deterministic(&run_args(
                 "cloth-8",
                 method,
@@ -233,7 +233,9 @@ fn threads_flag_gives_the_same_bits_for_every_implicit_method() {
         "implicit-midpoint",
         "linearized-backward-euler",
     ] {
-        let run = |threads: &str| {
+        // `--threads` asks faer for that many tasks; RAYON_NUM_THREADS sizes the pool that runs
+        // them, so `--threads 2` runs on one worker at RAYON_NUM_THREADS=1 and on two at 2.
+        let run = |threads: &str, pool: &str| {
             let args = run_args(
                 "cloth-64",
                 method,
@@ -242,15 +244,20 @@ fn threads_flag_gives_the_same_bits_for_every_implicit_method() {
                 &["--json", "--threads", threads],
             );
             let cwd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-            String::from_utf8(stdout_with_threads(cwd, &args, "2")).unwrap()
+            String::from_utf8(stdout_with_threads(cwd, &args, pool)).unwrap()
         };
-        let (one, two) = (run("1"), run("2"));
+        let (one, two, two_on_one) = (run("1", "2"), run("2", "2"), run("2", "1"));
         assert!(one.contains("\"threads\":1,"), "{one}");
         assert!(two.contains("\"threads\":2,"), "{two}");
         assert_eq!(
             strip_wall_clock(&one),
             strip_wall_clock(&two).replace("\"threads\":2,", "\"threads\":1,"),
             "{method}: --threads 2 changed the result"
+        );
+        assert_eq!(
+            strip_wall_clock(&two),
+            strip_wall_clock(&two_on_one),
+            "{method}: --threads 2 at RAYON_NUM_THREADS 1 and 2 differ"
         );
     }
 }
