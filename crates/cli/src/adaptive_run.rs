@@ -154,6 +154,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
         factorizations: 0,
         linear_iterations: 0,
         refactorizations: 0,
+        f64_fallbacks: 0,
         seconds,
         accepted_steps: summary.accepted_steps,
         dt_min: summary.dt_min,

@@ -162,6 +162,8 @@ pub struct RunJson {
     pub linear_iterations: u64,
     /// Factorizations that refreshed one held for reuse.
     pub refactorizations: u64,
+    /// Mixed-precision factorizations redone in `f64` (the `f32` one failed or stalled).
+    pub f64_fallbacks: u64,
     pub seconds: f64,
     /// Accepted steps (= steps).
     pub accepted_steps: usize,
@@ -295,6 +297,7 @@ pub fn execute(
         factorizations: stats.factorizations,
         linear_iterations: stats.linear_iterations,
         refactorizations: stats.refactorizations,
+        f64_fallbacks: stats.f64_fallbacks,
         seconds,
         accepted_steps: summary.steps,
         dt_min: if summary.steps > 0 { dt } else { 0.0 },

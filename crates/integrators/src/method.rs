@@ -57,6 +57,9 @@ pub struct EvalStats {
     pub linear_iterations: u64,
     /// Factorizations that replaced one held for reuse (refreshes of modified or lagged Newton).
     pub refactorizations: u64,
+    /// Mixed-precision factorizations redone in `f64`: the `f32` `LL^T` failed or its
+    /// refinement stalled (`LinearSolverStats::f64_fallbacks`; counted in `factorizations` too).
+    pub f64_fallbacks: u64,
 }
 
 /// What one step did.

@@ -384,6 +384,27 @@ fn linearized_backward_euler_takes_direct_mixed_and_lagged_but_not_full_newton()
 }
 
 #[test]
+fn mixed_precision_reports_its_f64_fallbacks() {
+    // cloth-16 folds within half a second: its symmetric tangent turns indefinite, the f32
+    // LL^T fails and that factorization is redone in f64 (LDL^T), counted.
+    let run = |choice: &str| {
+        timestep(&run_args(
+            "cloth-16",
+            "backward-euler",
+            "0.016666666666666666",
+            "0.5",
+            &["--json", "--linear-solver", choice],
+        ))
+        .json()
+    };
+    let count = |j: &serde_json::Value, k: &str| j[k].as_u64().unwrap();
+    let (mixed, direct) = (run("mixed"), run("direct"));
+    assert!(count(&mixed, "f64_fallbacks") >= 1, "{mixed}");
+    assert!(count(&mixed, "f64_fallbacks") <= count(&mixed, "factorizations"));
+    assert_eq!(count(&direct, "f64_fallbacks"), 0, "{direct}");
+}
+
+#[test]
 fn linear_solver_flag_reports_factorizations_refreshes_and_linear_iterations() {
     let run = |choice: &str| {
         timestep(&[

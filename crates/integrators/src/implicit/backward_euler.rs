@@ -441,6 +441,7 @@ impl Stepper for ImplicitStepper {
     fn stats(&self) -> EvalStats {
         EvalStats {
             cholesky_fallbacks: self.solver.linear_solver().stats().llt_failures as u64,
+            f64_fallbacks: self.solver.linear_solver().stats().f64_fallbacks as u64,
             rejected_steps: self.retries.total,
             ..self.stats
         }

@@ -138,10 +138,18 @@ impl NonlinearProblem for StageProblem<'_> {
         true
     }
 
+    /// Only the lower triangle for a symmetric kind: all that `LL^T`, `LDL^T` and mixed
+    /// refinement read, and the LU fallback mirrors it (docs/newton.md, "Problem interface").
     fn jacobian(&mut self, w: &[f64], values: &mut [f64]) {
         self.arguments(w);
         let c = self.coef;
-        self.asm.assemble(
+        let assemble = if self.kind == MatrixKind::SymmetricPositiveDefinite {
+            TangentAssembler::assemble_lower
+        } else {
+            TangentAssembler::assemble
+        };
+        assemble(
+            self.asm,
             self.system,
             &self.buf.x_arg,
             &self.buf.v_arg,
@@ -299,6 +307,56 @@ mod tests {
         let worst = max_fd_error(&mut problem, &w, &jac, 1e-6);
         // Entries are O(m) = O(1/25 kg) plus dt^2 k = 1.4: compare to 1e-7 absolute.
         assert!(worst < 1e-7, "max |J - J_fd| = {worst}");
+    }
+
+    #[test]
+    fn a_symmetric_stage_jacobian_writes_the_lower_triangle_with_the_full_assemblys_bits() {
+        // cloth-5, moving, every tangent the Newton methods factor by Cholesky.
+        let sc = timestep_scenes::builtin("cloth-5").unwrap();
+        let system = &sc.system;
+        let mut state = sc.initial.clone();
+        for (k, v) in state.v.iter_mut().enumerate() {
+            if !system.particles().is_pinned(k / 3) {
+                *v = 0.3 * ((k * 7) as f64).sin();
+            }
+        }
+        for mode in [TangentMode::Symmetric, TangentMode::Definite] {
+            let asm = TangentAssembler::new(system, mode).unwrap();
+            let mut buf = StageBuffers::new(system.dof(), asm.dim());
+            let h = 1.0 / 60.0;
+            buf.x_hat.copy_from_slice(&state.x);
+            asm.gather(&state.v, &mut buf.v_hat_free);
+            let coef = StageCoefficients {
+                a: h,
+                b: h,
+                c: 1.0,
+                t: h,
+            };
+            let mut problem = StageProblem {
+                system,
+                asm: &asm,
+                buf: &mut buf,
+                coef,
+                kind: matrix_kind(system, mode),
+                energy_merit: false,
+            };
+            assert_eq!(problem.kind, MatrixKind::SymmetricPositiveDefinite);
+            let mut w = vec![0.0; problem.dim()];
+            asm.gather(&state.v, &mut w);
+            // A sentinel in every slot: the upper triangle must keep it.
+            let mut values = vec![7.0; asm.pattern().nnz()];
+            problem.jacobian(&w, &mut values);
+            let mut full = vec![0.0; asm.pattern().nnz()];
+            let (x, v) = (&problem.buf.x_arg, &problem.buf.v_arg);
+            asm.assemble(system, x, v, coef.t, h, h * h, &mut full, None);
+            let p = asm.pattern();
+            for col in 0..p.dim() {
+                for s in p.col_ptr()[col]..p.col_ptr()[col + 1] {
+                    let expect = if p.row_idx()[s] >= col { full[s] } else { 7.0 };
+                    assert_eq!(values[s].to_bits(), expect.to_bits(), "{mode:?} slot {s}");
+                }
+            }
+        }
     }
 
     #[test]
