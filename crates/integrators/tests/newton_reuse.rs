@@ -88,6 +88,16 @@ fn newton_tolerance(r0: f64) -> f64 {
     o.abs_tol.max(o.rel_tol * r0)
 }
 
+/// The smallest particle mass (kg): `J >= M` bounds `|dw|` by `|r| / m_min`.
+fn min_mass(system: &System) -> f64 {
+    system
+        .particles()
+        .masses()
+        .iter()
+        .copied()
+        .fold(f64::MAX, f64::min)
+}
+
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -100,12 +110,7 @@ fn modified_and_lagged_newton_meet_full_newtons_tolerance_on_standard_scenes() {
     for (name, steps) in [("pendulum", 60), ("chain-16", 30), ("cloth-16", 12)] {
         let sc = builtin(name).unwrap();
         let system = &sc.system;
-        let m_min = system
-            .particles()
-            .masses()
-            .iter()
-            .copied()
-            .fold(f64::MAX, f64::min);
+        let m_min = min_mass(system);
         let full = BackwardEuler {
             options: options(LinearSolverChoice::FullNewton),
         };
@@ -181,12 +186,7 @@ fn modified_newton_meets_full_newtons_tolerance_for_bdf2_and_implicit_midpoint()
     for (name, steps) in [("pendulum", 60), ("chain-16", 30), ("cloth-16", 12)] {
         let sc = builtin(name).unwrap();
         let system = &sc.system;
-        let m_min = system
-            .particles()
-            .masses()
-            .iter()
-            .copied()
-            .fold(f64::MAX, f64::min);
+        let m_min = min_mass(system);
         for (stage, h) in [(Stage::Bdf2, DT), (Stage::ImplicitMidpoint, 0.5 * DT)] {
             let mut reference = stage_stepper(system, stage, LinearSolverChoice::FullNewton);
             let mut reusing: Vec<Box<dyn Stepper>> = REUSE
