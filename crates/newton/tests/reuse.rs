@@ -225,13 +225,14 @@ impl NonlinearProblem for ZeroDiagonal {
             r[2 * i + 1] = a + 0.1 * b.powi(3) - 2.0;
         }
     }
+    // Only the lower triangle, as the implicit steppers write a symmetric tangent: the LU
+    // fallback must mirror it (the upper slot keeps the solver's zero).
     fn jacobian(&mut self, u: &[f64], v: &mut [f64]) {
         let p = &self.pattern;
         for i in 0..u.len() / 2 {
             let (a, b) = (2 * i, 2 * i + 1);
             v[p.slot(a, a).unwrap()] += 0.3 * u[a] * u[a];
             v[p.slot(b, b).unwrap()] += 0.3 * u[b] * u[b];
-            v[p.slot(a, b).unwrap()] += 1.0;
             v[p.slot(b, a).unwrap()] += 1.0;
         }
     }
