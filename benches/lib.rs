@@ -8,7 +8,7 @@ pub mod harness;
 pub mod plain_loop;
 pub mod scene_size;
 
-use timestep_integrators::{by_name, Integrator, Stepper};
+use timestep_integrators::{by_name, Integrator, Stepper, TangentAssembler, TangentMode};
 use timestep_model::State;
 use timestep_scenes::{builtin, Scene};
 
@@ -168,4 +168,18 @@ pub fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
         .collect();
     t.sort_by(f64::total_cmp);
     t[t.len() / 2]
+}
+
+/// Linearized backward Euler's matrix `M - dt dF/dv - dt^2 dF/dx` on `scene` (the definite
+/// tangent at `dt` after `warmup` of its steps from the initial state): the assembler, whose
+/// pattern it lives on, and the values (full, in slot order). The factorization experiments'
+/// matrix (`examples/split_factor.rs`, `examples/metis_order.rs`).
+pub fn linearized_matrix(scene: &Scene, dt: f64, warmup: usize) -> (TangentAssembler, Vec<f64>) {
+    let (_, state) = warmed_stepper(scene, "linearized-backward-euler", dt, warmup);
+    let system = &scene.system;
+    let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+    let mut values = vec![0.0; asm.pattern().nnz()];
+    let (x, v) = (&state.x, &state.v);
+    asm.assemble(system, x, v, state.t, dt, dt * dt, &mut values, None);
+    (asm, values)
 }

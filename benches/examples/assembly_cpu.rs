@@ -17,37 +17,51 @@ use timestep_model::{State, System};
 
 const DT: f64 = 1.0 / 60.0;
 
-/// `reps` assemblies (with the forces and `K v`) of `system` at `state` into fresh buffers,
-/// the lower triangle or the full matrix; returns a checksum of the last one.
-fn assemble_reps(system: &System, state: &State, reps: usize, lower: bool) -> f64 {
-    let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
-    let mut values = vec![0.0; asm.pattern().nnz()];
-    let mut f = vec![0.0; system.dof()];
-    let mut kv = vec![0.0; system.dof()];
-    // Lower triangle (linearized backward Euler, and the Newton methods with a symmetric
-    // tangent) or the full matrix (`pairs-full`, the unsymmetric kind).
-    let assemble = if lower {
-        TangentAssembler::assemble_lower
-    } else {
-        TangentAssembler::assemble
-    };
-    for _ in 0..reps {
-        system.forces_at(&state.x, &state.v, state.t, &mut f);
-        kv.fill(0.0);
-        let (x, v) = (&state.x, &state.v);
-        assemble(
-            &asm,
-            system,
-            x,
-            v,
-            state.t,
-            DT,
-            DT * DT,
-            &mut values,
-            Some((v, &mut kv)),
-        );
+/// One assembler with its buffers: set up outside the timed loop.
+struct Assembly {
+    asm: TangentAssembler,
+    values: Vec<f64>,
+    f: Vec<f64>,
+    kv: Vec<f64>,
+}
+
+impl Assembly {
+    fn new(system: &System) -> Self {
+        let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+        let values = vec![0.0; asm.pattern().nnz()];
+        let (f, kv) = (vec![0.0; system.dof()], vec![0.0; system.dof()]);
+        Self { asm, values, f, kv }
     }
-    values.iter().sum::<f64>() + kv.iter().sum::<f64>()
+
+    /// `reps` assemblies (with the forces and `K v`) at `state`, the lower triangle or the
+    /// full matrix; returns a checksum of the last one.
+    fn run(&mut self, system: &System, state: &State, reps: usize, lower: bool) -> f64 {
+        // Lower triangle (linearized backward Euler, and the Newton methods with a symmetric
+        // tangent) or the full matrix (`pairs-full`, the unsymmetric kind).
+        let assemble = if lower {
+            TangentAssembler::assemble_lower
+        } else {
+            TangentAssembler::assemble
+        };
+        let (x, v) = (&state.x, &state.v);
+        for _ in 0..reps {
+            system.forces_at(x, v, state.t, &mut self.f);
+            self.kv.fill(0.0);
+            let kv = Some((&v[..], &mut self.kv[..]));
+            assemble(
+                &self.asm,
+                system,
+                x,
+                v,
+                state.t,
+                DT,
+                DT * DT,
+                &mut self.values,
+                kv,
+            );
+        }
+        self.values.iter().sum::<f64>() + self.kv.iter().sum::<f64>()
+    }
 }
 
 fn main() {
@@ -71,10 +85,12 @@ fn main() {
             if only.is_some_and(|o| o != label) {
                 continue;
             }
+            let mut parts: Vec<Assembly> = (0..threads).map(|_| Assembly::new(system)).collect();
             let (cpu0, wall0) = (cpu_seconds(), Instant::now());
             let check = std::thread::scope(|scope| {
-                let runs: Vec<_> = (0..threads)
-                    .map(|_| scope.spawn(|| assemble_reps(system, &state, reps, lower)))
+                let runs: Vec<_> = parts
+                    .iter_mut()
+                    .map(|part| scope.spawn(|| part.run(system, &state, reps, lower)))
                     .collect();
                 runs.into_iter()
                     .map(|r| r.join().expect("assembly thread"))

@@ -14,8 +14,7 @@ use metis_sys::{
     METIS_NOPTIONS,
 };
 use std::time::Instant;
-use timestep_benches::{median_ms, scene, warmed_stepper};
-use timestep_integrators::{TangentAssembler, TangentMode};
+use timestep_benches::{linearized_matrix, median_ms, scene};
 use timestep_newton::{LinearSolver, MatrixKind, Ordering, SparsePattern};
 
 const DT: f64 = 1.0 / 60.0;
@@ -81,13 +80,8 @@ fn main() {
     let nseps = number(2, "NSEPS").map(|n| n as idx_t);
     let seed = number(3, "SEED").map(|s| s as idx_t);
     let sc = scene(name);
-    let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
-    let system = &sc.system;
-    let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+    let (asm, values) = linearized_matrix(&sc, DT, 5);
     let p = asm.pattern();
-    let mut values = vec![0.0; p.nnz()];
-    let (x, v) = (&state.x, &state.v);
-    asm.assemble_lower(system, x, v, state.t, DT, DT * DT, &mut values, None);
 
     let kind = MatrixKind::SymmetricPositiveDefinite;
     let mut amd_flops = f64::NAN;

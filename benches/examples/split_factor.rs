@@ -15,8 +15,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::{Mat, Side};
-use timestep_benches::{cpu_seconds, median_ms, scene, warmed_stepper};
-use timestep_integrators::{TangentAssembler, TangentMode};
+use timestep_benches::{cpu_seconds, linearized_matrix, median_ms, scene};
 use timestep_newton::{LinearSolver, MatrixKind, Ordering, SparsePattern};
 
 const DT: f64 = 1.0 / 60.0;
@@ -83,22 +82,9 @@ fn main() {
         .map_or(Ok(9), |r| r.parse())
         .expect("repetitions: a whole number");
     let sc = scene(name);
-    let (_, state) = warmed_stepper(&sc, "linearized-backward-euler", DT, 5);
-    let system = &sc.system;
-    let asm = TangentAssembler::new(system, TangentMode::Definite).expect("assembler");
+    let (asm, values) = linearized_matrix(&sc, DT, 5);
     let p = asm.pattern();
     let n = p.dim();
-    let mut values = vec![0.0; p.nnz()];
-    asm.assemble(
-        system,
-        &state.x,
-        &state.v,
-        state.t,
-        DT,
-        DT * DT,
-        &mut values,
-        None,
-    );
 
     // Particles by their rest position along the longer side; half 2 above the median.
     let mut rest = vec![0.0; n];
