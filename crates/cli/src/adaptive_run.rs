@@ -129,6 +129,8 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
         tangent: None,
         linear_solver: None,
         threads: None,
+        iterations: None,
+        accelerate: None,
         dt: summary.first_dt,
         steps: summary.accepted_steps,
         t_end,

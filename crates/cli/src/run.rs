@@ -7,8 +7,9 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use timestep_integrators::{
-    by_name_configured, embedded_pair, pair_names, simulate_observed, EnergyLedger, Integrator,
-    IntegratorError, LinearSolverChoice, MethodSettings, RunOptions, RunSummary, TangentMode,
+    by_name_configured, embedded_pair, pair_names, simulate_observed, Acceleration, EnergyLedger,
+    Integrator, IntegratorError, LinearSolverChoice, MethodSettings, RunOptions, RunSummary,
+    TangentMode,
 };
 use timestep_scenes::Scene;
 
@@ -68,6 +69,35 @@ pub struct RunArgs {
     /// docs/newton.md, "Threads".
     #[arg(long)]
     pub(crate) threads: Option<usize>,
+    /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and
+    /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1.
+    #[arg(long)]
+    pub(crate) iterations: Option<usize>,
+    /// Acceleration of projective-dynamics' iterations: none, chebyshev (default) or lbfgs;
+    /// see docs/methods.md, "Projective dynamics".
+    #[arg(long, value_enum)]
+    pub(crate) accelerate: Option<AccelerateArg>,
+}
+
+/// The `--accelerate` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum AccelerateArg {
+    /// Plain local/global iterations.
+    None,
+    /// Chebyshev semi-iteration (Wang 2015).
+    Chebyshev,
+    /// L-BFGS with the global matrix as initial Hessian (Liu, Bouaziz, Kavan 2017).
+    Lbfgs,
+}
+
+impl From<AccelerateArg> for Acceleration {
+    fn from(a: AccelerateArg) -> Self {
+        match a {
+            AccelerateArg::None => Acceleration::None,
+            AccelerateArg::Chebyshev => Acceleration::Chebyshev,
+            AccelerateArg::Lbfgs => Acceleration::Lbfgs,
+        }
+    }
 }
 
 impl RunArgs {
@@ -77,6 +107,8 @@ impl RunArgs {
             tangent: self.tangent.map(TangentMode::from),
             linear_solver: self.linear_solver.map(LinearSolverChoice::from),
             threads: self.threads,
+            iterations: self.iterations,
+            accelerate: self.accelerate.map(Acceleration::from),
         }
     }
 }
@@ -137,6 +169,12 @@ pub struct RunJson {
     pub linear_solver: Option<&'static str>,
     /// Threads of an implicit method's factorizations, else null.
     pub threads: Option<usize>,
+    /// Iterations per step of xpbd and projective-dynamics (absent for other methods).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
+    /// Projective dynamics' acceleration (`none`, `chebyshev`, `lbfgs`; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accelerate: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -276,6 +314,8 @@ pub fn execute(
             LinearSolverChoice::Lagged => "lagged",
         }),
         threads: integrator.threads(),
+        iterations: integrator.iterations(),
+        accelerate: integrator.acceleration().map(Acceleration::as_str),
         dt,
         steps: summary.steps,
         t_end,

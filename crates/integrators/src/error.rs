@@ -18,6 +18,13 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
+    /// A tangent mode was given for an implicit method that assembles none (XPBD, projective
+    /// dynamics).
+    #[error("method '{name}' assembles no tangent: a tangent applies to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2")]
+    NoTangentAssembled {
+        /// The method name.
+        name: String,
+    },
     /// A linear-solver choice was given for a method without Newton iterations (or
     /// `full-newton` for linearized backward Euler, which solves once per step).
     #[error("method '{name}' has no Newton iteration: --linear-solver applies to backward-euler, implicit-midpoint and bdf2, and direct, mixed or lagged to linearized-backward-euler")]
@@ -29,6 +36,24 @@ pub enum IntegratorError {
     #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2")]
     NoThreads {
         /// The method name.
+        name: String,
+    },
+    /// An iteration count for a method that does not iterate a fixed number of times.
+    #[error("method '{name}' iterates no fixed number of times: --iterations applies to xpbd and projective-dynamics")]
+    NoIterations {
+        /// The method given.
+        name: String,
+    },
+    /// An iteration count of zero.
+    #[error("method '{name}': iterations must be at least 1, not 0")]
+    ZeroIterations {
+        /// The method given.
+        name: &'static str,
+    },
+    /// An acceleration for a method without one.
+    #[error("method '{name}' has no acceleration: --accelerate applies to projective-dynamics")]
+    NoAcceleration {
+        /// The method given.
         name: String,
     },
     /// A thread count of zero.

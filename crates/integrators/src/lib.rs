@@ -33,11 +33,14 @@ mod implicit;
 mod ledger;
 mod method;
 mod ode;
+mod projective_dynamics;
 mod registry;
 mod simulation;
+mod spring_constraints;
 mod symplectic_euler;
 mod tableau;
 mod velocity_verlet;
+mod xpbd;
 
 pub use adaptive::{
     simulate_adaptive, AdaptiveOptions, AdaptiveSummary, FrameClock, Observation, PiController,
@@ -55,6 +58,10 @@ pub use method::{
     EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper,
 };
 pub use ode::{OdeSystem, ParticleOde};
+pub use projective_dynamics::{
+    Acceleration, ProjectiveDynamics, CHEBYSHEV_CALIBRATION_ITERATIONS, CHEBYSHEV_MAX_RADIUS,
+    LBFGS_HISTORY,
+};
 pub use registry::{
     by_name, by_name_configured, by_name_with, by_name_with_tangent, method_names, registry,
     MethodSettings,
@@ -71,3 +78,4 @@ pub use symplectic_euler::SymplecticEuler;
 pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};
 pub use timestep_newton::NewtonOptions;
 pub use velocity_verlet::VelocityVerlet;
+pub use xpbd::Xpbd;

@@ -123,6 +123,17 @@ pub trait Integrator: Send + Sync {
         None
     }
 
+    /// Iterations per step of a method that iterates a fixed number of times (XPBD's
+    /// Gauss-Seidel passes, projective dynamics' local/global iterations); `None` for others.
+    fn iterations(&self) -> Option<usize> {
+        None
+    }
+
+    /// How projective dynamics accelerates its iterations (`None` for every other method).
+    fn acceleration(&self) -> Option<crate::Acceleration> {
+        None
+    }
+
     /// Allocate everything needed to step `system`; `step` then allocates nothing.
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError>;
 }

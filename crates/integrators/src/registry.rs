@@ -1,7 +1,7 @@
 use crate::{
-    BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, ImplicitOptions, Integrator,
-    IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, SymplecticEuler,
-    TangentMode, VelocityVerlet,
+    Acceleration, BackwardEuler, Bdf2, ExplicitRk, ImplicitMidpoint, ImplicitOptions, Integrator,
+    IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, ProjectiveDynamics,
+    SymplecticEuler, TangentMode, VelocityVerlet, Xpbd,
 };
 
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.
@@ -24,7 +24,7 @@ pub fn registry_with(
     registry_configured(&MethodSettings {
         tangent,
         linear_solver,
-        threads: None,
+        ..MethodSettings::default()
     })
 }
 
@@ -38,6 +38,10 @@ pub struct MethodSettings {
     pub linear_solver: Option<LinearSolverChoice>,
     /// Threads of the Cholesky factorizations (`--threads`; the same bits for any count).
     pub threads: Option<usize>,
+    /// Iterations per step of XPBD and projective dynamics (`--iterations`).
+    pub iterations: Option<usize>,
+    /// Projective dynamics' acceleration (`--accelerate`).
+    pub accelerate: Option<Acceleration>,
 }
 
 /// The registry with the implicit methods set as `settings` says.
@@ -46,6 +50,8 @@ pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>
         tangent,
         linear_solver,
         threads,
+        iterations,
+        accelerate,
     } = *settings;
     let defaults = ImplicitOptions::default();
     let options = ImplicitOptions {
@@ -80,6 +86,13 @@ pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>
             },
         }),
         Box::new(Bdf2 { options }),
+        Box::new(Xpbd {
+            iterations: iterations.unwrap_or(Xpbd::default().iterations),
+        }),
+        Box::new(ProjectiveDynamics {
+            iterations: iterations.unwrap_or(ProjectiveDynamics::default().iterations),
+            accelerate: accelerate.unwrap_or_default(),
+        }),
     ]
 }
 
@@ -124,7 +137,7 @@ pub fn by_name_with(
         &MethodSettings {
             tangent,
             linear_solver,
-            threads: None,
+            ..MethodSettings::default()
         },
     )
 }
@@ -154,6 +167,20 @@ pub fn by_name_configured(
         })?;
     if settings.tangent.is_some() && method.info().kind != MethodKind::Implicit {
         return Err(IntegratorError::NoTangent { name: name.into() });
+    }
+    if settings.tangent.is_some() && method.tangent().is_none() {
+        return Err(IntegratorError::NoTangentAssembled { name: name.into() });
+    }
+    if settings.iterations == Some(0) {
+        return Err(IntegratorError::ZeroIterations {
+            name: method.info().name,
+        });
+    }
+    if settings.iterations.is_some() && method.iterations().is_none() {
+        return Err(IntegratorError::NoIterations { name: name.into() });
+    }
+    if settings.accelerate.is_some() && method.acceleration().is_none() {
+        return Err(IntegratorError::NoAcceleration { name: name.into() });
     }
     if settings.linear_solver.is_some() && method.linear_solver().is_none() {
         return Err(IntegratorError::NoLinearSolver { name: name.into() });

@@ -66,10 +66,12 @@ fn the_listed_orders_are_the_textbook_ones() {
         ("linearized-backward-euler", 1),
         ("implicit-midpoint", 2),
         ("bdf2", 2),
+        ("xpbd", 1),
+        ("projective-dynamics", 1),
     ] {
         assert_eq!(by_name(name).unwrap().order(), order, "{name}");
     }
-    assert_eq!(registry().len(), 10);
+    assert_eq!(registry().len(), 12);
 }
 
 #[test]

@@ -1,4 +1,24 @@
-use crate::{JacobianSink, ModelError};
+use crate::{DampedPair, JacobianSink, ModelError, Spring};
+
+/// What a force is made of, for methods that treat parts of a scene in their own way (XPBD
+/// and projective dynamics take springs as constraints and spring damping as their damping).
+/// A force that answers [`ForceKind::Other`] is evaluated through [`Force::add_forces`] by
+/// every method, so a user's force is always safe.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ForceKind {
+    /// Exactly these Hookean springs, in the scene's order.
+    Springs(Vec<Spring>),
+    /// Exactly these dampers along particle pairs.
+    Dampers(Vec<DampedPair>),
+    /// Exactly drag `f_i = -c v_i` on every free particle, coefficient `c` (kg/s).
+    Drag {
+        /// Coefficient (kg/s).
+        c: f64,
+    },
+    /// Anything else (gravity, a user's force).
+    Other,
+}
 
 /// What a force reads: positions, velocities, time and masses of all particles.
 #[derive(Debug, Clone, Copy)]
@@ -94,6 +114,12 @@ pub trait Force: Send + Sync {
     /// True when the force depends on velocities.
     fn depends_on_velocity(&self) -> bool {
         false
+    }
+
+    /// What this force is made of ([`ForceKind`]); `Other` unless the force is exactly springs,
+    /// dampers or drag.
+    fn kind(&self) -> ForceKind {
+        ForceKind::Other
     }
 
     /// Springs `(i, j, k)` this force contributes (for stability analysis); empty otherwise.

@@ -34,7 +34,7 @@ mod state;
 mod system;
 
 pub use error::ModelError;
-pub use force::{Force, Snapshot};
+pub use force::{Force, ForceKind, Snapshot};
 pub use forces::{DampedPair, Drag, Gravity, Spring, SpringDamping, SpringForce};
 pub use jacobian::{DenseJacobian, JacobianSink, Wrt};
 pub use jacobian_check::{check_force_jacobian, JacobianCheck};

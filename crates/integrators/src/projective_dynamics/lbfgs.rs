@@ -170,6 +170,7 @@ impl Lbfgs {
                 }
                 t *= 0.5;
             }
+            // No decrease within round-off: converged as far as f64 energies can tell.
             let Some(e) = accepted else { break };
             self.push(xs);
             xs.copy_from_slice(&self.trial);

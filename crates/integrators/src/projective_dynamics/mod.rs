@@ -53,10 +53,10 @@ impl Acceleration {
 
 /// Plain iterations run once, at a stepper's first step, to measure the contraction rate
 /// that Chebyshev's spectral radius estimate is taken from.
-pub const CHEBYSHEV_CALIBRATION_ITERATIONS: usize = 20;
+pub const CHEBYSHEV_CALIBRATION_ITERATIONS: usize = 100;
 
 /// Upper clamp of the Chebyshev spectral radius estimate.
-pub const CHEBYSHEV_MAX_RADIUS: f64 = 0.99;
+pub const CHEBYSHEV_MAX_RADIUS: f64 = 0.999;
 
 /// L-BFGS history length (pairs `s, y`), restarted every step.
 pub const LBFGS_HISTORY: usize = 5;
@@ -212,7 +212,7 @@ impl PdStepper {
         Ok(())
     }
 
-    /// The contraction rate of plain iterations from `y`: `(|dX_20| / |dX_10|)^(1/10)`,
+    /// The contraction rate of plain iterations from `y`: `(|dX_100| / |dX_50|)^(1/50)`,
     /// clamped to `[0, CHEBYSHEV_MAX_RADIUS]`; 0 when the iterations have converged.
     fn measure_radius(&mut self, x: &[f64]) -> Result<f64, StepError> {
         self.xs.copy_from_slice(&self.y);

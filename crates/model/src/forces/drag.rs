@@ -17,6 +17,10 @@ impl Drag {
 }
 
 impl Force for Drag {
+    fn kind(&self) -> crate::ForceKind {
+        crate::ForceKind::Drag { c: self.c }
+    }
+
     fn jacobian_is_symmetric(&self) -> bool {
         true
     }

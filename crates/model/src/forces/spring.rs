@@ -120,6 +120,10 @@ impl SpringForce {
 }
 
 impl Force for SpringForce {
+    fn kind(&self) -> crate::ForceKind {
+        crate::ForceKind::Springs(self.springs.clone())
+    }
+
     fn jacobian_is_symmetric(&self) -> bool {
         true
     }

@@ -35,6 +35,10 @@ impl SpringDamping {
 }
 
 impl Force for SpringDamping {
+    fn kind(&self) -> crate::ForceKind {
+        crate::ForceKind::Dampers(self.dampers.clone())
+    }
+
     // dF/dx = -c/l [u (P v_r)^T + (u . v_r) P] is not symmetric when the ends move apart.
     fn jacobian_is_symmetric(&self) -> bool {
         false
