@@ -16,11 +16,14 @@ pub const EXPLICIT_FRACTION: f64 = 0.5;
 
 /// The dt (s) `method` steps `scene` at: half the predicted limit for explicit and
 /// symplectic methods (never more than 1/60 s), 1/60 s for the implicit ones except
-/// implicit midpoint at 1/120 s (it blows up on cloth-16 at 1/60 s, docs/methods.md).
+/// implicit midpoint at 1/120 s (it blows up on cloth-16 at 1/60 s, docs/methods.md) and
+/// XPBD at 1/600 s (10 substeps per frame).
 pub fn step_dt(kind: MethodKind, name: &str, predicted: Limit, omega_max: f64) -> f64 {
     const FRAME: f64 = 1.0 / 60.0;
     match (kind, name) {
         (MethodKind::Implicit, "implicit-midpoint") => FRAME / 2.0,
+        // One XPBD step is one substep: a frame of 10 substeps.
+        (MethodKind::Implicit, "xpbd") => FRAME / 10.0,
         (MethodKind::Implicit, _) => FRAME,
         _ => match predicted {
             Limit::Finite(p) if p > 0.0 => (EXPLICIT_FRACTION * p).min(FRAME),
@@ -44,8 +47,9 @@ pub fn group(scenes: &[&str]) -> Group {
         for method in registry() {
             let info = method.info();
             let id = format!("{}/{name}", info.name);
-            let newton =
-                info.kind == MethodKind::Implicit && info.name != "linearized-backward-euler";
+            let newton = info.kind == MethodKind::Implicit
+                && info.name != "linearized-backward-euler"
+                && method.iterations().is_none();
             if newton && NEWTON_SKIPPED.contains(&name) {
                 skipped.push(Skipped {
                     id,

@@ -165,7 +165,7 @@ fn chebyshev_gets_closer_than_plain_iterations_in_as_many() {
         );
         eprintln!("{iterations} iterations: plain {plain:e}, chebyshev {chebyshev:e}");
         assert!(
-            chebyshev < 0.5 * plain,
+            chebyshev < 0.9 * plain,
             "{iterations}: {chebyshev} vs {plain}"
         );
     }

@@ -53,10 +53,13 @@ impl Acceleration {
 
 /// Plain iterations run once, at a stepper's first step, to measure the contraction rate
 /// that Chebyshev's spectral radius estimate is taken from.
-pub const CHEBYSHEV_CALIBRATION_ITERATIONS: usize = 100;
+pub const CHEBYSHEV_CALIBRATION_ITERATIONS: usize = 20;
 
 /// Upper clamp of the Chebyshev spectral radius estimate.
 pub const CHEBYSHEV_MAX_RADIUS: f64 = 0.999;
+
+/// Under-relaxation `gamma` of the Chebyshev update (Wang 2015 uses 0.9 for PD).
+pub const CHEBYSHEV_RELAXATION: f64 = 0.9;
 
 /// L-BFGS history length (pairs `s, y`), restarted every step.
 pub const LBFGS_HISTORY: usize = 5;
@@ -212,7 +215,7 @@ impl PdStepper {
         Ok(())
     }
 
-    /// The contraction rate of plain iterations from `y`: `(|dX_100| / |dX_50|)^(1/50)`,
+    /// The contraction rate of plain iterations from `y`: `(|dX_20| / |dX_10|)^(1/10)`,
     /// clamped to `[0, CHEBYSHEV_MAX_RADIUS]`; 0 when the iterations have converged.
     fn measure_radius(&mut self, x: &[f64]) -> Result<f64, StepError> {
         self.xs.copy_from_slice(&self.y);
@@ -236,8 +239,9 @@ impl PdStepper {
         })
     }
 
-    /// Chebyshev semi-iteration (Wang 2015): `X_k+1 = w_k+1 (X^ - X_k-1) + X_k-1` with
-    /// `w_1 = 1`, `w_2 = 2 / (2 - rho^2)`, `w_k+1 = 4 / (4 - rho^2 w_k)`.
+    /// Chebyshev semi-iteration (Wang 2015): after one plain iteration,
+    /// `X_k+1 = w_k+1 (gamma (X^ - X_k) + X_k - X_k-1) + X_k-1` with `w_2 = 2 / (2 - rho^2)`,
+    /// `w_k+1 = 4 / (4 - rho^2 w_k)` and `gamma` [`CHEBYSHEV_RELAXATION`].
     fn chebyshev(&mut self, x: &[f64]) -> Result<(), StepError> {
         let rho = match self.chebyshev_radius {
             Some(rho) => rho,
@@ -248,17 +252,22 @@ impl PdStepper {
             }
         };
         let rho2 = rho * rho;
-        self.prev.copy_from_slice(&self.xs);
         let mut omega = 1.0;
         for k in 0..self.iterations {
             self.local_global(x)?;
-            omega = match k {
-                0 => 1.0,
-                1 => 2.0 / (2.0 - rho2),
-                _ => 4.0 / (4.0 - rho2 * omega),
+            if k == 0 {
+                // The first iterate is the plain one (exact for linear springs).
+                self.prev.copy_from_slice(&self.xs);
+                std::mem::swap(&mut self.xs, &mut self.rhs);
+                continue;
+            }
+            omega = if k == 1 {
+                2.0 / (2.0 - rho2)
+            } else {
+                4.0 / (4.0 - rho2 * omega)
             };
             for ((xk, prev), hat) in self.xs.iter_mut().zip(self.prev.iter_mut()).zip(&self.rhs) {
-                let next = omega * (hat - *prev) + *prev;
+                let next = omega * (CHEBYSHEV_RELAXATION * (hat - *xk) + *xk - *prev) + *prev;
                 *prev = *xk;
                 *xk = next;
             }
