@@ -12,9 +12,9 @@ use std::cell::Cell;
 use std::hint::black_box;
 use std::sync::atomic::{AtomicU64, Ordering};
 use timestep_integrators::{
-    by_name, by_name_with_tangent, registry, simulate, simulate_observed, BackwardEuler, Bdf2,
-    EnergyLedger, ImplicitOptions, Integrator, LinearizedBackwardEuler, MethodKind, RunOptions,
-    Stepper, TangentMode,
+    by_name, by_name_with_tangent, registry, simulate, simulate_observed, Acceleration,
+    BackwardEuler, Bdf2, EnergyLedger, ImplicitOptions, Integrator, LinearizedBackwardEuler,
+    MethodKind, ProjectiveDynamics, RunOptions, Stepper, TangentMode, Xpbd,
 };
 use timestep_model::{State, System};
 use timestep_scenes::{builtin, Scene};
@@ -148,6 +148,25 @@ fn every_method_with_its_defaults(cloth: &Scene) {
         let dt = implicit_dt(info.kind);
         let (n, _) = warm_steps(stepper.as_mut(), &cloth.system, &mut state, dt, 40);
         assert_eq!(n, 0, "{}: {n} allocations in 40 steps", info.name);
+    }
+}
+
+/// XPBD with several passes and projective dynamics under every acceleration (the registry
+/// has their defaults only), at 1/60 s; the first step of Chebyshev runs its calibration.
+fn position_based_options(cloth: &Scene) {
+    let mut methods: Vec<Box<dyn Integrator>> = vec![Box::new(Xpbd { iterations: 3 })];
+    for accelerate in Acceleration::ALL {
+        methods.push(Box::new(ProjectiveDynamics {
+            iterations: 7,
+            accelerate,
+        }));
+    }
+    for method in methods {
+        let mut stepper = method.init(&cloth.system).unwrap();
+        let mut state = cloth.initial.clone();
+        let (n, _) = warm_steps(stepper.as_mut(), &cloth.system, &mut state, 1.0 / 60.0, 20);
+        let label = format!("{} {:?}", method.info().name, method.acceleration());
+        assert_eq!(n, 0, "{label}: {n} allocations in 20 steps");
     }
 }
 
@@ -386,6 +405,7 @@ fn no_path_users_hit_allocates_after_set_up() {
     let cloth = builtin("cloth-16").unwrap();
     let pendulum = builtin("pendulum").unwrap();
     every_method_with_its_defaults(&cloth);
+    position_based_options(&cloth);
     every_tangent_mode(&cloth, &pendulum);
     retried_half_steps(&pendulum);
     cholesky_fallback();

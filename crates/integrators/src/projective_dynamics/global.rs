@@ -54,7 +54,8 @@ impl GlobalMatrix {
                 (a != PINNED && b != PINNED && a != b).then(|| (slot(a, b), slot(b, a)))
             })
             .collect();
-        let solver = LinearSolver::new(&pattern, MatrixKind::SymmetricPositiveDefinite)?;
+        let mut solver = LinearSolver::new(&pattern, MatrixKind::SymmetricPositiveDefinite)?;
+        solver.reserve_columns(3);
         Ok(Self {
             nf,
             free_index,
@@ -108,9 +109,6 @@ impl GlobalMatrix {
 
     /// `rhs <- A^-1 rhs` for the three columns x, y, z (`rhs` column-major, `3 nf`).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
-        for column in rhs.chunks_exact_mut(self.nf) {
-            self.solver.solve_in_place(column)?;
-        }
-        Ok(())
+        self.solver.solve_columns_in_place(rhs, 3)
     }
 }
