@@ -24,6 +24,42 @@ pub struct AdviseArgs {
     /// Print every candidate as JSON instead of the table.
     #[arg(long)]
     json: bool,
+    /// Instead of the advice: the frame-budget table at 60 frames per second for these CPU
+    /// budgets per frame (ms, comma-separated, e.g. 1,4,16): what each method (symplectic
+    /// Euler, XPBD, backward Euler, linearized backward Euler, projective dynamics) does
+    /// within each budget, judged by its error at 0.5 s, max spring strain and kinetic
+    /// energy against an RK4 reference (docs/benchmarks.md, "Frame budget"). Runs every
+    /// candidate for 2 s of scene time: minutes on cloth-64.
+    #[arg(long = "budget-ms", value_delimiter = ',', num_args = 1..)]
+    budget_ms: Option<Vec<f64>>,
+}
+
+/// `advise --budget-ms`: the frame-budget table of `scene`.
+fn budget_command(
+    scene: &timestep_scenes::Scene,
+    args: &AdviseArgs,
+    budgets: &[f64],
+) -> Result<()> {
+    if let Some(bad) = budgets.iter().find(|b| !(b.is_finite() && **b > 0.0)) {
+        bail!("--budget-ms must be finite numbers > 0 ms, got {bad}");
+    }
+    if (args.frame - DEFAULT_FRAME).abs() > 1e-15 || args.tolerance.is_some() {
+        bail!("--budget-ms measures at 60 frames per second with its own measures: it takes neither --frame nor --tolerance");
+    }
+    let candidates = timestep_precision::standard_candidates();
+    let verbose = !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let table = timestep_precision::frame_budget(&scene, &candidates, budgets, &mut |e| {
+        if verbose {
+            eprintln!("  {}: {:.3} ms/frame", e.label, e.ms_per_frame);
+        }
+    })
+    .with_context(|| format!("frame budget of {}", scene.name))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&table)?);
+    } else {
+        print!("{}", timestep_precision::frame_budget_markdown(&table));
+    }
+    Ok(())
 }
 
 #[derive(Serialize)]
@@ -147,6 +183,9 @@ fn print_table(a: &Advice) {
 /// `timestep advise`.
 pub fn advise_command(args: &AdviseArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
+    if let Some(budgets) = &args.budget_ms {
+        return budget_command(&scene, args, budgets);
+    }
     let options = AdviceOptions {
         frame: args.frame,
         tolerance: args.tolerance,

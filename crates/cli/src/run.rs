@@ -73,7 +73,7 @@ pub struct RunArgs {
     /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1.
     #[arg(long)]
     pub(crate) iterations: Option<usize>,
-    /// Acceleration of projective-dynamics' iterations: none, chebyshev (default) or lbfgs;
+    /// Acceleration of projective-dynamics' iterations: none, chebyshev or lbfgs (default);
     /// see docs/methods.md, "Projective dynamics".
     #[arg(long, value_enum)]
     pub(crate) accelerate: Option<AccelerateArg>,

@@ -8,6 +8,7 @@
 mod charts;
 mod cheapest;
 mod error;
+mod frame_budget;
 mod points;
 mod reference;
 mod run;
@@ -19,6 +20,11 @@ pub use charts::{
 };
 pub use cheapest::{cheapest, cheapest_markdown, level_cost, Cheapest, LevelCost, ERROR_LEVELS};
 pub use error::{PrecisionError, RunFailure};
+pub use frame_budget::{
+    frame_budget, frame_budget_markdown, standard_candidates, BudgetBest, BudgetCandidate,
+    BudgetEntry, BudgetVerdict, FrameBudget, BUDGETS_MS, ERROR_TIME, FRAME_RATE,
+    REFERENCE_STEPS_PER_FRAME, RUN_TIME,
+};
 pub use points::{write_outputs, write_outputs_from, PointsFile, ReferenceSummary, OUTPUT_FILES};
 pub use reference::{
     cache_path, energy_error, max_particle_distance, position_error, Reference, ReferenceOptions,

@@ -22,9 +22,11 @@ pub enum Acceleration {
     /// Plain local/global iterations.
     None,
     /// Chebyshev semi-iteration (Wang 2015), spectral radius measured at the first step.
-    #[default]
     Chebyshev,
-    /// L-BFGS on backward Euler's incremental potential, the global matrix as initial Hessian.
+    /// L-BFGS on backward Euler's incremental potential, the global matrix as initial Hessian
+    /// (the default: the most accurate per frame of CPU on the standard cloths,
+    /// docs/benchmarks.md, "Frame budget").
+    #[default]
     Lbfgs,
 }
 

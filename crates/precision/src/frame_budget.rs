@@ -1,0 +1,427 @@
+//! The frame-budget table: for a scene at a fixed frame rate, what each method does within a
+//! CPU budget per frame, judged by measures that survive a folding cloth (docs/benchmarks.md,
+//! "Frame budget").
+use crate::error::{PrecisionError, RunFailure};
+use crate::run::run_options;
+use serde::{Deserialize, Serialize};
+use timestep_integrators::{
+    by_name_configured, simulate, Acceleration, Integrator, MethodSettings,
+};
+use timestep_model::{Spring, State};
+use timestep_scenes::Scene;
+
+/// Frames per second of the table.
+pub const FRAME_RATE: f64 = 60.0;
+
+/// Time (s) at which the position error is measured.
+pub const ERROR_TIME: f64 = 0.5;
+
+/// Length (s) of every run: the kinetic energy is averaged over its second half.
+pub const RUN_TIME: f64 = 2.0;
+
+/// Reference steps per frame: RK4 at 1/30720 s.
+pub const REFERENCE_STEPS_PER_FRAME: usize = 512;
+
+/// CPU budgets (ms per frame) of the standard table.
+pub const BUDGETS_MS: [f64; 3] = [1.0, 4.0, 16.0];
+
+/// One configuration to measure: a method with its options and its steps per frame.
+pub struct BudgetCandidate {
+    /// Label, e.g. `xpbd x10` or `projective-dynamics lbfgs 20 it`.
+    pub label: String,
+    /// The method, set up with its options.
+    pub method: Box<dyn Integrator>,
+    /// Steps per frame (substeps).
+    pub steps_per_frame: usize,
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BudgetEntry {
+    /// Label of the candidate.
+    pub label: String,
+    /// Method name.
+    pub method: String,
+    /// Steps per frame.
+    pub steps_per_frame: usize,
+    /// Iterations per step (XPBD, projective dynamics).
+    pub iterations: Option<usize>,
+    /// Projective dynamics' acceleration.
+    pub accelerate: Option<String>,
+    /// CPU time of stepping per frame (ms), mean over the frames run (thread CPU time where
+    /// the platform gives it, else wall time).
+    pub ms_per_frame: f64,
+    /// Set-up (`init`) time (ms).
+    pub setup_ms: f64,
+    /// Max particle distance to the reference at [`ERROR_TIME`] (m); `None` if diverged first.
+    pub error: Option<f64>,
+    /// Largest spring strain `| |d| - L | / L` over the frames of the run.
+    pub max_strain: f64,
+    /// Mean kinetic energy over the frames of the run's second half, over the reference's.
+    pub kinetic_energy_ratio: Option<f64>,
+    /// True when the run met the divergence rule of `timestep run`.
+    pub diverged: bool,
+}
+
+/// The best a method does within one budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BudgetBest {
+    /// Method name.
+    pub method: String,
+    /// Its best entry within the budget (lowest error), if any fits.
+    pub entry: Option<BudgetEntry>,
+}
+
+/// One budget's verdict.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BudgetVerdict {
+    /// CPU budget per frame (ms).
+    pub budget_ms: f64,
+    /// Per method, in candidate order.
+    pub best: Vec<BudgetBest>,
+    /// Label of the lowest-error entry within the budget.
+    pub winner: Option<String>,
+}
+
+/// The table for one scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameBudget {
+    /// Scene name.
+    pub scene: String,
+    /// Frame length (s).
+    pub frame: f64,
+    /// The reference's own measures (its `error` is 0 and its ratio 1).
+    pub reference: BudgetEntry,
+    /// Every candidate, in order.
+    pub entries: Vec<BudgetEntry>,
+    /// Each budget's verdict.
+    pub budgets: Vec<BudgetVerdict>,
+}
+
+fn configured(name: &str, settings: MethodSettings) -> Box<dyn Integrator> {
+    by_name_configured(name, &settings).expect("a registry method with valid settings")
+}
+
+/// The standard candidates: symplectic Euler at 20-320 steps per frame, XPBD at 1-40
+/// substeps, backward Euler and linearized backward Euler at one step, projective dynamics
+/// at one step with 5-50 iterations under every acceleration.
+pub fn standard_candidates() -> Vec<BudgetCandidate> {
+    let mut list = Vec::new();
+    let mut push = |label: String, method: Box<dyn Integrator>, steps_per_frame| {
+        list.push(BudgetCandidate {
+            label,
+            method,
+            steps_per_frame,
+        })
+    };
+    for n in [20, 40, 80, 160, 320] {
+        let m = configured("symplectic-euler", MethodSettings::default());
+        push(format!("symplectic-euler x{n}"), m, n);
+    }
+    for n in [1, 2, 5, 10, 20, 40] {
+        push(
+            format!("xpbd x{n}"),
+            configured("xpbd", MethodSettings::default()),
+            n,
+        );
+    }
+    for name in ["backward-euler", "linearized-backward-euler"] {
+        push(
+            name.to_string(),
+            configured(name, MethodSettings::default()),
+            1,
+        );
+    }
+    for accelerate in Acceleration::ALL {
+        for iterations in [5, 10, 20, 50] {
+            let settings = MethodSettings {
+                iterations: Some(iterations),
+                accelerate: Some(accelerate),
+                ..MethodSettings::default()
+            };
+            let label = format!(
+                "projective-dynamics {} {iterations} it",
+                accelerate.as_str()
+            );
+            push(label, configured("projective-dynamics", settings), 1);
+        }
+    }
+    list
+}
+
+/// CPU time of this thread (s): `CLOCK_THREAD_CPUTIME_ID` on Unix, else wall time.
+fn thread_cpu_seconds(wall: &std::time::Instant) -> f64 {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid timespec to write; the clock id is a constant.
+        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+            return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
+        }
+    }
+    wall.elapsed().as_secs_f64()
+}
+
+/// Largest `| |d| - L | / L` over the springs with a rest length.
+fn max_strain(springs: &[Spring], x: &[f64]) -> f64 {
+    springs
+        .iter()
+        .filter(|s| s.rest_length > 0.0)
+        .map(|s| {
+            let d: f64 = (0..3)
+                .map(|c| (x[3 * s.i + c] - x[3 * s.j + c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            (d - s.rest_length).abs() / s.rest_length
+        })
+        .fold(0.0, f64::max)
+}
+
+/// What one run saw at its frames.
+struct FrameMeasures {
+    positions_at_error_time: Option<Vec<f64>>,
+    max_strain: f64,
+    kinetic_sum: f64,
+    kinetic_frames: usize,
+    stepping_seconds: f64,
+    frames: usize,
+}
+
+/// Run `method` at `steps_per_frame` to [`RUN_TIME`], measuring at every frame.
+fn measure(
+    scene: &Scene,
+    method: &dyn Integrator,
+    steps_per_frame: usize,
+) -> Result<(FrameMeasures, f64, bool), PrecisionError> {
+    let frame = 1.0 / FRAME_RATE;
+    let dt = frame / steps_per_frame as f64;
+    let fail = |source: RunFailure| PrecisionError::Run {
+        method: method.info().name.to_string(),
+        dt,
+        source,
+    };
+    let wall = std::time::Instant::now();
+    let start = thread_cpu_seconds(&wall);
+    let mut stepper = method.init(&scene.system).map_err(|e| fail(e.into()))?;
+    let setup = thread_cpu_seconds(&wall) - start;
+    let mut state: State = scene.initial.clone();
+    let error_step = (ERROR_TIME * FRAME_RATE).round() as usize * steps_per_frame;
+    let half_frames = (RUN_TIME * FRAME_RATE / 2.0).round() as usize;
+    let mut seen = FrameMeasures {
+        positions_at_error_time: None,
+        max_strain: 0.0,
+        kinetic_sum: 0.0,
+        kinetic_frames: 0,
+        stepping_seconds: 0.0,
+        frames: 0,
+    };
+    let mut last = thread_cpu_seconds(&wall);
+    let options = run_options(scene, dt, RUN_TIME);
+    let summary = simulate(
+        &scene.system,
+        stepper.as_mut(),
+        &mut state,
+        &options,
+        &mut |k, s| {
+            if k == 0 || k % steps_per_frame != 0 {
+                return;
+            }
+            seen.stepping_seconds += thread_cpu_seconds(&wall) - last;
+            seen.frames += 1;
+            seen.max_strain = seen.max_strain.max(max_strain(&scene.springs, &s.x));
+            if k == error_step {
+                seen.positions_at_error_time = Some(s.x.clone());
+            }
+            if seen.frames > half_frames {
+                seen.kinetic_sum += scene.system.kinetic_energy(s);
+                seen.kinetic_frames += 1;
+            }
+            last = thread_cpu_seconds(&wall);
+        },
+    )
+    .map_err(|e| fail(e.into()))?;
+    Ok((seen, setup, summary.diverged()))
+}
+
+fn entry(
+    label: String,
+    method: &dyn Integrator,
+    steps_per_frame: usize,
+    seen: &FrameMeasures,
+    setup: f64,
+    diverged: bool,
+    reference: Option<(&[f64], f64)>,
+) -> BudgetEntry {
+    let kinetic = seen.kinetic_sum / seen.kinetic_frames.max(1) as f64;
+    let (error, ratio) = match reference {
+        Some((x_ref, k_ref)) => (
+            seen.positions_at_error_time
+                .as_ref()
+                .map(|x| crate::max_particle_distance(x, x_ref)),
+            (seen.kinetic_frames > 0 && !diverged).then(|| kinetic / k_ref),
+        ),
+        None => (Some(0.0), Some(1.0)),
+    };
+    BudgetEntry {
+        label,
+        method: method.info().name.to_string(),
+        steps_per_frame,
+        iterations: method.iterations(),
+        accelerate: method.acceleration().map(|a| a.as_str().to_string()),
+        ms_per_frame: 1e3 * seen.stepping_seconds / seen.frames.max(1) as f64,
+        setup_ms: 1e3 * setup,
+        error: error.filter(|_| !diverged || seen.positions_at_error_time.is_some()),
+        max_strain: seen.max_strain,
+        kinetic_energy_ratio: ratio,
+        diverged,
+    }
+}
+
+/// Measure `candidates` on `scene` against RK4 at 1/30720 s and give each of `budgets_ms`
+/// its verdict; `progress` is called after each run with its entry.
+pub fn frame_budget(
+    scene: &Scene,
+    candidates: &[BudgetCandidate],
+    budgets_ms: &[f64],
+    progress: &mut dyn FnMut(&BudgetEntry),
+) -> Result<FrameBudget, PrecisionError> {
+    let rk4 = configured(crate::REFERENCE_METHOD, MethodSettings::default());
+    let (reference_seen, setup, diverged) =
+        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME)?;
+    let label = format!("reference: rk4 x{REFERENCE_STEPS_PER_FRAME}");
+    let reference = entry(
+        label,
+        rk4.as_ref(),
+        REFERENCE_STEPS_PER_FRAME,
+        &reference_seen,
+        setup,
+        diverged,
+        None,
+    );
+    let x_ref = reference_seen
+        .positions_at_error_time
+        .clone()
+        .filter(|_| !diverged)
+        .ok_or_else(|| PrecisionError::ReferenceNotConverged {
+            scene: scene.name.clone(),
+            halvings: 0,
+            dt: 1.0 / (FRAME_RATE * REFERENCE_STEPS_PER_FRAME as f64),
+            check_difference: f64::INFINITY,
+            allowed: 0.0,
+        })?;
+    let k_ref = reference_seen.kinetic_sum / reference_seen.kinetic_frames.max(1) as f64;
+    let mut entries = Vec::new();
+    for c in candidates {
+        let (seen, setup, diverged) = measure(scene, c.method.as_ref(), c.steps_per_frame)?;
+        let e = entry(
+            c.label.clone(),
+            c.method.as_ref(),
+            c.steps_per_frame,
+            &seen,
+            setup,
+            diverged,
+            Some((&x_ref, k_ref)),
+        );
+        progress(&e);
+        entries.push(e);
+    }
+    let budgets = budgets_ms.iter().map(|&b| verdict(&entries, b)).collect();
+    Ok(FrameBudget {
+        scene: scene.name.clone(),
+        frame: 1.0 / FRAME_RATE,
+        reference,
+        entries,
+        budgets,
+    })
+}
+
+/// The best entry of each method within `budget_ms`, and the winner (lowest error).
+fn verdict(entries: &[BudgetEntry], budget_ms: f64) -> BudgetVerdict {
+    let fits = |e: &&BudgetEntry| !e.diverged && e.error.is_some() && e.ms_per_frame <= budget_ms;
+    let lowest = |a: &&BudgetEntry, b: &&BudgetEntry| a.error.unwrap().total_cmp(&b.error.unwrap());
+    let mut methods: Vec<&str> = Vec::new();
+    for e in entries {
+        if !methods.contains(&e.method.as_str()) {
+            methods.push(&e.method);
+        }
+    }
+    let best = methods
+        .iter()
+        .map(|&m| BudgetBest {
+            method: m.to_string(),
+            entry: entries
+                .iter()
+                .filter(|e| e.method == m)
+                .filter(fits)
+                .min_by(lowest)
+                .cloned(),
+        })
+        .collect();
+    let winner = entries
+        .iter()
+        .filter(fits)
+        .min_by(lowest)
+        .map(|e| e.label.clone());
+    BudgetVerdict {
+        budget_ms,
+        best,
+        winner,
+    }
+}
+
+/// The table as Markdown: one row per budget (the best of each method: error at 0.5 s, max
+/// strain, kinetic-energy ratio), then every entry.
+pub fn frame_budget_markdown(table: &FrameBudget) -> String {
+    let cell = |e: &BudgetEntry| {
+        format!(
+            "{}: {:.2e} m, strain {:.3}, KE {:.2}",
+            e.label,
+            e.error.unwrap_or(f64::NAN),
+            e.max_strain,
+            e.kinetic_energy_ratio.unwrap_or(f64::NAN)
+        )
+    };
+    let mut out = format!(
+        "### {} at {} frames per second\n\nReference: {}, strain {:.3}.\n\n| budget (ms/frame) | winner |",
+        table.scene, FRAME_RATE, table.reference.label, table.reference.max_strain
+    );
+    let methods: Vec<&str> = table.budgets.first().map_or(Vec::new(), |b| {
+        b.best.iter().map(|m| m.method.as_str()).collect()
+    });
+    for m in &methods {
+        out.push_str(&format!(" {m} |"));
+    }
+    out.push_str(&format!("\n|---|---|{}\n", "---|".repeat(methods.len())));
+    for b in &table.budgets {
+        out.push_str(&format!(
+            "| {} | {} |",
+            b.budget_ms,
+            b.winner.as_deref().unwrap_or("none fits")
+        ));
+        for m in &b.best {
+            match &m.entry {
+                Some(e) => out.push_str(&format!(" {} |", cell(e))),
+                None => out.push_str(" - |"),
+            }
+        }
+        out.push('\n');
+    }
+    out.push_str("\n| candidate | ms/frame | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|\n");
+    for e in std::iter::once(&table.reference).chain(&table.entries) {
+        out.push_str(&format!(
+            "| {} | {:.3} | {:.1} | {} | {:.3} | {} | {} |\n",
+            e.label,
+            e.ms_per_frame,
+            e.setup_ms,
+            e.error.map_or("-".to_string(), |v| format!("{v:.2e}")),
+            e.max_strain,
+            e.kinetic_energy_ratio
+                .map_or("-".to_string(), |v| format!("{v:.2}")),
+            if e.diverged { "yes" } else { "no" }
+        ));
+    }
+    out
+}
