@@ -8,6 +8,7 @@ mod determinism;
 mod errors;
 mod export;
 mod methods;
+mod position_based;
 mod report;
 mod run;
 mod stability;
