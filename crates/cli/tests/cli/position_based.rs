@@ -118,3 +118,24 @@ fn budget_ms_refuses_bad_budgets_and_other_advice_options() {
     ])
     .fails_with(&["--budget-ms measures at 60 frames per second"]);
 }
+
+#[test]
+fn every_option_gives_the_same_bits_at_every_thread_count() {
+    use crate::determinism::assert_deterministic;
+    let dt = "0.016666666666666666";
+    let base = ["run", "--scene", "cloth-16", "--dt", dt, "--t-end", "0.5", "--json"];
+    let with = |extra: &[&'static str]| {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        args
+    };
+    assert_deterministic(&with(&["--method", "xpbd", "--iterations", "2"]));
+    for accelerate in ["none", "chebyshev", "lbfgs"] {
+        assert_deterministic(&with(&[
+            "--method",
+            "projective-dynamics",
+            "--accelerate",
+            accelerate,
+        ]));
+    }
+}
