@@ -116,10 +116,54 @@ pub fn advise_with(
 ) -> Result<Advice, AdviceError> {
     options.validate()?;
     scene.system.validate_state(&scene.initial)?;
-    let frame = options.frame;
     let analysis = analyse(scene)?;
-    let mut decided: Vec<(usize, Candidate)> = Vec::new();
-    let mut pending: Vec<Pending> = Vec::new();
+    let (decided, screened) = screen(methods, &analysis, options)?;
+    // Untimed: the reference, before any timing.
+    let accuracy = match options.tolerance {
+        Some(tolerance) => {
+            let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
+            Some(AccuracyCheck::new(scene, t_end, tolerance)?)
+        }
+        None => None,
+    };
+    let mut selection = Selection {
+        scene,
+        methods,
+        options,
+        analysis: &analysis,
+        accuracy: accuracy.as_ref(),
+        decided,
+        pending: Vec::new(),
+    };
+    // Timed, one at a time: the step cost of every candidate at its dt.
+    for p in screened {
+        selection.cost_or_decide(p)?;
+    }
+    let winner = selection.select()?;
+    let mut candidates = selection.ranked(winner);
+    rank(&mut candidates);
+    Ok(Advice {
+        scene: scene.name.clone(),
+        frame: options.frame,
+        tolerance: options.tolerance,
+        safety: options.safety,
+        limiting_springs: analysis.limiting_springs(NAMED_SPRINGS),
+        analysis,
+        accuracy,
+        candidates,
+    })
+}
+
+/// The candidates from the spectrum alone: those decided already (unstable at every dt, or
+/// needing more substeps than allowed), and the others at their predicted substeps.
+fn screen(
+    methods: &[Box<dyn Integrator>],
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+) -> Result<(Vec<Decided>, Vec<Pending>), AdviceError> {
+    let frame = options.frame;
+    let mut decided = Vec::new();
+    let mut pending = Vec::new();
     for (index, method) in methods.iter().enumerate() {
         let limit = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
         let Some(k) = substeps_for(frame, limit, options.safety) else {
@@ -152,53 +196,91 @@ pub fn advise_with(
             checked: false,
         });
     }
+    Ok((decided, pending))
+}
 
-    // Untimed: the reference, before any timing.
-    let accuracy = match options.tolerance {
-        Some(tolerance) => {
-            let t_end = accuracy_t_end(scene, frame, options.accuracy_t_end);
-            Some(AccuracyCheck::new(scene, t_end, tolerance)?)
-        }
-        None => None,
-    };
+/// A candidate decided (or the winner), with the index of its method.
+type Decided = (usize, Candidate);
 
-    // Timed, one at a time: the step cost of every candidate at its dt.
-    let mut costed = Vec::new();
-    for mut p in pending {
-        match measure_cost(scene, methods[p.method].as_ref(), &mut p.candidate, options)? {
-            Ok(()) => costed.push(p),
-            Err(()) => decided.push((p.method, p.candidate)),
+/// The advice's working set: the candidates decided, and those still in the running.
+struct Selection<'a> {
+    scene: &'a Scene,
+    methods: &'a [Box<dyn Integrator>],
+    options: &'a AdviceOptions,
+    analysis: &'a ModeAnalysis,
+    accuracy: Option<&'a AccuracyCheck>,
+    decided: Vec<Decided>,
+    /// Costed candidates still in the running.
+    pending: Vec<Pending>,
+}
+
+/// What confirming a finalist decided.
+enum Finalist {
+    /// It won.
+    Wins(Decided),
+    /// It was decided, retried or re-costed: choose the cheapest again.
+    Next,
+}
+
+impl Selection<'_> {
+    /// Measure the step cost of `p`: back in the running, or decided unstable when a step failed.
+    fn cost_or_decide(&mut self, mut p: Pending) -> Result<(), AdviceError> {
+        let method = self.methods[p.method].as_ref();
+        match measure_cost(self.scene, method, &mut p.candidate, self.options)? {
+            Ok(()) => self.pending.push(p),
+            Err(()) => self.decided.push((p.method, p.candidate)),
         }
+        Ok(())
     }
-    let mut pending = costed;
 
-    // Finalists in order of predicted cost until one is usable.
-    let cost = |p: &Pending| {
-        p.candidate
-            .cost_per_simulated_second
-            .unwrap_or(f64::INFINITY)
-    };
-    let mut winner: Option<(usize, Candidate)> = None;
-    while let Some(i) = (0..pending.len()).min_by(|&a, &b| {
-        cost(&pending[a])
-            .total_cmp(&cost(&pending[b]))
-            .then(pending[a].method.cmp(&pending[b].method))
-    }) {
-        let method = methods[pending[i].method].as_ref();
-        if pending[i].checked {
-            // Confirmed and within the tolerance already, and still the cheapest at its
-            // corrected cost.
-            let p = pending.swap_remove(i);
-            let mut c = p.candidate;
-            win(&mut c, options.tolerance);
-            winner = Some((p.method, c));
-            break;
+    /// The pending candidate of least predicted cost (ties: registry order).
+    fn cheapest(&self) -> Option<usize> {
+        let cost = |p: &Pending| {
+            p.candidate
+                .cost_per_simulated_second
+                .unwrap_or(f64::INFINITY)
+        };
+        let pending = &self.pending;
+        (0..pending.len()).min_by(|&a, &b| {
+            cost(&pending[a])
+                .total_cmp(&cost(&pending[b]))
+                .then(pending[a].method.cmp(&pending[b].method))
+        })
+    }
+
+    /// Finalists in order of predicted cost until one is usable.
+    fn select(&mut self) -> Result<Option<Decided>, AdviceError> {
+        while let Some(i) = self.cheapest() {
+            if self.pending[i].checked {
+                // Confirmed and within the tolerance already, and still the cheapest at its
+                // corrected cost.
+                return Ok(Some(self.win(i)));
+            }
+            if let Finalist::Wins(winner) = self.confirm_finalist(i)? {
+                return Ok(Some(winner));
+            }
         }
+        Ok(None)
+    }
+
+    /// Remove pending candidate `i` as the winner.
+    fn win(&mut self, i: usize) -> Decided {
+        let p = self.pending.swap_remove(i);
+        let mut c = p.candidate;
+        win(&mut c, self.options.tolerance);
+        (p.method, c)
+    }
+
+    /// Confirm pending candidate `i` (stability, and accuracy when a tolerance is given).
+    fn confirm_finalist(&mut self, i: usize) -> Result<Finalist, AdviceError> {
+        let (scene, analysis, options) = (self.scene, self.analysis, self.options);
+        let method = self.methods[self.pending[i].method].as_ref();
+        let accuracy = self.accuracy;
         let (confirmation, checked) = {
-            let c = &pending[i].candidate;
+            let c = &self.pending[i].candidate;
             both(
-                || confirm(scene, method, c, &analysis, options),
-                || match &accuracy {
+                || confirm(scene, method, c, analysis, options),
+                || match accuracy {
                     Some(check) => check.check(scene, method, c.dt).map(Some),
                     None => Ok(None),
                 },
@@ -206,100 +288,110 @@ pub fn advise_with(
         };
         let confirmation = confirmation?;
         let checked: Option<Accuracy> = checked?;
-        let p = &mut pending[i];
+        let p = &mut self.pending[i];
         let stable = confirmation.as_ref().map_or(true, |k| k.stable);
         p.candidate.confirmation = confirmation;
         if !stable {
-            let doubled = 2 * p.candidate.substeps;
-            if p.retries < options.retries && doubled <= options.max_substeps {
-                p.retries += 1;
-                let reason = unstable_reason(&p.candidate);
-                p.candidate.set_substeps(doubled, frame);
-                p.candidate.why = reason;
-                let mut p = pending.swap_remove(i);
-                match measure_cost(scene, method, &mut p.candidate, options)? {
-                    Ok(()) => pending.push(p),
-                    Err(()) => decided.push((p.method, p.candidate)),
-                }
-                continue;
-            }
-            let p = pending.swap_remove(i);
-            let mut c = p.candidate;
-            c.verdict = Verdict::Unstable;
-            c.why = unstable_reason(&c);
-            decided.push((p.method, c));
-            continue;
+            self.retry_or_reject(i)?;
+            return Ok(Finalist::Next);
         }
         p.candidate.accuracy = checked;
-        if let (Some(a), Some(check)) = (checked, &accuracy) {
+        if let (Some(a), Some(check)) = (checked, accuracy) {
             if !a.within {
-                let p = pending.swap_remove(i);
-                let mut c = p.candidate;
-                let radius = oscillator_radius(method, analysis.omega_max * c.dt, 0.0)?;
-                miss(
-                    &mut c,
-                    check.tolerance,
-                    check.reference.check_difference,
-                    radius,
-                );
-                decided.push((p.method, c));
-                continue;
+                self.reject_inaccurate(i, check)?;
+                return Ok(Finalist::Next);
             }
         }
-        // A check run far costlier per step than the sampled steps: take its cost instead and
-        // let the cheapest candidate win at its corrected cost.
-        // Only Newton methods (those with a linear-solver choice): every other method's step
-        // costs the same all run, and one unrepeated timed run would only add noise.
-        let newton = method.linear_solver().is_some();
-        if let (Some(k), Some(step), true) =
-            (&p.candidate.confirmation, p.candidate.step_seconds, newton)
-        {
-            if k.seconds_per_step > COST_RECHECK_FACTOR * step {
-                p.candidate.step_seconds = Some(k.seconds_per_step);
-                p.candidate.cost_per_simulated_second = Some(k.seconds_per_step / p.candidate.dt);
-                let text = format!(
-                    "its {}-step check run took {:.3e} s per step, {:.1}x the sampled steps: \
-                     costed at the check run",
-                    k.steps,
-                    k.seconds_per_step,
-                    k.seconds_per_step / step
-                );
-                p.candidate.why = if p.candidate.why.is_empty() {
-                    text
-                } else {
-                    format!("{}; {text}", p.candidate.why)
-                };
-                p.checked = true;
-                continue;
-            }
+        if self.recost(i) {
+            return Ok(Finalist::Next);
         }
-        let p = pending.swap_remove(i);
+        Ok(Finalist::Wins(self.win(i)))
+    }
+
+    /// Candidate `i` was unstable: retry at twice the substeps while retries and substeps
+    /// allow, else decide it unstable.
+    fn retry_or_reject(&mut self, i: usize) -> Result<(), AdviceError> {
+        let p = &mut self.pending[i];
+        let doubled = 2 * p.candidate.substeps;
+        if p.retries < self.options.retries && doubled <= self.options.max_substeps {
+            p.retries += 1;
+            let reason = unstable_reason(&p.candidate);
+            p.candidate.set_substeps(doubled, self.options.frame);
+            p.candidate.why = reason;
+            let p = self.pending.swap_remove(i);
+            return self.cost_or_decide(p);
+        }
+        let p = self.pending.swap_remove(i);
         let mut c = p.candidate;
-        win(&mut c, options.tolerance);
-        winner = Some((p.method, c));
-        break;
+        c.verdict = Verdict::Unstable;
+        c.why = unstable_reason(&c);
+        self.decided.push((p.method, c));
+        Ok(())
     }
-    if let Some((_, w)) = &winner {
-        for p in pending.drain(..) {
-            let mut c = p.candidate;
-            lose_on_cost(&mut c, w);
-            decided.push((p.method, c));
+
+    /// Candidate `i` was stable but outside the tolerance: decide it so.
+    fn reject_inaccurate(&mut self, i: usize, check: &AccuracyCheck) -> Result<(), AdviceError> {
+        let p = self.pending.swap_remove(i);
+        let method = self.methods[p.method].as_ref();
+        let mut c = p.candidate;
+        let radius = oscillator_radius(method, self.analysis.omega_max * c.dt, 0.0)?;
+        miss(
+            &mut c,
+            check.tolerance,
+            check.reference.check_difference,
+            radius,
+        );
+        self.decided.push((p.method, c));
+        Ok(())
+    }
+
+    /// A check run far costlier per step than the sampled steps: take its cost instead (and
+    /// let the cheapest candidate win at its corrected cost); true when candidate `i` was
+    /// re-costed. Only Newton methods (those with a linear-solver choice): every other
+    /// method's step costs the same all run, and one unrepeated timed run would only add noise.
+    fn recost(&mut self, i: usize) -> bool {
+        let p = &mut self.pending[i];
+        let newton = self.methods[p.method].linear_solver().is_some();
+        let (Some(k), Some(step), true) =
+            (&p.candidate.confirmation, p.candidate.step_seconds, newton)
+        else {
+            return false;
+        };
+        if k.seconds_per_step > COST_RECHECK_FACTOR * step {
+            p.candidate.step_seconds = Some(k.seconds_per_step);
+            p.candidate.cost_per_simulated_second = Some(k.seconds_per_step / p.candidate.dt);
+            let text = format!(
+                "its {}-step check run took {:.3e} s per step, {:.1}x the sampled steps: \
+                 costed at the check run",
+                k.steps,
+                k.seconds_per_step,
+                k.seconds_per_step / step
+            );
+            p.candidate.why = if p.candidate.why.is_empty() {
+                text
+            } else {
+                format!("{}; {text}", p.candidate.why)
+            };
+            p.checked = true;
+            return true;
         }
+        false
     }
-    decided.extend(winner);
-    decided.sort_by_key(|(index, _)| *index);
-    let mut candidates: Vec<Candidate> = decided.into_iter().map(|(_, c)| c).collect();
-    rank(&mut candidates);
-    Ok(Advice {
-        scene: scene.name.clone(),
-        frame,
-        tolerance: options.tolerance,
-        safety: options.safety,
-        limiting_springs: analysis.limiting_springs(NAMED_SPRINGS),
-        analysis,
-        accuracy,
-        candidates,
-    })
+
+    /// Every candidate in registry order: the decided ones, the winner, and the rest of the
+    /// pending ones as losing on cost to the winner.
+    fn ranked(mut self, winner: Option<Decided>) -> Vec<Candidate> {
+        if let Some((_, w)) = &winner {
+            for p in self.pending.drain(..) {
+                let mut c = p.candidate;
+                lose_on_cost(&mut c, w);
+                self.decided.push((p.method, c));
+            }
+        }
+        self.decided.extend(winner);
+        self.decided.sort_by_key(|(index, _)| *index);
+        self.decided.into_iter().map(|(_, c)| c).collect()
+    }
 }
 
 /// Measure the step cost of `c`; `Err(())` when a step failed (the candidate is then decided
