@@ -135,24 +135,29 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&result)?);
     } else {
-        println!(
-            "{} on {} to t = {} s, error against {}",
-            result.method, result.scene, t_end, result.reference
-        );
-        println!("{:>12}  {:>14}  {:>8}", "dt (s)", "error (m)", "order");
-        for (i, dt) in DTS.iter().enumerate() {
-            let e = result.errors[i].map_or("diverged".into(), |e| format!("{e:.6e}"));
-            let o = if i == 0 {
-                String::new()
-            } else {
-                result.orders[i - 1].map_or("-".into(), |o| format!("{o:.3}"))
-            };
-            println!("{dt:>12}  {e:>14}  {o:>8}");
-        }
-        match result.observed_order {
-            Some(p) => println!("observed order (least-squares slope): {p:.3}"),
-            None => println!("observed order: not enough stable runs"),
-        }
+        print_table(&result);
     }
     Ok(())
+}
+
+/// The sweep as a table: error and order per dt, then the fitted order.
+fn print_table(result: &ConvergenceJson) {
+    println!(
+        "{} on {} to t = {} s, error against {}",
+        result.method, result.scene, result.t_end, result.reference
+    );
+    println!("{:>12}  {:>14}  {:>8}", "dt (s)", "error (m)", "order");
+    for (i, dt) in result.dts.iter().enumerate() {
+        let e = result.errors[i].map_or("diverged".into(), |e| format!("{e:.6e}"));
+        let o = if i == 0 {
+            String::new()
+        } else {
+            result.orders[i - 1].map_or("-".into(), |o| format!("{o:.3}"))
+        };
+        println!("{dt:>12}  {e:>14}  {o:>8}");
+    }
+    match result.observed_order {
+        Some(p) => println!("observed order (least-squares slope): {p:.3}"),
+        None => println!("observed order: not enough stable runs"),
+    }
 }
