@@ -1,58 +1,15 @@
 //! Assembly of `M - alpha dF/dv - beta dF/dx` on the free degrees of freedom, into the slots of
 //! a fixed sparse pattern (docs/methods.md, "The implicit methods"; the pair path: docs/benchmarks.md, "Pairs written in one pass").
-use timestep_model::{JacobianSink, Matrix3, System, Wrt};
+mod pattern;
+mod sink;
+
+use pattern::{free_indices, BlockColumns, Recorder};
+use sink::{AssemblySink, BlockSide, Emission, PairEmission};
+use timestep_model::System;
 use timestep_newton::{NewtonError, SparsePattern};
 
+/// The slot of an entry whose particle is pinned (no unknown).
 const NO_SLOT: u32 = u32::MAX;
-
-/// One block the forces report, and where its three columns start in the values array.
-#[derive(Debug, Clone, Copy)]
-struct Emission {
-    wrt: Wrt,
-    i: u32,
-    j: u32,
-    /// Slot of entry (3 fi, 3 fj + c) for c = 0..3; rows 3 fi + 1, + 2 follow it.
-    slots: [u32; 3],
-    /// Slots of the transposed block (j, i), used when symmetrizing.
-    slots_t: [u32; 3],
-    /// Where block (i, j) lies: below, on or above the block diagonal.
-    side: BlockSide,
-}
-
-/// One pair a force reports through [`JacobianSink::add_pair`] (`+B` at ii and jj, `-B` at
-/// ij and ji), with the slots its off-diagonal blocks go to.
-#[derive(Debug, Clone, Copy)]
-struct PairEmission {
-    wrt: Wrt,
-    i: u32,
-    j: u32,
-    /// Free indices of `i` and `j`, `NO_SLOT` when pinned.
-    fi: u32,
-    fj: u32,
-    /// Slots of the off-diagonal block below the block diagonal, `(max(fi, fj), min(fi, fj))`,
-    /// per column as in [`Emission::slots`]; `NO_SLOT` when either end is pinned.
-    lower: [u32; 3],
-    /// Slots of the block above it, `(min, max)`.
-    upper: [u32; 3],
-}
-
-/// Position of a 3x3 block `(fi, fj)` of free unknowns relative to the block diagonal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum BlockSide {
-    Lower,
-    Diagonal,
-    Upper,
-}
-
-impl BlockSide {
-    fn of(fi: u32, fj: u32) -> Self {
-        match fi.cmp(&fj) {
-            std::cmp::Ordering::Greater => BlockSide::Lower,
-            std::cmp::Ordering::Equal => BlockSide::Diagonal,
-            std::cmp::Ordering::Less => BlockSide::Upper,
-        }
-    }
-}
 
 /// Assembles the implicit-step matrix `M - alpha dF/dv - beta dF/dx` on the free degrees of
 /// freedom: maps particles to unknowns and force blocks to matrix slots, built once per system.
@@ -111,42 +68,12 @@ impl TangentMode {
     }
 }
 
-/// Records the sequences of blocks and of pairs the forces report.
-#[derive(Default)]
-struct Recorder {
-    blocks: Vec<(Wrt, usize, usize)>,
-    pairs: Vec<(Wrt, usize, usize)>,
-}
-
-impl JacobianSink for Recorder {
-    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, _block: &Matrix3<f64>) {
-        self.blocks.push((wrt, i, j));
-    }
-
-    fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, _block: &Matrix3<f64>) {
-        if i == j {
-            // Degenerate: four blocks on one diagonal block (the sink does the same).
-            self.blocks.extend([(wrt, i, i); 4]);
-        } else {
-            self.pairs.push((wrt, i, j));
-        }
-    }
-}
-
 impl TangentAssembler {
     /// Set up for `system` with the tangent `mode`: discovers the block pattern (the same
     /// for every state, by the `Force` contract).
     pub fn new(system: &System, mode: TangentMode) -> Result<Self, NewtonError> {
         let particles = system.particles();
-        let n = particles.len();
-        let mut free_of = vec![NO_SLOT; n];
-        let mut free_particles = Vec::new();
-        for (i, slot) in free_of.iter_mut().enumerate() {
-            if !particles.is_pinned(i) {
-                *slot = free_particles.len() as u32;
-                free_particles.push(i);
-            }
-        }
+        let (free_of, free_particles) = free_indices(|i| particles.is_pinned(i), particles.len());
         let mass: Vec<f64> = free_particles
             .iter()
             .flat_map(|&p| [particles.masses()[p]; 3])
@@ -156,11 +83,7 @@ impl TangentAssembler {
         system.jacobian_at(&zeros, &zeros, 0.0, &mut recorder);
 
         let dim = 3 * free_particles.len();
-        let nf = free_particles.len();
-        // Block pattern, column by column: every free pair a force reports, both ways, plus
-        // the diagonal; bucketed by block column (counting sort), then each short column
-        // sorted and deduplicated. O(blocks reported), no global sort (docs/benchmarks.md).
-        let pairs = || {
+        let columns = BlockColumns::from_pairs(free_particles.len(), || {
             recorder
                 .blocks
                 .iter()
@@ -169,76 +92,9 @@ impl TangentAssembler {
                     let (fi, fj) = (free_of[i], free_of[j]);
                     (fi != NO_SLOT && fj != NO_SLOT).then_some((fi, fj))
                 })
-        };
-        let mut block_ptr = vec![0usize; nf + 1];
-        for f in 0..nf {
-            block_ptr[f + 1] = 1;
-        }
-        for (fi, fj) in pairs() {
-            block_ptr[fj as usize + 1] += 1;
-            block_ptr[fi as usize + 1] += 1;
-        }
-        for f in 0..nf {
-            block_ptr[f + 1] += block_ptr[f];
-        }
-        let mut next = block_ptr[..nf].to_vec();
-        let mut block_rows = vec![0u32; block_ptr[nf]];
-        let mut push = |col: u32, row: u32| {
-            block_rows[next[col as usize]] = row;
-            next[col as usize] += 1;
-        };
-        for f in 0..nf as u32 {
-            push(f, f);
-        }
-        for (fi, fj) in pairs() {
-            push(fj, fi);
-            push(fi, fj);
-        }
-        // Sort and deduplicate each block column in place, compacting the columns.
-        let mut write = 0usize;
-        let mut col_start = 0usize;
-        for f in 0..nf {
-            let (lo, hi) = (col_start, block_ptr[f + 1]);
-            col_start = hi;
-            block_rows[lo..hi].sort_unstable();
-            let begin = write;
-            for k in lo..hi {
-                if k == lo || block_rows[k] != block_rows[k - 1] {
-                    block_rows[write] = block_rows[k];
-                    write += 1;
-                }
-            }
-            block_ptr[f] = begin;
-        }
-        block_ptr[nf] = write;
-        block_rows.truncate(write);
-        // Entries: block column b holds, in each of its 3 columns, rows 3a..3a+3 for each block row a.
-        let mut col_ptr = vec![0usize; dim + 1];
-        let mut row_idx = Vec::with_capacity(9 * write);
-        for b in 0..nf {
-            let rows = &block_rows[block_ptr[b]..block_ptr[b + 1]];
-            for c in 0..3 {
-                for &a in rows {
-                    let r = 3 * a as usize;
-                    row_idx.extend_from_slice(&[r, r + 1, r + 2]);
-                }
-                col_ptr[3 * b + c + 1] = row_idx.len();
-            }
-        }
-        let pattern = SparsePattern::from_csc(dim, col_ptr, row_idx)?;
-        // Slot of entry (3a, 3b + c): column start + 3 x the position of a in block column b.
-        let block_slots = |a: u32, b: u32| -> [u32; 3] {
-            if a == NO_SLOT || b == NO_SLOT {
-                return [NO_SLOT; 3];
-            }
-            let rows = &block_rows[block_ptr[b as usize]..block_ptr[b as usize + 1]];
-            let k = rows.binary_search(&a).expect("block is in the pattern");
-            std::array::from_fn(|c| {
-                let s = pattern.col_ptr()[3 * b as usize + c] + 3 * k;
-                debug_assert_eq!(pattern.slot(3 * a as usize, 3 * b as usize + c), Some(s));
-                s as u32
-            })
-        };
+        });
+        let pattern = columns.entry_pattern()?;
+        let block_slots = |a: u32, b: u32| columns.slots(&pattern, a, b);
         let pair_emissions = recorder
             .pairs
             .iter()
@@ -411,238 +267,5 @@ impl TangentAssembler {
             *o = self.pattern.slot(3 * fi as usize, 3 * fj as usize + c)? as u32;
         }
         Some(out)
-    }
-}
-
-struct AssemblySink<'a> {
-    asm: &'a TangentAssembler,
-    values: &'a mut [f64],
-    coef_x: f64,
-    coef_v: f64,
-    next: usize,
-    next_pair: usize,
-    outside_pattern: bool,
-    kv: Option<(&'a [f64], &'a mut [f64])>,
-    lower_only: bool,
-}
-
-impl AssemblySink<'_> {
-    /// Lower triangle of a diagonal block: entry `(r, c)`, `r >= c`, gets
-    /// `coef (B_rc + B_cr) / 2` when symmetrizing, `coef B_rc` otherwise.
-    #[inline]
-    fn write_diagonal_lower(&mut self, slots: [u32; 3], block: &Matrix3<f64>, coef: f64) {
-        if slots[0] == NO_SLOT {
-            return;
-        }
-        let sym = self.asm.mode.symmetrizes();
-        for (c, &s) in slots.iter().enumerate() {
-            let s = s as usize;
-            for r in c..3 {
-                let b = if sym {
-                    0.5 * (block[(r, c)] + block[(c, r)])
-                } else {
-                    block[(r, c)]
-                };
-                self.values[s + r] += coef * b;
-            }
-        }
-    }
-
-    #[inline]
-    fn write(&mut self, slots: [u32; 3], block: &Matrix3<f64>, coef: f64, transpose: bool) {
-        if slots[0] == NO_SLOT {
-            return;
-        }
-        for (c, &s) in slots.iter().enumerate() {
-            let s = s as usize;
-            for r in 0..3 {
-                let b = if transpose {
-                    block[(c, r)]
-                } else {
-                    block[(r, c)]
-                };
-                self.values[s + r] += coef * b;
-            }
-        }
-    }
-}
-
-impl AssemblySink<'_> {
-    /// Accumulate `block v_j` into `out_i` for a position block, when `K v` is asked for.
-    #[inline]
-    fn add_kv_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        if wrt == Wrt::Position {
-            if let Some((v, out)) = self.kv.as_mut() {
-                for r in 0..3 {
-                    let mut acc = 0.0;
-                    for c in 0..3 {
-                        acc += block[(r, c)] * v[3 * j + c];
-                    }
-                    out[3 * i + r] += acc;
-                }
-            }
-        }
-    }
-
-    fn coef(&self, wrt: Wrt) -> f64 {
-        match wrt {
-            Wrt::Position => self.coef_x,
-            Wrt::Velocity => self.coef_v,
-        }
-    }
-
-    /// One reported block into its slots (`slots_t`: the transposed block's).
-    fn write_block(
-        &mut self,
-        wrt: Wrt,
-        block: &Matrix3<f64>,
-        slots: [u32; 3],
-        slots_t: [u32; 3],
-        side: BlockSide,
-    ) {
-        let coef = self.coef(wrt);
-        if self.lower_only {
-            let sym = self.asm.mode.symmetrizes();
-            match side {
-                BlockSide::Lower => {
-                    self.write(slots, block, if sym { 0.5 * coef } else { coef }, false)
-                }
-                BlockSide::Upper if sym => self.write(slots_t, block, 0.5 * coef, true),
-                BlockSide::Upper => {}
-                BlockSide::Diagonal => self.write_diagonal_lower(slots, block, coef),
-            }
-        } else if self.asm.mode.symmetrizes() {
-            // Symmetric part: B/2 at (i, j) and B^T/2 at (j, i).
-            self.write(slots, block, 0.5 * coef, false);
-            self.write(slots_t, block, 0.5 * coef, true);
-        } else {
-            self.write(slots, block, coef, false);
-        }
-    }
-
-    /// A block off the recorded sequence: slots looked up in the pattern (binary searches);
-    /// a block outside it poisons the values.
-    fn add_block_looked_up(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        self.add_kv_block(wrt, i, j, block);
-        match (self.asm.lookup(i, j), self.asm.lookup(j, i)) {
-            (Some(a), Some(b)) => {
-                let side = BlockSide::of(self.asm.free_of[i], self.asm.free_of[j]);
-                self.write_block(wrt, block, a, b, side);
-            }
-            _ => self.outside_pattern = true,
-        }
-    }
-
-    /// A recorded pair in one pass: with `M = coef B` (`coef (B + B^T)/2` when symmetrizing),
-    /// `+M` into the diagonal blocks `(fi, fi)` and `(fj, fj)` and `-M` into the off-diagonal
-    /// block(s), each entry written once (`A_ij = A_ji = -B`, so no transpose is needed); and
-    /// `K v` as `B (v_i - v_j)` to `i`, its negative to `j`.
-    #[inline]
-    fn write_pair(&mut self, em: &PairEmission, block: &Matrix3<f64>) {
-        let (i, j) = (em.i as usize, em.j as usize);
-        if em.wrt == Wrt::Position {
-            if let Some((v, out)) = self.kv.as_mut() {
-                let dv = [
-                    v[3 * i] - v[3 * j],
-                    v[3 * i + 1] - v[3 * j + 1],
-                    v[3 * i + 2] - v[3 * j + 2],
-                ];
-                for r in 0..3 {
-                    let w = block[(r, 0)] * dv[0] + block[(r, 1)] * dv[1] + block[(r, 2)] * dv[2];
-                    out[3 * i + r] += w;
-                    out[3 * j + r] -= w;
-                }
-            }
-        }
-        let coef = self.coef(em.wrt);
-        // Entry by entry: nalgebra's `&Matrix3 + Matrix3` was an out-of-line call here (14%
-        // of the assembly in a profile).
-        let m = if self.asm.mode.symmetrizes() {
-            let h = 0.5 * coef;
-            Matrix3::from_fn(|r, c| h * (block[(r, c)] + block[(c, r)]))
-        } else {
-            Matrix3::from_fn(|r, c| coef * block[(r, c)])
-        };
-        let first_row = |c: usize| if self.lower_only { c } else { 0 };
-        for f in [em.fi, em.fj] {
-            if f == NO_SLOT {
-                continue;
-            }
-            let diag = &self.asm.diag_slots[3 * f as usize..3 * f as usize + 3];
-            for (c, &d) in diag.iter().enumerate() {
-                // Slot of the diagonal entry (3f + c, 3f + c); rows 3f.. lie at `d - c + r`.
-                let r0 = first_row(c);
-                let col = &mut self.values[d as usize + r0 - c..d as usize + 3 - c];
-                for (r, e) in (r0..3).zip(col) {
-                    *e += m[(r, c)];
-                }
-            }
-        }
-        if em.lower[0] == NO_SLOT {
-            return;
-        }
-        let off: &[[u32; 3]] = if self.lower_only {
-            std::slice::from_ref(&em.lower)
-        } else {
-            &[em.lower, em.upper]
-        };
-        for slots in off {
-            for (c, &s) in slots.iter().enumerate() {
-                let col = &mut self.values[s as usize..s as usize + 3];
-                for (r, e) in col.iter_mut().enumerate() {
-                    *e -= m[(r, c)];
-                }
-            }
-        }
-    }
-}
-
-impl JacobianSink for AssemblySink<'_> {
-    fn add_zero_pair(&mut self, wrt: Wrt, i: usize, j: usize) {
-        // Adds nothing: only the place in the sequence is taken (and checked).
-        match self.asm.pair_emissions.get(self.next_pair) {
-            Some(em) if i != j && em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                self.next_pair += 1;
-            }
-            _ => self.add_pair(wrt, i, j, &Matrix3::zeros()),
-        }
-    }
-
-    fn add_block(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        let e = self.next;
-        self.next += 1;
-        match self.asm.emissions.get(e) {
-            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                let (slots, slots_t, side) = (em.slots, em.slots_t, em.side);
-                self.add_kv_block(wrt, i, j, block);
-                self.write_block(wrt, block, slots, slots_t, side);
-            }
-            _ => self.add_block_looked_up(wrt, i, j, block),
-        }
-    }
-
-    fn add_pair(&mut self, wrt: Wrt, i: usize, j: usize, block: &Matrix3<f64>) {
-        if i == j {
-            // Recorded as four blocks (see `Recorder`).
-            let nb = -block;
-            for b in [block, &nb, &nb, block] {
-                self.add_block(wrt, i, i, b);
-            }
-            return;
-        }
-        let e = self.next_pair;
-        self.next_pair += 1;
-        match self.asm.pair_emissions.get(e) {
-            Some(em) if em.wrt == wrt && em.i as usize == i && em.j as usize == j => {
-                let em = *em;
-                self.write_pair(&em, block);
-            }
-            _ => {
-                let nb = -block;
-                for (a, b, blk) in [(i, i, block), (i, j, &nb), (j, i, &nb), (j, j, block)] {
-                    self.add_block_looked_up(wrt, a, b, blk);
-                }
-            }
-        }
     }
 }
