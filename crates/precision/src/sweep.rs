@@ -304,74 +304,134 @@ pub fn sweep_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<WorkPrecision, PrecisionError> {
     let t_end = opts.validate(scene)?;
-    // Each method's dts and how its start was found.
-    let plans: Vec<(Vec<f64>, String)> = match &opts.dts {
-        Some(dts) => {
-            let dts: Vec<f64> = dts.iter().copied().take(opts.points).collect();
-            vec![(dts, "fixed".to_string()); methods.len()]
-        }
-        None => {
-            progress(Progress::StableDt);
-            let report = dt_limits(scene, methods, &opts.measure, &|_, _| {})?;
-            let halving = |limit: Limit| {
-                let start = start_dt(limit, opts.start_factor, opts.max_dt);
-                (0..opts.points)
-                    .map(|k| start / 2f64.powi(k as i32))
-                    .collect()
-            };
-            report
-                .methods
-                .iter()
-                .map(|m| (halving(m.dt_measured), m.dt_measured.display(7)))
-                .collect()
-        }
-    };
+    let plans = plan_dts(scene, methods, opts, progress)?;
     progress(Progress::Reference);
     let reference = Reference::obtain(scene, t_end, opts.cache_dir.as_deref(), &opts.reference)?;
-    let mut points = Vec::new();
-    let mut starts = Vec::new();
-    let mut stopped_early = Vec::new();
+    let mut run = SweepRun {
+        scene,
+        t_end,
+        reference: &reference,
+        opts,
+        progress,
+        points: Vec::new(),
+        starts: Vec::new(),
+        stopped_early: Vec::new(),
+    };
     for (method, (dts, stable_dt)) in methods.iter().zip(plans) {
+        run.sweep_dts(method.as_ref(), &dts, stable_dt)?;
+    }
+    for name in &opts.pairs {
+        run.sweep_tolerances(name)?;
+    }
+    let (points, starts, stopped_early) = (run.points, run.starts, run.stopped_early);
+    Ok(WorkPrecision {
+        scene: scene.name.clone(),
+        t_end,
+        reference,
+        points,
+        stopped_early,
+        starts,
+        budget: opts.budget,
+        repeats: opts.repeats,
+    })
+}
+
+/// Each method's dts and how its start was found: the fixed dts, or halvings from its
+/// measured stable dt.
+fn plan_dts(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    opts: &SweepOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<(Vec<f64>, String)>, PrecisionError> {
+    if let Some(dts) = &opts.dts {
+        let dts: Vec<f64> = dts.iter().copied().take(opts.points).collect();
+        return Ok(vec![(dts, "fixed".to_string()); methods.len()]);
+    }
+    progress(Progress::StableDt);
+    let report = dt_limits(scene, methods, &opts.measure, &|_, _| {})?;
+    let halving = |limit: Limit| {
+        let start = start_dt(limit, opts.start_factor, opts.max_dt);
+        (0..opts.points)
+            .map(|k| start / 2f64.powi(k as i32))
+            .collect()
+    };
+    Ok(report
+        .methods
+        .iter()
+        .map(|m| (halving(m.dt_measured), m.dt_measured.display(7)))
+        .collect())
+}
+
+/// A sweep under way: the points measured so far, and each method's start.
+struct SweepRun<'a, 'p> {
+    scene: &'a Scene,
+    t_end: f64,
+    reference: &'a Reference,
+    opts: &'a SweepOptions,
+    progress: &'p mut dyn FnMut(Progress),
+    points: Vec<Point>,
+    starts: Vec<MethodStart>,
+    stopped_early: Vec<String>,
+}
+
+impl SweepRun<'_, '_> {
+    /// Keep `point`; true when its run went over the budget (the method's sweep ends).
+    fn keep(&mut self, point: Point) -> bool {
+        (self.progress)(Progress::Point(&point));
+        let over = point.seconds > self.opts.budget;
+        self.points.push(point);
+        over
+    }
+
+    /// Sweep a fixed-step method over `dts` until a run goes over the budget.
+    fn sweep_dts(
+        &mut self,
+        method: &dyn Integrator,
+        dts: &[f64],
+        stable_dt: String,
+    ) -> Result<(), PrecisionError> {
+        let (scene, t_end, reference, opts) = (self.scene, self.t_end, self.reference, self.opts);
         let mut measured = 0;
         let mut stopped = false;
         for (k, &dt) in dts.iter().enumerate() {
-            let point = measure_point(scene, method.as_ref(), dt, t_end, &reference, opts)?;
-            progress(Progress::Point(&point));
+            let point = measure_point(scene, method, dt, t_end, reference, opts)?;
             measured += 1;
-            let over = point.seconds > opts.budget;
-            points.push(point);
-            if over {
+            if self.keep(point) {
                 stopped = k + 1 < dts.len();
                 break;
             }
         }
         let name = method.info().name.to_string();
         if stopped {
-            stopped_early.push(name.clone());
+            self.stopped_early.push(name.clone());
         }
-        starts.push(MethodStart {
+        self.starts.push(MethodStart {
             method: name,
             stable_dt,
             start_dt: dts.first().copied().unwrap_or(f64::NAN),
             points: measured,
             stopped_early: stopped,
         });
+        Ok(())
     }
-    for name in &opts.pairs {
+
+    /// Sweep the embedded pair `name` over the tolerances until a run goes over the budget;
+    /// its start is the mean dt of its first point.
+    fn sweep_tolerances(&mut self, name: &str) -> Result<(), PrecisionError> {
+        let (scene, t_end, reference, opts) = (self.scene, self.t_end, self.reference, self.opts);
         let pair = embedded_pair(name).expect("validated");
         let mut measured = 0;
         let mut stopped = false;
         let tolerances: Vec<f64> = opts.tolerances.iter().copied().take(opts.points).collect();
         for (k, &tol) in tolerances.iter().enumerate() {
-            let point = measure_tolerance_point(scene, &pair, tol, t_end, &reference, opts)?;
-            progress(Progress::Point(&point));
+            let point = measure_tolerance_point(scene, &pair, tol, t_end, reference, opts)?;
             measured += 1;
-            let over = point.seconds > opts.budget;
             let first_dt = point.dt;
-            points.push(point);
+            let over = self.keep(point);
             if k == 0 {
-                starts.push(MethodStart {
-                    method: name.clone(),
+                self.starts.push(MethodStart {
+                    method: name.to_string(),
                     stable_dt: "tolerance".to_string(),
                     start_dt: first_dt,
                     points: 0,
@@ -384,23 +444,14 @@ pub fn sweep_with_progress(
             }
         }
         if stopped {
-            stopped_early.push(name.clone());
+            self.stopped_early.push(name.to_string());
         }
-        if let Some(s) = starts.last_mut().filter(|s| &s.method == name) {
+        if let Some(s) = self.starts.last_mut().filter(|s| s.method == name) {
             s.points = measured;
             s.stopped_early = stopped;
         }
+        Ok(())
     }
-    Ok(WorkPrecision {
-        scene: scene.name.clone(),
-        t_end,
-        reference,
-        points,
-        stopped_early,
-        starts,
-        budget: opts.budget,
-        repeats: opts.repeats,
-    })
 }
 
 /// The points of `method` among `points`, in their order.
