@@ -194,6 +194,7 @@ fn requested_steps(horizon: f64, dt: f64, options: &MeasureOptions) -> f64 {
 }
 
 /// Where a search starts, how far it may go and how it judges runs.
+#[derive(Clone, Copy)]
 struct SearchPlan {
     /// Horizon of each run (s).
     horizon: f64,
@@ -297,97 +298,137 @@ pub fn measure_limit(
     options: &MeasureOptions,
     on_run: &(dyn Fn(&str, &RunCheck) + Sync),
 ) -> Result<Measured, StabilityError> {
-    let name = method.info().name;
-    let SearchPlan {
-        horizon: h,
-        floor,
-        start,
-        ceiling,
-        step,
-        rise,
-    } = search_plan(scene, predicted, omega_max, options);
-    let mut runs = 0;
-    let mut unstable: Option<(f64, Instability)> = None;
-    let mut test = |dt: f64| -> Result<bool, StabilityError> {
-        let c = check_run(scene, method, dt, h, rise, options)?;
-        runs += 1;
-        on_run(name, &c);
-        match c.instability {
-            None => Ok(true),
-            Some(why) => {
-                if unstable.as_ref().map_or(true, |(u, _)| dt < *u) {
-                    unstable = Some((dt, why));
-                }
-                Ok(false)
-            }
-        }
+    let mut search = LimitSearch {
+        scene,
+        method,
+        plan: search_plan(scene, predicted, omega_max, options),
+        options,
+        on_run,
+        runs: 0,
+        unstable: None,
     };
     // Find a bracket [lo, hi]: lo stable, hi unstable.
-    let infinite = |stable_dt: f64, unstable: Option<(f64, Instability)>, runs: usize| Measured {
-        limit: Limit::Infinite,
-        stable_dt: Some(stable_dt),
-        unstable,
-        runs,
-    };
-    let (mut lo, mut hi);
-    if test(start)? {
-        if start >= ceiling {
-            return Ok(infinite(start, unstable, runs));
-        }
-        lo = start;
-        loop {
-            let next = lo * step;
-            if next >= ceiling {
-                if test(ceiling)? {
-                    return Ok(infinite(ceiling, unstable, runs));
-                }
-                hi = ceiling;
-                break;
-            }
-            if test(next)? {
-                lo = next;
-            } else {
-                hi = next;
-                break;
-            }
-        }
+    let start = search.plan.start;
+    let bracket = if search.test(start)? {
+        search.bracket_up()?
     } else {
-        hi = start;
-        loop {
-            let next = hi / step;
-            if next < floor {
-                if test(floor)? {
-                    lo = floor;
-                    break;
-                }
-                return Ok(Measured {
-                    limit: Limit::Finite(0.0),
-                    stable_dt: None,
-                    unstable,
-                    runs,
-                });
-            }
-            if test(next)? {
-                lo = next;
-                break;
-            }
-            hi = next;
+        search.bracket_down()?
+    };
+    let (mut lo, mut hi) = match bracket {
+        Bracket::Between(lo, hi) => (lo, hi),
+        Bracket::StableAtCeiling(stable_dt) => {
+            return Ok(search.measured(Limit::Infinite, Some(stable_dt)))
         }
-    }
+        Bracket::UnstableAtFloor => return Ok(search.measured(Limit::Finite(0.0), None)),
+    };
     while hi / lo - 1.0 > options.rel_width {
         let mid = (lo * hi).sqrt();
-        if test(mid)? {
+        if search.test(mid)? {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    Ok(Measured {
-        limit: Limit::Finite((lo * hi).sqrt()),
-        stable_dt: Some(lo),
-        unstable,
-        runs,
-    })
+    Ok(search.measured(Limit::Finite((lo * hi).sqrt()), Some(lo)))
+}
+
+/// The search of [`measure_limit`] under way: its runs so far and the smallest unstable dt.
+struct LimitSearch<'a> {
+    scene: &'a Scene,
+    method: &'a dyn Integrator,
+    plan: SearchPlan,
+    options: &'a MeasureOptions,
+    on_run: &'a (dyn Fn(&str, &RunCheck) + Sync),
+    runs: usize,
+    unstable: Option<(f64, Instability)>,
+}
+
+/// Where bracketing ended.
+enum Bracket {
+    /// Stable at the first dt, unstable at the second.
+    Between(f64, f64),
+    /// Stable up to the ceiling (this dt): the limit is "inf".
+    StableAtCeiling(f64),
+    /// Unstable down to the floor: the limit is 0.
+    UnstableAtFloor,
+}
+
+impl LimitSearch<'_> {
+    /// One classification run at `dt`: true when stable.
+    fn test(&mut self, dt: f64) -> Result<bool, StabilityError> {
+        let (h, rise) = (self.plan.horizon, self.plan.rise);
+        let c = check_run(self.scene, self.method, dt, h, rise, self.options)?;
+        self.runs += 1;
+        (self.on_run)(self.method.info().name, &c);
+        match c.instability {
+            None => Ok(true),
+            Some(why) => {
+                if self.unstable.as_ref().map_or(true, |(u, _)| dt < *u) {
+                    self.unstable = Some((dt, why));
+                }
+                Ok(false)
+            }
+        }
+    }
+
+    /// The start was stable: up by `step` to the first unstable dt or the ceiling.
+    fn bracket_up(&mut self) -> Result<Bracket, StabilityError> {
+        let SearchPlan {
+            start,
+            ceiling,
+            step,
+            ..
+        } = self.plan;
+        if start >= ceiling {
+            return Ok(Bracket::StableAtCeiling(start));
+        }
+        let mut lo = start;
+        loop {
+            let next = lo * step;
+            if next >= ceiling {
+                if self.test(ceiling)? {
+                    return Ok(Bracket::StableAtCeiling(ceiling));
+                }
+                return Ok(Bracket::Between(lo, ceiling));
+            }
+            if self.test(next)? {
+                lo = next;
+            } else {
+                return Ok(Bracket::Between(lo, next));
+            }
+        }
+    }
+
+    /// The start was unstable: down by `step` to the first stable dt or the floor.
+    fn bracket_down(&mut self) -> Result<Bracket, StabilityError> {
+        let SearchPlan {
+            start, floor, step, ..
+        } = self.plan;
+        let mut hi = start;
+        loop {
+            let next = hi / step;
+            if next < floor {
+                if self.test(floor)? {
+                    return Ok(Bracket::Between(floor, hi));
+                }
+                return Ok(Bracket::UnstableAtFloor);
+            }
+            if self.test(next)? {
+                return Ok(Bracket::Between(next, hi));
+            }
+            hi = next;
+        }
+    }
+
+    /// The result, with the runs made and the smallest unstable dt seen.
+    fn measured(self, limit: Limit, stable_dt: Option<f64>) -> Measured {
+        Measured {
+            limit,
+            stable_dt,
+            unstable: self.unstable,
+            runs: self.runs,
+        }
+    }
 }
 
 /// The predicted largest stable dt (s) for a mode `(w, zeta)`: the method's limit along that

@@ -145,65 +145,11 @@ pub fn lanczos_largest(
         if norm == 0.0 {
             break;
         }
-        let mut q: Vec<Vec<f64>> = vec![start.iter().map(|v| v / norm).collect()];
-        let (mut alpha, mut beta) = (Vec::new(), Vec::new());
         let mut w = vec![0.0; dim];
-        for j in 0..m {
-            apply(&q[j], &mut w);
-            total_steps += 1;
-            let a = dot(&q[j], &w);
-            alpha.push(a);
-            for (wi, qi) in w.iter_mut().zip(&q[j]) {
-                *wi -= a * qi;
-            }
-            if j > 0 {
-                let b: f64 = beta[j - 1];
-                for (wi, qi) in w.iter_mut().zip(&q[j - 1]) {
-                    *wi -= b * qi;
-                }
-            }
-            for _ in 0..2 {
-                for qk in &q {
-                    let c = dot(qk, &w);
-                    for (wi, qi) in w.iter_mut().zip(qk) {
-                        *wi -= c * qi;
-                    }
-                }
-            }
-            let b = dot(&w, &w).sqrt();
-            let scale = alpha.iter().fold(0.0f64, |s, a| s.max(a.abs()));
-            if j + 1 == m || b <= 1e-13 * scale.max(f64::MIN_POSITIVE) {
-                beta.push(b);
-                break;
-            }
-            beta.push(b);
-            q.push(w.iter().map(|v| v / b).collect());
-        }
-        let k = alpha.len();
-        let mut t = DMatrix::zeros(k, k);
-        for i in 0..k {
-            t[(i, i)] = alpha[i];
-            if i + 1 < k {
-                t[(i, i + 1)] = beta[i];
-                t[(i + 1, i)] = beta[i];
-            }
-        }
-        let eig = SymmetricEigen::new(t);
-        let (top, &value) = eig
-            .eigenvalues
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .expect("at least one Lanczos step");
-        let s = eig.eigenvectors.column(top);
-        let mut vector = vec![0.0; dim];
-        for (i, qi) in q.iter().take(k).enumerate() {
-            for (v, x) in vector.iter_mut().zip(qi) {
-                *v += s[i] * x;
-            }
-        }
-        let vn = dot(&vector, &vector).sqrt();
-        vector.iter_mut().for_each(|v| *v /= vn);
+        let basis = LanczosBasis::build(apply, &start, norm, m, &mut w);
+        total_steps += basis.alpha.len();
+        let k = basis.alpha.len();
+        let (value, vector) = basis.top_ritz_pair(dim);
         apply(&vector, &mut w);
         let residual = w
             .iter()
@@ -223,6 +169,91 @@ pub fn lanczos_largest(
         start = vector;
     }
     best
+}
+
+/// One Lanczos run: an orthonormal Krylov basis `q` and the tridiagonal `T = Q^T A Q`
+/// (diagonal `alpha`, off-diagonal `beta`), fully re-orthogonalized.
+struct LanczosBasis {
+    q: Vec<Vec<f64>>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+}
+
+impl LanczosBasis {
+    /// Up to `m` steps from `start` (of norm `norm`), stopping early on an invariant
+    /// subspace; `w` is the scratch vector of the products.
+    fn build(
+        apply: &dyn Fn(&[f64], &mut [f64]),
+        start: &[f64],
+        norm: f64,
+        m: usize,
+        w: &mut [f64],
+    ) -> Self {
+        let mut q: Vec<Vec<f64>> = vec![start.iter().map(|v| v / norm).collect()];
+        let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+        for j in 0..m {
+            apply(&q[j], w);
+            let a = dot(&q[j], w);
+            alpha.push(a);
+            for (wi, qi) in w.iter_mut().zip(&q[j]) {
+                *wi -= a * qi;
+            }
+            if j > 0 {
+                let b: f64 = beta[j - 1];
+                for (wi, qi) in w.iter_mut().zip(&q[j - 1]) {
+                    *wi -= b * qi;
+                }
+            }
+            for _ in 0..2 {
+                for qk in &q {
+                    let c = dot(qk, w);
+                    for (wi, qi) in w.iter_mut().zip(qk) {
+                        *wi -= c * qi;
+                    }
+                }
+            }
+            let b = dot(w, w).sqrt();
+            let scale = alpha.iter().fold(0.0f64, |s, a| s.max(a.abs()));
+            if j + 1 == m || b <= 1e-13 * scale.max(f64::MIN_POSITIVE) {
+                beta.push(b);
+                break;
+            }
+            beta.push(b);
+            q.push(w.iter().map(|v| v / b).collect());
+        }
+        Self { q, alpha, beta }
+    }
+
+    /// The largest eigenvalue of `T` and its Ritz vector `Q s` (unit, in `dim` unknowns); only
+    /// the small tridiagonal matrix is decomposed densely.
+    fn top_ritz_pair(&self, dim: usize) -> (f64, Vec<f64>) {
+        let k = self.alpha.len();
+        let mut t = DMatrix::zeros(k, k);
+        for i in 0..k {
+            t[(i, i)] = self.alpha[i];
+            if i + 1 < k {
+                t[(i, i + 1)] = self.beta[i];
+                t[(i + 1, i)] = self.beta[i];
+            }
+        }
+        let eig = SymmetricEigen::new(t);
+        let (top, &value) = eig
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .expect("at least one Lanczos step");
+        let s = eig.eigenvectors.column(top);
+        let mut vector = vec![0.0; dim];
+        for (i, qi) in self.q.iter().take(k).enumerate() {
+            for (v, x) in vector.iter_mut().zip(qi) {
+                *v += s[i] * x;
+            }
+        }
+        let vn = dot(&vector, &vector).sqrt();
+        vector.iter_mut().for_each(|v| *v /= vn);
+        (value, vector)
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -305,61 +336,105 @@ pub fn analyse(scene: &Scene) -> Result<ModeAnalysis, StabilityError> {
     } else {
         0.0
     };
+    let bound = GershgorinBound::of(scene);
+    let (springs, particles) = mode_shares(scene, &lin, &stiff.vector);
+    Ok(ModeAnalysis {
+        dim: n,
+        omega_max,
+        zeta,
+        damping_max: damp.value.max(0.0),
+        stiffness_mode: stiff,
+        gershgorin_omega: bound.omega,
+        gershgorin_zeta: bound.zeta,
+        gershgorin_particle: bound.particle,
+        stiffest_spring: stiffest_spring(scene),
+        springs,
+        particles,
+    })
+}
 
-    // Cheap bounds from k, c and the masses at the springs' ends.
-    let particles = scene.system.particles();
-    let masses = particles.masses();
-    let np = particles.len();
-    let (mut gk, mut gc) = (vec![0.0; np], vec![0.0; np]);
-    let row = |g: &mut Vec<f64>, i: usize, j: usize, k: f64| {
-        for (a, b) in [(i, j), (j, i)] {
-            if masses[a].is_finite() {
-                let coupling = if masses[b].is_finite() {
-                    1.0 / (masses[a] * masses[b]).sqrt()
-                } else {
-                    0.0
-                };
-                g[a] += k * (1.0 / masses[a] + coupling);
+/// The Gershgorin-style bound on `w_max` from k, c and the masses at the springs' ends.
+struct GershgorinBound {
+    /// The bound (rad/s).
+    omega: f64,
+    /// Damping ratio from the row sums of `c` at the particle attaining it.
+    zeta: f64,
+    /// That particle.
+    particle: Option<usize>,
+}
+
+impl GershgorinBound {
+    /// The bound of `scene`: row sums over every spring and damper, and the drag.
+    fn of(scene: &Scene) -> Self {
+        let particles = scene.system.particles();
+        let masses = particles.masses();
+        let np = particles.len();
+        let (mut gk, mut gc) = (vec![0.0; np], vec![0.0; np]);
+        let row = |g: &mut Vec<f64>, i: usize, j: usize, k: f64| {
+            for (a, b) in [(i, j), (j, i)] {
+                if masses[a].is_finite() {
+                    let coupling = if masses[b].is_finite() {
+                        1.0 / (masses[a] * masses[b]).sqrt()
+                    } else {
+                        0.0
+                    };
+                    g[a] += k * (1.0 / masses[a] + coupling);
+                }
+            }
+        };
+        for force in scene.system.force_list() {
+            for (i, j, k) in force.spring_stiffnesses() {
+                row(&mut gk, i, j, k);
+            }
+            for (i, j, c) in force.damper_coefficients() {
+                row(&mut gc, i, j, c);
             }
         }
-    };
-    for force in scene.system.force_list() {
-        for (i, j, k) in force.spring_stiffnesses() {
-            row(&mut gk, i, j, k);
-        }
-        for (i, j, c) in force.damper_coefficients() {
-            row(&mut gc, i, j, c);
-        }
-    }
-    for spec in &scene.forces {
-        if let ForceSpec::Drag { c } = spec {
-            for (i, g) in gc.iter_mut().enumerate() {
-                if masses[i].is_finite() {
-                    *g += c / masses[i];
+        for spec in &scene.forces {
+            if let ForceSpec::Drag { c } = spec {
+                for (i, g) in gc.iter_mut().enumerate() {
+                    if masses[i].is_finite() {
+                        *g += c / masses[i];
+                    }
                 }
             }
         }
+        let particle = (0..np)
+            .filter(|&i| masses[i].is_finite())
+            .max_by(|&a, &b| gk[a].total_cmp(&gk[b]));
+        let omega = particle.map_or(0.0, |i| gk[i].sqrt());
+        let zeta = match particle {
+            Some(i) if omega > 0.0 => gc[i] / (2.0 * omega),
+            _ => 0.0,
+        };
+        Self {
+            omega,
+            zeta,
+            particle,
+        }
     }
-    let gersh = (0..np)
-        .filter(|&i| masses[i].is_finite())
-        .max_by(|&a, &b| gk[a].total_cmp(&gk[b]));
-    let gershgorin_omega = gersh.map_or(0.0, |i| gk[i].sqrt());
-    let gershgorin_zeta = match gersh {
-        Some(i) if gershgorin_omega > 0.0 => gc[i] / (2.0 * gershgorin_omega),
-        _ => 0.0,
-    };
+}
+
+/// The stiffest spring's own two-particle axial mode `sqrt(k (1/m_i + 1/m_j))` (rad/s), and
+/// its index.
+fn stiffest_spring(scene: &Scene) -> Option<(usize, f64)> {
+    let masses = scene.system.particles().masses();
     let inv = |m: f64| if m.is_finite() { 1.0 / m } else { 0.0 };
-    let stiffest_spring = scene
+    scene
         .springs
         .iter()
         .enumerate()
         .map(|(idx, s)| (idx, (s.k * (inv(masses[s.i]) + inv(masses[s.j]))).sqrt()))
-        .max_by(|a, b| a.1.total_cmp(&b.1));
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
 
-    // Shares of the extreme mode: physical displacement u = M^-1/2 y on the free particles.
+/// Shares of the extreme mode `y` (mass-normalized) by spring (strain energy) and by particle
+/// (kinetic energy), largest first: physical displacement `u = M^-1/2 y` on the free particles.
+fn mode_shares(scene: &Scene, lin: &Linearization, y: &[f64]) -> (Vec<Share>, Vec<Share>) {
+    let np = scene.system.particles().len();
     let mut u = vec![Vector3::zeros(); np];
     for (f, &p) in lin.free_particles.iter().enumerate() {
-        u[p] = Vector3::from_fn(|k, _| stiff.vector[3 * f + k] / lin.mass[3 * f + k].sqrt());
+        u[p] = Vector3::from_fn(|k, _| y[3 * f + k] / lin.mass[3 * f + k].sqrt());
     }
     let x = &scene.initial.x;
     let pos = |i: usize| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
@@ -383,23 +458,11 @@ pub fn analyse(scene: &Scene) -> Result<ModeAnalysis, StabilityError> {
         .enumerate()
         .map(|(f, &p)| Share {
             index: p,
-            share: (0..3).map(|k| stiff.vector[3 * f + k].powi(2)).sum(),
+            share: (0..3).map(|k| y[3 * f + k].powi(2)).sum(),
         })
         .collect();
     normalize_and_sort(&mut parts);
-    Ok(ModeAnalysis {
-        dim: n,
-        omega_max,
-        zeta,
-        damping_max: damp.value.max(0.0),
-        stiffness_mode: stiff,
-        gershgorin_omega,
-        gershgorin_zeta,
-        gershgorin_particle: gersh,
-        stiffest_spring,
-        springs,
-        particles: parts,
-    })
+    (springs, parts)
 }
 
 fn normalize_and_sort(v: &mut [Share]) {
