@@ -199,16 +199,27 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         ledger,
         replay,
     };
+    write_files(&options.out, &index, &plan, &sections, &summary)?;
+    Ok(summary)
+}
+
+/// Write the page to `index` and `summary.json` beside it, in `out`.
+fn write_files(
+    out: &Path,
+    index: &Path,
+    plan: &Plan,
+    sections: &[sections::Section],
+    summary: &Summary,
+) -> Result<(), ReportError> {
     let write = |path: &Path, text: &str| {
         std::fs::write(path, text).map_err(|source| ReportError::Write {
             path: path.display().to_string(),
             source,
         })
     };
-    write(&index, &page::render(&plan, &sections, &summary))?;
+    write(index, &page::render(plan, sections, summary))?;
     write(
-        &options.out.join(SUMMARY_JSON),
-        &serde_json::to_string_pretty(&summary)?,
-    )?;
-    Ok(summary)
+        &out.join(SUMMARY_JSON),
+        &serde_json::to_string_pretty(summary)?,
+    )
 }

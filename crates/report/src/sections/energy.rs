@@ -175,52 +175,7 @@ fn energy_chart(
 pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section; 2]), ReportError> {
     let (osc, osc_traces) = energy_chart(ctx, "oscillator", ctx.plan.oscillator_dt)?;
     let (pen, _) = energy_chart(ctx, "pendulum", ctx.plan.pendulum_dt)?;
-    let mut html = String::from(
-        "<p>Total energy against time for every method at one common dt. Undamped scenes \
-         keep their energy exactly, so every change is the integrator's: forward Euler \
-         grows it (by <code>1 + (w dt)^2</code> per step on the oscillator), backward Euler \
-         and BDF2 damp it, the symplectic methods (symplectic Euler, velocity Verlet) and \
-         implicit midpoint keep it within a bounded oscillation. A cross marks the step \
-         where a run met the divergence rule (energy above 10 energy scales, or non-finite).</p>\n",
-    );
-    for c in [&osc, &pen] {
-        html.push_str(&figure(
-            &c.chart,
-            &format!(
-                "{}: total energy (J) against time (s), dt = {} s",
-                c.scene,
-                format_number(c.dt)
-            ),
-        ));
-        let rows: Vec<Vec<String>> = c
-            .runs
-            .iter()
-            .map(|r| {
-                vec![
-                    escape(r.method),
-                    format_number(r.energy_initial),
-                    format_number(r.energy_final),
-                    r.diverged_step.map_or("-".into(), |k| k.to_string()),
-                    run_command(c.scene, r.method, ctx.plan_dt(c.scene)),
-                ]
-            })
-            .collect();
-        html.push_str(&table(
-            &[
-                "method",
-                "energy at t = 0 (J)",
-                "energy at t_end (J)",
-                "diverged at step",
-                "command",
-            ],
-            &rows,
-        ));
-    }
-    let energy = Section {
-        id: "energy",
-        title: "Energy against time".into(),
-        html,
-    };
+    let energy = energy_section(ctx, [&osc, &pen]);
     // Phase portrait: particle 1's (x, v_x) on the oscillator, beside the exact unit circle.
     let mut lines = Vec::new();
     let mut runs = Vec::new();
@@ -277,13 +232,77 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
             size: (760, 760),
         },
     )?;
+    let phase = phase_section(ctx, osc.dt, chart_file, &runs);
+    Ok((
+        vec![osc, pen],
+        PhaseSummary {
+            dt: round4(ctx.plan.oscillator_dt),
+            chart: chart_file,
+            runs,
+        },
+        [energy, phase],
+    ))
+}
+
+/// The energy section: each scene's chart and its table of energies per method.
+fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Section {
+    let mut html = String::from(
+        "<p>Total energy against time for every method at one common dt. Undamped scenes \
+         keep their energy exactly, so every change is the integrator's: forward Euler \
+         grows it (by <code>1 + (w dt)^2</code> per step on the oscillator), backward Euler \
+         and BDF2 damp it, the symplectic methods (symplectic Euler, velocity Verlet) and \
+         implicit midpoint keep it within a bounded oscillation. A cross marks the step \
+         where a run met the divergence rule (energy above 10 energy scales, or non-finite).</p>\n",
+    );
+    for c in charts {
+        html.push_str(&figure(
+            &c.chart,
+            &format!(
+                "{}: total energy (J) against time (s), dt = {} s",
+                c.scene,
+                format_number(c.dt)
+            ),
+        ));
+        let rows: Vec<Vec<String>> = c
+            .runs
+            .iter()
+            .map(|r| {
+                vec![
+                    escape(r.method),
+                    format_number(r.energy_initial),
+                    format_number(r.energy_final),
+                    r.diverged_step.map_or("-".into(), |k| k.to_string()),
+                    run_command(c.scene, r.method, ctx.plan_dt(c.scene)),
+                ]
+            })
+            .collect();
+        html.push_str(&table(
+            &[
+                "method",
+                "energy at t = 0 (J)",
+                "energy at t_end (J)",
+                "diverged at step",
+                "command",
+            ],
+            &rows,
+        ));
+    }
+    Section {
+        id: "energy",
+        title: "Energy against time".into(),
+        html,
+    }
+}
+
+/// The phase-portrait section: its chart at `dt` (s) and the final radius per method.
+fn phase_section(ctx: &Context, dt: f64, chart_file: &str, runs: &[PhaseRun]) -> Section {
     let mut html = format!(
         "<p>Position against velocity of the oscillator's free particle for every method at \
          dt = {} s over 10 s, beside the exact circle of radius 1 (dashed): forward Euler \
          spirals out, backward Euler spirals in, symplectic Euler and velocity Verlet stay on \
          a closed curve near the circle. The table gives the radius <code>sqrt(x^2 + v^2)</code> \
          at t = 10 s (exact: 1).</p>\n",
-        format_number(osc.dt)
+        format_number(dt)
     );
     html.push_str(&figure(
         chart_file,
@@ -298,20 +317,11 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
         "timestep run --scene oscillator --method METHOD --dt {} --out phase.csv",
         dt_flag(ctx.plan.oscillator_dt)
     )));
-    let phase = Section {
+    Section {
         id: "phase-portrait",
         title: "Phase portrait of the oscillator".into(),
         html,
-    };
-    Ok((
-        vec![osc, pen],
-        PhaseSummary {
-            dt: round4(ctx.plan.oscillator_dt),
-            chart: chart_file,
-            runs,
-        },
-        [energy, phase],
-    ))
+    }
 }
 
 impl Context<'_> {

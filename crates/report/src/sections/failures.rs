@@ -109,7 +109,33 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
             size: (1000, 560),
         },
     )?;
-    let rows: Vec<FailureRow> = traces
+    let rows = failure_rows(&traces);
+    let stiff = stiff_spring(name)?;
+    let mut html = failures_html(ctx, &rows, chart);
+    html.push_str(&stiff_spring_html(name, &stiff));
+    html.push_str(&command(&format!(
+        "timestep report{} (this section); timestep dt-limit --scene FILE.toml on a scene file with that spring's k",
+        ctx.plan.flag()
+    )));
+    Ok((
+        FailureSummary {
+            scene: name,
+            dt: round4(dt),
+            chart,
+            rows,
+            stiff,
+        },
+        Section {
+            id: "failures",
+            title: "Where methods fail".into(),
+            html,
+        },
+    ))
+}
+
+/// One row per method: where and why it diverged, and its largest energy.
+fn failure_rows(traces: &[crate::runs::Trace]) -> Vec<FailureRow> {
+    traces
         .iter()
         .map(|t| FailureRow {
             method: t.method,
@@ -126,8 +152,13 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
             },
             energy_max: round4(t.summary.energy_max),
         })
-        .collect();
-    let stiff = stiff_spring(name)?;
+        .collect()
+}
+
+/// The section's text, energy chart and table of failures.
+fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
+    let name = ctx.plan.cloth;
+    let dt = ctx.plan.frame_dt;
     let failed: Vec<&str> = rows
         .iter()
         .filter(|r| r.diverged_step.is_some())
@@ -181,13 +212,18 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
         ],
         &cells,
     ));
+    html
+}
+
+/// The stiff-spring paragraph: how one spring 100x stiffer moves the fastest mode and the limit.
+fn stiff_spring_html(name: &str, stiff: &StiffSpring) -> String {
     let join = |v: &[usize]| {
         v.iter()
             .map(|x| x.to_string())
             .collect::<Vec<_>>()
             .join(", ")
     };
-    html.push_str(&format!(
+    format!(
         "<h3>A stiff spring sets the step</h3>\n<p>The stiff-spring scene of docs/stability.md: \
          <code>{name}</code> with spring {} (particles {} and {}) made 100x stiffer, k = {} N/m. \
          The mode analysis names it: <code>limiting_springs</code> = [{}], \
@@ -203,23 +239,5 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
         format_number(stiff.omega_max[1]),
         stiff.symplectic_euler_dt[0].text(),
         stiff.symplectic_euler_dt[1].text(),
-    ));
-    html.push_str(&command(&format!(
-        "timestep report{} (this section); timestep dt-limit --scene FILE.toml on a scene file with that spring's k",
-        ctx.plan.flag()
-    )));
-    Ok((
-        FailureSummary {
-            scene: name,
-            dt: round4(dt),
-            chart,
-            rows,
-            stiff,
-        },
-        Section {
-            id: "failures",
-            title: "Where methods fail".into(),
-            html,
-        },
-    ))
+    )
 }

@@ -84,20 +84,36 @@ fn scene_ledger(
             diverged_step: t.summary.diverged_step,
         })
         .collect();
+    let ledger = SceneLedger {
+        scene: name,
+        dt,
+        physical_chart,
+        numerical_chart,
+        rows,
+    };
+    let html = ledger_html(ctx, &ledger);
+    Ok((ledger, html))
+}
+
+/// One scene's part of the section: its two charts and its table of totals.
+fn ledger_html(ctx: &Context, ledger: &SceneLedger) -> String {
+    let (name, dt) = (ledger.scene, ledger.dt);
+    let (physical_chart, numerical_chart) = (&ledger.physical_chart, &ledger.numerical_chart);
     let mut html = format!(
         "<h3><code>{name}</code> at dt = {} s ({} x symplectic Euler's measured limit)</h3>\n",
         format_number(dt),
         format_number(ctx.plan.ledger_fraction)
     );
     html.push_str(&figure(
-        &physical_chart,
+        physical_chart,
         &format!("{name}: energy taken by the damping forces (J) against time (s)"),
     ));
     html.push_str(&figure(
-        &numerical_chart,
+        numerical_chart,
         &format!("{name}: energy change not explained by damping (J) against time (s)"),
     ));
-    let cells: Vec<Vec<String>> = rows
+    let cells: Vec<Vec<String>> = ledger
+        .rows
         .iter()
         .map(|r| {
             vec![
@@ -121,16 +137,7 @@ fn scene_ledger(
         ],
         &cells,
     ));
-    Ok((
-        SceneLedger {
-            scene: name,
-            dt,
-            physical_chart,
-            numerical_chart,
-            rows,
-        },
-        html,
-    ))
+    html
 }
 
 /// The ledger of every method on the chain and the cloth.

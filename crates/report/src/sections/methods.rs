@@ -6,6 +6,8 @@ use crate::numbers::{format_number, round4, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
 use std::time::Instant;
+use timestep_integrators::Integrator;
+use timestep_scenes::Scene;
 
 /// One row of the methods table.
 #[derive(Debug, Clone, Serialize)]
@@ -46,24 +48,13 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
         .phase("per-step cost (timed, one at a time)", ctx.methods.len());
     let mut rows = Vec::new();
     for m in ctx.methods {
-        let mut stepper = m.init(&s.system)?;
-        let mut state = s.initial.clone();
-        let mut times = Vec::with_capacity(plan.cost_steps);
-        for _ in 0..plan.cost_steps {
-            let start = Instant::now();
-            let ok = stepper.step(&s.system, &mut state, plan.cost_dt).is_ok();
-            times.push(start.elapsed().as_secs_f64());
-            if !ok {
-                break;
-            }
-        }
-        times.sort_by(f64::total_cmp);
+        let step_seconds = median_step_seconds(ctx, m.as_ref(), &s)?;
         let info = m.info();
         rows.push(MethodRow {
             method: info.name,
             order: info.order,
             kind: info.kind.as_str(),
-            step_seconds: round4(times[times.len() / 2]),
+            step_seconds: round4(step_seconds),
             stable_dt: limits
                 .measured(plan.cloth, info.name)
                 .map(LimitValue::from)
@@ -72,6 +63,45 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
         bar.inc(1);
     }
     bar.finish_and_clear();
+    let html = methods_html(ctx, &rows);
+    Ok((
+        MethodsSummary {
+            cost_scene: plan.cost_scene,
+            cost_dt: plan.cost_dt,
+            cost_steps: plan.cost_steps,
+            stable_scene: plan.cloth,
+            rows,
+        },
+        Section {
+            id: "methods",
+            title: "Methods".into(),
+            html,
+        },
+    ))
+}
+
+/// Median wall time (s) of one step of `m` on `s` at the plan's cost dt, over the plan's
+/// cost steps from the initial state (fewer if a step fails).
+fn median_step_seconds(ctx: &Context, m: &dyn Integrator, s: &Scene) -> Result<f64, ReportError> {
+    let plan = ctx.plan;
+    let mut stepper = m.init(&s.system)?;
+    let mut state = s.initial.clone();
+    let mut times = Vec::with_capacity(plan.cost_steps);
+    for _ in 0..plan.cost_steps {
+        let start = Instant::now();
+        let ok = stepper.step(&s.system, &mut state, plan.cost_dt).is_ok();
+        times.push(start.elapsed().as_secs_f64());
+        if !ok {
+            break;
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times[times.len() / 2])
+}
+
+/// The section's text and table, one row per method.
+fn methods_html(ctx: &Context, rows: &[MethodRow]) -> String {
+    let plan = ctx.plan;
     let cells: Vec<Vec<String>> = rows
         .iter()
         .zip(ctx.methods)
@@ -112,18 +142,5 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
         "cargo bench -p timestep-benches -- step/ (criterion step costs); timestep dt-limit --scene {}",
         plan.cloth
     )));
-    Ok((
-        MethodsSummary {
-            cost_scene: plan.cost_scene,
-            cost_dt: plan.cost_dt,
-            cost_steps: plan.cost_steps,
-            stable_scene: plan.cloth,
-            rows,
-        },
-        Section {
-            id: "methods",
-            title: "Methods".into(),
-            html,
-        },
-    ))
+    html
 }

@@ -140,6 +140,22 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
         });
     }
     let json = serde_json::json!({ "dt": dt, "scenes": data });
+    let html = replay_html(dt, &summary, &json);
+    Ok((
+        ReplaySummary {
+            dt: round4(dt),
+            scenes: summary,
+        },
+        Section {
+            id: "replay",
+            title: "Replay: two methods side by side".into(),
+            html,
+        },
+    ))
+}
+
+/// The section: the two canvases per scene, the frames as JSON and the player script.
+fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> String {
     let mut html = format!(
         "<p>The cloth and the chain animated at dt = 1/60 s = {} s (one frame per step, 30 \
          frames per second of wall time), {} on the left, {} on the right at the same dt \
@@ -183,15 +199,5 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
     html.push_str(&format!(
         "<script type=\"application/json\" id=\"replay-data\">{json}</script>\n<script>{SCRIPT}</script>\n"
     ));
-    Ok((
-        ReplaySummary {
-            dt: round4(dt),
-            scenes: summary,
-        },
-        Section {
-            id: "replay",
-            title: "Replay: two methods side by side".into(),
-            html,
-        },
-    ))
+    html
 }

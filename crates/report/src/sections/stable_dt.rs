@@ -76,8 +76,23 @@ pub fn build(ctx: &Context) -> Result<(Vec<SceneLimits>, Limits, Section), Repor
                 .collect(),
         })
         .collect();
+    let html = stable_dt_html(ctx, &summary);
+    Ok((
+        summary,
+        Limits { reports },
+        Section {
+            id: "stable-dt",
+            title: "Stable dt per scene: predicted and measured".into(),
+            html,
+        },
+    ))
+}
+
+/// The section's text and table: predicted and measured limits per method and scene.
+fn stable_dt_html(ctx: &Context, summary: &[SceneLimits]) -> String {
+    let names = ctx.plan.stable_scenes();
     let mut header = vec!["method".to_string()];
-    for s in &summary {
+    for s in summary {
         header.push(format!("{} predicted / measured (s)", s.scene));
     }
     let rows: Vec<Vec<String>> = ctx
@@ -86,7 +101,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<SceneLimits>, Limits, Section), Repor
         .enumerate()
         .map(|(k, m)| {
             let mut row = vec![escape(m.info().name)];
-            for s in &summary {
+            for s in summary {
                 let l = &s.methods[k];
                 row.push(format!("{} / {}", l.predicted.text(), l.measured.text()));
             }
@@ -119,13 +134,5 @@ pub fn build(ctx: &Context) -> Result<(Vec<SceneLimits>, Limits, Section), Repor
             ctx.plan.measure.periods
         )));
     }
-    Ok((
-        summary,
-        Limits { reports },
-        Section {
-            id: "stable-dt",
-            title: "Stable dt per scene: predicted and measured".into(),
-            html,
-        },
-    ))
+    html
 }

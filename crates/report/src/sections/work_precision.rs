@@ -156,98 +156,8 @@ pub fn build(
         let chart = format!("work-precision-{name}.svg");
         let file = wp.points_file();
         write_work_precision_svg(&ctx.file(&chart), &file)?;
-        let points: Vec<WpPoint> = wp
-            .points
-            .iter()
-            .map(|p| WpPoint {
-                method: p.method.clone(),
-                dt: round4(p.dt),
-                error: p.error.map(round4),
-                seconds: round4(p.seconds),
-                diverged: p.diverged,
-            })
-            .collect();
-        let cheap: Vec<WpCheapest> = cheapest(&file, &ERROR_LEVELS)
-            .into_iter()
-            .map(|c| WpCheapest {
-                level: c.level,
-                method: c.best.method,
-                dt: round4(c.best.dt),
-                seconds: round4(c.best.seconds),
-                interpolated: c.best.interpolated,
-            })
-            .collect();
-        let s = SceneWorkPrecision {
-            scene: name.to_string(),
-            t_end: wp.t_end,
-            chart: chart.clone(),
-            reference_dt: round4(wp.reference.dt),
-            reference_check: round4(wp.reference.check_difference),
-            points,
-            cheapest: cheap,
-        };
-        html.push_str(&format!(
-            "<h3><code>{name}</code>, t_end = {} s</h3>\n",
-            format_number(s.t_end)
-        ));
-        html.push_str(&figure(
-            &chart,
-            &format!("{name}: max position error at t_end (m) against wall time (s)"),
-        ));
-        html.push_str(&format!(
-            "<p>Reference: rk4 at dt = {} s; the run at dt/2 differs by {} m.</p>\n",
-            format_number(s.reference_dt),
-            format_number(s.reference_check)
-        ));
-        let rows: Vec<Vec<String>> = s
-            .cheapest
-            .iter()
-            .map(|c| {
-                vec![
-                    format_number(c.level),
-                    escape(&c.method),
-                    format_number(c.dt),
-                    format_number(c.seconds),
-                    if c.interpolated {
-                        "interpolated"
-                    } else {
-                        "measured"
-                    }
-                    .into(),
-                ]
-            })
-            .collect();
-        html.push_str(&table(
-            &[
-                "error level (m)",
-                "cheapest method",
-                "dt (s)",
-                "wall time (s)",
-                "point",
-            ],
-            &rows,
-        ));
-        let rows: Vec<Vec<String>> = s
-            .points
-            .iter()
-            .map(|p| {
-                vec![
-                    escape(&p.method),
-                    format_number(p.dt),
-                    p.error.map_or("diverged".into(), format_number),
-                    format_number(p.seconds),
-                ]
-            })
-            .collect();
-        html.push_str("<details><summary>every point</summary>\n");
-        html.push_str(&table(
-            &["method", "dt (s)", "error (m)", "wall time (s)"],
-            &rows,
-        ));
-        html.push_str("</details>\n");
-        html.push_str(&command(&format!(
-            "timestep work-precision --scene {name} --method all --out wp-{name}"
-        )));
+        let s = scene_summary(name, chart, &wp, &file);
+        html.push_str(&scene_html(&s));
         summary.push(s);
     }
     Ok((
@@ -258,4 +168,112 @@ pub fn build(
             html,
         },
     ))
+}
+
+/// One scene's figures: its points and the cheapest method at each error level.
+fn scene_summary(
+    name: &str,
+    chart: String,
+    wp: &WorkPrecision,
+    file: &timestep_precision::PointsFile,
+) -> SceneWorkPrecision {
+    let points: Vec<WpPoint> = wp
+        .points
+        .iter()
+        .map(|p| WpPoint {
+            method: p.method.clone(),
+            dt: round4(p.dt),
+            error: p.error.map(round4),
+            seconds: round4(p.seconds),
+            diverged: p.diverged,
+        })
+        .collect();
+    let cheap: Vec<WpCheapest> = cheapest(file, &ERROR_LEVELS)
+        .into_iter()
+        .map(|c| WpCheapest {
+            level: c.level,
+            method: c.best.method,
+            dt: round4(c.best.dt),
+            seconds: round4(c.best.seconds),
+            interpolated: c.best.interpolated,
+        })
+        .collect();
+    SceneWorkPrecision {
+        scene: name.to_string(),
+        t_end: wp.t_end,
+        chart,
+        reference_dt: round4(wp.reference.dt),
+        reference_check: round4(wp.reference.check_difference),
+        points,
+        cheapest: cheap,
+    }
+}
+
+/// One scene's part of the section: its chart, reference, cheapest table and every point.
+fn scene_html(s: &SceneWorkPrecision) -> String {
+    let name = &s.scene;
+    let mut html = String::new();
+    html.push_str(&format!(
+        "<h3><code>{name}</code>, t_end = {} s</h3>\n",
+        format_number(s.t_end)
+    ));
+    html.push_str(&figure(
+        &s.chart,
+        &format!("{name}: max position error at t_end (m) against wall time (s)"),
+    ));
+    html.push_str(&format!(
+        "<p>Reference: rk4 at dt = {} s; the run at dt/2 differs by {} m.</p>\n",
+        format_number(s.reference_dt),
+        format_number(s.reference_check)
+    ));
+    let rows: Vec<Vec<String>> = s
+        .cheapest
+        .iter()
+        .map(|c| {
+            vec![
+                format_number(c.level),
+                escape(&c.method),
+                format_number(c.dt),
+                format_number(c.seconds),
+                if c.interpolated {
+                    "interpolated"
+                } else {
+                    "measured"
+                }
+                .into(),
+            ]
+        })
+        .collect();
+    html.push_str(&table(
+        &[
+            "error level (m)",
+            "cheapest method",
+            "dt (s)",
+            "wall time (s)",
+            "point",
+        ],
+        &rows,
+    ));
+    let rows: Vec<Vec<String>> = s
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                escape(&p.method),
+                format_number(p.dt),
+                p.error.map_or("diverged".into(), format_number),
+                format_number(p.seconds),
+            ]
+        })
+        .collect();
+    html.push_str("<details><summary>every point</summary>\n");
+    html.push_str(&table(
+        &["method", "dt (s)", "error (m)", "wall time (s)"],
+        &rows,
+    ));
+    html.push_str("</details>\n");
+    html.push_str(&command(&format!(
+        "timestep work-precision --scene {name} --method all --out wp-{name}"
+    )));
+    html
 }
