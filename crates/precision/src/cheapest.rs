@@ -159,6 +159,7 @@ mod tests {
             resolved: true,
             rtol: None,
             atol: None,
+            iterations: None,
         }
     }
 

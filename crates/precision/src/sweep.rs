@@ -4,7 +4,7 @@ use crate::reference::{energy_error, position_error, Reference, ReferenceOptions
 use crate::run::{run_adaptive_once, run_once};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use timestep_integrators::{embedded_pair, Integrator};
+use timestep_integrators::{by_name_configured, embedded_pair, Integrator, MethodSettings};
 use timestep_scenes::Scene;
 use timestep_stability::{dt_limits, Limit, MeasureOptions};
 
@@ -113,6 +113,12 @@ impl SweepOptions {
     }
 }
 
+/// First dt (s) of the sweeps of XPBD and projective dynamics: one 60 fps frame.
+pub const ITERATING_START_DT: f64 = 1.0 / 60.0;
+
+/// Iterations of projective dynamics' second sweep, at [`ITERATING_START_DT`].
+pub const ITERATION_SWEEP: [usize; 7] = [1, 2, 5, 10, 20, 50, 100];
+
 /// One measured point of a sweep (one row of `points.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Point {
@@ -138,6 +144,9 @@ pub struct Point {
     /// Absolute tolerance of an error-controlled point (`null` for a fixed-dt point).
     #[serde(default)]
     pub atol: Option<f64>,
+    /// Iterations of a point of projective dynamics' iteration sweep (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
 }
 
 impl Point {
@@ -247,6 +256,7 @@ fn measure_point(
         resolved: error.map_or(true, |e| e >= reference.resolved_error),
         rtol: None,
         atol: None,
+        iterations: None,
     })
 }
 
@@ -284,6 +294,7 @@ fn measure_tolerance_point(
         resolved: error.map_or(true, |e| e >= reference.resolved_error),
         rtol: Some(tol),
         atol: Some(tol),
+        iterations: None,
     })
 }
 
@@ -319,6 +330,9 @@ pub fn sweep_with_progress(
     };
     for (method, (dts, stable_dt)) in methods.iter().zip(plans) {
         run.sweep_dts(method.as_ref(), &dts, stable_dt)?;
+        if method.acceleration().is_some() && opts.dts.is_none() {
+            run.sweep_iterations(method.as_ref())?;
+        }
     }
     for name in &opts.pairs {
         run.sweep_tolerances(name)?;
@@ -356,10 +370,19 @@ fn plan_dts(
             .map(|k| start / 2f64.powi(k as i32))
             .collect()
     };
+    // XPBD and projective dynamics have no stability limit to start from (their measured
+    // limit is the energy test's): they start at one frame.
     Ok(report
         .methods
         .iter()
-        .map(|m| (halving(m.dt_measured), m.dt_measured.display(7)))
+        .zip(methods)
+        .map(|(m, method)| match method.iterations() {
+            Some(_) => (
+                halving(Limit::Finite(ITERATING_START_DT / opts.start_factor)),
+                m.dt_measured.display(7),
+            ),
+            None => (halving(m.dt_measured), m.dt_measured.display(7)),
+        })
         .collect())
 }
 
@@ -410,6 +433,55 @@ impl SweepRun<'_, '_> {
             method: name,
             stable_dt,
             start_dt: dts.first().copied().unwrap_or(f64::NAN),
+            points: measured,
+            stopped_early: stopped,
+        });
+        Ok(())
+    }
+
+    /// Sweep projective dynamics' iterations at one frame ([`ITERATING_START_DT`]) with its
+    /// acceleration: points named `{method} by iterations`, each with its `iterations`.
+    fn sweep_iterations(&mut self, method: &dyn Integrator) -> Result<(), PrecisionError> {
+        let (scene, t_end, reference, opts) = (self.scene, self.t_end, self.reference, self.opts);
+        let name = format!("{} by iterations", method.info().name);
+        let mut measured = 0;
+        let mut stopped = false;
+        for (k, &iterations) in ITERATION_SWEEP.iter().enumerate() {
+            let settings = MethodSettings {
+                iterations: Some(iterations),
+                accelerate: method.acceleration(),
+                ..MethodSettings::default()
+            };
+            let one = by_name_configured(method.info().name, &settings).map_err(|e| {
+                PrecisionError::Run {
+                    method: name.clone(),
+                    dt: ITERATING_START_DT,
+                    source: e.into(),
+                }
+            })?;
+            let mut point = measure_point(
+                scene,
+                one.as_ref(),
+                ITERATING_START_DT,
+                t_end,
+                reference,
+                opts,
+            )?;
+            point.method = name.clone();
+            point.iterations = Some(iterations);
+            measured += 1;
+            if self.keep(point) {
+                stopped = k + 1 < ITERATION_SWEEP.len();
+                break;
+            }
+        }
+        if stopped {
+            self.stopped_early.push(name.clone());
+        }
+        self.starts.push(MethodStart {
+            method: name,
+            stable_dt: "iterations".to_string(),
+            start_dt: ITERATING_START_DT,
             points: measured,
             stopped_early: stopped,
         });

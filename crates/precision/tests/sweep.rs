@@ -76,7 +76,7 @@ fn points_json_round_trips_and_every_svg_parses() {
     let read = std::fs::read_to_string(dir.join("points.json")).unwrap();
     let parsed = PointsFile::from_json(&read).unwrap();
     assert_eq!(parsed, file);
-    assert_eq!(parsed.points.len(), 50);
+    assert_eq!(parsed.points.len(), 5 * registry().len());
     let row = serde_json::to_value(&parsed.points[0]).unwrap();
     for key in [
         "method",
