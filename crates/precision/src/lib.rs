@@ -34,7 +34,7 @@ pub use run::{run_adaptive_once, run_once, run_options, AdaptiveOutcome, RunOutc
 pub use scene_hash::scene_hash;
 pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,
-    WorkPrecision, TOLERANCES,
+    WorkPrecision, ITERATING_START_DT, ITERATION_SWEEP, TOLERANCES,
 };
 /// The chart types the stability crate draws (re-exported: the charts here return them).
 pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};

@@ -285,3 +285,34 @@ fn pairs_join_as_tolerance_sweeps_whose_error_falls_with_the_tolerance() {
         })
     ));
 }
+
+#[test]
+fn position_based_methods_start_at_one_frame_and_projective_dynamics_sweeps_its_iterations() {
+    let scene = builtin("cloth-4").unwrap();
+    let opts = SweepOptions {
+        repeats: 1,
+        points: 3,
+        ..SweepOptions::default()
+    };
+    let methods: Vec<Box<dyn Integrator>> = vec![
+        by_name("xpbd").unwrap(),
+        by_name("projective-dynamics").unwrap(),
+    ];
+    let wp = sweep(&scene, &methods, &opts).unwrap();
+    let frame = timestep_precision::ITERATING_START_DT;
+    assert_eq!(frame, 1.0 / 60.0);
+    for name in ["xpbd", "projective-dynamics"] {
+        let dts: Vec<f64> = wp.method_points(name).map(|p| p.dt).collect();
+        assert_eq!(dts, vec![frame, frame / 2.0, frame / 4.0], "{name}");
+    }
+    let by_iterations: Vec<(f64, Option<usize>)> = wp
+        .method_points("projective-dynamics by iterations")
+        .map(|p| (p.dt, p.iterations))
+        .collect();
+    let expected: Vec<(f64, Option<usize>)> = timestep_precision::ITERATION_SWEEP
+        .iter()
+        .map(|&k| (frame, Some(k)))
+        .collect();
+    assert_eq!(by_iterations, expected);
+    assert!(wp.method_points("xpbd").all(|p| p.iterations.is_none()));
+}
