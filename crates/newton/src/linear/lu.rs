@@ -123,7 +123,7 @@ impl LinearSolver {
                     &symbolic,
                     Default::default(),
                 ),
-                supernodal_lu_solve_scratch::<usize, f64>(n, 1, Par::Seq),
+                supernodal_lu_solve_scratch::<usize, f64>(n, self.rhs_columns, Par::Seq),
             ]);
             let flops = lu_flops_without_pivoting(
                 n,
@@ -161,7 +161,7 @@ impl LinearSolver {
         } else {
             let req = StackReq::any_of(&[
                 factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n),
-                simplicial_lu_solve_scratch::<usize, f64>(n, 1, Par::Seq),
+                simplicial_lu_solve_scratch::<usize, f64>(n, self.rhs_columns, Par::Seq),
             ]);
             let numeric = LuNumeric::Simplicial {
                 lu: SimplicialLu::new(),
@@ -281,6 +281,16 @@ impl LinearSolver {
         };
         self.stats.last_factor_flops = flops;
         Ok(())
+    }
+}
+
+/// Scratch of an LU solve with `ncols` right-hand sides.
+pub(super) fn lu_solve_scratch(numeric: &LuNumeric, n: usize, ncols: usize) -> StackReq {
+    match numeric {
+        LuNumeric::Simplicial { .. } => {
+            simplicial_lu_solve_scratch::<usize, f64>(n, ncols, Par::Seq)
+        }
+        LuNumeric::Supernodal(_) => supernodal_lu_solve_scratch::<usize, f64>(n, ncols, Par::Seq),
     }
 }
 

@@ -180,6 +180,8 @@ pub struct LinearSolver {
     work: IterWork,
     /// Parallelism of faer's dense kernels.
     par: Par,
+    /// Right-hand sides the scratch memory holds room for ([`LinearSolver::reserve_columns`]).
+    rhs_columns: usize,
 }
 
 impl core::fmt::Debug for LinearSolver {
@@ -250,6 +252,7 @@ impl LinearSolver {
             mixed_active: false,
             work: IterWork::new(n),
             par: Par::Seq,
+            rhs_columns: 1,
         };
         match kind {
             MatrixKind::SymmetricPositiveDefinite => {
@@ -535,11 +538,102 @@ impl LinearSolver {
         Ok(())
     }
 
+    /// Grows the scratch memory, once, so that [`solve_columns_in_place`](Self::solve_columns_in_place)
+    /// with up to `ncols` right-hand sides does not allocate (call it at set-up).
+    pub fn reserve_columns(&mut self, ncols: usize) {
+        if ncols <= self.rhs_columns {
+            return;
+        }
+        self.rhs_columns = ncols;
+        if let Some(c) = &self.chol {
+            let req = c.symbolic.solve_in_place_scratch::<f64>(ncols, Par::Seq);
+            self.grow_mem(req);
+        }
+        if let Some(st) = &self.lu {
+            let req = lu::lu_solve_scratch(&st.numeric, self.n, ncols);
+            self.grow_mem(req);
+        }
+    }
+
+    /// Solves `A X = rhs` in place for `ncols` right-hand sides at once (`rhs` column-major,
+    /// `n x ncols`) with the factorization of the last [`factorize`](Self::factorize): each
+    /// column gets the bits [`solve_in_place`](Self::solve_in_place) would give it, and each
+    /// counts as one solve in [`LinearSolverStats::solves`]. Simplicial `f64` factors solve all
+    /// columns in one pass; supernodal ones column by column (faer's blocked multi-column solve
+    /// changes the last bits), and an `f32` factor (mixed precision) refines column by column. Does not
+    /// allocate after [`reserve_columns(ncols)`](Self::reserve_columns) (without it, the first
+    /// call grows the scratch memory).
+    ///
+    /// Errors: as `solve_in_place`, with [`NewtonError::DimensionMismatch`] when
+    /// `rhs.len() != n * ncols`.
+    pub fn solve_columns_in_place(
+        &mut self,
+        rhs: &mut [f64],
+        ncols: usize,
+    ) -> Result<(), NewtonError> {
+        let n = self.n;
+        if Some(rhs.len()) != n.checked_mul(ncols) {
+            return Err(NewtonError::DimensionMismatch {
+                what: "right-hand sides (n x ncols)",
+                expected: n.saturating_mul(ncols),
+                found: rhs.len(),
+            });
+        }
+        let kind = self.last.ok_or(NewtonError::NotFactorized)?;
+        if ncols == 0 {
+            return Ok(());
+        }
+        self.reserve_columns(ncols);
+        if self.mixed_active {
+            for column in rhs.chunks_exact_mut(n) {
+                if self.mixed_active {
+                    self.solve_mixed(column)?;
+                } else {
+                    let kind = self.last.ok_or(NewtonError::NotFactorized)?;
+                    self.solve_direct(kind, column);
+                }
+            }
+        } else if self.columns_solve_together(kind) {
+            self.solve_direct_columns(kind, rhs, ncols);
+        } else {
+            for column in rhs.chunks_exact_mut(n) {
+                self.solve_direct(kind, column);
+            }
+        }
+        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(NewtonError::SingularJacobian {
+                iter: 0,
+                index: index % n,
+                detail: "linear solve produced a non-finite value",
+            });
+        }
+        self.stats.solves += ncols;
+        Ok(())
+    }
+
+    /// True when faer's multi-column solve with the factor `kind` gives every column the bits of
+    /// a one-column solve: the simplicial factors. The supernodal ones differ in the last bits
+    /// (faer's dense kernels block several columns differently), so their columns go one by one.
+    fn columns_solve_together(&self, kind: FactorizationKind) -> bool {
+        match kind {
+            FactorizationKind::Llt | FactorizationKind::Ldlt => {
+                self.cholesky_is_supernodal() == Some(false)
+            }
+            FactorizationKind::Lu => self.lu_is_supernodal() == Some(false),
+        }
+    }
+
     /// `rhs <- A^-1 rhs` with the `f64` factorization `kind` (no checks, no counting).
     fn solve_direct(&mut self, kind: FactorizationKind, rhs: &mut [f64]) {
+        self.solve_direct_columns(kind, rhs, 1);
+    }
+
+    /// `rhs <- A^-1 rhs` for the `ncols` columns of the column-major `n x ncols` `rhs`, all
+    /// at once, with the `f64` factorization `kind` (no checks, no counting).
+    fn solve_direct_columns(&mut self, kind: FactorizationKind, rhs: &mut [f64], ncols: usize) {
         let n = self.n;
         let stack = MemStack::new(&mut self.mem);
-        let x = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        let x = MatMut::from_column_major_slice_mut(rhs, n, ncols);
         match kind {
             FactorizationKind::Llt => {
                 let c = self.chol.as_ref().expect("Cholesky state");
