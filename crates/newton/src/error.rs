@@ -124,4 +124,21 @@ impl NewtonError {
             other => other,
         }
     }
+
+    /// `DimensionMismatch { what, expected, found }` unless `found == expected`.
+    pub(crate) fn check_len(
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    ) -> Result<(), NewtonError> {
+        if found == expected {
+            Ok(())
+        } else {
+            Err(NewtonError::DimensionMismatch {
+                what,
+                expected,
+                found,
+            })
+        }
+    }
 }

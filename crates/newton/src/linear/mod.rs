@@ -1,118 +1,37 @@
 //! Sparse direct linear solver on a fixed pattern: symbolic analysis once, numeric
-//! factorization and solves many times without heap allocation.
+//! factorization and solves many times without heap allocation. [`LinearSolver`] dispatches
+//! (the `LL^T -> LDL^T -> LU` and `f32 -> f64` fallbacks, the counters) over one factor type
+//! per file: `cholesky.rs`, `lu.rs`, `mixed_refinement.rs`.
 
 mod cholesky;
+mod csc;
+mod iterative;
+mod kind;
 mod lu;
+mod mixed_refinement;
 mod ordering;
-mod refinement;
+mod scratch;
+mod stats;
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::perm::PermRef;
-use faer::sparse::linalg::cholesky::{LdltRef, LltRef, SymbolicCholeskyRaw};
-use faer::sparse::SymbolicSparseColMatRef;
-use faer::{Conj, MatMut, Par};
+use faer::dyn_stack::MemBuffer;
+use faer::Par;
 
 use crate::{NewtonError, SparsePattern};
-use cholesky::CholeskyState;
-use lu::{LuNumeric, LuState};
-pub use ordering::{nested_dissection, Ordering, ND_LEAF};
-use refinement::{IterWork, MixedState};
-pub use refinement::{
+pub use cholesky::LDLT_PIVOT_TOL;
+use cholesky::{CholeskyFactor, LltAttempt};
+use csc::CscPattern;
+pub use iterative::REFINEMENT_CONTRACTION;
+use iterative::{norm_inf, IterWork, Refinement};
+pub use kind::{FactorPrecision, FactorizationKind, MatrixKind, MIXED_MIN_FLOPS};
+use lu::LuFactor;
+pub use lu::LU_PIVOT_TOL_PER_DIM;
+use mixed_refinement::MixedRefinement;
+pub use mixed_refinement::{
     MAX_REFINEMENT_STEPS, MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL,
-    REFINEMENT_CONTRACTION,
 };
-
-/// An `LDL^T` pivot `d_j` is rejected (fall back to LU) when `|d_j| <= LDLT_PIVOT_TOL * max|A|`.
-///
-/// `LDL^T` without pivoting is only stable when the pivots stay away from zero; a relative
-/// threshold of `1e-8` keeps element growth below roughly `1e8`.
-pub const LDLT_PIVOT_TOL: f64 = 1e-8;
-
-/// An LU pivot `u_jj` is reported singular when `|u_jj| <= n * f64::EPSILON * max|A|`.
-///
-/// For the supernodal LU (whose factors faer does not expose) the same threshold is applied to a
-/// probe solve: the factorization is rejected when `max|A| * |x|_inf * n * eps >= |b|_inf` for
-/// `x = A^-1 b` and a fixed pseudo-random `b` (see [`LinearSolver`]).
-pub const LU_PIVOT_TOL_PER_DIM: f64 = f64::EPSILON;
-
-/// faer's heuristic for choosing the supernodal LU: the ratio of the (George-Ng upper bound)
-/// factorization flops to the factor entries, `flops / nnz > LU_SUPERNODAL_RATIO` (faer's
-/// `SupernodalThreshold::AUTO` times its internal factor 40, replicated here).
-const LU_SUPERNODAL_RATIO: f64 = 40.0;
-
-/// Which factorization a matrix gets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum MatrixKind {
-    /// Symmetric (full pattern and full values stored): try Cholesky `LL^T`, fall back to `LDL^T`, then LU.
-    SymmetricPositiveDefinite,
-    /// General square matrix: sparse LU with partial pivoting.
-    General,
-}
-
-/// Which factorization was actually used for the last `factorize()`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum FactorizationKind {
-    /// Cholesky `A = L L^T` (fill-reducing AMD ordering).
-    Llt,
-    /// `A = L D L^T` without pivoting or regularization, on the Cholesky symbolic structure.
-    Ldlt,
-    /// `P A Q = L U` with COLAMD column ordering and partial (row) pivoting.
-    Lu,
-}
-
-/// Precision of the numeric factorization ([`LinearSolver::set_precision`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum FactorPrecision {
-    /// `f64` factorization and a direct solve (the default).
-    #[default]
-    Double,
-    /// `f32` Cholesky factor plus `f64` iterative refinement against the `f64` matrix until the
-    /// componentwise backward error is that of an `f64` solve ([`MIXED_BACKWARD_ERROR_TARGET`],
-    /// or [`MIXED_BACKWARD_ERROR_TOL`] where refinement stops contracting); an `f64` factorization (counted in
-    /// [`LinearSolverStats::f64_fallbacks`]) when the `f32` `LL^T` fails or refinement stalls.
-    /// Only for [`MatrixKind::SymmetricPositiveDefinite`]; a general solver ignores it.
-    Mixed,
-    /// `Mixed` when the symbolic Cholesky's flop count is at least [`MIXED_MIN_FLOPS`],
-    /// `Double` below (where the refinement steps cost more than the `f32` factorization
-    /// saves); resolved by [`LinearSolver::set_precision`], which [`LinearSolver::precision`]
-    /// then reports.
-    Auto,
-}
-
-/// Smallest Cholesky flop count at which [`FactorPrecision::Auto`] takes mixed precision.
-/// Measured per linearized-backward-Euler step (docs/benchmarks.md, "Mixed precision at equal
-/// accuracy"): mixed / `f64` was 1.04-1.14 on cloth-16 (3.8e6 flops), about 1 on cloth-32
-/// (5.0e7) and 0.95 on cloth-64 (4.3e8); the threshold sits between cloth-32 and cloth-64.
-pub const MIXED_MIN_FLOPS: f64 = 1e8;
-
-/// Counters kept by a [`LinearSolver`] over its lifetime.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct LinearSolverStats {
-    /// Symbolic analyses performed (Cholesky at set-up for SPD, LU at set-up for General or at the first fallback).
-    pub symbolic_analyses: usize,
-    /// Successful numeric factorizations (`factorize` calls returning `Ok`).
-    pub factorizations: usize,
-    /// `factorize` calls that returned an error.
-    pub failed_factorizations: usize,
-    /// Cholesky `LL^T` attempts that failed (matrix not positive definite) and fell back.
-    pub llt_failures: usize,
-    /// `LDL^T` attempts that failed (zero or tiny pivot) and fell back to LU.
-    pub ldlt_failures: usize,
-    /// Successful factorizations that ended in LU (General kind or SPD fallback).
-    pub lu_factorizations: usize,
-    /// Successful `solve_in_place` calls.
-    pub solves: usize,
-    /// Flop estimate of the last successful numeric factorization (see [`LinearSolver::factor_flops`]).
-    pub last_factor_flops: f64,
-    /// Successful `f32` factorizations (mixed precision).
-    pub mixed_factorizations: usize,
-    /// Iterations beyond direct solves: refinement corrections after the first `f32` solve of a
-    /// mixed solve, plus every factor application of [`LinearSolver::solve_preconditioned`].
-    pub linear_iterations: usize,
-    /// Mixed-precision factorizations or solves that fell back to an `f64` factorization
-    /// (`f32` `LL^T` failed, or refinement stalled).
-    pub f64_fallbacks: usize,
-}
+pub use ordering::{nested_dissection, Ordering, ND_LEAF};
+use scratch::Scratch;
+pub use stats::LinearSolverStats;
 
 /// Sparse direct linear solver with reused symbolic analysis and allocation-free factorize/solve.
 ///
@@ -142,11 +61,7 @@ pub struct LinearSolverStats {
 ///   no way to take that memory from the caller. The count is constant per call (see
 ///   `tests/no_alloc.rs`); its solves do not allocate.
 ///
-/// Because faer does not expose the supernodal LU factors, the pivot test `|u_jj| <= n eps max|A|`
-/// of the simplicial LU is replaced there by a probe solve with a fixed pseudo-random `b`
-/// (`|b_i|` in `[0.5, 1.5)`): the factorization is rejected as singular when `x = A^-1 b` is not
-/// finite or `max|A| * |x|_inf * n * eps >= |b|_inf` (a small pivot `d` gives `|x| ~ |b| / d`).
-/// It costs one extra solve per factorization (about 5% of the factorization at cloth-64).
+/// The supernodal LU's pivot test is a probe solve ([`LU_PIVOT_TOL_PER_DIM`]).
 ///
 /// ```
 /// use timestep_newton::{LinearSolver, MatrixKind, FactorizationKind, SparsePattern};
@@ -160,23 +75,22 @@ pub struct LinearSolverStats {
 /// # Ok::<(), timestep_newton::NewtonError>(())
 /// ```
 pub struct LinearSolver {
-    n: usize,
+    pattern: CscPattern,
     kind: MatrixKind,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    chol: Option<CholeskyState>,
-    lu: Option<LuState>,
-    mem_req: StackReq,
-    mem: MemBuffer,
+    /// The `f64` Cholesky factor (SPD solvers).
+    cholesky: Option<CholeskyFactor>,
+    /// The LU factor (General solvers; SPD solvers from their first fallback to LU on).
+    lu: Option<LuFactor>,
+    /// The `f32` factor (`set_precision(Mixed)` on an SPD solver).
+    mixed: Option<MixedRefinement>,
+    scratch: Scratch,
     last: Option<FactorizationKind>,
+    /// True when the last `factorize` produced the `f32` factor (solves refine).
+    mixed_active: bool,
     /// Set after the first failed LL^T: later SPD factorizations start at LDL^T.
     ldlt_first: bool,
     stats: LinearSolverStats,
     precision: FactorPrecision,
-    /// Buffers of the mixed-precision path (`set_precision(Mixed)` on an SPD solver).
-    mixed: Option<MixedState>,
-    /// True when the last `factorize` produced the `f32` factor (solves refine).
-    mixed_active: bool,
     work: IterWork,
     /// Parallelism of faer's dense kernels.
     par: Par,
@@ -187,8 +101,8 @@ pub struct LinearSolver {
 impl core::fmt::Debug for LinearSolver {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("LinearSolver")
-            .field("n", &self.n)
-            .field("nnz", &self.row_idx.len())
+            .field("n", &self.pattern.n)
+            .field("nnz", &self.pattern.nnz())
             .field("kind", &self.kind)
             .field("last", &self.last)
             .field("stats", &self.stats)
@@ -196,19 +110,40 @@ impl core::fmt::Debug for LinearSolver {
     }
 }
 
-/// The `n x n` CSC pattern over borrowed column pointers and row indices (a free function,
-/// so the borrow stays on those fields while the factor buffers are borrowed mutably).
-fn square_pattern<'a>(
-    n: usize,
-    col_ptr: &'a [usize],
-    row_idx: &'a [usize],
-) -> SymbolicSparseColMatRef<'a, usize> {
-    SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
-}
-
 fn symbolic_err(_: faer::sparse::FaerError) -> NewtonError {
     NewtonError::SymbolicAnalysis {
         detail: "faer symbolic analysis failed (out of memory or index overflow)",
+    }
+}
+
+/// `rhs <- A^-1 rhs` for the `n x ncols` column-major `rhs` with the `f64` factor `kind`, each
+/// column with the bits of a one-column solve.
+fn solve_f64(
+    kind: FactorizationKind,
+    cholesky: Option<&CholeskyFactor>,
+    lu: Option<&LuFactor>,
+    rhs: &mut [f64],
+    ncols: usize,
+    mem: &mut MemBuffer,
+) {
+    match kind {
+        FactorizationKind::Lu => lu.expect("LU state").solve(rhs, ncols, mem),
+        FactorizationKind::Llt | FactorizationKind::Ldlt => cholesky
+            .expect("Cholesky state")
+            .solve(kind == FactorizationKind::Ldlt, rhs, ncols, mem),
+    }
+}
+
+/// [`NewtonError::SingularJacobian`] at the first non-finite entry of the solution `x`
+/// (`index` its row, for `n`-row columns).
+fn check_solution(x: &[f64], n: usize) -> Result<(), NewtonError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(NewtonError::SingularJacobian {
+            iter: 0,
+            index: index % n,
+            detail: "linear solve produced a non-finite value",
+        }),
+        None => Ok(()),
     }
 }
 
@@ -236,59 +171,57 @@ impl LinearSolver {
             return Err(NewtonError::EmptyPattern);
         }
         let mut this = Self {
-            n,
+            pattern: CscPattern::new(pattern, kind),
             kind,
-            col_ptr: pattern.col_ptr().to_vec(),
-            row_idx: pattern.row_idx().to_vec(),
-            chol: None,
+            cholesky: None,
             lu: None,
-            mem_req: StackReq::EMPTY,
-            mem: MemBuffer::new(StackReq::EMPTY),
+            mixed: None,
+            scratch: Scratch::new(),
             last: None,
+            mixed_active: false,
             ldlt_first: false,
             stats: LinearSolverStats::default(),
             precision: FactorPrecision::Double,
-            mixed: None,
-            mixed_active: false,
             work: IterWork::new(n),
             par: Par::Seq,
             rhs_columns: 1,
         };
         match kind {
             MatrixKind::SymmetricPositiveDefinite => {
-                if let Some((row, col)) = first_asymmetric_entry(pattern) {
+                if let Some((row, col)) = pattern.first_asymmetric_entry() {
                     return Err(NewtonError::PatternNotSymmetric { row, col });
                 }
-                let perm = ordering::permutation(ordering, n, &this.col_ptr, &this.row_idx)?;
-                this.build_cholesky(perm)?;
+                let (col_ptr, row_idx) = (&this.pattern.col_ptr, &this.pattern.row_idx);
+                let perm = ordering::permutation(ordering, n, col_ptr, row_idx)?;
+                let cholesky = CholeskyFactor::new(&this.pattern, perm)?;
+                this.stats.symbolic_analyses += 1;
+                this.scratch
+                    .grow(cholesky.scratch(this.par, this.rhs_columns));
+                this.cholesky = Some(cholesky);
             }
             MatrixKind::General => this.build_lu()?,
         }
         Ok(this)
     }
 
-    fn symbolic_matrix(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        square_pattern(self.n, &self.col_ptr, &self.row_idx)
-    }
-
-    fn grow_mem(&mut self, req: StackReq) {
-        let new_req = self.mem_req.or(req);
-        if new_req.size_bytes() > self.mem_req.size_bytes()
-            || new_req.align_bytes() > self.mem_req.align_bytes()
-        {
-            self.mem = MemBuffer::new(new_req);
-        }
-        self.mem_req = new_req;
+    /// The LU symbolic analysis (at set-up for General, at the first fallback for SPD).
+    fn build_lu(&mut self) -> Result<(), NewtonError> {
+        let mirror = self.kind == MatrixKind::SymmetricPositiveDefinite;
+        let lu = LuFactor::new(&self.pattern, mirror)?;
+        self.stats.symbolic_analyses += 1;
+        self.scratch.grow(lu.scratch(self.rhs_columns));
+        self.lu = Some(lu);
+        Ok(())
     }
 
     /// Matrix dimension.
     pub fn dim(&self) -> usize {
-        self.n
+        self.pattern.n
     }
 
     /// Number of pattern entries (required length of the `values` slice).
     pub fn nnz(&self) -> usize {
-        self.row_idx.len()
+        self.pattern.nnz()
     }
 
     /// Which kind of matrix this solver was built for.
@@ -298,17 +231,13 @@ impl LinearSolver {
 
     /// `Some(true)` if faer chose its supernodal Cholesky for this pattern, `Some(false)` for simplicial, `None` for General.
     pub fn cholesky_is_supernodal(&self) -> Option<bool> {
-        self.chol
-            .as_ref()
-            .map(|c| matches!(c.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)))
+        self.cholesky.as_ref().map(CholeskyFactor::is_supernodal)
     }
 
     /// `Some(true)` if the LU symbolic analysis chose faer's supernodal LU, `Some(false)` for
     /// simplicial, `None` while no LU analysis exists (an SPD solver that never fell back to LU).
     pub fn lu_is_supernodal(&self) -> Option<bool> {
-        self.lu
-            .as_ref()
-            .map(|st| matches!(st.numeric, LuNumeric::Supernodal(_)))
+        self.lu.as_ref().map(LuFactor::is_supernodal)
     }
 
     /// The factorization used by the last successful `factorize`, `None` before the first one or after a failure.
@@ -356,30 +285,18 @@ impl LinearSolver {
     /// copy of the matrix) here, once; a General solver keeps `f64` (LU has no mixed path).
     pub fn set_precision(&mut self, precision: FactorPrecision) {
         let precision = match precision {
-            FactorPrecision::Auto => match &self.chol {
-                Some(c) if c.flops >= MIXED_MIN_FLOPS => FactorPrecision::Mixed,
+            FactorPrecision::Auto => match &self.cholesky {
+                Some(c) if c.flops() >= MIXED_MIN_FLOPS => FactorPrecision::Mixed,
                 _ => FactorPrecision::Double,
             },
             p => p,
         };
         self.precision = precision;
         if precision == FactorPrecision::Mixed && self.mixed.is_none() {
-            if let Some(c) = &self.chol {
-                let permuted = match (c.symbolic.raw(), c.symbolic.perm()) {
-                    (SymbolicCholeskyRaw::Supernodal(_), Some(perm)) => {
-                        Some(cholesky::PermutedLower::new(
-                            self.n,
-                            &self.col_ptr,
-                            &self.row_idx,
-                            perm.arrays().1,
-                        ))
-                    }
-                    _ => None,
-                };
-                let state = MixedState::new(self.nnz(), c.symbolic.len_val(), self.n, permuted);
-                let req = cholesky::cholesky_scratch(&c.symbolic, self.par, true);
-                self.mixed = Some(state);
-                self.grow_mem(req);
+            if let Some(c) = &self.cholesky {
+                let mixed = MixedRefinement::new(&self.pattern, c);
+                self.scratch.grow(MixedRefinement::scratch(c, self.par));
+                self.mixed = Some(mixed);
             }
         }
     }
@@ -403,9 +320,11 @@ impl LinearSolver {
             Par::Seq
         };
         self.par = par;
-        if let Some(c) = &self.chol {
-            let req = cholesky::cholesky_scratch(&c.symbolic, self.par, self.mixed.is_some());
-            self.grow_mem(req);
+        if let Some(c) = &self.cholesky {
+            self.scratch.grow(c.scratch(self.par, self.rhs_columns));
+            if self.mixed.is_some() {
+                self.scratch.grow(MixedRefinement::scratch(c, self.par));
+            }
         }
     }
 
@@ -428,46 +347,15 @@ impl LinearSolver {
         self.mixed_active
     }
 
-    /// Checks lengths and finiteness; returns `max|a_ij|` over the entries the factorization
-    /// reads (the lower triangle for SPD).
-    fn check_values(&self, values: &[f64]) -> Result<f64, NewtonError> {
-        if values.len() != self.row_idx.len() {
-            return Err(NewtonError::DimensionMismatch {
-                what: "matrix values (nnz)",
-                expected: self.row_idx.len(),
-                found: values.len(),
-            });
-        }
-        let mut max_abs = 0.0f64;
-        let lower_only = self.kind == MatrixKind::SymmetricPositiveDefinite;
-        for j in 0..self.n {
-            let range = self.col_ptr[j]..self.col_ptr[j + 1];
-            for (&i, &v) in self.row_idx[range.clone()].iter().zip(&values[range]) {
-                if lower_only && i < j {
-                    continue;
-                }
-                if !v.is_finite() {
-                    return Err(NewtonError::NonFiniteJacobian { iter: 0 });
-                }
-                max_abs = max_abs.max(v.abs());
-            }
-        }
-        if max_abs == 0.0 {
-            return Err(NewtonError::SingularJacobian {
-                iter: 0,
-                index: 0,
-                detail: "matrix is identically zero",
-            });
-        }
-        Ok(max_abs)
-    }
-
     /// `f32` `LL^T` of an SPD matrix, or the `f64` chain when it fails (counted).
     fn factorize_mixed(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
-        self.check_values(values)?;
+        self.pattern.check_values(values)?;
         if !self.ldlt_first {
-            self.store_mixed_matrix(values);
-            if self.try_llt_f32() {
+            let c = self.cholesky.as_ref().expect("Cholesky state");
+            let m = self.mixed.as_mut().expect("mixed state");
+            m.store_matrix(values);
+            if m.try_factorize(&self.pattern, c, self.par, &mut self.scratch.mem) {
+                self.stats.last_factor_flops = c.flops();
                 self.mixed_active = true;
                 self.stats.mixed_factorizations += 1;
                 return Ok(FactorizationKind::Llt);
@@ -479,10 +367,19 @@ impl LinearSolver {
 
     /// The `f64` chain: `LL^T`, `LDL^T`, LU for SPD; LU for General.
     fn factorize_double(&mut self, values: &[f64]) -> Result<FactorizationKind, NewtonError> {
-        let max_abs = self.check_values(values)?;
+        let max_abs = self.pattern.check_values(values)?;
         if self.kind == MatrixKind::SymmetricPositiveDefinite {
+            let mem = &mut self.scratch.mem;
+            let c = self
+                .cholesky
+                .as_mut()
+                .expect("SPD solver has a Cholesky symbolic");
             if !self.ldlt_first {
-                if self.try_llt(values) {
+                let attempt = c.try_llt(&self.pattern, values, self.par, mem);
+                if attempt != LltAttempt::NotPositiveDefinite {
+                    self.stats.last_factor_flops = c.flops();
+                }
+                if attempt == LltAttempt::Factored {
                     return Ok(FactorizationKind::Llt);
                 }
                 self.stats.llt_failures += 1;
@@ -490,7 +387,8 @@ impl LinearSolver {
                 // than paying for a failed LL^T on every call.
                 self.ldlt_first = true;
             }
-            if self.try_ldlt(values, max_abs) {
+            if c.try_ldlt(&self.pattern, values, max_abs, self.par, mem) {
+                self.stats.last_factor_flops = c.flops();
                 return Ok(FactorizationKind::Ldlt);
             }
             self.stats.ldlt_failures += 1;
@@ -498,7 +396,9 @@ impl LinearSolver {
                 self.build_lu()?;
             }
         }
-        self.factorize_lu(values, max_abs)?;
+        let lu = self.lu.as_mut().expect("LU state");
+        let flops = lu.factorize(&self.pattern, values, max_abs, &mut self.scratch.mem)?;
+        self.stats.last_factor_flops = flops;
         Ok(FactorizationKind::Lu)
     }
 
@@ -513,27 +413,15 @@ impl LinearSolver {
     /// [`NewtonError::DimensionMismatch`] for a wrong length, [`NewtonError::SingularJacobian`]
     /// if the solution is not finite.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
-        let n = self.n;
-        if rhs.len() != n {
-            return Err(NewtonError::DimensionMismatch {
-                what: "right-hand side",
-                expected: n,
-                found: rhs.len(),
-            });
-        }
+        let n = self.pattern.n;
+        NewtonError::check_len("right-hand side", n, rhs.len())?;
         let kind = self.last.ok_or(NewtonError::NotFactorized)?;
         if self.mixed_active {
             self.solve_mixed(rhs)?;
         } else {
-            self.solve_direct(kind, rhs);
+            self.solve_direct(kind, rhs, 1);
         }
-        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
-            return Err(NewtonError::SingularJacobian {
-                iter: 0,
-                index,
-                detail: "linear solve produced a non-finite value",
-            });
-        }
+        check_solution(rhs, n)?;
         self.stats.solves += 1;
         Ok(())
     }
@@ -545,13 +433,11 @@ impl LinearSolver {
             return;
         }
         self.rhs_columns = ncols;
-        if let Some(c) = &self.chol {
-            let req = c.symbolic.solve_in_place_scratch::<f64>(ncols, Par::Seq);
-            self.grow_mem(req);
+        if let Some(c) = &self.cholesky {
+            self.scratch.grow(c.scratch(self.par, ncols));
         }
-        if let Some(st) = &self.lu {
-            let req = lu::lu_solve_scratch(&st.numeric, self.n, ncols);
-            self.grow_mem(req);
+        if let Some(lu) = &self.lu {
+            self.scratch.grow(lu.scratch(ncols));
         }
     }
 
@@ -571,7 +457,7 @@ impl LinearSolver {
         rhs: &mut [f64],
         ncols: usize,
     ) -> Result<(), NewtonError> {
-        let n = self.n;
+        let n = self.pattern.n;
         if Some(rhs.len()) != n.checked_mul(ncols) {
             return Err(NewtonError::DimensionMismatch {
                 what: "right-hand sides (n x ncols)",
@@ -590,93 +476,123 @@ impl LinearSolver {
                     self.solve_mixed(column)?;
                 } else {
                     let kind = self.last.ok_or(NewtonError::NotFactorized)?;
-                    self.solve_direct(kind, column);
+                    self.solve_direct(kind, column, 1);
                 }
             }
-        } else if self.columns_solve_together(kind) {
-            self.solve_direct_columns(kind, rhs, ncols);
         } else {
-            for column in rhs.chunks_exact_mut(n) {
-                self.solve_direct(kind, column);
-            }
+            self.solve_direct(kind, rhs, ncols);
         }
-        if let Some(index) = rhs.iter().position(|v| !v.is_finite()) {
-            return Err(NewtonError::SingularJacobian {
-                iter: 0,
-                index: index % n,
-                detail: "linear solve produced a non-finite value",
-            });
-        }
+        check_solution(rhs, n)?;
         self.stats.solves += ncols;
         Ok(())
     }
 
-    /// True when faer's multi-column solve with the factor `kind` gives every column the bits of
-    /// a one-column solve: the simplicial factors. The supernodal ones differ in the last bits
-    /// (faer's dense kernels block several columns differently), so their columns go one by one.
-    fn columns_solve_together(&self, kind: FactorizationKind) -> bool {
-        match kind {
-            FactorizationKind::Llt | FactorizationKind::Ldlt => {
-                self.cholesky_is_supernodal() == Some(false)
+    /// `rhs <- A^-1 rhs` for the `n x ncols` column-major `rhs` with the `f64` factorization
+    /// `kind`, each column with the bits of a one-column solve (no checks, no counting).
+    fn solve_direct(&mut self, kind: FactorizationKind, rhs: &mut [f64], ncols: usize) {
+        let (cholesky, lu) = (self.cholesky.as_ref(), self.lu.as_ref());
+        solve_f64(kind, cholesky, lu, rhs, ncols, &mut self.scratch.mem);
+    }
+
+    /// Mixed-precision solve of `A x = rhs` with the `f32` factor; falls back to an `f64`
+    /// factorization of the same matrix when refinement stalls.
+    fn solve_mixed(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
+        let c = self.cholesky.as_ref().expect("Cholesky state");
+        let m = self.mixed.as_mut().expect("mixed state");
+        let outcome = m.solve(&self.pattern, c, &mut self.work, rhs, &mut self.scratch.mem);
+        match outcome {
+            Refinement::Converged(steps) => {
+                self.stats.linear_iterations += steps;
+                Ok(())
             }
-            FactorizationKind::Lu => self.lu_is_supernodal() == Some(false),
+            Refinement::Stalled(steps) => {
+                self.stats.linear_iterations += steps;
+                self.stats.f64_fallbacks += 1;
+                self.mixed_active = false;
+                self.last = None;
+                let a = m.take_matrix();
+                let result = self.factorize_double(&a);
+                self.record_factorization(&result);
+                let result = result.map(|kind| {
+                    rhs.copy_from_slice(&self.work.b);
+                    self.solve_direct(kind, rhs, 1);
+                });
+                self.mixed.as_mut().expect("mixed state").restore_matrix(a);
+                result
+            }
         }
     }
 
-    /// `rhs <- A^-1 rhs` with the `f64` factorization `kind` (no checks, no counting).
-    fn solve_direct(&mut self, kind: FactorizationKind, rhs: &mut [f64]) {
-        self.solve_direct_columns(kind, rhs, 1);
-    }
-
-    /// `rhs <- A^-1 rhs` for the `ncols` columns of the column-major `n x ncols` `rhs`, all
-    /// at once, with the `f64` factorization `kind` (no checks, no counting).
-    fn solve_direct_columns(&mut self, kind: FactorizationKind, rhs: &mut [f64], ncols: usize) {
-        let n = self.n;
-        let stack = MemStack::new(&mut self.mem);
-        let x = MatMut::from_column_major_slice_mut(rhs, n, ncols);
-        match kind {
-            FactorizationKind::Llt => {
-                let c = self.chol.as_ref().expect("Cholesky state");
-                LltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
-                    Conj::No,
-                    x,
-                    Par::Seq,
-                    stack,
-                );
+    /// Solves `A x = rhs` in place for the matrix `values` (slot order; the lower triangle for
+    /// SPD) by an iteration preconditioned with the **last factorization**, which may be of
+    /// another matrix (an earlier step's) or in `f32`: conjugate gradient for an SPD solver,
+    /// Richardson iteration `x += M^-1 (b - A x)` for a general one. Starts from `x = 0`, stops
+    /// when `|b - A x|_2 <= tol |b|_2` (CG) or `|b - A x|_inf <= tol |b|_inf` (Richardson).
+    /// Returns the iterations (applications of the factor); they are added to
+    /// [`LinearSolverStats::linear_iterations`].
+    /// Does not allocate.
+    ///
+    /// Errors: [`NewtonError::NotFactorized`], [`NewtonError::DimensionMismatch`],
+    /// [`NewtonError::NonFiniteJacobian`] for a non-finite value, and
+    /// [`NewtonError::LinearNotConverged`] when `max_iters` iterations do not reach `tol` or
+    /// the iteration breaks down (`rhs` then holds the last iterate).
+    pub fn solve_preconditioned(
+        &mut self,
+        values: &[f64],
+        rhs: &mut [f64],
+        tol: f64,
+        max_iters: usize,
+    ) -> Result<usize, NewtonError> {
+        NewtonError::check_len("matrix values (nnz)", self.nnz(), values.len())?;
+        NewtonError::check_len("right-hand side", self.pattern.n, rhs.len())?;
+        let kind = self.last.ok_or(NewtonError::NotFactorized)?;
+        self.pattern.check_values(values)?;
+        self.work.b.copy_from_slice(rhs);
+        let iters = self.iterate_preconditioned(kind, values, rhs, (tol, max_iters));
+        let (Ok(k) | Err(k)) = iters;
+        self.stats.linear_iterations += k;
+        match iters {
+            Ok(k) => {
+                self.stats.solves += 1;
+                Ok(k)
             }
-            FactorizationKind::Ldlt => {
-                let c = self.chol.as_ref().expect("Cholesky state");
-                LdltRef::new(&c.symbolic, &c.l_values).solve_in_place_with_conj(
-                    Conj::No,
-                    x,
-                    Par::Seq,
-                    stack,
-                );
-            }
-            FactorizationKind::Lu => {
-                let st = self.lu.as_ref().expect("LU state");
-                let row_perm = PermRef::new_checked(&st.row_perm_fwd, &st.row_perm_inv, n);
-                let col_perm = PermRef::new_checked(&st.col_perm_fwd, &st.col_perm_inv, n);
-                match &st.numeric {
-                    LuNumeric::Simplicial { lu, .. } => lu.solve_in_place_with_conj(
-                        row_perm,
-                        col_perm,
-                        Conj::No,
-                        x,
-                        Par::Seq,
-                        stack,
-                    ),
-                    LuNumeric::Supernodal(sn) => sn.lu.solve_in_place_with_conj(
-                        row_perm,
-                        col_perm,
-                        Conj::No,
-                        x,
-                        Par::Seq,
-                        stack,
-                    ),
-                }
+            Err(k) => {
+                let work = &mut self.work;
+                let residual = self.pattern.residual(values, rhs, &work.b, &mut work.r);
+                Err(NewtonError::LinearNotConverged {
+                    iters: k,
+                    residual: residual / norm_inf(&work.b).max(f64::MIN_POSITIVE),
+                })
             }
         }
+    }
+
+    /// CG (SPD) or Richardson (General) for `b = work.b` preconditioned with the current factor
+    /// (`f32` when the last `factorize` kept one, else the `f64` factor `kind`);
+    /// `Ok(iterations)` or `Err(iterations)`.
+    fn iterate_preconditioned(
+        &mut self,
+        kind: FactorizationKind,
+        values: &[f64],
+        x: &mut [f64],
+        (tol, max_iters): (f64, usize),
+    ) -> Result<usize, usize> {
+        let (cholesky, lu, mem) = (
+            self.cholesky.as_ref(),
+            self.lu.as_ref(),
+            &mut self.scratch.mem,
+        );
+        let (mixed, f32_factor) = (&mut self.mixed, self.mixed_active);
+        let apply = |z: &mut [f64]| {
+            if f32_factor {
+                let m = mixed.as_mut().expect("mixed state");
+                m.apply(cholesky.expect("Cholesky state"), z, mem);
+            } else {
+                solve_f64(kind, cholesky, lu, z, 1, mem);
+            }
+        };
+        let limits = (tol, max_iters);
+        iterative::preconditioned(&self.pattern, values, &mut self.work, x, limits, apply)
     }
 
     /// Try LL^T first again (after an indefinite matrix made the solver start at LDL^T).
@@ -692,7 +608,7 @@ impl LinearSolver {
     /// Flops of a Cholesky factorization (`sum_j c_j^2`, see [`factor_flops`](Self::factor_flops))
     /// fixed by the symbolic analysis and its ordering; `None` for a General solver.
     pub fn cholesky_flops(&self) -> Option<f64> {
-        self.chol.as_ref().map(|c| c.flops)
+        self.cholesky.as_ref().map(CholeskyFactor::flops)
     }
 
     /// Flop estimate of the last successful numeric factorization, for a GFLOP/s figure.
@@ -710,11 +626,6 @@ impl LinearSolver {
     pub fn factor_flops(&self) -> f64 {
         self.stats.last_factor_flops
     }
-}
-
-/// First `(row, col)` whose transpose `(col, row)` is missing from the pattern.
-fn first_asymmetric_entry(p: &SparsePattern) -> Option<(usize, usize)> {
-    p.first_asymmetric_entry()
 }
 
 #[cfg(test)]
@@ -795,66 +706,5 @@ mod tests {
         let a = [4.0, 1.0, 0.5, 1.0, 4.0, 1.0, 0.5, 1.0, 4.0];
         ls.factorize(&a).unwrap();
         assert_eq!(ls.factor_flops(), 14.0);
-    }
-
-    #[test]
-    fn fused_f32_gather_gives_the_bits_of_faers_permuting_factorization() {
-        // A 2D grid Laplacian plus identity, 3 dofs per node, under AMD: supernodal.
-        let m = 12;
-        let mut entries = Vec::new();
-        for y in 0..m {
-            for x in 0..m {
-                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let (x2, y2) = (x + dx, y + dy);
-                    if x2 < m && y2 < m {
-                        for a in 0..3 {
-                            for b in 0..3 {
-                                let (i, j) = (3 * (x + m * y) + a, 3 * (x2 + m * y2) + b);
-                                entries.extend([(i, j), (j, i)]);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        let p = SparsePattern::from_entries(3 * m * m, &entries).unwrap();
-        let values: Vec<f64> = (0..p.dim())
-            .flat_map(|j| (p.col_ptr()[j]..p.col_ptr()[j + 1]).map(move |s| (j, s)))
-            .map(|(j, s)| {
-                let i = p.row_idx()[s];
-                if i == j {
-                    40.0
-                } else {
-                    -1.0 / (1.0 + ((i * 7 + j * 3) % 5) as f64)
-                }
-            })
-            .collect();
-        let mut ls = LinearSolver::new(&p, MatrixKind::SymmetricPositiveDefinite).unwrap();
-        assert_eq!(ls.cholesky_is_supernodal(), Some(true));
-        ls.set_precision(FactorPrecision::Mixed);
-        assert!(ls.mixed.as_ref().unwrap().permuted.is_some());
-        ls.factorize(&values).unwrap();
-        assert!(ls.factor_is_f32());
-        // faer's own path: f32 values in slot order, permuted inside factorize_numeric_llt.
-        let a32: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-        let c = ls.chol.as_ref().unwrap();
-        let mut l32 = vec![0.0f32; c.symbolic.len_val()];
-        let mut mem = MemBuffer::new(cholesky::cholesky_scratch(&c.symbolic, Par::Seq, true));
-        c.symbolic
-            .factorize_numeric_llt::<f32>(
-                &mut l32,
-                faer::sparse::SparseColMatRef::new(ls.symbolic_matrix(), &a32[..]),
-                faer::Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .unwrap();
-        let fused = &ls.mixed.as_ref().unwrap().l32;
-        assert!(fused
-            .iter()
-            .zip(&l32)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }
