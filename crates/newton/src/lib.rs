@@ -13,9 +13,13 @@
 #![warn(missing_docs)]
 
 mod error;
+mod line_search;
 mod linear;
 mod newton;
+mod options;
 mod pattern;
+mod problem;
+mod report;
 mod reuse;
 mod shift;
 
@@ -26,11 +30,11 @@ pub use linear::{
     MIXED_BACKWARD_ERROR_TARGET, MIXED_BACKWARD_ERROR_TOL, MIXED_MIN_FLOPS, ND_LEAF,
     REFINEMENT_CONTRACTION,
 };
-pub use newton::{
-    NewtonObserver, NewtonOptions, NewtonReport, NewtonSolver, NewtonState, NoObserver,
-    NonlinearProblem, Termination, NONMONOTONE_MAX_MEMORY, STALL_RATE,
-};
+pub use newton::NewtonSolver;
+pub use options::{NewtonOptions, NONMONOTONE_MAX_MEMORY, STALL_RATE};
 pub use pattern::SparsePattern;
+pub use problem::NonlinearProblem;
+pub use report::{NewtonObserver, NewtonReport, NewtonState, NoObserver, Termination};
 pub use reuse::{JacobianReuse, MAX_CONTRACTION_RATE, MAX_FACTORIZATION_AGE};
 pub use shift::{SHIFT_INITIAL, SHIFT_LOWER, SHIFT_MAX, SHIFT_MIN, SHIFT_RAISE};
 
