@@ -85,6 +85,8 @@ pub struct Summary {
     pub stable_dt: Vec<sections::stable_dt::SceneLimits>,
     /// Work-precision per scene.
     pub work_precision: Vec<sections::work_precision::SceneWorkPrecision>,
+    /// The frame-budget table on the cloth.
+    pub frame_budget: sections::frame_budget::BudgetSummary,
     /// Energy against time.
     pub energy: Vec<sections::energy::EnergyChart>,
     /// Phase portrait.
@@ -160,6 +162,9 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let (work_precision, wp_section) = sections::work_precision::build(&ctx, &limits)?;
     timed("work-precision (timed)", t);
     let t = Instant::now();
+    let (frame_budget, budget_section) = sections::frame_budget::build(&ctx)?;
+    timed("frame budget (timed)", t);
+    let t = Instant::now();
     let (energy, phase_portrait, [energy_section, phase_section]) = sections::energy::build(&ctx)?;
     timed("energy and phase portrait", t);
     let t = Instant::now();
@@ -176,6 +181,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         stability_section,
         stable_section,
         wp_section,
+        budget_section,
         energy_section,
         phase_section,
         failures_section,
@@ -193,6 +199,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         stability,
         stable_dt,
         work_precision,
+        frame_budget,
         energy,
         phase_portrait,
         failures,

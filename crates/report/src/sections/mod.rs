@@ -1,6 +1,7 @@
 //! The sections of the page, one module each; each returns its summary and its HTML.
 pub mod energy;
 pub mod failures;
+pub mod frame_budget;
 pub mod ledger;
 pub mod methods;
 pub mod replay;
@@ -14,11 +15,12 @@ use timestep_integrators::Integrator;
 use timestep_scenes::Scene;
 
 /// The ids of the page's sections, in page order (each is an `<section id=...>`).
-pub const SECTION_IDS: [&str; 9] = [
+pub const SECTION_IDS: [&str; 10] = [
     "methods",
     "stability",
     "stable-dt",
     "work-precision",
+    "frame-budget",
     "energy",
     "phase-portrait",
     "failures",
