@@ -3,4 +3,5 @@
 pub mod at_stable_dt;
 pub mod baseline;
 pub mod dt_limit;
+pub mod position_based;
 pub mod step;

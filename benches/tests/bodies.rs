@@ -97,3 +97,12 @@ fn baseline_bodies_run_once() {
         body(10);
     }
 }
+
+#[test]
+fn projective_dynamics_bodies_run_once() {
+    use timestep_benches::groups::position_based::{setup_body, step_body};
+    for accelerate in timestep_integrators::Acceleration::ALL {
+        assert!(step_body(SCENE, 3, accelerate)(2) > std::time::Duration::ZERO);
+    }
+    assert!(setup_body(SCENE)(1) > std::time::Duration::ZERO);
+}
