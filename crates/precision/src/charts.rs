@@ -1,9 +1,10 @@
-//! The work-precision charts, drawn by the stability crate's log-log plot (one style).
+//! The work-precision charts as chart inputs, drawn by the log-log chart of `timestep-charts`.
 use crate::error::PrecisionError;
 use crate::points::PointsFile;
 use crate::sweep::Point;
 use std::path::Path;
-use timestep_stability::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+use timestep_charts::{plot_log_log, ChartError, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+use timestep_stability::StabilityError;
 
 /// What the edge markers mean, under every chart.
 const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the bottom edge: \
@@ -68,12 +69,38 @@ pub fn error_vs_dt_chart(wp: &PointsFile) -> LogLogChart {
     )
 }
 
+/// A chart that could not be written, as the stability crate's plot error (as before the
+/// charts had a crate of their own).
+fn plot_error(e: ChartError) -> PrecisionError {
+    PrecisionError::Stability(StabilityError::Plot {
+        path: e.path,
+        reason: e.reason,
+    })
+}
+
 /// Write [`work_precision_chart`] as an SVG to `path`.
 pub fn write_work_precision_svg(path: &Path, wp: &PointsFile) -> Result<(), PrecisionError> {
-    Ok(plot_log_log(path, &work_precision_chart(wp))?)
+    plot_log_log(path, &work_precision_chart(wp)).map_err(plot_error)
 }
 
 /// Write [`error_vs_dt_chart`] as an SVG to `path`.
 pub fn write_error_vs_dt_svg(path: &Path, wp: &PointsFile) -> Result<(), PrecisionError> {
-    Ok(plot_log_log(path, &error_vs_dt_chart(wp))?)
+    plot_log_log(path, &error_vs_dt_chart(wp)).map_err(plot_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use timestep_charts::PALETTE;
+
+    #[test]
+    fn every_method_of_a_chart_gets_its_own_colour() {
+        let methods =
+            timestep_integrators::registry().len() + timestep_integrators::pair_names().len();
+        assert!(methods <= PALETTE.len(), "{methods} methods");
+        for (i, a) in PALETTE.iter().enumerate() {
+            for b in &PALETTE[..i] {
+                assert_ne!(a, b);
+            }
+        }
+    }
 }

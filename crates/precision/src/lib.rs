@@ -30,8 +30,8 @@ pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,
     WorkPrecision, TOLERANCES,
 };
-/// The chart types the stability crate draws (re-exported: the charts here return them).
-pub use timestep_stability::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+/// The chart types `timestep-charts` draws (re-exported: the charts here return them).
+pub use timestep_charts::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

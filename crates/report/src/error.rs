@@ -44,3 +44,14 @@ pub enum ReportError {
     #[error("JSON summary: {0}")]
     Json(#[from] serde_json::Error),
 }
+
+/// A chart that could not be written is reported as the stability crate's plot error
+/// (`plot PATH: REASON`), as before the charts had a crate of their own.
+impl From<timestep_charts::ChartError> for ReportError {
+    fn from(e: timestep_charts::ChartError) -> Self {
+        ReportError::Stability(timestep_stability::StabilityError::Plot {
+            path: e.path,
+            reason: e.reason,
+        })
+    }
+}

@@ -54,3 +54,13 @@ pub enum StabilityError {
         reason: String,
     },
 }
+
+#[cfg(feature = "charts")]
+impl From<timestep_charts::ChartError> for StabilityError {
+    fn from(e: timestep_charts::ChartError) -> Self {
+        StabilityError::Plot {
+            path: e.path,
+            reason: e.reason,
+        }
+    }
+}

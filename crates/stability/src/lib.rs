@@ -14,29 +14,28 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "charts")]
+mod charts;
 mod error;
 mod limits;
-mod line_plot;
 mod measure;
 mod modal;
 mod plot;
 mod probe;
 mod region;
 
+#[cfg(feature = "charts")]
+pub use charts::{plot_lines, plot_log_log, plot_method, plot_overlay};
 pub use error::StabilityError;
 pub use limits::{
     axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,
 };
-pub use line_plot::{plot_lines, ChartLine, LineChart};
 pub use measure::{
     check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, search_step_bound,
     DtLimitReport, Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
-pub use plot::{
-    plot_log_log, plot_method, plot_overlay, Edge, FlaggedPoint, LogLogChart, LogLogSeries,
-    MethodRegions, PlotWindow,
-};
+pub use plot::{MethodRegions, PlotWindow};
 pub use probe::{
     amplification, amplification_kc, analytic_r, first_order_method, method_history,
     oscillator_radius, oscillator_system, probed_r, spectral_radius_2x2, Amplification,
@@ -45,6 +44,9 @@ pub use probe::{
 pub use region::{
     complex_radius, complex_region, contour, oscillator_region, ComplexRadius, RegionGrid,
 };
+/// The chart inputs, drawn by `timestep-charts` (re-exported: the plots here take them).
+#[cfg(feature = "charts")]
+pub use timestep_charts::{ChartLine, Edge, FlaggedPoint, LineChart, LogLogChart, LogLogSeries};
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

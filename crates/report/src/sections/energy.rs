@@ -6,8 +6,8 @@ use crate::runs::{trace, Trace};
 use crate::ReportError;
 use rayon::prelude::*;
 use serde::Serialize;
+use timestep_charts::{plot_lines, ChartLine, LineChart};
 use timestep_scenes::Scene;
-use timestep_stability::{plot_lines, ChartLine, LineChart};
 
 /// One run of the energy charts.
 #[derive(Debug, Clone, Serialize)]

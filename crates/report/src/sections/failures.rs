@@ -5,8 +5,9 @@ use crate::html::{command, escape, figure, run_command, table};
 use crate::numbers::{format_number, round4, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
+use timestep_charts::{plot_lines, LineChart};
 use timestep_integrators::by_name;
-use timestep_stability::{analyse, plot_lines, predicted_dt, LineChart};
+use timestep_stability::{analyse, predicted_dt};
 
 /// One method's run on the cloth at the frame step.
 #[derive(Debug, Clone, Serialize)]

@@ -7,7 +7,7 @@ use crate::numbers::{format_number, round4};
 use crate::runs::Trace;
 use crate::ReportError;
 use serde::Serialize;
-use timestep_stability::{plot_lines, LineChart};
+use timestep_charts::{plot_lines, LineChart};
 
 /// One method's totals.
 #[derive(Debug, Clone, Serialize)]

@@ -1,7 +1,7 @@
-//! Linear-axis line charts (energy against time, phase portraits) in the style of the region
-//! plots: the same palette, fonts, mesh and legend.
-use crate::plot::{plot_error, PALETTE};
-use crate::StabilityError;
+//! Line charts on linear axes (energy against time, phase portraits), legend in the upper
+//! right corner.
+use crate::error::ChartError;
+use crate::style::{draw_legend, palette, CAPTION, DASH, MARGIN, REFERENCE_GREY};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -70,8 +70,8 @@ fn segments(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64
 }
 
 /// Write `chart` as an SVG to `path`.
-pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> {
-    let err = |x: &dyn std::fmt::Display| plot_error(path, x.to_string());
+pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), ChartError> {
+    let err = |x: &dyn std::fmt::Display| ChartError::new(path, x);
     let all = || chart.lines.iter().flat_map(|l| l.points.iter());
     let x = chart
         .x_range
@@ -82,8 +82,8 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> 
     let root = SVGBackend::new(path, chart.size).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
     let mut c = ChartBuilder::on(&root)
-        .caption(&chart.title, ("sans-serif", 18))
-        .margin(12)
+        .caption(&chart.title, CAPTION)
+        .margin(MARGIN)
         .x_label_area_size(40)
         .y_label_area_size(64)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
@@ -96,15 +96,15 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> 
         .map_err(|x| err(&x))?;
     for line in &chart.lines {
         let color = if line.reference {
-            RGBColor(120, 120, 120)
+            REFERENCE_GREY
         } else {
-            PALETTE[line.color % PALETTE.len()]
+            palette(line.color)
         };
         let style = color.stroke_width(if line.reference { 1 } else { 2 });
         let mut labelled = false;
         for seg in segments(&line.points, x, y) {
             let anno = if line.reference {
-                c.draw_series(DashedLineSeries::new(seg, 6, 4, style))
+                c.draw_series(DashedLineSeries::new(seg, DASH.0, DASH.1, style))
                     .map_err(|x| err(&x))?
             } else {
                 c.draw_series(LineSeries::new(seg, style))
@@ -123,12 +123,7 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> 
                 .map_err(|x| err(&x))?;
         }
     }
-    c.configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.85))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|x| err(&x))?;
+    draw_legend(&mut c, SeriesLabelPosition::UpperRight).map_err(|x| err(&x))?;
     root.present().map_err(|x| err(&x))
 }
 
