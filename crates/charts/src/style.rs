@@ -3,7 +3,7 @@ use plotters::prelude::*;
 
 /// Matplotlib's ten colours, then three more so that all thirteen methods of a chart
 /// (ten fixed-step, three embedded pairs) differ; as `(red, green, blue)`.
-pub const PALETTE: [(u8, u8, u8); 13] = [
+pub const PALETTE: [(u8, u8, u8); 15] = [
     (31, 119, 180),
     (255, 127, 14),
     (44, 160, 44),
@@ -17,6 +17,8 @@ pub const PALETTE: [(u8, u8, u8); 13] = [
     (0, 0, 0),
     (230, 171, 2),
     (0, 109, 91),
+    (153, 51, 102),
+    (86, 180, 233),
 ];
 
 /// Colour `index` of the palette (it wraps around).

@@ -103,7 +103,7 @@ fn configured(name: &str, settings: MethodSettings) -> Box<dyn Integrator> {
 }
 
 /// The standard candidates: symplectic Euler at 20-320 steps per frame, XPBD at 1-40
-/// substeps, backward Euler and linearized backward Euler at one step, projective dynamics
+/// substeps (and at 5-20 with 2 or 4 passes), backward Euler and linearized backward Euler at one step, projective dynamics
 /// at one step with 5-50 iterations under every acceleration.
 pub fn standard_candidates() -> Vec<BudgetCandidate> {
     let mut list = Vec::new();
@@ -119,11 +119,17 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         push(format!("symplectic-euler x{n}"), m, n);
     }
     for n in [1, 2, 5, 10, 20, 40] {
-        push(
-            format!("xpbd x{n}"),
-            configured("xpbd", MethodSettings::default()),
-            n,
-        );
+        let m = configured("xpbd", MethodSettings::default());
+        push(format!("xpbd x{n}"), m, n);
+    }
+    // More Gauss-Seidel passes per substep: less stretch left for the same substeps.
+    for (n, iterations) in [(5, 4), (10, 2), (10, 4), (20, 2)] {
+        let settings = MethodSettings {
+            iterations: Some(iterations),
+            ..MethodSettings::default()
+        };
+        let m = configured("xpbd", settings);
+        push(format!("xpbd x{n} {iterations} it"), m, n);
     }
     for name in ["backward-euler", "linearized-backward-euler"] {
         push(
