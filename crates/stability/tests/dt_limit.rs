@@ -103,6 +103,14 @@ fn velocity_verlet_map(k: f64, c: f64, (x, v): (f64, f64)) -> (f64, f64) {
     (x1, v_half + 0.5 * (-k * x1 - c * v_pred))
 }
 
+/// XPBD on `x'' = -k x - c x'` (drag, unit mass), dt = 1, one pass, as `docs/methods.md`
+/// writes it: `v1 = v - c v`, `x~ = x + v1`, `x' = x~ / (1 + k)` (the constraint solved with
+/// compliance `1/k`), `v' = x' - x`.
+fn xpbd_map(k: f64, c: f64, (x, v): (f64, f64)) -> (f64, f64) {
+    let x1 = (x + (1.0 - c) * v) / (1.0 + k);
+    (x1, x1 - x)
+}
+
 /// Independent stability limits in `w dt` on the damped oscillator with damping ratio `zeta`.
 fn theory_limit(method: &str, zeta: f64) -> Limit {
     let heun = |z: Complex64| 1.0 + z + z * z / 2.0;
@@ -123,10 +131,18 @@ fn theory_limit(method: &str, zeta: f64) -> Limit {
                 velocity_verlet_map(k, c, (0.0, 1.0)),
             )
         })),
-        // A-stable: |R| <= 1 on the whole closed left half-plane.
-        "backward-euler" | "linearized-backward-euler" | "implicit-midpoint" | "bdf2" => {
-            Limit::Infinite
-        }
+        // A-stable: |R| <= 1 on the whole closed left half-plane. Projective dynamics is
+        // backward Euler exactly on a linear spring and drag.
+        "backward-euler"
+        | "linearized-backward-euler"
+        | "implicit-midpoint"
+        | "bdf2"
+        | "projective-dynamics" => Limit::Infinite,
+        "xpbd" => first_crossing(|s| {
+            let (k, c) = (s * s, 2.0 * zeta * s);
+            radius_2x2(xpbd_map(k, c, (1.0, 0.0)), xpbd_map(k, c, (0.0, 1.0)))
+        })
+        .map_or(Limit::Infinite, Limit::Finite),
         other => panic!("no theory for {other}"),
     }
 }

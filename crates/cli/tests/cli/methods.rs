@@ -16,6 +16,8 @@ fn every_method_is_listed_with_order_and_kind() {
         ("linearized-backward-euler", 1, "implicit"),
         ("implicit-midpoint", 2, "implicit"),
         ("bdf2", 2, "implicit"),
+        ("xpbd", 1, "implicit"),
+        ("projective-dynamics", 1, "implicit"),
         ("bs3", 3, "explicit"),
         ("dopri5", 5, "explicit"),
         ("tsit5", 5, "explicit"),

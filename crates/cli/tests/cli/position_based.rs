@@ -123,7 +123,9 @@ fn budget_ms_refuses_bad_budgets_and_other_advice_options() {
 fn every_option_gives_the_same_bits_at_every_thread_count() {
     use crate::determinism::assert_deterministic;
     let dt = "0.016666666666666666";
-    let base = ["run", "--scene", "cloth-16", "--dt", dt, "--t-end", "0.5", "--json"];
+    let base = [
+        "run", "--scene", "cloth-16", "--dt", dt, "--t-end", "0.5", "--json",
+    ];
     let with = |extra: &[&'static str]| {
         let mut args = base.to_vec();
         args.extend_from_slice(extra);

@@ -26,7 +26,7 @@ fn entry<'a>(list: &'a [Value], method: &str) -> &'a Value {
 #[test]
 fn stability_json_has_the_intercepts_with_inf_zero_and_null() {
     let list = json(&["stability", "--json"]);
-    assert_eq!(list.len(), 10);
+    assert_eq!(list.len(), 12);
     for e in &list {
         let keys: Vec<&str> = e.as_object().unwrap().keys().map(|k| k.as_str()).collect();
         for k in ["method", "real_limit", "imag_limit", "oscillator_wdt_limit"] {
@@ -88,7 +88,7 @@ fn unknown_method_or_scene_exits_2_naming_the_flag() {
 #[test]
 fn dt_limit_json_on_the_oscillators() {
     let list = json(&["dt-limit", "--scene", "damped-oscillator", "--json"]);
-    assert_eq!(list.len(), 10);
+    assert_eq!(list.len(), 12);
     for e in &list {
         let p = &e["dt_predicted"];
         let m = &e["dt_measured"];

@@ -188,7 +188,10 @@ impl Lbfgs {
             .zip(xs)
             .zip(self.trial_grad.iter().zip(&self.grad));
         let sy: f64 = pairs.map(|((tr, x0), (gt, g))| (tr - x0) * (gt - g)).sum();
-        if sy.is_nan() || sy <= 0.0 {
+        // Skipped when not positive, or so small that 1 / (s . y) overflows (a state decayed
+        // to subnormal numbers).
+        let rho = 1.0 / sy;
+        if sy.is_nan() || sy <= 0.0 || !rho.is_finite() {
             return;
         }
         let history = self.s.len();
@@ -204,7 +207,7 @@ impl Lbfgs {
             *s = tr - x0;
             *y = gt - g;
         }
-        self.rho[k] = 1.0 / sy;
+        self.rho[k] = rho;
         self.newest = k;
         self.len = (self.len + 1).min(history);
     }

@@ -6,8 +6,7 @@ use crate::numbers::{format_number, round4};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
-    frame_budget, standard_candidates, BudgetEntry, FrameBudget, BUDGETS_MS, ERROR_TIME,
-    RUN_TIME,
+    frame_budget, standard_candidates, BudgetEntry, FrameBudget, BUDGETS_MS, ERROR_TIME, RUN_TIME,
 };
 
 /// One candidate's measures as the page shows them (4 digits).
@@ -55,7 +54,11 @@ fn text(x: Option<f64>) -> String {
 
 /// The verdict table: one row per budget, the winner, then each method's best.
 fn verdict_table(t: &FrameBudget) -> String {
-    let methods: Vec<&str> = t.budgets[0].best.iter().map(|b| b.method.as_str()).collect();
+    let methods: Vec<&str> = t.budgets[0]
+        .best
+        .iter()
+        .map(|b| b.method.as_str())
+        .collect();
     let mut header = vec!["budget (ms/frame)", "winner (lowest error at 0.5 s)"];
     header.extend(methods.iter().copied());
     let rows: Vec<Vec<String>> = t
