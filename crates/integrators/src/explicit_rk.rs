@@ -390,6 +390,10 @@ impl Integrator for ExplicitRk {
         }
     }
 
+    fn embedded_pair(&self) -> Option<&ExplicitRk> {
+        self.tableau.embedded.is_some().then_some(self)
+    }
+
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
         let dim = 2 * system.dof();
         Ok(Box::new(RkStepper {

@@ -67,6 +67,10 @@ pub use simulation::{
     planned_steps, simulate, simulate_observed, step_count, ObservedEnergy, RunOptions, RunSummary,
     DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR,
 };
+pub use simulation::{
+    simulate_scheduled, AdaptiveSchedule, DivergenceWatch, RunPlan, Schedule, ScheduledSummary,
+    Stepping,
+};
 pub use symplectic_euler::SymplecticEuler;
 pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};
 pub use timestep_newton::NewtonOptions;

@@ -123,6 +123,12 @@ pub trait Integrator: Send + Sync {
         None
     }
 
+    /// The method as an embedded pair, when it has an error estimate for error-controlled
+    /// steps ([`simulate_adaptive`](crate::simulate_adaptive)); `None` for the others.
+    fn embedded_pair(&self) -> Option<&crate::ExplicitRk> {
+        None
+    }
+
     /// Allocate everything needed to step `system`; `step` then allocates nothing.
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError>;
 }

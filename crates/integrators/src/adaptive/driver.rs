@@ -1,8 +1,10 @@
+//! The error-controlled schedule: trial steps accepted by their error estimate, frames by
+//! dense output, the stiffness test.
 use super::{FrameClock, PiController, StiffnessDetector, StiffnessReport, Tolerances};
 use crate::error::AdaptiveError;
+use crate::simulation::{is_diverged, DivergenceWatch, StepBudget};
 use crate::{
-    pair_names, ExplicitRk, IntegratorError, ParticleOde, StepError, DEFAULT_MAX_STEPS,
-    ENERGY_RISE_FACTOR,
+    pair_names, ExplicitRk, IntegratorError, ParticleOde, RkCache, StepError, DEFAULT_MAX_STEPS,
 };
 use timestep_model::{State, System};
 
@@ -110,7 +112,7 @@ pub struct AdaptiveSummary {
 impl AdaptiveSummary {
     /// True when the run met a divergence condition or stopped on a failure.
     pub fn diverged(&self) -> bool {
-        self.diverged_step.is_some() || self.failure.is_some()
+        is_diverged(self.diverged_step, self.failure.as_ref())
     }
 }
 
@@ -134,6 +136,29 @@ pub fn simulate_adaptive(
     options: &AdaptiveOptions,
     observe: &mut dyn FnMut(Observation, &State),
 ) -> Result<AdaptiveSummary, AdaptiveError> {
+    let fsal = check_adaptive(system, method, state, options)?;
+    let mut run = PairRun::new(system, method, state, options, fsal, observe);
+    (run.observe)(Observation::Step(0), state);
+    if run.clock.is_some() {
+        (run.observe)(Observation::Frame(0), state);
+        run.summary.frames = 1;
+    }
+    if options.t_end.partial_cmp(&state.t) != Some(std::cmp::Ordering::Greater) {
+        return Ok(run.summary.with_watch(&run.watch));
+    }
+    let t = run.steps(state);
+    Ok(run.finish(state, t))
+}
+
+/// Refuse before the first step what does not fit: a method without an error estimate,
+/// an initial step or a state that does not fit, a frame interval that is not positive and
+/// finite, frames from a pair without dense output. Returns whether the pair is FSAL.
+fn check_adaptive(
+    system: &System,
+    method: &ExplicitRk,
+    state: &State,
+    options: &AdaptiveOptions,
+) -> Result<bool, AdaptiveError> {
     let Some(pair) = &method.tableau.embedded else {
         return Err(IntegratorError::NotAdaptive {
             name: method.tableau.name.into(),
@@ -141,7 +166,6 @@ pub fn simulate_adaptive(
         }
         .into());
     };
-    let n = system.dof();
     crate::method::check_step(system, state, options.initial_dt.unwrap_or(1.0))?;
     if let Some(every) = options.frame_interval {
         if !(every.is_finite() && every > 0.0) {
@@ -152,193 +176,296 @@ pub fn simulate_adaptive(
             .into());
         }
     }
-    let frames_wanted = options.frame_interval.is_some();
-    if frames_wanted && pair.dense.is_none() {
+    if options.frame_interval.is_some() && pair.dense.is_none() {
         return Err(IntegratorError::BadTableau {
             name: method.tableau.name.into(),
             problem: "no dense output for frames".into(),
         }
         .into());
     }
-    let ode = ParticleOde { system };
-    let dim = 2 * n;
-    let t0 = state.t;
-    let t_end = options.t_end;
-    let (rtol, atol) = (options.tolerances.rtol(), options.tolerances.atol());
-    let dt_max = options.dt_max.unwrap_or(f64::INFINITY).min(t_end - t0);
-    let mut cache = method.cache(dim);
-    let mut y0 = vec![0.0; dim];
-    let mut y1 = vec![0.0; dim];
-    let mut dense = vec![0.0; if frames_wanted { dim } else { 0 }];
-    y0[..n].copy_from_slice(&state.x);
-    y0[n..].copy_from_slice(&state.v);
-    let mut trial = state.clone();
-    let mut frame = state.clone();
-    let mut controller = options
-        .controller
-        .unwrap_or_else(|| PiController::for_method(method));
-    let mut detector = pair.stiffness.map(|s| StiffnessDetector::new(s.limit));
-    let mut clock = options
-        .frame_interval
-        .map(|every| FrameClock::new(t0, every));
-    let e0 = system.total_energy(state);
-    let mut summary = AdaptiveSummary {
-        accepted_steps: 0,
-        rejected_steps: 0,
-        dt_min: f64::INFINITY,
-        dt_max: 0.0,
-        first_dt: 0.0,
-        stiffness_detected: false,
-        stiffness: None,
-        frames: 0,
-        force_evals: 0,
-        diverged_step: None,
-        diverged_time: None,
-        non_finite: false,
-        energy_initial: e0,
-        energy_final: e0,
-        energy_max: e0,
-        failure: None,
-    };
-    observe(Observation::Step(0), state);
-    if frames_wanted {
-        observe(Observation::Frame(0), state);
-        summary.frames = 1;
+    Ok(pair.fsal)
+}
+
+impl AdaptiveSummary {
+    /// A summary of no steps yet.
+    fn empty() -> Self {
+        Self {
+            accepted_steps: 0,
+            rejected_steps: 0,
+            dt_min: f64::INFINITY,
+            dt_max: 0.0,
+            first_dt: 0.0,
+            stiffness_detected: false,
+            stiffness: None,
+            frames: 0,
+            force_evals: 0,
+            diverged_step: None,
+            diverged_time: None,
+            non_finite: false,
+            energy_initial: 0.0,
+            energy_final: 0.0,
+            energy_max: 0.0,
+            failure: None,
+        }
     }
-    if t_end.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
-        return Ok(summary);
+
+    /// The watch's energies and divergence, taken into the summary.
+    fn with_watch(self, watch: &DivergenceWatch) -> Self {
+        Self {
+            diverged_step: watch.diverged_step,
+            diverged_time: watch.diverged_time,
+            non_finite: watch.non_finite,
+            energy_initial: watch.energy_initial,
+            energy_final: watch.energy_final,
+            energy_max: watch.energy_max,
+            ..self
+        }
     }
-    let mut h = match options.initial_dt {
-        Some(dt) => dt.min(dt_max),
-        None => method.initial_step(&mut cache, &ode, t0, &y0, rtol, atol, dt_max),
-    };
-    summary.first_dt = h;
-    // `initial_step` leaves f(t0, y0) as the first stage.
-    let mut first_known = options.initial_dt.is_none();
-    let mut t = t0;
-    let mut in_a_row = 0;
-    let mut attempts = 0;
-    let mut last_short = None;
-    let mut last_frame_t = t0;
-    while t < t_end {
-        let mut last = false;
-        // Land on t_end, and do not leave a sliver for a last step (`dopri5.f`: 1.01 h).
-        if t + 1.01 * h >= t_end {
-            h = t_end - t;
-            last = true;
+}
+
+/// One error-controlled run in progress: the pair's buffers, the controller, the watch and
+/// the observer. `y0` holds the current state as one vector, `y1` the trial step's.
+struct PairRun<'a, 'o> {
+    system: &'a System,
+    method: &'a ExplicitRk,
+    options: &'a AdaptiveOptions,
+    ode: ParticleOde<'a>,
+    fsal: bool,
+    cache: RkCache,
+    y0: Vec<f64>,
+    y1: Vec<f64>,
+    dense: Vec<f64>,
+    trial: State,
+    frame: State,
+    controller: PiController,
+    detector: Option<StiffnessDetector>,
+    clock: Option<FrameClock>,
+    watch: DivergenceWatch,
+    budget: StepBudget,
+    summary: AdaptiveSummary,
+    last_short: Option<f64>,
+    last_frame_t: f64,
+    observe: &'o mut dyn FnMut(Observation, &State),
+}
+
+impl<'a, 'o> PairRun<'a, 'o> {
+    /// Allocate every buffer of the run from `state` (nothing is allocated after this).
+    fn new(
+        system: &'a System,
+        method: &'a ExplicitRk,
+        state: &State,
+        options: &'a AdaptiveOptions,
+        fsal: bool,
+        observe: &'o mut dyn FnMut(Observation, &State),
+    ) -> Self {
+        let n = system.dof();
+        let dim = 2 * n;
+        let frames_wanted = options.frame_interval.is_some();
+        let mut y0 = vec![0.0; dim];
+        y0[..n].copy_from_slice(&state.x);
+        y0[n..].copy_from_slice(&state.v);
+        let stiffness = method.tableau.embedded.as_ref().and_then(|p| p.stiffness);
+        Self {
+            system,
+            method,
+            options,
+            ode: ParticleOde { system },
+            fsal,
+            cache: method.cache(dim),
+            y0,
+            y1: vec![0.0; dim],
+            dense: vec![0.0; if frames_wanted { dim } else { 0 }],
+            trial: state.clone(),
+            frame: state.clone(),
+            controller: options
+                .controller
+                .unwrap_or_else(|| PiController::for_method(method)),
+            detector: stiffness.map(|s| StiffnessDetector::new(s.limit)),
+            clock: options
+                .frame_interval
+                .map(|every| FrameClock::new(state.t, every)),
+            watch: DivergenceWatch::new(system.total_energy(state), options.energy_scale),
+            budget: StepBudget {
+                max_steps: options.max_steps,
+                attempts: 0,
+            },
+            summary: AdaptiveSummary::empty(),
+            last_short: None,
+            last_frame_t: state.t,
+            observe,
         }
-        let floor = options.dt_floor.max(16.0 * f64::EPSILON * t.abs());
-        // NaN fails too.
-        if h.is_nan() || h < floor {
-            summary.failure = Some(StepError::StepSizeTooSmall { t, dt: h, floor });
-            break;
-        }
-        if attempts >= options.max_steps {
-            summary.failure = Some(StepError::StepBudgetExhausted { t, dt: h, attempts });
-            break;
-        }
-        attempts += 1;
-        let report = method.trial_step(&mut cache, &ode, t, &y0, &mut y1, h, first_known);
-        first_known = true;
-        let err = method.error_norm(&cache, &y0, &y1, h, rtol, atol);
-        // A NaN error (non-finite trial) is a rejection.
-        if err.is_nan() || err > 1.0 {
-            summary.rejected_steps += 1;
-            in_a_row += 1;
-            if in_a_row > options.max_rejections {
-                summary.failure = Some(StepError::TooManyRejections {
-                    t,
-                    dt: h,
-                    rejections: in_a_row,
-                });
+    }
+
+    /// Step from `state` to `t_end` (or the first failure); returns the time reached.
+    fn steps(&mut self, state: &mut State) -> f64 {
+        let (t0, t_end) = (state.t, self.options.t_end);
+        let (rtol, atol) = (self.options.tolerances.rtol(), self.options.tolerances.atol());
+        let dt_max = self.options.dt_max.unwrap_or(f64::INFINITY).min(t_end - t0);
+        let mut h = match self.options.initial_dt {
+            Some(dt) => dt.min(dt_max),
+            None => self.method.initial_step(
+                &mut self.cache,
+                &self.ode,
+                t0,
+                &self.y0,
+                rtol,
+                atol,
+                dt_max,
+            ),
+        };
+        self.summary.first_dt = h;
+        // `initial_step` leaves f(t0, y0) as the first stage.
+        let mut first_known = self.options.initial_dt.is_none();
+        let mut t = t0;
+        let mut in_a_row = 0;
+        while t < t_end {
+            let mut last = false;
+            // Land on t_end, and do not leave a sliver for a last step (`dopri5.f`: 1.01 h).
+            if t + 1.01 * h >= t_end {
+                h = t_end - t;
+                last = true;
+            }
+            if let Err(e) = self.budget.attempt(t, h, self.options.dt_floor) {
+                self.summary.failure = Some(e);
                 break;
             }
-            h = controller.reject(err, h);
-            continue;
+            let m = self.method;
+            let report = m.trial_step(
+                &mut self.cache,
+                &self.ode,
+                t,
+                &self.y0,
+                &mut self.y1,
+                h,
+                first_known,
+            );
+            first_known = true;
+            let err = m.error_norm(&self.cache, &self.y0, &self.y1, h, rtol, atol);
+            // A NaN error (non-finite trial) is a rejection.
+            if err.is_nan() || err > 1.0 {
+                self.summary.rejected_steps += 1;
+                in_a_row += 1;
+                if in_a_row > self.options.max_rejections {
+                    self.summary.failure = Some(StepError::TooManyRejections {
+                        t,
+                        dt: h,
+                        rejections: in_a_row,
+                    });
+                    break;
+                }
+                h = self.controller.reject(err, h);
+                continue;
+            }
+            in_a_row = 0;
+            let t_new = if last { t_end } else { t + h };
+            if !self.accept(state, t, t_new, h, last, report.end_potential) {
+                break;
+            }
+            first_known = self.fsal;
+            h = self.controller.accept(err, h).min(dt_max);
+            t = t_new;
         }
-        in_a_row = 0;
-        let t_new = if last { t_end } else { t + h };
-        trial.x.copy_from_slice(&y1[..n]);
-        trial.v.copy_from_slice(&y1[n..]);
-        trial.t = t_new;
-        let energy = match report.end_potential {
-            Some(u) => system.kinetic_energy(&trial) + u,
-            None => system.total_energy(&trial),
+        t
+    }
+
+    /// Accept the trial step from `t` to `t_new` (step `h`, `last` when it lands on `t_end`):
+    /// the watch, the stiffness test, the frames it passes, then `state` becomes the trial's.
+    /// False when the trial's energy is not finite (the run stops at `state`).
+    fn accept(
+        &mut self,
+        state: &mut State,
+        t: f64,
+        t_new: f64,
+        h: f64,
+        last: bool,
+        end_potential: Option<f64>,
+    ) -> bool {
+        let n = self.system.dof();
+        self.trial.x.copy_from_slice(&self.y1[..n]);
+        self.trial.v.copy_from_slice(&self.y1[n..]);
+        self.trial.t = t_new;
+        let energy = match end_potential {
+            Some(u) => self.system.kinetic_energy(&self.trial) + u,
+            None => self.system.total_energy(&self.trial),
         };
         if !energy.is_finite() {
-            summary.non_finite = true;
-            summary
-                .diverged_step
-                .get_or_insert(summary.accepted_steps + 1);
-            summary.diverged_time.get_or_insert(t_new);
-            break;
+            self.watch
+                .stop_non_finite(self.summary.accepted_steps + 1, t_new);
+            return false;
         }
-        summary.accepted_steps += 1;
-        let k = summary.accepted_steps;
+        self.summary.accepted_steps += 1;
+        let k = self.summary.accepted_steps;
         if last && k > 1 {
-            last_short = Some(h);
+            self.last_short = Some(h);
         } else {
-            summary.dt_min = summary.dt_min.min(h);
+            self.summary.dt_min = self.summary.dt_min.min(h);
         }
-        summary.dt_max = summary.dt_max.max(h);
-        summary.energy_final = energy;
-        summary.energy_max = summary.energy_max.max(energy);
-        if let Some(scale) = options.energy_scale {
-            if summary.diverged_step.is_none() && energy - e0 > ENERGY_RISE_FACTOR * scale {
-                summary.diverged_step = Some(k);
-                summary.diverged_time = Some(t_new);
-            }
-        }
-        if let Some(d) = detector.as_mut() {
-            if let Some(hl) = method.stiffness_estimate(&cache, &y1, h) {
+        self.summary.dt_max = self.summary.dt_max.max(h);
+        self.watch.record(k, t_new, energy);
+        if let Some(d) = self.detector.as_mut() {
+            if let Some(hl) = self.method.stiffness_estimate(&self.cache, &self.y1, h) {
                 if let Some(found) = d.observe(hl, t_new, h) {
-                    summary.stiffness_detected = true;
-                    summary.stiffness = Some(found);
+                    self.summary.stiffness_detected = true;
+                    self.summary.stiffness = Some(found);
                 }
             }
         }
-        if let Some(c) = clock.as_mut() {
-            while c.due_by(t_new) {
-                let tf = c.next_time();
-                if tf >= t_new {
-                    // On the step's end: the step's own state, no interpolation error.
-                    frame.clone_from(&trial);
-                } else {
-                    let theta = ((tf - t) / h).clamp(0.0, 1.0);
-                    method.dense_output(&cache, &y0, h, theta, &mut dense);
-                    frame.x.copy_from_slice(&dense[..n]);
-                    frame.v.copy_from_slice(&dense[n..]);
-                }
-                frame.t = tf.min(t_new);
-                last_frame_t = frame.t;
-                observe(Observation::Frame(c.next_index()), &frame);
-                summary.frames += 1;
-                c.advance();
+        self.frames(t, t_new, h);
+        std::mem::swap(state, &mut self.trial);
+        std::mem::swap(&mut self.y0, &mut self.y1);
+        self.method.reuse_last_stage(&mut self.cache);
+        (self.observe)(Observation::Step(k), state);
+        true
+    }
+
+    /// Observe the frames due in the accepted step from `t` to `t_new` (the trial state),
+    /// between its ends by dense output.
+    fn frames(&mut self, t: f64, t_new: f64, h: f64) {
+        let n = self.system.dof();
+        let Some(c) = self.clock.as_mut() else {
+            return;
+        };
+        while c.due_by(t_new) {
+            let tf = c.next_time();
+            if tf >= t_new {
+                // On the step's end: the step's own state, no interpolation error.
+                self.frame.clone_from(&self.trial);
+            } else {
+                let theta = ((tf - t) / h).clamp(0.0, 1.0);
+                self.method
+                    .dense_output(&self.cache, &self.y0, h, theta, &mut self.dense);
+                self.frame.x.copy_from_slice(&self.dense[..n]);
+                self.frame.v.copy_from_slice(&self.dense[n..]);
+            }
+            self.frame.t = tf.min(t_new);
+            self.last_frame_t = self.frame.t;
+            (self.observe)(Observation::Frame(c.next_index()), &self.frame);
+            self.summary.frames += 1;
+            c.advance();
+        }
+    }
+
+    /// The summary after the steps ended at `t`: the end frame, the step range, the counts.
+    fn finish(mut self, state: &State, t: f64) -> AdaptiveSummary {
+        let t_end = self.options.t_end;
+        let stopped = self.summary.failure.is_some() || self.watch.non_finite;
+        if let Some(c) = self.clock.as_ref() {
+            // The end state when it is not on the frame grid (the writer's last frame).
+            if !stopped && t == t_end && self.last_frame_t < t_end {
+                (self.observe)(Observation::Frame(c.next_index()), state);
+                self.summary.frames += 1;
             }
         }
-        std::mem::swap(state, &mut trial);
-        std::mem::swap(&mut y0, &mut y1);
-        method.reuse_last_stage(&mut cache);
-        first_known = pair.fsal;
-        observe(Observation::Step(k), state);
-        h = controller.accept(err, h).min(dt_max);
-        t = t_new;
-    }
-    if let Some(c) = clock.as_ref() {
-        // The end state when it is not on the frame grid (the writer's last frame).
-        if summary.failure.is_none() && !summary.non_finite && t == t_end && last_frame_t < t_end {
-            observe(Observation::Frame(c.next_index()), state);
-            summary.frames += 1;
+        let s = &mut self.summary;
+        if s.accepted_steps == 1 {
+            s.dt_min = s.dt_max;
+        } else if s.dt_min == f64::INFINITY {
+            s.dt_min = self.last_short.unwrap_or(0.0);
         }
+        if s.accepted_steps == 0 {
+            s.dt_min = 0.0;
+        }
+        s.force_evals = self.cache.rhs_evals;
+        self.summary.with_watch(&self.watch)
     }
-    if summary.accepted_steps == 1 {
-        summary.dt_min = summary.dt_max;
-    } else if summary.dt_min == f64::INFINITY {
-        summary.dt_min = last_short.unwrap_or(0.0);
-    }
-    if summary.accepted_steps == 0 {
-        summary.dt_min = 0.0;
-    }
-    summary.force_evals = cache.rhs_evals;
-    Ok(summary)
 }
