@@ -4,7 +4,6 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-mod adaptive_run;
 mod advise;
 mod convergence;
 mod dt_limit;

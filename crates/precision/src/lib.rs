@@ -24,7 +24,10 @@ pub use reference::{
     cache_path, energy_error, max_particle_distance, position_error, Reference, ReferenceOptions,
     REFERENCE_METHOD, RESOLVED_FACTOR,
 };
-pub use run::{run_adaptive_once, run_once, run_options, AdaptiveOutcome, RunOutcome};
+pub use run::{
+    run_adaptive_once, run_once, run_options, run_scene, scene_energy_scale, AdaptiveOutcome,
+    RunOutcome, SceneRun,
+};
 pub use scene_hash::scene_hash;
 pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,

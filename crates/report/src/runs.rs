@@ -1,7 +1,11 @@
 //! One observed run of a method on a scene: energy, ledger and (optionally) every state.
 use crate::ReportError;
-use timestep_integrators::{simulate, EnergyLedger, Integrator, RunOptions, RunSummary};
+use timestep_integrators::{
+    AdaptiveError, EnergyLedger, Integrator, RunSummary, Schedule, ScheduledSummary,
+    DEFAULT_MAX_STEPS,
+};
 use timestep_model::State;
+use timestep_precision::{run_scene, RunFailure};
 use timestep_scenes::Scene;
 
 /// What a run observed, step by step (index 0 is the initial state).
@@ -46,48 +50,46 @@ pub fn trace(
     keep_states: bool,
 ) -> Result<Trace, ReportError> {
     let system = &scene.system;
-    let mut stepper = method.init(system)?;
-    let mut state = scene.initial.clone();
     let mut ledger = EnergyLedger::for_order(system, method.order());
-    let options = RunOptions::new(dt, t_end, system.is_passive().then(|| scene.energy_scale()));
-    let mut t = Trace {
-        method: method.info().name,
-        dt,
-        times: Vec::new(),
-        energies: Vec::new(),
-        physical_loss: Vec::new(),
-        numerical_change: Vec::new(),
-        states: Vec::new(),
-        summary: RunSummary {
-            steps: 0,
-            planned_steps: 0,
-            diverged_step: None,
-            diverged_time: None,
-            non_finite: false,
-            energy_initial: 0.0,
-            energy_final: 0.0,
-            energy_max: 0.0,
-            newton_iterations: 0,
-            rejected_steps: 0,
-            failure: None,
-        },
-    };
-    let summary = simulate(
-        system,
-        stepper.as_mut(),
-        &mut state,
-        &options,
-        &mut |_, s| {
+    let mut times = Vec::new();
+    let mut energies = Vec::new();
+    let mut physical_loss = Vec::new();
+    let mut numerical_change = Vec::new();
+    let mut states = Vec::new();
+    let run = run_scene(
+        scene,
+        method,
+        Schedule::Fixed { dt },
+        t_end,
+        DEFAULT_MAX_STEPS,
+        &mut |_, s, _| {
             ledger.observe(system, s);
-            t.times.push(s.t);
-            t.energies.push(system.total_energy(s));
-            t.physical_loss.push(ledger.physical_loss());
-            t.numerical_change.push(ledger.numerical_change());
+            times.push(s.t);
+            energies.push(system.total_energy(s));
+            physical_loss.push(ledger.physical_loss());
+            numerical_change.push(ledger.numerical_change());
             if keep_states {
-                t.states.push(s.clone());
+                states.push(s.clone());
             }
         },
-    )?;
-    t.summary = summary;
-    Ok(t)
+    )
+    .map_err(|e| match e {
+        RunFailure::Setup(e) => ReportError::Integrator(e),
+        RunFailure::Step(e) => ReportError::Step(e),
+        RunFailure::Adaptive(AdaptiveError::Setup(e)) => ReportError::Integrator(e),
+        RunFailure::Adaptive(AdaptiveError::Step(e)) => ReportError::Step(e),
+    })?;
+    let ScheduledSummary::Fixed(summary) = run.summary else {
+        unreachable!("a fixed schedule gives a fixed-dt summary")
+    };
+    Ok(Trace {
+        method: method.info().name,
+        dt,
+        times,
+        energies,
+        physical_loss,
+        numerical_change,
+        states,
+        summary,
+    })
 }

@@ -299,7 +299,10 @@ impl<'a, 'o> PairRun<'a, 'o> {
     /// Step from `state` to `t_end` (or the first failure); returns the time reached.
     fn steps(&mut self, state: &mut State) -> f64 {
         let (t0, t_end) = (state.t, self.options.t_end);
-        let (rtol, atol) = (self.options.tolerances.rtol(), self.options.tolerances.atol());
+        let (rtol, atol) = (
+            self.options.tolerances.rtol(),
+            self.options.tolerances.atol(),
+        );
         let dt_max = self.options.dt_max.unwrap_or(f64::INFINITY).min(t_end - t0);
         let mut h = match self.options.initial_dt {
             Some(dt) => dt.min(dt_max),

@@ -209,7 +209,10 @@ impl FixedRun<'_, '_> {
             let result = stepper.step_into(self.system, &before, state, h);
             if let Some(p) = pending.take() {
                 let energy = self.energy_before(&result, &before);
-                let power = result.as_ref().ok().and_then(|r| r.report.start_damping_power);
+                let power = result
+                    .as_ref()
+                    .ok()
+                    .and_then(|r| r.report.start_damping_power);
                 if !self.close_step(&p, &before, energy, power) {
                     std::mem::swap(state, &mut older);
                     return;

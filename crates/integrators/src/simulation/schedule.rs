@@ -176,7 +176,13 @@ pub fn simulate_scheduled(
         }
         (Schedule::Fixed { dt }, Stepping::Pair(rk)) => {
             let mut stepper = rk.init(system)?;
-            fixed(system, stepper.as_mut(), state, &plan.fixed_options(dt), observe)
+            fixed(
+                system,
+                stepper.as_mut(),
+                state,
+                &plan.fixed_options(dt),
+                observe,
+            )
         }
         (Schedule::Adaptive(a), Stepping::Pair(rk)) => {
             let options = plan.adaptive_options(&a);

@@ -1,0 +1,81 @@
+//! `timestep run` at a fixed dt: the run, its progress bar and the frames it writes.
+use super::json::{RunJson, Stepped};
+use super::run_error;
+use crate::output::FrameWriter;
+use anyhow::{Context, Result};
+use std::io::IsTerminal;
+use std::time::Instant;
+use timestep_integrators::{step_count, EnergyLedger, Integrator, Observation, Schedule};
+use timestep_precision::run_scene;
+use timestep_scenes::Scene;
+
+/// Run `scene` with `method` and return the JSON result (and write `out` if given).
+pub fn execute(
+    scene: &Scene,
+    integrator: &dyn Integrator,
+    dt: f64,
+    t_end: f64,
+    mut writer: Option<(&mut FrameWriter, usize)>,
+    progress: bool,
+    max_steps: usize,
+) -> Result<RunJson> {
+    let system = &scene.system;
+    // The run checks dt and the step count itself (`planned_steps`); this is its count.
+    let planned = step_count(t_end - scene.initial.t, dt);
+    system
+        .validate_state(&scene.initial)
+        .context("initial state")?;
+    let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
+        .then(|| indicatif::ProgressBar::new(planned as u64));
+    let mut ledger = EnergyLedger::for_order(system, integrator.order());
+    // The ledger's own evaluations are timed apart and left out of `seconds`. It takes each
+    // state's energy (and, from symplectic Euler, the damping power) from the run's
+    // `ObservedEnergy`, so for the trapezoid rule it makes no pass of its own over the forces.
+    let mut ledger_seconds = 0.0;
+    let run = run_scene(
+        scene,
+        integrator,
+        Schedule::Fixed { dt },
+        t_end,
+        max_steps,
+        &mut |o, s, seen| {
+            let (Observation::Step(k), Some(seen)) = (o, seen) else {
+                return;
+            };
+            let ledger_start = Instant::now();
+            ledger.observe_with(system, s, seen.energy, seen.damping_power);
+            ledger_seconds += ledger_start.elapsed().as_secs_f64();
+            if let Some((w, every)) = writer.as_mut() {
+                if k % *every == 0 || k == planned {
+                    w.write(k, s, seen.energy);
+                }
+            }
+            if let Some(b) = &bar {
+                if k % 1000 == 0 {
+                    b.set_position(k as u64);
+                }
+            }
+        },
+    )
+    .map_err(|e| run_error(e, integrator, scene))?;
+    let seconds = run.seconds - ledger_seconds;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some((w, every)) = writer {
+        // The last finite state, if the run stopped early and it was not written yet.
+        let steps = run.summary.steps();
+        if steps < planned && steps % every != 0 {
+            w.write(steps, &run.state, run.summary.energy_final());
+        }
+    }
+    Ok(RunJson::new(
+        scene,
+        integrator,
+        run,
+        &ledger,
+        t_end,
+        seconds,
+        Stepped::Fixed(dt),
+    ))
+}

@@ -1,0 +1,138 @@
+//! The flags of `timestep run` that take a value, each checked once, at parse time: a clap
+//! value parser per kind of value, so a bad value is refused before any work with the message
+//! naming its flag; and the choices that map into the methods' settings.
+use clap::builder::TypedValueParser;
+use clap::error::ErrorKind;
+use timestep_integrators::{LinearSolverChoice, TangentMode, Tolerances};
+
+/// Check a positive finite number given on the command line.
+pub fn positive(flag: &str, value: f64) -> anyhow::Result<f64> {
+    check_positive(flag, value).map_err(anyhow::Error::msg)
+}
+
+/// The message for a number of seconds that is not positive and finite.
+fn check_positive(flag: &str, value: f64) -> Result<f64, String> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(format!(
+            "{flag} must be a positive finite number of seconds, got {value}"
+        ))
+    }
+}
+
+/// What a parsed value must also be, with the message (naming the flag) when it is not.
+#[derive(Clone, Copy, Debug)]
+pub enum Check {
+    /// A positive finite number of seconds (`--dt`, `--t-end`).
+    Seconds(&'static str),
+    /// A relative tolerance (`--rtol`).
+    Rtol,
+    /// An absolute tolerance (`--atol`).
+    Atol,
+}
+
+impl Check {
+    /// `value` if it passes, else the message.
+    fn check(self, value: f64) -> Result<f64, String> {
+        match self {
+            Check::Seconds(flag) => check_positive(flag, value),
+            Check::Rtol => Tolerances::new(value, 1.0)
+                .map(|_| value)
+                .map_err(|e| format!("--rtol: {e}")),
+            Check::Atol => Tolerances::new(1.0, value)
+                .map(|_| value)
+                .map_err(|e| format!("--atol: {e}")),
+        }
+    }
+}
+
+/// A number parsed as clap parses an `f64` (same message for text that is no number), then
+/// checked: the message of a failed check is the whole `error:` line.
+#[derive(Clone, Copy, Debug)]
+pub struct Checked(pub Check);
+
+impl TypedValueParser for Checked {
+    type Value = f64;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<f64, clap::Error> {
+        let parse: fn(&str) -> Result<f64, std::num::ParseFloatError> = str::parse;
+        let number = parse.parse_ref(cmd, arg, value)?;
+        self.0
+            .check(number)
+            .map_err(|m| clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd))
+    }
+}
+
+/// A whole number >= 1 for `--every` (clap's message for text that is no whole number).
+#[derive(Clone, Copy, Debug)]
+pub struct Every;
+
+impl TypedValueParser for Every {
+    type Value = usize;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<usize, clap::Error> {
+        let parse: fn(&str) -> Result<usize, std::num::ParseIntError> = str::parse;
+        let k = parse.parse_ref(cmd, arg, value)?;
+        if k == 0 {
+            let m = "--every must be a whole number >= 1, got 0";
+            return Err(clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd));
+        }
+        Ok(k)
+    }
+}
+
+/// The `--linear-solver` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum LinearSolverArg {
+    /// Full Newton: a fresh factorization at every Newton iteration (for comparison).
+    FullNewton,
+    /// Modified Newton: one f64 factorization per step, refreshed when convergence is poor.
+    Direct,
+    /// Modified Newton with an f32 factorization refined in f64 to the same residual.
+    Mixed,
+    /// Modified Newton with the factorization also kept across steps.
+    Lagged,
+}
+
+impl From<LinearSolverArg> for LinearSolverChoice {
+    fn from(l: LinearSolverArg) -> Self {
+        match l {
+            LinearSolverArg::FullNewton => LinearSolverChoice::FullNewton,
+            LinearSolverArg::Direct => LinearSolverChoice::Direct,
+            LinearSolverArg::Mixed => LinearSolverChoice::Mixed,
+            LinearSolverArg::Lagged => LinearSolverChoice::Lagged,
+        }
+    }
+}
+
+/// The `--tangent` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Tangent {
+    /// The exact dF/dx, dF/dv (LU with spring damping).
+    Exact,
+    /// Its symmetric part (Cholesky).
+    Symmetric,
+    /// Negative-semidefinite approximation (always Cholesky).
+    Definite,
+}
+
+impl From<Tangent> for TangentMode {
+    fn from(t: Tangent) -> Self {
+        match t {
+            Tangent::Exact => TangentMode::Exact,
+            Tangent::Symmetric => TangentMode::Symmetric,
+            Tangent::Definite => TangentMode::Definite,
+        }
+    }
+}
