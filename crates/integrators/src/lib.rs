@@ -39,39 +39,49 @@ mod symplectic_euler;
 mod tableau;
 mod velocity_verlet;
 
-pub use adaptive::{
-    simulate_adaptive, AdaptiveOptions, AdaptiveSummary, FrameClock, Observation, PiController,
-    StiffnessDetector, StiffnessReport, Tolerances, DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS,
-    STIFF_STEPS_TO_REPORT,
-};
-pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
-pub use explicit_rk::{ExplicitRk, RkCache, TrialStep};
-pub use implicit::{implicit_newton_options, ImplicitOptions, TangentAssembler, TangentMode};
+// Methods: the trait every method implements, the methods, and the registry that finds them
+// by their CLI names.
+pub use explicit_rk::ExplicitRk;
 pub use implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler};
-pub use implicit::{LinearSolverChoice, MAX_COEFFICIENT_CHANGE};
-pub use implicit::{LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS};
-pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
-pub use method::{
-    EvalStats, Integrator, MethodInfo, MethodKind, StepIntoReport, StepReport, Stepper,
-};
-pub use ode::{OdeSystem, ParticleOde};
+pub use method::{Integrator, MethodInfo, MethodKind, Stepper};
+pub use registry::{by_name, by_name_configured, registry, registry_configured};
 pub use registry::{
-    by_name, by_name_configured, by_name_with, by_name_with_tangent, method_names, registry,
-    MethodSettings,
+    by_name_with, by_name_with_tangent, registry_with, registry_with_tangent, MethodSettings,
 };
-pub use registry::{
-    embedded_pair, embedded_pairs, pair_names, registry_configured, registry_with,
-    registry_with_tangent,
-};
-pub use simulation::{
-    planned_steps, simulate, simulate_observed, step_count, ObservedEnergy, RunOptions, RunSummary,
-    DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR,
-};
-pub use simulation::{
-    simulate_scheduled, AdaptiveSchedule, DivergenceWatch, RunPlan, Schedule, ScheduledSummary,
-    Stepping,
-};
+pub use registry::{embedded_pair, embedded_pairs, method_names, pair_names};
 pub use symplectic_euler::SymplecticEuler;
-pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};
-pub use timestep_newton::NewtonOptions;
 pub use velocity_verlet::VelocityVerlet;
+
+// Options: how the implicit methods solve, the tangent, the error control of the pairs.
+pub use adaptive::{PiController, Tolerances};
+pub use implicit::MAX_COEFFICIENT_CHANGE;
+pub use implicit::{implicit_newton_options, ImplicitOptions, LinearSolverChoice, TangentMode};
+pub use implicit::{LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS};
+pub use timestep_newton::NewtonOptions;
+
+// Errors.
+pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
+
+// Limits: the work bounds of a run and the divergence watch.
+pub use adaptive::{DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS};
+pub use simulation::{planned_steps, step_count, DivergenceWatch};
+pub use simulation::{DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR};
+
+// Running: one schedule (fixed dt or error-controlled) through one entry, with the older
+// entries of each schedule; what a run reports and shows its observer.
+pub use adaptive::{simulate_adaptive, AdaptiveOptions, AdaptiveSummary, Observation};
+pub use adaptive::{FrameClock, StiffnessDetector, StiffnessReport, STIFF_STEPS_TO_REPORT};
+pub use simulation::{simulate, simulate_observed, ObservedEnergy, RunOptions, RunSummary};
+pub use simulation::{
+    simulate_scheduled, AdaptiveSchedule, RunPlan, Schedule, ScheduledSummary, Stepping,
+};
+
+// Energy accounting: the ledger of physical against numerical energy change.
+pub use ledger::{EnergyLedger, LedgerStep, Quadrature};
+
+// Building blocks of the methods: tableaus, the first-order form, steps and their reports.
+pub use explicit_rk::{RkCache, TrialStep};
+pub use implicit::TangentAssembler;
+pub use method::{EvalStats, StepIntoReport, StepReport};
+pub use ode::{OdeSystem, ParticleOde};
+pub use tableau::{ButcherTableau, DenseOutput, EmbeddedPair, StiffnessTest};

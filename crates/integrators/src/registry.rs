@@ -7,12 +7,12 @@ use crate::{
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.
 /// A new method appears in the CLI by being added here.
 pub fn registry() -> Vec<Box<dyn Integrator>> {
-    registry_with_tangent(None)
+    registry_configured(&MethodSettings::default())
 }
 
 /// The registry with the implicit methods set to `tangent` (their defaults when `None`).
 pub fn registry_with_tangent(tangent: Option<TangentMode>) -> Vec<Box<dyn Integrator>> {
-    registry_with(tangent, None)
+    registry_configured(&MethodSettings::of(tangent, None))
 }
 
 /// The registry with the implicit methods set to `tangent` and the Newton methods and
@@ -21,11 +21,7 @@ pub fn registry_with(
     tangent: Option<TangentMode>,
     linear_solver: Option<LinearSolverChoice>,
 ) -> Vec<Box<dyn Integrator>> {
-    registry_configured(&MethodSettings {
-        tangent,
-        linear_solver,
-        threads: None,
-    })
+    registry_configured(&MethodSettings::of(tangent, linear_solver))
 }
 
 /// What `timestep run` can set on the implicit methods; each `None` keeps every method's own
@@ -40,7 +36,19 @@ pub struct MethodSettings {
     pub threads: Option<usize>,
 }
 
-/// The registry with the implicit methods set as `settings` says.
+impl MethodSettings {
+    /// A tangent and a linear solver, every other setting at the methods' defaults.
+    pub fn of(tangent: Option<TangentMode>, linear_solver: Option<LinearSolverChoice>) -> Self {
+        Self {
+            tangent,
+            linear_solver,
+            ..Self::default()
+        }
+    }
+}
+
+/// The registry with the implicit methods set as `settings` says (one of the registry's two
+/// functions; every other `registry*` is a wrapper kept for compatibility).
 pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>> {
     let MethodSettings {
         tangent,
@@ -109,7 +117,7 @@ pub fn by_name_with_tangent(
     name: &str,
     tangent: Option<TangentMode>,
 ) -> Result<Box<dyn Integrator>, IntegratorError> {
-    by_name_with(name, tangent, None)
+    by_name_configured(name, &MethodSettings::of(tangent, None))
 }
 
 /// The method with this CLI name, its tangent and linear solver set when given (a linear
@@ -119,17 +127,11 @@ pub fn by_name_with(
     tangent: Option<TangentMode>,
     linear_solver: Option<LinearSolverChoice>,
 ) -> Result<Box<dyn Integrator>, IntegratorError> {
-    by_name_configured(
-        name,
-        &MethodSettings {
-            tangent,
-            linear_solver,
-            threads: None,
-        },
-    )
+    by_name_configured(name, &MethodSettings::of(tangent, linear_solver))
 }
 
-/// The method with this CLI name, set as `settings` says. A setting the method has no use
+/// The method with this CLI name, set as `settings` says (the registry's other function;
+/// every other `by_name*` is a wrapper kept for compatibility). A setting the method has no use
 /// for is an error: a tangent for an explicit method `NoTangent`, a linear solver for a method
 /// without Newton iterations `NoLinearSolver`, threads for a method without a linear solve
 /// `NoThreads`; zero threads is `ZeroThreads`.
@@ -171,5 +173,5 @@ pub fn method_names() -> Vec<&'static str> {
 
 /// The method with this CLI name.
 pub fn by_name(name: &str) -> Result<Box<dyn Integrator>, IntegratorError> {
-    by_name_with_tangent(name, None)
+    by_name_configured(name, &MethodSettings::default())
 }

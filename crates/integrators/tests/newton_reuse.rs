@@ -25,7 +25,7 @@ fn options(linear_solver: LinearSolverChoice) -> ImplicitOptions {
 }
 
 /// The stage equation of each Newton method, `M (w - v_hat) - a F(x_hat + b w, c w + v_off,
-/// t_s) = 0` for the new velocity `w` (the steppers' own form, `src/implicit/backward_euler.rs`).
+/// t_s) = 0` for the new velocity `w` (the steppers' own form, `src/implicit/newton_methods.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
     BackwardEuler,

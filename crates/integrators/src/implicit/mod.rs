@@ -7,16 +7,17 @@
 //! with `(v_hat, x_hat, v_off, a, b, c, t*)` set by the method.
 
 mod assembly;
-mod backward_euler;
 mod linearized_backward_euler;
+mod newton_methods;
+mod options;
 mod retry;
 
-pub use backward_euler::{
-    implicit_newton_options, BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions,
-    LinearSolverChoice, MAX_COEFFICIENT_CHANGE,
-};
 pub use linearized_backward_euler::{
     LinearizedBackwardEuler, LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS,
+};
+pub use newton_methods::{BackwardEuler, Bdf2, ImplicitMidpoint};
+pub use options::{
+    implicit_newton_options, ImplicitOptions, LinearSolverChoice, MAX_COEFFICIENT_CHANGE,
 };
 
 pub use assembly::{TangentAssembler, TangentMode};
