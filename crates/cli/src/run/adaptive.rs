@@ -1,7 +1,8 @@
 //! `timestep run` with an embedded pair (bs3, dopri5, tsit5): error-controlled steps, frames at
 //! exact times by dense output, the stiffness message with a suggestion.
+use super::args::RunArgs;
+use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
 use super::json::{RunJson, Stepped};
-use super::{flag_or_scene, frame_writer, run_error, t_end, RunArgs};
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use timestep_integrators::{

@@ -1,13 +1,61 @@
-//! `timestep run` at a fixed dt: the run, its progress bar and the frames it writes.
+//! `timestep run` at a fixed dt: its flags checked against the scene, the run, its progress
+//! bar and the frames it writes.
+use super::args::RunArgs;
+use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
 use super::json::{RunJson, Stepped};
-use super::run_error;
 use crate::output::FrameWriter;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use std::io::IsTerminal;
 use std::time::Instant;
-use timestep_integrators::{step_count, EnergyLedger, Integrator, Observation, Schedule};
+use timestep_integrators::{
+    by_name_configured, pair_names, step_count, EnergyLedger, Integrator, IntegratorError,
+    Observation, Schedule,
+};
 use timestep_precision::run_scene;
 use timestep_scenes::Scene;
+
+/// `timestep run` with a method at a fixed dt.
+pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<()> {
+    if args.rtol.is_some() || args.atol.is_some() {
+        let flag = if args.rtol.is_some() {
+            "--rtol"
+        } else {
+            "--atol"
+        };
+        let e = IntegratorError::NotAdaptive {
+            name: args.method.clone(),
+            pairs: pair_names().join(", "),
+        };
+        bail!("{flag}: {e}");
+    }
+    let dt = flag_or_scene("--dt", args.dt, scene.dt)?.with_context(|| {
+        format!(
+            "--dt is required: scene '{}' gives no default dt",
+            scene.name
+        )
+    })?;
+    let t_end = t_end(args, scene)?;
+    crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
+    let integrator =
+        by_name_configured(&args.method, &args.method_settings()).context("--method")?;
+    let mut writer = match &args.out {
+        Some(path) => Some(frame_writer(path, args.format, scene)?),
+        None => None,
+    };
+    let result = execute(
+        scene,
+        integrator.as_ref(),
+        dt,
+        t_end,
+        writer.as_mut().map(|w| (w, args.every)),
+        !args.json,
+        args.work.max_steps,
+    )?;
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+    result.print(args.json)
+}
 
 /// Run `scene` with `method` and return the JSON result (and write `out` if given).
 pub fn execute(

@@ -183,16 +183,11 @@ impl ImplicitStepper {
         })
     }
 
-    /// One attempt at a step of size `h` with `scheme`; the state changes only on success.
-    fn attempt_with(
-        &mut self,
-        system: &System,
-        state: &mut State,
-        h: f64,
-        scheme: Scheme,
-    ) -> Result<u32, NewtonError> {
+    /// Set up the stage equation of a step of size `h` from `state` with `scheme`: the
+    /// buffers `x_hat`, `v_off`, `v_hat_free`, and the coefficients.
+    fn stage(&mut self, state: &State, h: f64, scheme: Scheme) -> StageCoefficients {
         let b = &mut self.buf;
-        let coef = match scheme {
+        match scheme {
             Scheme::BackwardEuler => {
                 b.x_hat.copy_from_slice(&state.x);
                 b.v_off.fill(0.0);
@@ -233,7 +228,18 @@ impl ImplicitStepper {
                     t: state.t + h,
                 }
             }
-        };
+        }
+    }
+
+    /// One attempt at a step of size `h` with `scheme`; the state changes only on success.
+    fn attempt_with(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        h: f64,
+        scheme: Scheme,
+    ) -> Result<u32, NewtonError> {
+        let coef = self.stage(state, h, scheme);
         self.asm.gather(&state.v, &mut self.w);
         if self.linear_solver == LinearSolverChoice::Lagged {
             let (ab, ac) = self.factored_coefficients;

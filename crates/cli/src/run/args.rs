@@ -1,0 +1,77 @@
+//! The flags of `timestep run`, and the one place where the method flags map into the
+//! methods' settings.
+use super::flags::{Check, Checked, Every, LinearSolverArg, Tangent};
+use crate::output::OutFormat;
+use clap::Args;
+use std::path::PathBuf;
+use timestep_integrators::{LinearSolverChoice, MethodSettings, TangentMode};
+
+/// Arguments of `timestep run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
+    #[arg(long)]
+    pub(crate) scene: String,
+    /// Method name (see `timestep methods`).
+    #[arg(long)]
+    pub(crate) method: String,
+    /// Time step (s); defaults to the scene file's `dt` if it has one.
+    #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--dt")))]
+    pub(crate) dt: Option<f64>,
+    /// End time (s); defaults to the scene's t_end.
+    #[arg(long = "t-end", allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--t-end")))]
+    pub(crate) t_end: Option<f64>,
+    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
+    /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Format of --out when its extension does not say (csv, jsonl, obj).
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<OutFormat>,
+    /// Write every K-th step to --out (the first and last are always written). With an
+    /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
+    /// output instead.
+    #[arg(long, default_value_t = 1, value_parser = Every)]
+    pub(crate) every: usize,
+    /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
+    #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Rtol))]
+    pub(crate) rtol: Option<f64>,
+    /// Absolute error tolerance (m, m/s) of an embedded pair's error-controlled steps
+    /// (default 1e-6).
+    #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Atol))]
+    pub(crate) atol: Option<f64>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Tangent of an implicit method's linear systems: exact, symmetric or definite
+    /// (default: the method's own; see docs/methods.md).
+    #[arg(long, value_enum)]
+    pub(crate) tangent: Option<Tangent>,
+    #[command(flatten)]
+    pub(crate) work: crate::work::MaxSteps,
+    /// Linear solves of backward-euler, implicit-midpoint and bdf2: direct (modified Newton,
+    /// one f64 factorization per step), mixed (the same with an f32 factor refined in f64),
+    /// lagged (factorizations kept across steps) or full-newton (a factorization every
+    /// iteration); default direct. For linearized-backward-euler: direct (f64), mixed (f32
+    /// refined in f64) or lagged (CG preconditioned by an earlier step's factor); default
+    /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
+    #[arg(long = "linear-solver", value_enum)]
+    pub(crate) linear_solver: Option<LinearSolverArg>,
+    /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
+    /// the large supernodes; default 1). The results are the same bits for any count; see
+    /// docs/newton.md, "Threads".
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+}
+
+impl RunArgs {
+    /// The method settings these flags give: the one place a method flag maps into
+    /// [`MethodSettings`] (a new method's flags add their fields here).
+    pub(crate) fn method_settings(&self) -> MethodSettings {
+        MethodSettings {
+            tangent: self.tangent.map(TangentMode::from),
+            linear_solver: self.linear_solver.map(LinearSolverChoice::from),
+            threads: self.threads,
+        }
+    }
+}

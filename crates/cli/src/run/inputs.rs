@@ -1,0 +1,66 @@
+//! What a run takes from its flags and its scene before any work: the scene, dt and t_end,
+//! the frame writer; and the error of a run that could not start, naming what failed.
+use super::args::RunArgs;
+use super::flags::positive;
+use crate::output::{Format, FrameWriter, ObjSequence, OutFormat, TrajectoryWriter};
+use anyhow::{Context, Result};
+use timestep_integrators::Integrator;
+use timestep_precision::RunFailure;
+use timestep_scenes::Scene;
+
+/// A flag's value (checked when parsed), else the scene's default, checked here.
+pub fn flag_or_scene(flag: &str, value: Option<f64>, default: Option<f64>) -> Result<Option<f64>> {
+    match (value, default) {
+        (Some(v), _) => Ok(Some(v)),
+        (None, Some(d)) => positive(flag, d).map(Some),
+        (None, None) => Ok(None),
+    }
+}
+
+/// `--t-end`, else the scene's end time.
+pub fn t_end(args: &RunArgs, scene: &Scene) -> Result<f64> {
+    Ok(flag_or_scene("--t-end", args.t_end, Some(scene.t_end))?.unwrap_or(scene.t_end))
+}
+
+/// Load a scene by name or path, with context naming the flag.
+pub fn load_scene(name: &str) -> Result<Scene> {
+    timestep_scenes::load(name).with_context(|| format!("--scene {name}"))
+}
+
+/// The error of a run that could not start, with the context naming what failed.
+pub fn run_error(e: RunFailure, integrator: &dyn Integrator, scene: &Scene) -> anyhow::Error {
+    let method = integrator.info().name;
+    match e {
+        RunFailure::Setup(e) => {
+            anyhow::Error::new(e).context(format!("setting up {method} for {}", scene.name))
+        }
+        RunFailure::Step(e) => e.into(),
+        RunFailure::Adaptive(e) => {
+            anyhow::Error::new(e).context(format!("running {method} on {}", scene.name))
+        }
+    }
+}
+
+/// The writer `--out` and `--format` ask for (fails before any work on a bad path).
+pub fn frame_writer(
+    path: &std::path::Path,
+    format: Option<OutFormat>,
+    scene: &Scene,
+) -> Result<FrameWriter> {
+    let particles = scene.system.particle_count();
+    Ok(match OutFormat::resolve(path, format) {
+        Some(OutFormat::Obj) => {
+            let springs = scene.springs.iter().map(|s| (s.i, s.j)).collect();
+            FrameWriter::Obj(ObjSequence::create(path, &scene.name, springs)?)
+        }
+        Some(OutFormat::Csv) => {
+            FrameWriter::Trajectory(TrajectoryWriter::create_as(path, particles, Format::Csv)?)
+        }
+        Some(OutFormat::Jsonl) => FrameWriter::Trajectory(TrajectoryWriter::create_as(
+            path,
+            particles,
+            Format::JsonLines,
+        )?),
+        None => FrameWriter::Trajectory(TrajectoryWriter::create(path, particles)?),
+    })
+}
