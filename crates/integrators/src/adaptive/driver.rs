@@ -2,7 +2,7 @@
 //! dense output, the stiffness test.
 use super::{FrameClock, PiController, StiffnessDetector, StiffnessReport, Tolerances};
 use crate::error::AdaptiveError;
-use crate::simulation::{is_diverged, DivergenceWatch, StepBudget};
+use crate::simulation::{is_diverged, step_loop, Controller, DivergenceWatch, StepBudget, Tried};
 use crate::{
     pair_names, ExplicitRk, IntegratorError, ParticleOde, RkCache, StepError, DEFAULT_MAX_STEPS,
 };
@@ -137,17 +137,19 @@ pub fn simulate_adaptive(
     observe: &mut dyn FnMut(Observation, &State),
 ) -> Result<AdaptiveSummary, AdaptiveError> {
     let fsal = check_adaptive(system, method, state, options)?;
+    let t0 = state.t;
     let mut run = PairRun::new(system, method, state, options, fsal, observe);
-    (run.observe)(Observation::Step(0), state);
+    (run.observe)(Observation::Step(0), run.state);
     if run.clock.is_some() {
-        (run.observe)(Observation::Frame(0), state);
+        (run.observe)(Observation::Frame(0), run.state);
         run.summary.frames = 1;
     }
-    if options.t_end.partial_cmp(&state.t) != Some(std::cmp::Ordering::Greater) {
+    if options.t_end.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
         return Ok(run.summary.with_watch(&run.watch));
     }
-    let t = run.steps(state);
-    Ok(run.finish(state, t))
+    run.start();
+    step_loop(&mut run, t0);
+    Ok(run.summary.with_watch(&run.watch))
 }
 
 /// Refuse before the first step what does not fit: a method without an error estimate,
@@ -223,8 +225,9 @@ impl AdaptiveSummary {
     }
 }
 
-/// One error-controlled run in progress: the pair's buffers, the controller, the watch and
-/// the observer. `y0` holds the current state as one vector, `y1` the trial step's.
+/// One error-controlled run in progress: the pair's buffers, the step-size controller, the
+/// watch and the observer. `y0` holds the current state (`state`) as one vector, `y1` the
+/// trial step's; `h` is the next step to try.
 struct PairRun<'a, 'o> {
     system: &'a System,
     method: &'a ExplicitRk,
@@ -246,6 +249,11 @@ struct PairRun<'a, 'o> {
     last_short: Option<f64>,
     last_frame_t: f64,
     observe: &'o mut dyn FnMut(Observation, &State),
+    state: &'o mut State,
+    h: f64,
+    h_max: f64,
+    first_known: bool,
+    in_a_row: usize,
 }
 
 impl<'a, 'o> PairRun<'a, 'o> {
@@ -253,7 +261,7 @@ impl<'a, 'o> PairRun<'a, 'o> {
     fn new(
         system: &'a System,
         method: &'a ExplicitRk,
-        state: &State,
+        state: &'o mut State,
         options: &'a AdaptiveOptions,
         fsal: bool,
         observe: &'o mut dyn FnMut(Observation, &State),
@@ -293,82 +301,36 @@ impl<'a, 'o> PairRun<'a, 'o> {
             last_short: None,
             last_frame_t: state.t,
             observe,
+            h: 0.0,
+            h_max: options
+                .dt_max
+                .unwrap_or(f64::INFINITY)
+                .min(options.t_end - state.t),
+            first_known: false,
+            in_a_row: 0,
+            state,
         }
     }
 
-    /// Step from `state` to `t_end` (or the first failure); returns the time reached.
-    fn steps(&mut self, state: &mut State) -> f64 {
-        let (t0, t_end) = (state.t, self.options.t_end);
-        let (rtol, atol) = (
-            self.options.tolerances.rtol(),
-            self.options.tolerances.atol(),
-        );
-        let dt_max = self.options.dt_max.unwrap_or(f64::INFINITY).min(t_end - t0);
-        let mut h = match self.options.initial_dt {
-            Some(dt) => dt.min(dt_max),
+    /// The first step: `initial_dt`, or the starting-step heuristic's choice.
+    fn start(&mut self) {
+        let t0 = self.state.t;
+        let tol = self.options.tolerances;
+        self.h = match self.options.initial_dt {
+            Some(dt) => dt.min(self.h_max),
             None => self.method.initial_step(
                 &mut self.cache,
                 &self.ode,
                 t0,
                 &self.y0,
-                rtol,
-                atol,
-                dt_max,
+                tol.rtol(),
+                tol.atol(),
+                self.h_max,
             ),
         };
-        self.summary.first_dt = h;
+        self.summary.first_dt = self.h;
         // `initial_step` leaves f(t0, y0) as the first stage.
-        let mut first_known = self.options.initial_dt.is_none();
-        let mut t = t0;
-        let mut in_a_row = 0;
-        while t < t_end {
-            let mut last = false;
-            // Land on t_end, and do not leave a sliver for a last step (`dopri5.f`: 1.01 h).
-            if t + 1.01 * h >= t_end {
-                h = t_end - t;
-                last = true;
-            }
-            if let Err(e) = self.budget.attempt(t, h, self.options.dt_floor) {
-                self.summary.failure = Some(e);
-                break;
-            }
-            let m = self.method;
-            let report = m.trial_step(
-                &mut self.cache,
-                &self.ode,
-                t,
-                &self.y0,
-                &mut self.y1,
-                h,
-                first_known,
-            );
-            first_known = true;
-            let err = m.error_norm(&self.cache, &self.y0, &self.y1, h, rtol, atol);
-            // A NaN error (non-finite trial) is a rejection.
-            if err.is_nan() || err > 1.0 {
-                self.summary.rejected_steps += 1;
-                in_a_row += 1;
-                if in_a_row > self.options.max_rejections {
-                    self.summary.failure = Some(StepError::TooManyRejections {
-                        t,
-                        dt: h,
-                        rejections: in_a_row,
-                    });
-                    break;
-                }
-                h = self.controller.reject(err, h);
-                continue;
-            }
-            in_a_row = 0;
-            let t_new = if last { t_end } else { t + h };
-            if !self.accept(state, t, t_new, h, last, report.end_potential) {
-                break;
-            }
-            first_known = self.fsal;
-            h = self.controller.accept(err, h).min(dt_max);
-            t = t_new;
-        }
-        t
+        self.first_known = self.options.initial_dt.is_none();
     }
 
     /// Accept the trial step from `t` to `t_new` (step `h`, `last` when it lands on `t_end`):
@@ -376,7 +338,6 @@ impl<'a, 'o> PairRun<'a, 'o> {
     /// False when the trial's energy is not finite (the run stops at `state`).
     fn accept(
         &mut self,
-        state: &mut State,
         t: f64,
         t_new: f64,
         h: f64,
@@ -414,10 +375,10 @@ impl<'a, 'o> PairRun<'a, 'o> {
             }
         }
         self.frames(t, t_new, h);
-        std::mem::swap(state, &mut self.trial);
+        std::mem::swap(self.state, &mut self.trial);
         std::mem::swap(&mut self.y0, &mut self.y1);
         self.method.reuse_last_stage(&mut self.cache);
-        (self.observe)(Observation::Step(k), state);
+        (self.observe)(Observation::Step(k), self.state);
         true
     }
 
@@ -447,15 +408,79 @@ impl<'a, 'o> PairRun<'a, 'o> {
             c.advance();
         }
     }
+}
 
-    /// The summary after the steps ended at `t`: the end frame, the step range, the counts.
-    fn finish(mut self, state: &State, t: f64) -> AdaptiveSummary {
+impl Controller for PairRun<'_, '_> {
+    fn propose(&mut self, t: f64) -> Option<(f64, bool)> {
+        let t_end = self.options.t_end;
+        // NaN ends the run too.
+        if t.partial_cmp(&t_end) != Some(std::cmp::Ordering::Less) {
+            return None;
+        }
+        let mut last = false;
+        // Land on t_end, and do not leave a sliver for a last step (`dopri5.f`: 1.01 h).
+        if t + 1.01 * self.h >= t_end {
+            self.h = t_end - t;
+            last = true;
+        }
+        Some((self.h, last))
+    }
+
+    fn bound(&mut self, t: f64, h: f64) -> Result<(), StepError> {
+        self.budget.attempt(t, h, self.options.dt_floor)
+    }
+
+    fn fail(&mut self, failure: StepError) {
+        self.summary.failure = Some(failure);
+    }
+
+    fn try_step(&mut self, t: f64, h: f64, last: bool) -> Tried {
+        let m = self.method;
+        let report = m.trial_step(
+            &mut self.cache,
+            &self.ode,
+            t,
+            &self.y0,
+            &mut self.y1,
+            h,
+            self.first_known,
+        );
+        self.first_known = true;
+        let tol = self.options.tolerances;
+        let err = m.error_norm(&self.cache, &self.y0, &self.y1, h, tol.rtol(), tol.atol());
+        // A NaN error (non-finite trial) is a rejection.
+        if err.is_nan() || err > 1.0 {
+            self.summary.rejected_steps += 1;
+            self.in_a_row += 1;
+            if self.in_a_row > self.options.max_rejections {
+                self.fail(StepError::TooManyRejections {
+                    t,
+                    dt: h,
+                    rejections: self.in_a_row,
+                });
+                return Tried::Stopped;
+            }
+            self.h = self.controller.reject(err, h);
+            return Tried::Rejected;
+        }
+        self.in_a_row = 0;
+        let t_new = if last { self.options.t_end } else { t + h };
+        if !self.accept(t, t_new, h, last, report.end_potential) {
+            return Tried::Stopped;
+        }
+        self.first_known = self.fsal;
+        self.h = self.controller.accept(err, h).min(self.h_max);
+        Tried::Accepted { t_new }
+    }
+
+    /// The end frame, the step range, the counts.
+    fn finish(&mut self, t: f64) {
         let t_end = self.options.t_end;
         let stopped = self.summary.failure.is_some() || self.watch.non_finite;
         if let Some(c) = self.clock.as_ref() {
             // The end state when it is not on the frame grid (the writer's last frame).
             if !stopped && t == t_end && self.last_frame_t < t_end {
-                (self.observe)(Observation::Frame(c.next_index()), state);
+                (self.observe)(Observation::Frame(c.next_index()), self.state);
                 self.summary.frames += 1;
             }
         }
@@ -469,6 +494,5 @@ impl<'a, 'o> PairRun<'a, 'o> {
             s.dt_min = 0.0;
         }
         s.force_evals = self.cache.rhs_evals;
-        self.summary.with_watch(&self.watch)
     }
 }

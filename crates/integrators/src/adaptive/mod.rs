@@ -1,6 +1,6 @@
-//! Error-controlled steps of the embedded pairs: a PI step-size controller, the adaptive
-//! driver beside [`simulate`](crate::simulate), dense output at frame times and the stiffness
-//! test. Derivations and sources: `docs/methods.md`, section "Error-controlled steps".
+//! Error-controlled steps of the embedded pairs: a PI step-size controller, the
+//! error-controlled schedule of the stepping loop (beside [`simulate`](crate::simulate)'s
+//! fixed dt), dense output at frame times and the stiffness test. Derivations and sources: `docs/methods.md`, section "Error-controlled steps".
 mod controller;
 mod dense;
 mod driver;

@@ -1,6 +1,8 @@
-//! The fixed-dt schedule: every step accepted, the last one shortened to land on `t_end`.
+//! The fixed-dt schedule: a controller of the stepping loop that proposes `dt` and accepts
+//! every step, the last one shortened to land on `t_end`.
 use super::bounds::{planned_steps, DEFAULT_MAX_STEPS};
 use super::divergence::{is_diverged, DivergenceWatch};
+use super::stepping_loop::{step_loop, Controller, Tried};
 use crate::{StepError, StepIntoReport, Stepper};
 use timestep_model::{State, System};
 
@@ -150,6 +152,11 @@ pub fn simulate_observed(
 ) -> Result<RunSummary, StepError> {
     let planned = planned_steps(state.t, options.t_end, options.dt, options.max_steps)?;
     let e0 = system.total_energy(state);
+    let initial = ObservedEnergy {
+        energy: e0,
+        damping_power: None,
+    };
+    observe(0, state, &initial);
     let mut run = FixedRun {
         system,
         options,
@@ -157,13 +164,15 @@ pub fn simulate_observed(
         watch: DivergenceWatch::new(e0, options.energy_scale),
         summary: RunSummary::planned(planned),
         observe,
+        stepper,
+        before: state.clone(),
+        older: state.clone(),
+        state,
+        pending: None,
+        k: 0,
     };
-    let initial = ObservedEnergy {
-        energy: e0,
-        damping_power: None,
-    };
-    (run.observe)(0, state, &initial);
-    run.steps(stepper, state);
+    let t0 = run.state.t;
+    step_loop(&mut run, t0);
     let FixedRun { summary, watch, .. } = run;
     Ok(summary.with_watch(&watch))
 }
@@ -177,7 +186,10 @@ struct Pending {
     time_if_non_finite: f64,
 }
 
-/// One fixed-dt run in progress: the watch, the counters and the observer.
+/// One fixed-dt run in progress: the controller that always accepts. `before` is the state
+/// before the current step, `older` the one before that: a step whose energy, known one step
+/// late, is non-finite rolls back to `older`. The three buffers rotate (swaps, no copies):
+/// each step reads `before` and writes the new state into the buffer of the state three back.
 struct FixedRun<'a, 'o> {
     system: &'a System,
     options: &'a RunOptions,
@@ -185,97 +197,128 @@ struct FixedRun<'a, 'o> {
     watch: DivergenceWatch,
     summary: RunSummary,
     observe: &'o mut dyn FnMut(usize, &State, &ObservedEnergy),
+    stepper: &'o mut dyn Stepper,
+    state: &'o mut State,
+    before: State,
+    older: State,
+    pending: Option<Pending>,
+    /// The step being taken (1-based).
+    k: usize,
+}
+
+impl Controller for FixedRun<'_, '_> {
+    fn propose(&mut self, _t: f64) -> Option<(f64, bool)> {
+        if self.k == self.planned {
+            return None;
+        }
+        self.k += 1;
+        let last = self.k == self.planned;
+        let h = if last {
+            self.options.t_end - self.state.t
+        } else {
+            self.options.dt
+        };
+        (h > 0.0).then_some((h, last))
+    }
+
+    /// The planned steps were checked against `max_steps` before the first.
+    fn bound(&mut self, _t: f64, _h: f64) -> Result<(), StepError> {
+        Ok(())
+    }
+
+    fn fail(&mut self, failure: StepError) {
+        self.summary.failure = Some(failure);
+    }
+
+    fn try_step(&mut self, _t: f64, h: f64, last: bool) -> Tried {
+        let k = self.k;
+        std::mem::swap(&mut self.older, &mut self.before);
+        std::mem::swap(&mut self.before, self.state);
+        let time_after = self.before.t + h;
+        let result = self
+            .stepper
+            .step_into(self.system, &self.before, self.state, h);
+        if let Some(p) = self.pending.take() {
+            let energy = energy_before(self.system, &result, &self.before);
+            let power = result
+                .as_ref()
+                .ok()
+                .and_then(|r| r.report.start_damping_power);
+            if !self.close_step(&p, false, energy, power) {
+                std::mem::swap(self.state, &mut self.older);
+                return Tried::Stopped;
+            }
+        }
+        let end_finite = match result {
+            Ok(r) => {
+                self.summary.newton_iterations += u64::from(r.report.newton_iterations);
+                self.summary.rejected_steps += u64::from(r.report.rejected_steps);
+                r.end_finite
+            }
+            Err(err) => {
+                std::mem::swap(self.state, &mut self.before);
+                self.watch.stop_failed(k, time_after);
+                self.summary.failure = Some(err);
+                return Tried::Stopped;
+            }
+        };
+        if last {
+            self.state.t = self.options.t_end;
+        }
+        let finite = match end_finite {
+            Some(values) => values && self.state.t.is_finite(),
+            None => self.state.is_finite(),
+        };
+        if !finite {
+            std::mem::swap(self.state, &mut self.before);
+            self.watch.stop_non_finite(k, time_after);
+            return Tried::Stopped;
+        }
+        self.pending = Some(Pending {
+            k,
+            time_if_non_finite: time_after,
+        });
+        Tried::Accepted {
+            t_new: self.state.t,
+        }
+    }
+
+    /// The last step's energy, which no next step computes.
+    fn finish(&mut self, _t: f64) {
+        if let Some(p) = self.pending.take() {
+            let energy = self.system.total_energy(self.state);
+            if !self.close_step(&p, true, energy, None) {
+                std::mem::swap(self.state, &mut self.before);
+            }
+        }
+    }
+}
+
+/// The energy of `before`, the state the step of `result` started from: from the step's
+/// report when it computed the potential energy with its forces.
+fn energy_before(
+    system: &System,
+    result: &Result<StepIntoReport, StepError>,
+    before: &State,
+) -> f64 {
+    let (potential, kinetic) = match result {
+        Ok(r) => (r.report.start_potential_energy, r.start_kinetic_energy),
+        Err(_) => (None, None),
+    };
+    match potential {
+        Some(u) => kinetic.unwrap_or_else(|| system.kinetic_energy(before)) + u,
+        None => system.total_energy(before),
+    }
 }
 
 impl FixedRun<'_, '_> {
-    /// Take the planned steps from `state`, leaving it at the last finite state.
-    fn steps(&mut self, stepper: &mut dyn Stepper, state: &mut State) {
-        let (planned, t_end, dt) = (self.planned, self.options.t_end, self.options.dt);
-        // `before` is the state before the current step, `older` the one before that: a step
-        // whose energy, known one step late, is non-finite rolls back to `older`. The three
-        // buffers rotate (swaps, no copies): each step reads `before` and writes the new state
-        // into the buffer of the state three back.
-        let mut before = state.clone();
-        let mut older = state.clone();
-        let mut pending: Option<Pending> = None;
-        for k in 1..=planned {
-            let h = if k == planned { t_end - state.t } else { dt };
-            if h <= 0.0 {
-                break;
-            }
-            std::mem::swap(&mut older, &mut before);
-            std::mem::swap(&mut before, state);
-            let time_after = before.t + h;
-            let result = stepper.step_into(self.system, &before, state, h);
-            if let Some(p) = pending.take() {
-                let energy = self.energy_before(&result, &before);
-                let power = result
-                    .as_ref()
-                    .ok()
-                    .and_then(|r| r.report.start_damping_power);
-                if !self.close_step(&p, &before, energy, power) {
-                    std::mem::swap(state, &mut older);
-                    return;
-                }
-            }
-            let end_finite = match result {
-                Ok(r) => {
-                    self.summary.newton_iterations += u64::from(r.report.newton_iterations);
-                    self.summary.rejected_steps += u64::from(r.report.rejected_steps);
-                    r.end_finite
-                }
-                Err(err) => {
-                    std::mem::swap(state, &mut before);
-                    self.watch.stop_failed(k, time_after);
-                    self.summary.failure = Some(err);
-                    return;
-                }
-            };
-            if k == planned {
-                state.t = t_end;
-            }
-            let finite = match end_finite {
-                Some(values) => values && state.t.is_finite(),
-                None => state.is_finite(),
-            };
-            if !finite {
-                std::mem::swap(state, &mut before);
-                self.watch.stop_non_finite(k, time_after);
-                return;
-            }
-            pending = Some(Pending {
-                k,
-                time_if_non_finite: time_after,
-            });
-        }
-        if let Some(p) = pending {
-            let energy = self.system.total_energy(state);
-            if !self.close_step(&p, state, energy, None) {
-                std::mem::swap(state, &mut before);
-            }
-        }
-    }
-
-    /// The energy of `before`, the state the step of `result` started from: from the step's
-    /// report when it computed the potential energy with its forces.
-    fn energy_before(&self, result: &Result<StepIntoReport, StepError>, before: &State) -> f64 {
-        let (potential, kinetic) = match result {
-            Ok(r) => (r.report.start_potential_energy, r.start_kinetic_energy),
-            Err(_) => (None, None),
-        };
-        match potential {
-            Some(u) => kinetic.unwrap_or_else(|| self.system.kinetic_energy(before)) + u,
-            None => self.system.total_energy(before),
-        }
-    }
-
-    /// Close step `p.k`, whose state is `s` with total energy `energy`: the watch, then
-    /// `observe`. False when the energy is not finite (the caller then rolls back to the
-    /// state before `s`).
+    /// Close step `p.k`, whose state is `before` (or, `at_end`, the current state) with total
+    /// energy `energy`: the watch, then `observe`. False when the energy is not finite (the
+    /// caller then rolls back to the state before it).
     fn close_step(
         &mut self,
         p: &Pending,
-        s: &State,
+        at_end: bool,
         energy: f64,
         damping_power: Option<f64>,
     ) -> bool {
@@ -283,6 +326,7 @@ impl FixedRun<'_, '_> {
             self.watch.stop_non_finite(p.k, p.time_if_non_finite);
             return false;
         }
+        let s: &State = if at_end { self.state } else { &self.before };
         self.summary.steps = p.k;
         self.watch.record(p.k, s.t, energy);
         let observation = ObservedEnergy {
