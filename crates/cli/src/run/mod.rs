@@ -1,0 +1,26 @@
+//! `timestep run`: one scene, one method, to t_end. The flags (`args`, their value checks in
+//! `flags`), what a run takes from them (`inputs`), the fixed-dt run (`fixed`), the embedded
+//! pairs' error-controlled run (`adaptive`), and the result both fill and print (`json`).
+//! Imports go one way: this dispatcher, then the two runs, then the rest.
+mod adaptive;
+mod args;
+mod fixed;
+mod flags;
+mod inputs;
+mod json;
+
+use anyhow::Result;
+pub use args::RunArgs;
+pub use fixed::execute;
+pub use flags::positive;
+pub use inputs::load_scene;
+use timestep_integrators::embedded_pair;
+
+/// `timestep run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let scene = load_scene(&args.scene)?;
+    if let Some(rk) = embedded_pair(&args.method) {
+        return adaptive::run_pair(args, &scene, rk);
+    }
+    fixed::run_fixed(args, &scene)
+}
