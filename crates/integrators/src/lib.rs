@@ -61,10 +61,10 @@ pub use xpbd::Xpbd;
 // projective dynamics' constants.
 pub use adaptive::{PiController, Tolerances};
 pub use implicit::MAX_COEFFICIENT_CHANGE;
-pub use projective_dynamics::{CHEBYSHEV_CALIBRATION_ITERATIONS, CHEBYSHEV_MAX_RADIUS};
-pub use projective_dynamics::{CHEBYSHEV_RELAXATION, LBFGS_HISTORY};
 pub use implicit::{implicit_newton_options, ImplicitOptions, LinearSolverChoice, TangentMode};
 pub use implicit::{LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF, LAGGED_MAX_CG_ITERATIONS};
+pub use projective_dynamics::{CHEBYSHEV_CALIBRATION_ITERATIONS, CHEBYSHEV_MAX_RADIUS};
+pub use projective_dynamics::{CHEBYSHEV_RELAXATION, LBFGS_HISTORY};
 pub use timestep_newton::NewtonOptions;
 
 // Errors.

@@ -3,7 +3,8 @@
 use anyhow::Result;
 use serde::Serialize;
 use timestep_integrators::{
-    Acceleration, EnergyLedger, Integrator, LinearSolverChoice, ScheduledSummary, TangentMode, Tolerances,
+    Acceleration, EnergyLedger, Integrator, LinearSolverChoice, ScheduledSummary, TangentMode,
+    Tolerances,
 };
 use timestep_precision::SceneRun;
 use timestep_scenes::Scene;
