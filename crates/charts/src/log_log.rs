@@ -137,34 +137,33 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), ChartError> 
         }
         .map_err(|x| err(&x))?;
     }
+    draw_legend(&legend, chart).map_err(|x| err(&x))?;
+    foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
+        .map_err(|x| err(&x))?;
+    root.present().map_err(|x| err(&x))
+}
+
+/// The legend panel of a log-log chart: one line and marker per series, then the floor.
+fn draw_legend<DB: DrawingBackend>(
+    legend: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &LogLogChart,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let font = ("sans-serif", 13);
     let mut row = 48;
     for (k, s) in chart.series.iter().enumerate() {
         let color = palette(k);
-        legend
-            .draw(&PathElement::new(
-                vec![(4, row), (26, row)],
-                color.stroke_width(2),
-            ))
-            .map_err(|x| err(&x))?;
-        legend
-            .draw(&Circle::new((15, row), 3, color.filled()))
-            .map_err(|x| err(&x))?;
-        legend
-            .draw(&Text::new(s.name.clone(), (32, row - 7), font))
-            .map_err(|x| err(&x))?;
+        legend.draw(&PathElement::new(
+            vec![(4, row), (26, row)],
+            color.stroke_width(2),
+        ))?;
+        legend.draw(&Circle::new((15, row), 3, color.filled()))?;
+        legend.draw(&Text::new(s.name.clone(), (32, row - 7), font))?;
         row += 20;
     }
     if let Some((_, label)) = &chart.floor {
         row += 6;
-        legend
-            .draw(&PathElement::new(vec![(4, row), (26, row)], GREY))
-            .map_err(|x| err(&x))?;
-        legend
-            .draw(&Text::new(label.clone(), (32, row - 7), font))
-            .map_err(|x| err(&x))?;
+        legend.draw(&PathElement::new(vec![(4, row), (26, row)], GREY))?;
+        legend.draw(&Text::new(label.clone(), (32, row - 7), font))?;
     }
-    foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
-        .map_err(|x| err(&x))?;
-    root.present().map_err(|x| err(&x))
+    Ok(())
 }

@@ -142,40 +142,32 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         progress: Progress::new(options.progress),
     };
     let mut phases: Vec<PhaseTime> = Vec::new();
-    let mut timed = |phase: &'static str, since: Instant| {
-        phases.push(PhaseTime {
-            phase,
-            seconds: round4(since.elapsed().as_secs_f64()),
-        })
-    };
-    let t = Instant::now();
-    let (stability, stability_section) = sections::stability::build(&ctx)?;
-    timed("stability regions", t);
-    let t = Instant::now();
-    let (stable_dt, limits, stable_section) = sections::stable_dt::build(&ctx)?;
-    timed("stable dt (bisection)", t);
+    let (stability, stability_section) = timed(&mut phases, "stability regions", || {
+        sections::stability::build(&ctx)
+    })?;
+    let (stable_dt, limits, stable_section) = timed(&mut phases, "stable dt (bisection)", || {
+        sections::stable_dt::build(&ctx)
+    })?;
     // Timed work runs alone, after the parallel phases above.
-    let t = Instant::now();
-    let (methods_summary, methods_section) = sections::methods::build(&ctx, &limits)?;
-    timed("step costs (timed)", t);
-    let t = Instant::now();
-    let (work_precision, wp_section) = sections::work_precision::build(&ctx, &limits)?;
-    timed("work-precision (timed)", t);
-    let t = Instant::now();
-    let (frame_budget, budget_section) = sections::frame_budget::build(&ctx)?;
-    timed("frame budget (timed)", t);
-    let t = Instant::now();
-    let (energy, phase_portrait, [energy_section, phase_section]) = sections::energy::build(&ctx)?;
-    timed("energy and phase portrait", t);
-    let t = Instant::now();
-    let (failures, failures_section) = sections::failures::build(&ctx)?;
-    timed("failures", t);
-    let t = Instant::now();
-    let (ledger, ledger_section) = sections::ledger::build(&ctx, &limits)?;
-    timed("energy ledger", t);
-    let t = Instant::now();
-    let (replay, replay_section) = sections::replay::build(&ctx)?;
-    timed("replay", t);
+    let (methods_summary, methods_section) = timed(&mut phases, "step costs (timed)", || {
+        sections::methods::build(&ctx, &limits)
+    })?;
+    let (work_precision, wp_section) = timed(&mut phases, "work-precision (timed)", || {
+        sections::work_precision::build(&ctx, &limits)
+    })?;
+    let (frame_budget, budget_section) = timed(&mut phases, "frame budget (timed)", || {
+        sections::frame_budget::build(&ctx)
+    })?;
+    let (energy, phase_portrait, [energy_section, phase_section]) =
+        timed(&mut phases, "energy and phase portrait", || {
+            sections::energy::build(&ctx)
+        })?;
+    let (failures, failures_section) =
+        timed(&mut phases, "failures", || sections::failures::build(&ctx))?;
+    let (ledger, ledger_section) = timed(&mut phases, "energy ledger", || {
+        sections::ledger::build(&ctx, &limits)
+    })?;
+    let (replay, replay_section) = timed(&mut phases, "replay", || sections::replay::build(&ctx))?;
     let sections = vec![
         methods_section,
         stability_section,
@@ -208,6 +200,21 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     };
     write_files(&options.out, &index, &plan, &sections, &summary)?;
     Ok(summary)
+}
+
+/// Run one phase of the report, recording its wall time in `phases`.
+fn timed<T>(
+    phases: &mut Vec<PhaseTime>,
+    phase: &'static str,
+    run: impl FnOnce() -> Result<T, ReportError>,
+) -> Result<T, ReportError> {
+    let since = Instant::now();
+    let value = run()?;
+    phases.push(PhaseTime {
+        phase,
+        seconds: round4(since.elapsed().as_secs_f64()),
+    });
+    Ok(value)
 }
 
 /// Write the page to `index` and `summary.json` beside it, in `out`.
