@@ -48,7 +48,7 @@ fn budget_command(
     }
     let candidates = timestep_precision::standard_candidates();
     let verbose = !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let table = timestep_precision::frame_budget(&scene, &candidates, budgets, &mut |e| {
+    let table = timestep_precision::frame_budget(scene, &candidates, budgets, &mut |e| {
         if verbose {
             eprintln!("  {}: {:.3} ms/frame", e.label, e.ms_per_frame);
         }
