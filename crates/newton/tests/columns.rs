@@ -207,3 +207,34 @@ fn columns_errors() {
         Err(NewtonError::SingularJacobian { index: 0, .. })
     ));
 }
+
+#[test]
+fn a_blocked_solve_solves_every_column_and_repeats_its_bits() {
+    // Supernodal (12^3) LL^T: the blocked kernels' last bits differ from one-column solves.
+    let (p, v) = grid(12, 6.5);
+    let mut ls = solver(&p, MatrixKind::SymmetricPositiveDefinite, FactorPrecision::Double);
+    ls.factorize(&v).unwrap();
+    assert_eq!(ls.cholesky_is_supernodal(), Some(true));
+    let n = p.dim();
+    let rhs = columns(n);
+    let (mut blocked, mut again, mut single) = (rhs.clone(), rhs.clone(), rhs.clone());
+    ls.reserve_columns(NCOLS);
+    ls.solve_block_in_place(&mut blocked, NCOLS).unwrap();
+    ls.solve_block_in_place(&mut again, NCOLS).unwrap();
+    ls.solve_columns_in_place(&mut single, NCOLS).unwrap();
+    assert_eq!(blocked, again, "the same input gives the same bits");
+    let scale = single.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let worst = blocked
+        .iter()
+        .zip(&single)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(worst <= 1e-12 * scale, "{worst} against {scale}");
+    // A x = b for each column: the residual of the blocked solution.
+    for (c, x) in blocked.chunks_exact(n).enumerate() {
+        let mut ax = vec![0.0; n];
+        p.mul_vec(&v, x, &mut ax);
+        let b = &rhs[c * n..(c + 1) * n];
+        let r = ax.iter().zip(b).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(r <= 1e-10, "column {c}: residual {r}");
+    }
+}

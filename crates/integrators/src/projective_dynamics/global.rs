@@ -107,8 +107,9 @@ impl GlobalMatrix {
         Ok(())
     }
 
-    /// `rhs <- A^-1 rhs` for the three columns x, y, z (`rhs` column-major, `3 nf`).
+    /// `rhs <- A^-1 rhs` for the three columns x, y, z (`rhs` column-major, `3 nf`), in one
+    /// blocked solve.
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
-        self.solver.solve_columns_in_place(rhs, 3)
+        self.solver.solve_block_in_place(rhs, 3)
     }
 }

@@ -181,10 +181,24 @@ impl CholeskyFactor {
     /// solves all columns in one call; a supernodal one column by column, since faer's blocked
     /// multi-column kernels change the last bits.
     pub(super) fn solve(&self, ldlt: bool, x: &mut [f64], ncols: usize, mem: &mut MemBuffer) {
+        self.solve_maybe_blocked(ldlt, x, ncols, mem, false)
+    }
+
+    /// [`solve`](Self::solve), or with `blocked` every column in one call of faer's blocked
+    /// kernels also on a supernodal factor: faster, with other last bits than one-column
+    /// solves (still the same bits for the same input).
+    pub(super) fn solve_maybe_blocked(
+        &self,
+        ldlt: bool,
+        x: &mut [f64],
+        ncols: usize,
+        mem: &mut MemBuffer,
+        blocked: bool,
+    ) {
         let n = self.symbolic.nrows();
-        if ncols > 1 && self.is_supernodal() {
+        if ncols > 1 && self.is_supernodal() && !blocked {
             for column in x.chunks_exact_mut(n) {
-                self.solve(ldlt, column, 1, mem);
+                self.solve_maybe_blocked(ldlt, column, 1, mem, false);
             }
             return;
         }
