@@ -212,7 +212,11 @@ fn columns_errors() {
 fn a_blocked_solve_solves_every_column_and_repeats_its_bits() {
     // Supernodal (12^3) LL^T: the blocked kernels' last bits differ from one-column solves.
     let (p, v) = grid(12, 6.5);
-    let mut ls = solver(&p, MatrixKind::SymmetricPositiveDefinite, FactorPrecision::Double);
+    let mut ls = solver(
+        &p,
+        MatrixKind::SymmetricPositiveDefinite,
+        FactorPrecision::Double,
+    );
     ls.factorize(&v).unwrap();
     assert_eq!(ls.cholesky_is_supernodal(), Some(true));
     let n = p.dim();
@@ -234,7 +238,10 @@ fn a_blocked_solve_solves_every_column_and_repeats_its_bits() {
         let mut ax = vec![0.0; n];
         p.mul_vec(&v, x, &mut ax);
         let b = &rhs[c * n..(c + 1) * n];
-        let r = ax.iter().zip(b).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let r = ax
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(r <= 1e-10, "column {c}: residual {r}");
     }
 }
