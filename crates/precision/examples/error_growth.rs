@@ -1,5 +1,6 @@
 //! How the difference between a run at `dt` and one at `dt / 2` grows with time: the
-//! sensitivity of a scene's motion to small errors (`docs/benchmarks.md`, cloth-32).
+//! sensitivity of a scene's motion to small errors (`docs/history/benchmarks-2026-12.md`, "Why
+//! cloth-32's errors fall slowly").
 //!
 //! `cargo run --release -p timestep-precision --example error_growth -- cloth-32 rk4 8.6505e-5 0.25 0.5 0.75 1`
 //!

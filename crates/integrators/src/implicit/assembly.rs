@@ -1,5 +1,6 @@
 //! Assembly of `M - alpha dF/dv - beta dF/dx` on the free degrees of freedom, into the slots of
-//! a fixed sparse pattern (docs/methods.md, "The implicit methods"; the pair path: docs/benchmarks.md, "Pairs written in one pass").
+//! a fixed sparse pattern (docs/methods.md, "The implicit methods"; the pair path:
+//! docs/history/benchmarks-2026-12.md, "Pairs written in one pass").
 mod pattern;
 mod sink;
 

@@ -42,7 +42,8 @@ pub enum FactorPrecision {
 }
 
 /// Smallest Cholesky flop count at which [`FactorPrecision::Auto`] takes mixed precision.
-/// Measured per linearized-backward-Euler step (docs/benchmarks.md, "Mixed precision at equal
-/// accuracy"): mixed / `f64` was 1.04-1.14 on cloth-16 (3.8e6 flops), about 1 on cloth-32
-/// (5.0e7) and 0.95 on cloth-64 (4.3e8); the threshold sits between cloth-32 and cloth-64.
+/// Measured per linearized-backward-Euler step (docs/history/benchmarks-2026-12.md, "Mixed
+/// precision at equal accuracy"): mixed / `f64` was 1.04-1.14 on cloth-16 (3.8e6 flops), about
+/// 1 on cloth-32 (5.0e7) and 0.95 on cloth-64 (4.3e8); the threshold sits between cloth-32
+/// and cloth-64.
 pub const MIXED_MIN_FLOPS: f64 = 1e8;
