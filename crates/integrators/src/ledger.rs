@@ -151,7 +151,7 @@ impl EnergyLedger {
         let snapshot = system.snapshot(state);
         let forces = system.force_list();
         for &k in &self.damping {
-            forces[k].add_forces(&snapshot, &mut self.force);
+            forces[k].add_damping_forces(&snapshot, &mut self.force);
         }
     }
 
@@ -191,7 +191,7 @@ impl EnergyLedger {
             };
             let forces = system.force_list();
             for &k in &self.damping {
-                forces[k].add_jacobian(&snapshot, &mut sink);
+                forces[k].add_damping_jacobian(&snapshot, &mut sink);
             }
             power_rate = dot(&self.force_rate, &state.v) + dot(&self.force, &self.accel);
         }

@@ -1,7 +1,7 @@
 //! A scene's springs seen as constraints, for XPBD and projective dynamics: each spring with the
 //! damping of the dampers on its own pair, and the forces that stay forces.
 use std::collections::HashMap;
-use timestep_model::{DampedPair, Force, ForceKind, SpringDamping, System};
+use timestep_model::{DampedPair, Force, ForceKind, Spring, SpringDamping, System};
 
 /// One spring with its damping: stiffness `k` (N/m), rest length (m), damping `c` (kg/s) of
 /// the dampers on the same pair.
@@ -34,6 +34,17 @@ pub(crate) struct SpringConstraints {
     pub loose_dampers: Option<SpringDamping>,
 }
 
+/// A spring with no damping yet.
+fn undamped(s: &Spring) -> DampedSpring {
+    DampedSpring {
+        i: s.i,
+        j: s.j,
+        k: s.k,
+        rest_length: s.rest_length,
+        c: 0.0,
+    }
+}
+
 impl SpringConstraints {
     /// Split `system`. A damper joins the first spring of positive stiffness on its pair (in
     /// either order); dampers on other pairs stay a force.
@@ -45,14 +56,15 @@ impl SpringConstraints {
         let mut drag = 0.0;
         for (index, force) in system.force_list().iter().enumerate() {
             match force.kind() {
-                ForceKind::Springs(list) => springs.extend(list.iter().map(|s| DampedSpring {
-                    i: s.i,
-                    j: s.j,
-                    k: s.k,
-                    rest_length: s.rest_length,
-                    c: 0.0,
-                })),
+                ForceKind::Springs(list) => springs.extend(list.iter().map(undamped)),
                 ForceKind::Dampers(list) => dampers.extend(list),
+                ForceKind::DampedSprings {
+                    springs: list,
+                    dampers: on_them,
+                } => {
+                    springs.extend(list.iter().map(undamped));
+                    dampers.extend(on_them);
+                }
                 ForceKind::Drag { c } => {
                     drag += c;
                     drag_forces.push(index);
@@ -120,7 +132,7 @@ impl SpringConstraints {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use timestep_model::{Drag, Gravity, Particles, Spring, SpringForce};
+    use timestep_model::{DampedSpringForce, Drag, Gravity, Particles, SpringForce};
 
     #[test]
     fn dampers_join_their_springs_and_the_rest_stay_forces() {
@@ -154,5 +166,31 @@ mod tests {
             loose.dampers,
             vec![DampedPair::new(1, 2, 0.25), DampedPair::new(0, 3, 0.125)]
         );
+    }
+
+    #[test]
+    fn a_damped_spring_force_splits_as_its_two_forces() {
+        let springs = vec![
+            Spring::new(0, 1, 10.0, 1.0),
+            Spring::new(1, 2, 0.0, 1.0),
+            Spring::new(2, 3, 20.0, 1.0),
+        ];
+        let dampers = vec![DampedPair::new(1, 0, 0.5), DampedPair::new(2, 3, 2.0)];
+        let fused = DampedSpringForce::fuse(&springs, &dampers).expect("dampers on springs");
+        let mut system = System::new(Particles::new(vec![1.0; 4], &[0]).unwrap());
+        system.add_force(fused).unwrap();
+        system.add_force(Gravity::standard()).unwrap();
+        system
+            .add_force(SpringDamping::new(vec![DampedPair::new(0, 3, 0.125)]))
+            .unwrap();
+        let split = SpringConstraints::new(&system);
+        let c: Vec<f64> = split.springs.iter().map(|s| s.c).collect();
+        assert_eq!(c, vec![0.5, 0.0, 2.0]);
+        let k: Vec<f64> = split.springs.iter().map(|s| s.k).collect();
+        assert_eq!(k, vec![10.0, 0.0, 20.0]);
+        assert_eq!(split.other_forces, vec![1]);
+        assert!(split.drag_forces.is_empty());
+        let loose = split.loose_dampers.expect("loose dampers");
+        assert_eq!(loose.dampers, vec![DampedPair::new(0, 3, 0.125)]);
     }
 }

@@ -11,6 +11,15 @@ pub enum ForceKind {
     Springs(Vec<Spring>),
     /// Exactly these dampers along particle pairs.
     Dampers(Vec<DampedPair>),
+    /// Exactly these springs with these dampers on their pairs (a
+    /// [`DampedSpringForce`](crate::DampedSpringForce): one damper per damped spring, in the
+    /// springs' order).
+    DampedSprings {
+        /// The springs, in the scene's order.
+        springs: Vec<Spring>,
+        /// The dampers, each on the pair of one of `springs`.
+        dampers: Vec<DampedPair>,
+    },
     /// Exactly drag `f_i = -c v_i` on every free particle, coefficient `c` (kg/s).
     Drag {
         /// Coefficient (kg/s).
@@ -73,6 +82,24 @@ pub trait Force: Send + Sync {
         let u = self.add_forces_and_potential(s, f);
         (u, (!self.depends_on_velocity()).then_some(0.0))
     }
+    /// Add the velocity-dependent part of this force (its damping) to `f` (N, flat `3n`), for
+    /// the energy ledger's damping power. Default: all of [`add_forces`](Force::add_forces)
+    /// for a force that [depends on velocity](Force::depends_on_velocity), nothing otherwise.
+    fn add_damping_forces(&self, s: &Snapshot, f: &mut [f64]) {
+        if self.depends_on_velocity() {
+            self.add_forces(s, f);
+        }
+    }
+
+    /// The Jacobian blocks of [`add_damping_forces`](Force::add_damping_forces)' part alone.
+    /// Default: all of [`add_jacobian`](Force::add_jacobian) for a force that depends on
+    /// velocity, nothing otherwise.
+    fn add_damping_jacobian(&self, s: &Snapshot, sink: &mut dyn JacobianSink) {
+        if self.depends_on_velocity() {
+            self.add_jacobian(s, sink);
+        }
+    }
+
     /// Add the Jacobian blocks `dF/dx` and `dF/dv` (3x3 per particle pair) to `sink`.
     fn add_jacobian(&self, _s: &Snapshot, _sink: &mut dyn JacobianSink) {}
 
@@ -117,7 +144,7 @@ pub trait Force: Send + Sync {
     }
 
     /// What this force is made of ([`ForceKind`]); `Other` unless the force is exactly springs,
-    /// dampers or drag.
+    /// dampers, damped springs or drag.
     fn kind(&self) -> ForceKind {
         ForceKind::Other
     }

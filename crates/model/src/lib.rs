@@ -35,7 +35,9 @@ mod system;
 
 pub use error::ModelError;
 pub use force::{Force, ForceKind, Snapshot};
-pub use forces::{DampedPair, Drag, Gravity, Spring, SpringDamping, SpringForce};
+pub use forces::{
+    DampedPair, DampedSpring, DampedSpringForce, Drag, Gravity, Spring, SpringDamping, SpringForce,
+};
 pub use jacobian::{DenseJacobian, JacobianSink, Wrt};
 pub use jacobian_check::{check_force_jacobian, JacobianCheck};
 pub use nalgebra::{Matrix3, Vector3};

@@ -1,4 +1,5 @@
 //! A hash of a scene's content (not its name), so an edited scene never reuses a cached reference.
+use timestep_model::DampedPair;
 use timestep_scenes::{ForceSpec, Scene};
 
 /// FNV-1a, 64 bit (Fowler-Noll-Vo): small, stable across platforms and Rust versions.
@@ -19,6 +20,15 @@ impl Fnv1a {
     }
     fn f64(&mut self, v: f64) {
         self.u64(v.to_bits());
+    }
+    fn dampers(&mut self, d: &[DampedPair]) {
+        self.bytes(b"spring-damping");
+        self.u64(d.len() as u64);
+        for p in d {
+            self.u64(p.i as u64);
+            self.u64(p.j as u64);
+            self.f64(p.c);
+        }
     }
     fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
@@ -49,14 +59,11 @@ pub fn scene_hash(scene: &Scene) -> String {
     for f in &scene.forces {
         match f {
             ForceSpec::Springs => h.bytes(b"springs"),
-            ForceSpec::SpringDamping(d) => {
-                h.bytes(b"spring-damping");
-                h.u64(d.len() as u64);
-                for p in d {
-                    h.u64(p.i as u64);
-                    h.u64(p.j as u64);
-                    h.f64(p.c);
-                }
+            ForceSpec::SpringDamping(d) => h.dampers(d),
+            // The same physics as springs then their dampers: the same hash.
+            ForceSpec::DampedSprings(d) => {
+                h.bytes(b"springs");
+                h.dampers(d);
             }
             ForceSpec::Drag { c } => {
                 h.bytes(b"drag");

@@ -1,6 +1,7 @@
 use crate::SceneError;
 use timestep_model::{
-    DampedPair, Drag, Gravity, Particles, Spring, SpringDamping, SpringForce, State, System,
+    DampedPair, DampedSpringForce, Drag, Gravity, Particles, Spring, SpringDamping, SpringForce,
+    State, System,
 };
 
 /// A ready-to-run scene: the system, its initial state and how long to run it.
@@ -31,6 +32,11 @@ pub enum ForceSpec {
     Springs,
     /// A [`SpringDamping`] with these dampers (kg/s).
     SpringDamping(Vec<DampedPair>),
+    /// One [`DampedSpringForce`]: [`Scene::springs`] with these dampers (kg/s), each on the
+    /// pair of its own spring in the springs' order, evaluated in one pass per pair. The same
+    /// physics as [`ForceSpec::Springs`] followed by [`ForceSpec::SpringDamping`] of these
+    /// dampers (which a system gets instead if the dampers do not sit on the springs).
+    DampedSprings(Vec<DampedPair>),
     /// [`Drag`] on every free particle, coefficient `c` (kg/s).
     Drag {
         /// Coefficient (kg/s).
@@ -188,6 +194,13 @@ pub(crate) fn build_system(
         match spec {
             ForceSpec::Springs => system.add_force(SpringForce::new(springs.to_vec()))?,
             ForceSpec::SpringDamping(d) => system.add_force(SpringDamping::new(d.clone()))?,
+            ForceSpec::DampedSprings(d) => match DampedSpringForce::fuse(springs, d) {
+                Some(fused) => system.add_force(fused)?,
+                None => {
+                    system.add_force(SpringForce::new(springs.to_vec()))?;
+                    system.add_force(SpringDamping::new(d.clone()))?;
+                }
+            },
             ForceSpec::Drag { c } => system.add_force(Drag::new(*c))?,
             ForceSpec::Gravity { g } => system.add_force(Gravity::new(*g))?,
         }
@@ -213,14 +226,22 @@ pub(crate) struct Parts {
 
 impl Parts {
     /// Build the system (forces in the order springs, spring damping, drag, gravity; only those
-    /// the scene uses) and check the initial state against it.
+    /// the scene uses; springs and dampers as one damped-spring force when every damper sits
+    /// on its own spring's pair) and check the initial state against it.
     pub fn assemble(self) -> Result<Scene, SceneError> {
         let mut forces = Vec::new();
-        if !self.springs.is_empty() {
-            forces.push(ForceSpec::Springs);
-        }
-        if !self.dampers.is_empty() {
-            forces.push(ForceSpec::SpringDamping(self.dampers));
+        let fused = !self.springs.is_empty()
+            && !self.dampers.is_empty()
+            && DampedSpringForce::fuse(&self.springs, &self.dampers).is_some();
+        if fused {
+            forces.push(ForceSpec::DampedSprings(self.dampers));
+        } else {
+            if !self.springs.is_empty() {
+                forces.push(ForceSpec::Springs);
+            }
+            if !self.dampers.is_empty() {
+                forces.push(ForceSpec::SpringDamping(self.dampers));
+            }
         }
         if let Some(c) = self.drag.filter(|&c| c != 0.0) {
             forces.push(ForceSpec::Drag { c });
@@ -242,5 +263,75 @@ impl Parts {
             springs: self.springs,
             forces,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three particles in a row, p0 pinned, springs 0-1 and 1-2, with these dampers.
+    fn row(dampers: Vec<DampedPair>) -> Scene {
+        Parts {
+            name: "row".to_string(),
+            masses: vec![1.0; 3],
+            pinned: vec![0],
+            x: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0],
+            v: vec![0.0; 9],
+            springs: vec![Spring::new(0, 1, 10.0, 1.0), Spring::new(1, 2, 10.0, 1.0)],
+            dampers,
+            drag: None,
+            gravity: None,
+            t_end: 1.0,
+            dt: None,
+            known_answer: None,
+        }
+        .assemble()
+        .unwrap()
+    }
+
+    fn names(s: &Scene) -> Vec<&'static str> {
+        s.system.force_list().iter().map(|f| f.name()).collect()
+    }
+
+    #[test]
+    fn dampers_on_the_springs_pairs_make_one_damped_spring_force() {
+        // Either order of the ends, and a spring without damper.
+        let dampers = vec![DampedPair::new(2, 1, 0.5)];
+        let s = row(dampers.clone());
+        assert_eq!(s.forces, [ForceSpec::DampedSprings(dampers)]);
+        assert_eq!(names(&s), ["damped-spring"]);
+        assert_eq!(names(&s.try_clone().unwrap()), ["damped-spring"]);
+    }
+
+    #[test]
+    fn dampers_on_other_pairs_keep_the_separate_forces() {
+        for dampers in [
+            // Off the springs.
+            vec![DampedPair::new(0, 2, 0.5)],
+            // Two on one spring.
+            vec![DampedPair::new(0, 1, 0.5), DampedPair::new(0, 1, 0.25)],
+            // Not in the springs' order.
+            vec![DampedPair::new(1, 2, 0.5), DampedPair::new(0, 1, 0.5)],
+        ] {
+            let s = row(dampers.clone());
+            assert_eq!(
+                s.forces,
+                [ForceSpec::Springs, ForceSpec::SpringDamping(dampers)]
+            );
+            assert_eq!(names(&s), ["spring", "spring-damping"]);
+        }
+        // No dampers: the spring force alone.
+        assert_eq!(names(&row(Vec::new())), ["spring"]);
+    }
+
+    #[test]
+    fn a_damped_springs_spec_off_the_springs_builds_the_two_forces() {
+        let springs = [Spring::new(0, 1, 10.0, 1.0)];
+        let particles = Particles::new(vec![1.0; 3], &[0]).unwrap();
+        let spec = [ForceSpec::DampedSprings(vec![DampedPair::new(0, 2, 0.5)])];
+        let system = build_system(particles, &springs, &spec).unwrap();
+        let names: Vec<_> = system.force_list().iter().map(|f| f.name()).collect();
+        assert_eq!(names, ["spring", "spring-damping"]);
     }
 }

@@ -1,10 +1,12 @@
 //! The forces a scene can list, one module each.
 
+mod damped_spring;
 mod drag;
 mod gravity;
 mod spring;
 mod spring_damping;
 
+pub use damped_spring::{DampedSpring, DampedSpringForce};
 pub use drag::Drag;
 pub use gravity::Gravity;
 pub use spring::{Spring, SpringForce};

@@ -116,13 +116,9 @@ fn chain_16_matches_its_definition() {
     let dampers: Vec<DampedPair> = (0..n - 1).map(|i| DampedPair::new(i, i + 1, 0.5)).collect();
     assert_eq!(
         s.forces,
-        [
-            ForceSpec::Springs,
-            ForceSpec::SpringDamping(dampers),
-            ForceSpec::Gravity { g: G }
-        ]
+        [ForceSpec::DampedSprings(dampers), ForceSpec::Gravity { g: G }]
     );
-    assert_eq!(force_names(&s), ["spring", "spring-damping", "gravity"]);
+    assert_eq!(force_names(&s), ["damped-spring", "gravity"]);
     assert_eq!((s.t_end, s.known_answer), (2.0, None));
     // Weight 15/16 * 9.81 N over a 1 m diagonal.
     assert!(close(s.energy_scale(), 15.0 / 16.0 * 9.81));
@@ -211,13 +207,14 @@ fn cloth_16_positions_masses_pins_and_springs() {
         "no spring wraps around a row"
     );
     assert_eq!(s.t_end, 1.0);
-    assert_eq!(force_names(&s), ["spring", "spring-damping", "gravity"]);
+    assert_eq!(force_names(&s), ["damped-spring", "gravity"]);
 }
 
 #[test]
 fn cloth_damping_has_one_pair_per_spring() {
     let s = builtin("cloth-8").unwrap();
-    let dampers = s.system.force_list()[1].damper_coefficients();
+    // One damped-spring force: a damper on every spring's own pair.
+    let dampers = s.system.force_list()[0].damper_coefficients();
     let expected: Vec<_> = s.springs.iter().map(|sp| (sp.i, sp.j, 0.5)).collect();
     assert_eq!(dampers, expected);
     let stiffness = s.system.force_list()[0].spring_stiffnesses();
@@ -280,9 +277,9 @@ fn overrides_replace_the_defaults_and_drop_unused_forces() {
     let s = cloth(4, &o).unwrap();
     assert_eq!(s.gravity(), Some([0.0, 0.0, -1.0]));
     assert_eq!(s.t_end, 1.0);
-    match &s.forces[1] {
-        ForceSpec::SpringDamping(d) => assert!(d.iter().all(|p| p.c == 2.0)),
-        other => panic!("expected spring damping, got {other:?}"),
+    match &s.forces[0] {
+        ForceSpec::DampedSprings(d) => assert!(d.iter().all(|p| p.c == 2.0)),
+        other => panic!("expected damped springs, got {other:?}"),
     }
 }
 

@@ -98,8 +98,8 @@ k = 50
     assert_eq!(
         s.forces,
         [
-            ForceSpec::Springs,
-            ForceSpec::SpringDamping(vec![DampedPair::new(0, 1, 0.5)]),
+            // The damped spring and the undamped one: one force, c = 0 on the second.
+            ForceSpec::DampedSprings(vec![DampedPair::new(0, 1, 0.5)]),
             ForceSpec::Drag { c: 0.1 },
             ForceSpec::Gravity {
                 g: [0.0, -9.81, 0.0]
@@ -107,7 +107,7 @@ k = 50
         ]
     );
     let names: Vec<_> = s.system.force_list().iter().map(|f| f.name()).collect();
-    assert_eq!(names, ["spring", "spring-damping", "drag", "gravity"]);
+    assert_eq!(names, ["damped-spring", "drag", "gravity"]);
     assert_eq!(s.gravity(), Some([0.0, -9.81, 0.0]));
     assert_eq!(s.known_answer, None);
 }
