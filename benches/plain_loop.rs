@@ -122,7 +122,11 @@ fn put_dampers(springs: &mut [PlainSpring], dampers: &[DampedPair]) -> Result<()
                 springs[next + offset].c += p.c;
                 next += offset + 1;
             }
-            None => return Err(format!("the plain loop has no damper off the springs: {p:?}")),
+            None => {
+                return Err(format!(
+                    "the plain loop has no damper off the springs: {p:?}"
+                ))
+            }
         }
     }
     Ok(())

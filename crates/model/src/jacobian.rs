@@ -28,6 +28,22 @@ pub trait JacobianSink {
         self.add_block(wrt, j, j, block);
     }
 
+    /// The position and velocity blocks of one pair reported together (a spring and the
+    /// damper on its pair, [`DampedSpringForce`](crate::DampedSpringForce)): the same as
+    /// [`add_pair`](Self::add_pair) with `Position` and `position`, then with `Velocity` and
+    /// `velocity`, which is the default and the sequence a sink sees; a sink may write both
+    /// into their common slots in one pass (the tangent assembler does).
+    fn add_damped_pair(
+        &mut self,
+        i: usize,
+        j: usize,
+        position: &Matrix3<f64>,
+        velocity: &Matrix3<f64>,
+    ) {
+        self.add_pair(Wrt::Position, i, j, position);
+        self.add_pair(Wrt::Velocity, i, j, velocity);
+    }
+
     /// A pair whose block is zero at this state, reported to keep the sequence of blocks the
     /// same for every state (the `Force` contract). Default: [`add_pair`](Self::add_pair)
     /// with zeros; a sink may skip the arithmetic.

@@ -539,20 +539,8 @@ impl AssemblySink<'_> {
     /// `K v` as `B (v_i - v_j)` to `i`, its negative to `j`.
     #[inline]
     fn write_pair(&mut self, em: &PairEmission, block: &Matrix3<f64>) {
-        let (i, j) = (em.i as usize, em.j as usize);
         if em.wrt == Wrt::Position {
-            if let Some((v, out)) = self.kv.as_mut() {
-                let dv = [
-                    v[3 * i] - v[3 * j],
-                    v[3 * i + 1] - v[3 * j + 1],
-                    v[3 * i + 2] - v[3 * j + 2],
-                ];
-                for r in 0..3 {
-                    let w = block[(r, 0)] * dv[0] + block[(r, 1)] * dv[1] + block[(r, 2)] * dv[2];
-                    out[3 * i + r] += w;
-                    out[3 * j + r] -= w;
-                }
-            }
+            self.add_kv_pair(em, block);
         }
         let coef = self.coef(em.wrt);
         // Entry by entry: nalgebra's `&Matrix3 + Matrix3` was an out-of-line call here (14%
@@ -563,6 +551,46 @@ impl AssemblySink<'_> {
         } else {
             Matrix3::from_fn(|r, c| coef * block[(r, c)])
         };
+        self.write_pair_matrix(em, &m);
+    }
+
+    /// A recorded position pair and the velocity pair after it (same particles) in one pass:
+    /// `M = coef_x Bx + coef_v Bv` (its symmetric part when symmetrizing) written once.
+    #[inline]
+    fn write_damped_pair(&mut self, em: &PairEmission, bx: &Matrix3<f64>, bv: &Matrix3<f64>) {
+        self.add_kv_pair(em, bx);
+        let (cx, cv) = (self.coef_x, self.coef_v);
+        let m = if self.asm.mode.symmetrizes() {
+            let (hx, hv) = (0.5 * cx, 0.5 * cv);
+            Matrix3::from_fn(|r, c| hx * (bx[(r, c)] + bx[(c, r)]) + hv * (bv[(r, c)] + bv[(c, r)]))
+        } else {
+            Matrix3::from_fn(|r, c| cx * bx[(r, c)] + cv * bv[(r, c)])
+        };
+        self.write_pair_matrix(em, &m);
+    }
+
+    /// `K v` of a position pair: `B (v_i - v_j)` to `i`, its negative to `j`, when asked for.
+    #[inline]
+    fn add_kv_pair(&mut self, em: &PairEmission, block: &Matrix3<f64>) {
+        let (i, j) = (em.i as usize, em.j as usize);
+        if let Some((v, out)) = self.kv.as_mut() {
+            let dv = [
+                v[3 * i] - v[3 * j],
+                v[3 * i + 1] - v[3 * j + 1],
+                v[3 * i + 2] - v[3 * j + 2],
+            ];
+            for r in 0..3 {
+                let w = block[(r, 0)] * dv[0] + block[(r, 1)] * dv[1] + block[(r, 2)] * dv[2];
+                out[3 * i + r] += w;
+                out[3 * j + r] -= w;
+            }
+        }
+    }
+
+    /// `+m` into the diagonal blocks `(fi, fi)` and `(fj, fj)` and `-m` into the
+    /// off-diagonal block(s) of a recorded pair, each entry written once.
+    #[inline]
+    fn write_pair_matrix(&mut self, em: &PairEmission, m: &Matrix3<f64>) {
         let first_row = |c: usize| if self.lower_only { c } else { 0 };
         for f in [em.fi, em.fj] {
             if f == NO_SLOT {
@@ -618,6 +646,33 @@ impl JacobianSink for AssemblySink<'_> {
                 self.write_block(wrt, block, slots, slots_t, side);
             }
             _ => self.add_block_looked_up(wrt, i, j, block),
+        }
+    }
+
+    fn add_damped_pair(
+        &mut self,
+        i: usize,
+        j: usize,
+        position: &Matrix3<f64>,
+        velocity: &Matrix3<f64>,
+    ) {
+        let e = self.next_pair;
+        let recorded = |k: usize, wrt: Wrt| {
+            self.asm
+                .pair_emissions
+                .get(k)
+                .filter(|em| em.wrt == wrt && em.i as usize == i && em.j as usize == j)
+                .copied()
+        };
+        match (recorded(e, Wrt::Position), recorded(e + 1, Wrt::Velocity)) {
+            (Some(em), Some(_)) if i != j => {
+                self.next_pair += 2;
+                self.write_damped_pair(&em, position, velocity);
+            }
+            _ => {
+                self.add_pair(Wrt::Position, i, j, position);
+                self.add_pair(Wrt::Velocity, i, j, velocity);
+            }
         }
     }
 

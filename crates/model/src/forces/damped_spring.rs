@@ -32,7 +32,9 @@ impl DampedSpring {
     #[inline(always)]
     fn terms(&self, d: &Vector3<f64>, vr: &Vector3<f64>) -> (f64, f64, f64) {
         let Spring {
-            k, rest_length: rest, ..
+            k,
+            rest_length: rest,
+            ..
         } = self.spring;
         let l2 = d.norm_squared();
         let l = l2.sqrt();
@@ -59,7 +61,9 @@ impl DampedSpring {
     #[inline]
     fn blocks(&self, d: &Vector3<f64>, vr: &Vector3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
         let Spring {
-            k, rest_length: rest, ..
+            k,
+            rest_length: rest,
+            ..
         } = self.spring;
         let l = d.norm();
         if rest == 0.0 || l <= COINCIDENT * rest {
@@ -90,7 +94,9 @@ impl DampedSpring {
     #[inline]
     fn definite_blocks(&self, d: &Vector3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
         let Spring {
-            k, rest_length: rest, ..
+            k,
+            rest_length: rest,
+            ..
         } = self.spring;
         let l = d.norm();
         let inv = if l == 0.0 { 0.0 } else { 1.0 / l };
@@ -271,17 +277,19 @@ impl Force for DampedSpringForce {
         }
     }
 
-    // Per pair: the position block (stiffness and damping summed), then the velocity block
-    // (springs without damper report none: the sequence depends on the parameters only).
+    // Per pair: the position block (stiffness and damping summed) and the velocity block
+    // together (springs without damper report none: the sequence depends on the parameters
+    // only).
     fn add_jacobian(&self, st: &Snapshot, sink: &mut dyn JacobianSink) {
         for s in &self.springs {
             let (i, j) = (s.spring.i, s.spring.j);
             let d = vec3(st.x, i) - vec3(st.x, j);
             let vr = vec3(st.v, i) - vec3(st.v, j);
             let (bx, bv) = s.blocks(&d, &vr);
-            sink.add_pair(Wrt::Position, i, j, &bx);
             if s.c != 0.0 {
-                sink.add_pair(Wrt::Velocity, i, j, &bv);
+                sink.add_damped_pair(i, j, &bx, &bv);
+            } else {
+                sink.add_pair(Wrt::Position, i, j, &bx);
             }
         }
     }
@@ -291,9 +299,10 @@ impl Force for DampedSpringForce {
             let (i, j) = (s.spring.i, s.spring.j);
             let d = vec3(st.x, i) - vec3(st.x, j);
             let (bx, bv) = s.definite_blocks(&d);
-            sink.add_pair(Wrt::Position, i, j, &bx);
             if s.c != 0.0 {
-                sink.add_pair(Wrt::Velocity, i, j, &bv);
+                sink.add_damped_pair(i, j, &bx, &bv);
+            } else {
+                sink.add_pair(Wrt::Position, i, j, &bx);
             }
         }
     }
@@ -357,9 +366,6 @@ impl Force for DampedSpringForce {
     }
 
     fn damper_coefficients(&self) -> Vec<(usize, usize, f64)> {
-        self.damper_list()
-            .iter()
-            .map(|p| (p.i, p.j, p.c))
-            .collect()
+        self.damper_list().iter().map(|p| (p.i, p.j, p.c)).collect()
     }
 }

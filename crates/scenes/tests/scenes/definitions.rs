@@ -116,7 +116,10 @@ fn chain_16_matches_its_definition() {
     let dampers: Vec<DampedPair> = (0..n - 1).map(|i| DampedPair::new(i, i + 1, 0.5)).collect();
     assert_eq!(
         s.forces,
-        [ForceSpec::DampedSprings(dampers), ForceSpec::Gravity { g: G }]
+        [
+            ForceSpec::DampedSprings(dampers),
+            ForceSpec::Gravity { g: G }
+        ]
     );
     assert_eq!(force_names(&s), ["damped-spring", "gravity"]);
     assert_eq!((s.t_end, s.known_answer), (2.0, None));
