@@ -5,6 +5,7 @@ use std::cell::Cell;
 use timestep_benches::plain_loop::PlainLoop;
 use timestep_benches::scene;
 use timestep_integrators::by_name;
+use timestep_scenes::ForceSpec;
 
 /// Counts allocations of the current thread (the plain loop runs on the test's thread;
 /// the harness's other test threads do not count).
@@ -70,6 +71,61 @@ fn the_plain_loop_is_timesteps_symplectic_euler_to_round_off() {
             "{name}: x gap {gx:e}, v gap {gv:e}"
         );
         assert_eq!(a.t, b.t);
+    }
+}
+
+#[test]
+fn the_plain_loop_is_also_the_separate_spring_and_damping_forces() {
+    // cloth-8 with the springs and their dampers as two forces (the system before the fused
+    // damped-spring force): the plain loop reads either, and both stay within round-off.
+    let fused = scene("cloth-8");
+    let mut separate = fused.try_clone().unwrap();
+    separate.forces = fused
+        .forces
+        .iter()
+        .flat_map(|spec| match spec {
+            ForceSpec::DampedSprings(d) => {
+                vec![ForceSpec::Springs, ForceSpec::SpringDamping(d.clone())]
+            }
+            other => vec![other.clone()],
+        })
+        .collect();
+    separate.system = separate.build_system().unwrap();
+    let names: Vec<_> = separate
+        .system
+        .force_list()
+        .iter()
+        .map(|f| f.name())
+        .collect();
+    assert_eq!(names, ["spring", "spring-damping", "gravity"]);
+    let (dt, steps) = (5e-4, 400);
+    let mut plain = PlainLoop::new(&separate).unwrap();
+    let mut plain_fused = PlainLoop::new(&fused).unwrap();
+    let init = |sc: &timestep_scenes::Scene| {
+        by_name("symplectic-euler")
+            .unwrap()
+            .init(&sc.system)
+            .unwrap()
+    };
+    let (mut two, mut one) = (init(&separate), init(&fused));
+    let mut states = [0; 4].map(|_| fused.initial.clone());
+    for _ in 0..steps {
+        plain.step(&mut states[0], dt);
+        plain_fused.step(&mut states[1], dt);
+        two.step(&separate.system, &mut states[2], dt).unwrap();
+        one.step(&fused.system, &mut states[3], dt).unwrap();
+    }
+    assert_eq!(
+        states[0], states[1],
+        "the plain loop reads both forms alike"
+    );
+    assert!(relative_gap(&states[0].x, &fused.initial.x) > 1e-3);
+    for s in &states[2..] {
+        let (gx, gv) = (
+            relative_gap(&states[0].x, &s.x),
+            relative_gap(&states[0].v, &s.v),
+        );
+        assert!(gx < 1e-12 && gv < 1e-10, "x gap {gx:e}, v gap {gv:e}");
     }
 }
 
