@@ -40,16 +40,16 @@ impl DampedSpring {
         let l = l2.sqrt();
         // 0 when the ends coincide (no direction: no damping, as in `SpringDamping`).
         let inv = if l == 0.0 { 0.0 } else { 1.0 / l };
-        let (stiff, energy) = if rest == 0.0 {
-            (-k, 0.5 * k * l2)
+        let e = l - rest;
+        // Selects, not branches: `k/2 |d|^2` for L = 0, else `k/2 (|d| - L)^2`.
+        let energy = 0.5 * k * if rest == 0.0 { l2 } else { e * e };
+        let stretched = -k * e * inv;
+        let stiff = if rest == 0.0 {
+            -k
+        } else if l <= COINCIDENT * rest {
+            0.0
         } else {
-            let e = l - rest;
-            let energy = 0.5 * k * (e * e);
-            if l <= COINCIDENT * rest {
-                (0.0, energy)
-            } else {
-                (-k * e * inv, energy)
-            }
+            stretched
         };
         let speed = vr.dot(d) * inv;
         let cs = self.c * speed;
