@@ -10,7 +10,9 @@ use timestep_integrators::{
     EvalStats, Integrator, LinearizedBackwardEuler, TangentAssembler, TangentMode,
     LAGGED_CG_TOLERANCE, LAGGED_MAX_BACKOFF,
 };
-use timestep_model::{Force, JacobianSink, Matrix3, ModelError, Snapshot, State, System, Wrt};
+use timestep_model::{
+    Force, JacobianSink, Matrix3, ModelError, Snapshot, SpringForce, State, System, Wrt,
+};
 use timestep_newton::FactorPrecision;
 use timestep_scenes::builtin;
 
@@ -234,10 +236,16 @@ fn pair_assembly_equals_block_by_block_assembly() {
     let sc: &'static _ = Box::leak(Box::new(builtin("cloth-16").unwrap()));
     let (state, _) = run("cloth-16", &LinearizedBackwardEuler::default(), 10);
     let (x, v, t) = (&state.x, &state.v, state.t);
-    // All forces (asymmetric exact tangent), then the springs and gravity only (symmetric).
+    // All forces (asymmetric exact tangent), then the springs and gravity only (symmetric):
+    // the cloth's damped springs are one fused force, so its springs are rebuilt undamped.
+    let undamped: &'static dyn Force = Box::leak(Box::new(SpringForce::new(sc.springs.clone())));
     for keep_damping in [true, false] {
         let systems = [false, true].map(|blocks_only| {
             let mut system = System::new(sc.system.particles().clone());
+            if !keep_damping {
+                let force = undamped;
+                system.add_force(Borrowed { force, blocks_only }).unwrap();
+            }
             for force in sc.system.force_list() {
                 if keep_damping || !force.depends_on_velocity() {
                     let force = force.as_ref();
