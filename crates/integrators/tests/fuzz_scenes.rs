@@ -4,14 +4,16 @@
 //!   within the scene validator's rules, written as a TOML file. Each must parse, set up every
 //!   method, and after every step either be finite with its time advanced by exactly dt, or
 //!   return a typed error with the state bit-identical to before the step. Every run steps at
-//!   least 100 such scenes, each with springs, through every method (counted).
+//!   least 100 such scenes, each with an acting spring, through every method without a typed
+//!   error (counted over scenes drawn outside the proptest runner, so the count can fall short).
 //! * **Careless or hostile files** (`scene_text`, `mutated`): parsing never panics; a file that
 //!   parses is run with `simulate`, which returns a finite state, finite energies and the time
 //!   it reached, or a typed error.
 mod common;
 use common::run_scene;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::strategy::ValueTree;
+use proptest::test_runner::TestRunner;
 use timestep_integrators::{registry, MethodKind, StepError};
 use timestep_model::State;
 use timestep_scenes::from_toml_str;
@@ -317,30 +319,46 @@ fn step_valid_scene(scene: &ValidScene, steps: usize) -> Result<usize, TestCaseE
 
 #[test]
 fn at_least_100_valid_scenes_with_springs_step_through_every_method() {
-    let mut runner = TestRunner::new(Config {
-        cases: 120,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let stepped = std::cell::Cell::new(0usize);
-    let with_damping = std::cell::Cell::new(0usize);
-    runner
-        .run(&valid_scene(), |scene| {
-            step_valid_scene(&scene, 5)?;
-            stepped.set(stepped.get() + 1);
-            with_damping.set(with_damping.get() + usize::from(scene.has_velocity_forces()));
-            Ok(())
-        })
-        .unwrap();
+    // The scenes are drawn from the strategy directly (a deterministic runner's rng), not run
+    // through `runner.run`, which stops at the first failing case: every scene is stepped, a
+    // broken step contract is collected, and a scene counts only if it really stepped (a
+    // spring with stiffness acting on a free particle, and every method took every step
+    // without a typed error), so the count can fall below 100 on its own.
+    const SCENES: usize = 120;
+    const STEPS: usize = 5;
+    let mut runner = TestRunner::deterministic();
+    let strategy = valid_scene();
+    let (mut stepped, mut with_damping) = (0usize, 0usize);
+    let mut broken = Vec::new();
+    for _ in 0..SCENES {
+        let scene = strategy.new_tree(&mut runner).unwrap().current();
+        let acting_spring = scene.springs.iter().any(|s| {
+            s.k > 0.0 && (!scene.particles[s.ends.0].pinned || !scene.particles[s.ends.1].pinned)
+        });
+        match step_valid_scene(&scene, STEPS) {
+            Err(e) => broken.push(e.to_string()),
+            Ok(errors) => {
+                if errors == 0 && acting_spring {
+                    stepped += 1;
+                    with_damping += usize::from(scene.has_velocity_forces());
+                }
+            }
+        }
+    }
     assert!(
-        stepped.get() >= 100,
-        "only {} valid scenes stepped",
-        stepped.get()
+        broken.is_empty(),
+        "{} of {SCENES} valid scenes broke the step contract; first: {}",
+        broken.len(),
+        broken[0]
     );
     assert!(
-        with_damping.get() >= 30,
-        "only {} with velocity-dependent forces",
-        with_damping.get()
+        stepped >= 100,
+        "only {stepped} of {SCENES} valid scenes with an acting spring stepped {STEPS} steps \
+         through every method"
+    );
+    assert!(
+        with_damping >= 30,
+        "only {with_damping} of them with velocity-dependent forces"
     );
 }
 
