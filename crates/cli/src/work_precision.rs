@@ -70,12 +70,23 @@ fn methods(names: &[String]) -> Result<Selection> {
     Ok((fixed, pairs))
 }
 
-/// Create `dir` and prove a file can be written there, before any work.
+/// Create `dir` and prove a file can be written there, before any work. On failure the
+/// directories it created on the way are removed again: a refused `--out` leaves nothing.
 fn writable(dir: &Path) -> Result<()> {
     let probe = dir.join(".work-precision-write-test");
+    let missing: Vec<&Path> = dir
+        .ancestors()
+        .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+        .collect();
     std::fs::create_dir_all(dir)
         .and_then(|()| std::fs::write(&probe, b""))
         .and_then(|()| std::fs::remove_file(&probe))
+        .inspect_err(|_| {
+            // Deepest first; each was missing before, so only what this call created goes.
+            for created in &missing {
+                let _ = std::fs::remove_dir(created);
+            }
+        })
         .with_context(|| format!("--out {}: cannot write there", dir.display()))
 }
 

@@ -46,6 +46,7 @@ fn writes_every_output_and_reuses_the_cached_reference() {
         })
         .count();
     assert_eq!(caches, 1);
+    let first_file = std::fs::read_to_string(out.join("points.json")).unwrap();
     let again = timestep_in(&dir, &args).ok();
     assert!(
         again.contains("(reference loaded from the cache in --out)"),
@@ -61,6 +62,21 @@ fn writes_every_output_and_reuses_the_cached_reference() {
     assert!(points
         .iter()
         .all(|p| p["method"] == "heun" || p["method"] == "rk4"));
+    // Every field of every point but the wall times, against the file this run wrote and the
+    // file of the first run (its reference computed, not loaded from the cache).
+    let this_file = std::fs::read_to_string(out.join("points.json")).unwrap();
+    for (which, text) in [("this run's", &this_file), ("the first run's", &first_file)] {
+        let file: serde_json::Value = serde_json::from_str(text).unwrap();
+        let file_points = file["points"].as_array().unwrap();
+        assert_eq!(file_points.len(), points.len(), "{which} points.json");
+        for (printed, written) in points.iter().zip(file_points) {
+            assert_eq!(
+                without_wall_times(printed),
+                without_wall_times(written),
+                "--json and {which} points.json differ"
+            );
+        }
+    }
     assert!(v["reference"]["description"]
         .as_str()
         .unwrap()
@@ -71,13 +87,25 @@ fn writes_every_output_and_reuses_the_cached_reference() {
     }
 }
 
+/// A point without its wall-clock fields (`seconds`, `*_seconds`), every other field kept.
+fn without_wall_times(point: &serde_json::Value) -> serde_json::Value {
+    let mut p = point.as_object().expect("a point is an object").clone();
+    p.retain(|k, _| !k.ends_with("seconds"));
+    assert!(p.len() >= 8, "too few fields left: {p:?}");
+    serde_json::Value::Object(p)
+}
+
 #[test]
 fn bad_input_is_refused_before_any_work() {
     let dir = temp_dir("cli-work-precision-bad");
     let blocker = dir.join("a-file");
     std::fs::write(&blocker, "not a directory").unwrap();
-    let unwritable = blocker.join("out");
-    let cases: [(Vec<&str>, Vec<&str>); 7] = [
+    // `--out` whose last component no file system accepts (over 255 bytes): refused only
+    // after its parent could have been created, so the `--out` case passes `fresh` too.
+    let too_long = "x".repeat(300);
+    // And `--out` under a file: refused with the same words.
+    let under_a_file = blocker.join("out");
+    let cases: [(Vec<&str>, Vec<&str>); 8] = [
         (
             vec!["--method", "rk5"],
             vec!["--method (or `all`)", "rk5", "forward-euler"],
@@ -99,8 +127,9 @@ fn bad_input_is_refused_before_any_work() {
             vec!["--repeats", "0"],
             vec!["--repeats must be a whole number >= 1"],
         ),
+        (vec!["--out"], vec!["--out", "cannot write there"]),
         (
-            vec!["--out", unwritable.to_str().unwrap()],
+            vec!["--out", under_a_file.to_str().unwrap()],
             vec!["--out", "cannot write there"],
         ),
     ];
@@ -108,10 +137,17 @@ fn bad_input_is_refused_before_any_work() {
         let fresh = dir.join(format!("fresh-{k}"));
         let mut args = vec!["work-precision", "--scene", "cloth-32"];
         let fresh_s = fresh.to_str().unwrap().to_string();
-        if !extra.contains(&"--out") {
+        let bad_out = fresh.join(&too_long);
+        let bad_out_s = bad_out.to_str().unwrap().to_string();
+        if extra == ["--out"] {
+            // The `--out` case: `--out fresh/<300 bytes>`.
+            args.extend(["--out", bad_out_s.as_str()]);
+        } else if !extra.contains(&"--out") {
             args.extend(["--out", fresh_s.as_str()]);
         }
-        args.extend(extra);
+        if extra != ["--out"] {
+            args.extend(extra);
+        }
         let start = std::time::Instant::now();
         let run = timestep_in(&dir, &args);
         run.fails_with(&needles);
