@@ -109,13 +109,22 @@ fn the_wall_clock_cut_removes_only_the_timing_values() {
 
 #[test]
 fn run_json_and_text_are_byte_identical() {
+    // RAYON_NUM_THREADS only matters where rayon runs work: at `--threads 2` on cloth-64 faer's
+    // parallel kernels take large supernodes, on one worker at RAYON_NUM_THREADS 1 and on two
+    // or four at 2 and 4 (the cases of `threads_flag_gives_the_same_bits_for_every_implicit_method`).
+    // At the default `--threads 1`, or on cloth-8, the variable would change nothing.
     for method in ["backward-euler", "bdf2", "linearized-backward-euler"] {
-        let json = [
-            "run", "--scene", "cloth-8", "--method", method, "--dt", "0.02", "--json",
-        ];
+        let json = run_args(
+            "cloth-64",
+            method,
+            "0.02",
+            "0.04",
+            &["--threads", "2", "--json"],
+        );
         assert_deterministic(&json);
         assert_deterministic(&json[..json.len() - 1]);
     }
+    // An explicit method: the same bits run after run (no rayon work here).
     let rk4 = [
         "run", "--scene", "chain-8", "--method", "rk4", "--dt", "0.001", "--json",
     ];
