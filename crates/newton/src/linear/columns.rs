@@ -22,7 +22,7 @@ impl LinearSolver {
     /// Solves `A X = rhs` in place for `ncols` right-hand sides at once (`rhs` column-major,
     /// `n x ncols`) with the factorization of the last [`factorize`](Self::factorize): each
     /// column gets the bits [`solve_in_place`](Self::solve_in_place) would give it, and each
-    /// counts as one solve in [`LinearSolverStats::solves`]. Simplicial `f64` factors solve all
+    /// counts as one solve in [`LinearSolverStats::solves`](crate::LinearSolverStats::solves). Simplicial `f64` factors solve all
     /// columns in one pass; supernodal ones column by column (faer's blocked multi-column solve
     /// changes the last bits), and an `f32` factor (mixed precision) refines column by column. Does not
     /// allocate after [`reserve_columns(ncols)`](Self::reserve_columns) (without it, the first
