@@ -1,23 +1,7 @@
 //! A scene's springs seen as constraints, for XPBD and projective dynamics: each spring with the
 //! damping of the dampers on its own pair, and the forces that stay forces.
 use std::collections::HashMap;
-use timestep_model::{DampedPair, Force, ForceKind, Spring, SpringDamping, System};
-
-/// One spring with its damping: stiffness `k` (N/m), rest length (m), damping `c` (kg/s) of
-/// the dampers on the same pair.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct DampedSpring {
-    /// First particle.
-    pub i: usize,
-    /// Second particle.
-    pub j: usize,
-    /// Stiffness (N/m).
-    pub k: f64,
-    /// Rest length (m).
-    pub rest_length: f64,
-    /// Damping (kg/s) of the dampers on this spring's pair.
-    pub c: f64,
-}
+use timestep_model::{DampedPair, DampedSpring, Force, ForceKind, Spring, SpringDamping, System};
 
 /// A system split into its damped springs and everything else.
 pub(crate) struct SpringConstraints {
@@ -36,13 +20,7 @@ pub(crate) struct SpringConstraints {
 
 /// A spring with no damping yet.
 fn undamped(s: &Spring) -> DampedSpring {
-    DampedSpring {
-        i: s.i,
-        j: s.j,
-        k: s.k,
-        rest_length: s.rest_length,
-        c: 0.0,
-    }
+    DampedSpring { spring: *s, c: 0.0 }
 }
 
 impl SpringConstraints {
@@ -74,6 +52,7 @@ impl SpringConstraints {
         }
         let mut by_pair = HashMap::new();
         for (index, s) in springs.iter().enumerate() {
+            let s = &s.spring;
             if s.k > 0.0 {
                 by_pair.entry((s.i.min(s.j), s.i.max(s.j))).or_insert(index);
             }
@@ -186,7 +165,7 @@ mod tests {
         let split = SpringConstraints::new(&system);
         let c: Vec<f64> = split.springs.iter().map(|s| s.c).collect();
         assert_eq!(c, vec![0.5, 0.0, 2.0]);
-        let k: Vec<f64> = split.springs.iter().map(|s| s.k).collect();
+        let k: Vec<f64> = split.springs.iter().map(|s| s.spring.k).collect();
         assert_eq!(k, vec![10.0, 0.0, 20.0]);
         assert_eq!(split.other_forces, vec![1]);
         assert!(split.drag_forces.is_empty());

@@ -2,7 +2,7 @@
 //! (Macklin, Müller, Chentanez 2016; Macklin et al. 2019, "Small Steps in Physics
 //! Simulation"). Formulas in `docs/methods.md`, section "XPBD".
 use crate::method::check_step;
-use crate::spring_constraints::{DampedSpring, SpringConstraints};
+use crate::spring_constraints::SpringConstraints;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
@@ -76,14 +76,14 @@ impl Integrator for Xpbd {
         let constraints: Vec<Constraint> = split
             .springs
             .iter()
-            .filter(|s| s.k > 0.0 && w[s.i] + w[s.j] > 0.0)
-            .map(|s: &DampedSpring| Constraint {
-                i: s.i,
-                j: s.j,
-                rest_length: s.rest_length,
-                inv_k: 1.0 / s.k,
-                c_over_k: s.c / s.k,
-                w_sum: w[s.i] + w[s.j],
+            .filter(|d| d.spring.k > 0.0 && w[d.spring.i] + w[d.spring.j] > 0.0)
+            .map(|d| Constraint {
+                i: d.spring.i,
+                j: d.spring.j,
+                rest_length: d.spring.rest_length,
+                inv_k: 1.0 / d.spring.k,
+                c_over_k: d.c / d.spring.k,
+                w_sum: w[d.spring.i] + w[d.spring.j],
             })
             .collect();
         let n = system.dof();

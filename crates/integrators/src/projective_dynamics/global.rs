@@ -1,7 +1,7 @@
 //! The global step of projective dynamics: `(M/h^2 + drag/h + L_w) X = b` over the free
 //! particles, `L_w` the springs' weighted graph Laplacian (weights `k + c/h`), one matrix for
 //! x, y and z, factored once per step length.
-use crate::spring_constraints::DampedSpring;
+use timestep_model::DampedSpring;
 use timestep_newton::{LinearSolver, MatrixKind, NewtonError, SparsePattern};
 
 /// Marks a pinned particle in `free_index`.
@@ -38,7 +38,7 @@ impl GlobalMatrix {
         }
         let mut entries: Vec<(usize, usize)> = (0..nf).map(|r| (r, r)).collect();
         for s in springs {
-            let (a, b) = (free_index[s.i], free_index[s.j]);
+            let (a, b) = (free_index[s.spring.i], free_index[s.spring.j]);
             if a != PINNED && b != PINNED && a != b {
                 entries.push((a, b));
                 entries.push((b, a));
@@ -50,7 +50,7 @@ impl GlobalMatrix {
         let pair_slots = springs
             .iter()
             .map(|s| {
-                let (a, b) = (free_index[s.i], free_index[s.j]);
+                let (a, b) = (free_index[s.spring.i], free_index[s.spring.j]);
                 (a != PINNED && b != PINNED && a != b).then(|| (slot(a, b), slot(b, a)))
             })
             .collect();
@@ -89,8 +89,8 @@ impl GlobalMatrix {
             }
         }
         for (s, slots) in springs.iter().zip(&self.pair_slots) {
-            let w = s.k + s.c / h;
-            for end in [s.i, s.j] {
+            let w = s.spring.k + s.c / h;
+            for end in [s.spring.i, s.spring.j] {
                 let row = self.free_index[end];
                 if row != PINNED {
                     self.values[self.diag_slot[row]] += w;

@@ -1,7 +1,7 @@
 //! The springs' side of projective dynamics: the local step (each spring's projection), the
 //! pinned ends' share of the right-hand side, and the incremental potential L-BFGS minimises.
 use super::global::PINNED;
-use crate::spring_constraints::DampedSpring;
+use timestep_model::DampedSpring;
 
 /// One spring as the iterations read it.
 #[derive(Debug, Clone, Copy)]
@@ -35,13 +35,13 @@ impl SpringTerms {
         let terms: Vec<Term> = springs
             .iter()
             .map(|s| Term {
-                i: s.i,
-                j: s.j,
-                row_i: free_index[s.i],
-                row_j: free_index[s.j],
-                k: s.k,
+                i: s.spring.i,
+                j: s.spring.j,
+                row_i: free_index[s.spring.i],
+                row_j: free_index[s.spring.j],
+                k: s.spring.k,
                 c: s.c,
-                rest_length: s.rest_length,
+                rest_length: s.spring.rest_length,
             })
             .collect();
         let n = 3 * terms.len();
