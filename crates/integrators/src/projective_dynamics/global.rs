@@ -7,6 +7,20 @@ use timestep_newton::{LinearSolver, MatrixKind, NewtonError, SparsePattern};
 /// Marks a pinned particle in `free_index`.
 pub(crate) const PINNED: usize = usize::MAX;
 
+/// The factorization of the global matrix (apart from the layout, so a solve and a read of
+/// the layout can be borrowed together).
+pub(crate) struct GlobalFactor {
+    solver: LinearSolver,
+}
+
+impl GlobalFactor {
+    /// `rhs <- A^-1 rhs` for the three columns x, y, z (`rhs` column-major, `3 nf`), in one
+    /// blocked solve.
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
+        self.solver.solve_block_in_place(rhs, 3)
+    }
+}
+
 /// The global matrix and its factorization.
 pub(crate) struct GlobalMatrix {
     /// Free particles.
@@ -18,7 +32,8 @@ pub(crate) struct GlobalMatrix {
     /// Slots `(i, j)` and `(j, i)` of each spring with both ends free.
     pair_slots: Vec<Option<(usize, usize)>>,
     values: Vec<f64>,
-    solver: LinearSolver,
+    /// The factorization and its solves.
+    pub factor: GlobalFactor,
     /// Bits of the step length the factorization is for.
     factored_for: Option<u64>,
     /// Numeric factorizations so far.
@@ -62,7 +77,7 @@ impl GlobalMatrix {
             diag_slot,
             pair_slots,
             values: vec![0.0; pattern.nnz()],
-            solver,
+            factor: GlobalFactor { solver },
             factored_for: None,
             factorizations: 0,
         })
@@ -101,15 +116,9 @@ impl GlobalMatrix {
                 self.values[ji] -= w;
             }
         }
-        self.solver.factorize(&self.values)?;
+        self.factor.solver.factorize(&self.values)?;
         self.factorizations += 1;
         self.factored_for = Some(h.to_bits());
         Ok(())
-    }
-
-    /// `rhs <- A^-1 rhs` for the three columns x, y, z (`rhs` column-major, `3 nf`), in one
-    /// blocked solve.
-    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), NewtonError> {
-        self.solver.solve_block_in_place(rhs, 3)
     }
 }

@@ -1,7 +1,7 @@
 //! L-BFGS on backward Euler's incremental potential with projective dynamics' matrix as the
 //! initial Hessian (Liu, Bouaziz, Kavan 2017): two-loop recursion, Armijo backtracking, the
 //! update skipped when `s . y <= 0`, history restarted every step.
-use super::global::{GlobalMatrix, PINNED};
+use super::global::{GlobalFactor, PINNED};
 use super::solve_error;
 use super::springs::SpringTerms;
 use crate::StepError;
@@ -94,7 +94,7 @@ impl Lbfgs {
     }
 
     /// `dir = -H grad` by the two-loop recursion, `H_0 = A^-1` (one solve).
-    fn direction(&mut self, global: &mut GlobalMatrix) -> Result<(), StepError> {
+    fn direction(&mut self, global: &mut GlobalFactor) -> Result<(), StepError> {
         let history = self.s.len();
         self.dir.copy_from_slice(&self.grad);
         for back in 0..self.len {
@@ -138,7 +138,7 @@ impl Lbfgs {
         x: &[f64],
         inertia: &Inertia,
         springs: &SpringTerms,
-        global: &mut GlobalMatrix,
+        global: &mut GlobalFactor,
     ) -> Result<u64, StepError> {
         self.clear();
         let mut solves = 0;

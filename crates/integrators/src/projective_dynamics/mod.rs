@@ -133,7 +133,6 @@ impl Integrator for ProjectiveDynamics {
             prev: vec![0.0; m],
             lbfgs: Lbfgs::new(m, LBFGS_HISTORY),
             chebyshev_radius: None,
-            rows: global.free_index.clone(),
             split,
             global,
             terms,
@@ -149,8 +148,6 @@ struct PdStepper {
     split: SpringConstraints,
     global: GlobalMatrix,
     terms: SpringTerms,
-    /// Row of each particle in the global matrix, or `PINNED` (a copy of the matrix's).
-    rows: Vec<usize>,
     /// Forces of everything but springs, spring damping and drag (N), flat `3n`.
     f: Vec<f64>,
     /// Inertial target `x + h v + h^2 a_other` of the free particles, column-major `3 nf`.
@@ -204,7 +201,10 @@ impl PdStepper {
     fn local_global(&mut self, x: &[f64]) -> Result<(), StepError> {
         self.rhs.copy_from_slice(&self.base);
         self.terms.add_projections(&self.xs, x, &mut self.rhs);
-        self.global.solve(&mut self.rhs).map_err(solve_error)?;
+        self.global
+            .factor
+            .solve(&mut self.rhs)
+            .map_err(solve_error)?;
         self.solves += 1;
         Ok(())
     }
@@ -287,11 +287,10 @@ impl PdStepper {
             y,
             x0,
             solves,
-            rows,
             ..
         } = self;
         let inertia = lbfgs::Inertia {
-            free_index: rows,
+            free_index: &global.free_index,
             nf: global.nf,
             y,
             x0,
@@ -299,7 +298,7 @@ impl PdStepper {
             masses: system.particles().masses(),
             h,
         };
-        *solves += lbfgs.minimize(iterations, xs, x, &inertia, terms, global)?;
+        *solves += lbfgs.minimize(iterations, xs, x, &inertia, terms, &mut global.factor)?;
         Ok(())
     }
 }
@@ -381,9 +380,5 @@ impl Stepper for PdStepper {
             linear_iterations: self.solves,
             ..EvalStats::default()
         }
-    }
-
-    fn reset(&mut self) {
-        self.lbfgs.clear();
     }
 }
