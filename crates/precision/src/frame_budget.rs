@@ -2,12 +2,13 @@
 //! CPU budget per frame, judged by measures that survive a folding cloth (docs/benchmarks.md,
 //! "Frame budget").
 use crate::error::{PrecisionError, RunFailure};
-use crate::run::run_options;
+use crate::run::run_scene;
 use serde::{Deserialize, Serialize};
 use timestep_integrators::{
-    by_name_configured, simulate, Acceleration, Integrator, MethodSettings,
+    by_name_configured, Acceleration, Integrator, MethodSettings, Observation, Schedule,
+    DEFAULT_MAX_STEPS,
 };
-use timestep_model::{Spring, State};
+use timestep_model::Spring;
 use timestep_scenes::Scene;
 
 /// Frames per second of the table.
@@ -51,7 +52,7 @@ pub struct BudgetEntry {
     /// CPU time of stepping per frame (ms), mean over the frames run (thread CPU time where
     /// the platform gives it, else wall time).
     pub ms_per_frame: f64,
-    /// Set-up (`init`) time (ms).
+    /// Set-up (`init`) wall time (ms).
     pub setup_ms: f64,
     /// Max particle distance to the reference at [`ERROR_TIME`] (m); `None` if diverged first.
     pub error: Option<f64>,
@@ -209,11 +210,6 @@ fn measure(
         dt,
         source,
     };
-    let wall = std::time::Instant::now();
-    let start = thread_cpu_seconds(&wall);
-    let mut stepper = method.init(&scene.system).map_err(|e| fail(e.into()))?;
-    let setup = thread_cpu_seconds(&wall) - start;
-    let mut state: State = scene.initial.clone();
     let error_step = (ERROR_TIME * FRAME_RATE).round() as usize * steps_per_frame;
     let half_frames = (RUN_TIME * FRAME_RATE / 2.0).round() as usize;
     let mut seen = FrameMeasures {
@@ -224,15 +220,23 @@ fn measure(
         stepping_seconds: 0.0,
         frames: 0,
     };
-    let mut last = thread_cpu_seconds(&wall);
-    let options = run_options(scene, dt, RUN_TIME);
-    let summary = simulate(
-        &scene.system,
-        stepper.as_mut(),
-        &mut state,
-        &options,
-        &mut |k, s| {
-            if k == 0 || k % steps_per_frame != 0 {
+    let wall = std::time::Instant::now();
+    let mut last = 0.0;
+    let run = run_scene(
+        scene,
+        method,
+        Schedule::Fixed { dt },
+        RUN_TIME,
+        DEFAULT_MAX_STEPS,
+        &mut |observation, s, _| {
+            let Observation::Step(k) = observation else {
+                return;
+            };
+            if k == 0 {
+                last = thread_cpu_seconds(&wall);
+                return;
+            }
+            if k % steps_per_frame != 0 {
                 return;
             }
             seen.stepping_seconds += thread_cpu_seconds(&wall) - last;
@@ -248,8 +252,8 @@ fn measure(
             last = thread_cpu_seconds(&wall);
         },
     )
-    .map_err(|e| fail(e.into()))?;
-    Ok((seen, setup, summary.diverged()))
+    .map_err(fail)?;
+    Ok((seen, run.setup_seconds, run.summary.diverged()))
 }
 
 fn entry(
