@@ -120,7 +120,10 @@ fn budget_ms_refuses_bad_budgets_and_other_advice_options() {
 }
 
 #[test]
-fn every_option_gives_the_same_bits_at_every_thread_count() {
+fn every_option_gives_the_same_bits_run_after_run() {
+    // Neither method runs anything in parallel, so the pool size (RAYON_NUM_THREADS 1, 2, 4,
+    // which `assert_deterministic` varies) cannot matter; what this checks is that two runs of
+    // each option give the same bits.
     use crate::determinism::assert_deterministic;
     let dt = "0.016666666666666666";
     let base = [
