@@ -14,8 +14,8 @@ pub struct AdviseArgs {
     /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
     #[arg(long)]
     scene: String,
-    /// Frame time (s), stepped as equal substeps.
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FRAME)]
+    /// Frame time (s, or a fraction such as 1/24), stepped as equal substeps.
+    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FRAME, value_parser = crate::seconds::Seconds("--frame"))]
     frame: f64,
     /// Largest position error (m) at the scene's t_end against a converged reference; checked
     /// with a short run of each finalist.

@@ -11,6 +11,7 @@ mod methods;
 mod output;
 mod report;
 mod run;
+mod seconds;
 mod stability;
 mod work;
 mod work_precision;

@@ -21,7 +21,7 @@ pub struct WorkPrecisionArgs {
     #[arg(long, num_args = 1.., default_value = "all")]
     method: Vec<String>,
     /// End time (s); defaults to the scene's t_end.
-    #[arg(long = "t-end", allow_hyphen_values = true)]
+    #[arg(long = "t-end", allow_hyphen_values = true, value_parser = crate::seconds::Seconds("--t-end"))]
     t_end: Option<f64>,
     /// Write work-precision.svg, error-vs-dt.svg, points.json and cheapest.md here, and cache
     /// the reference here.

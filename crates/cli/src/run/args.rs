@@ -15,10 +15,10 @@ pub struct RunArgs {
     /// Method name (see `timestep methods`).
     #[arg(long)]
     pub(crate) method: String,
-    /// Time step (s); defaults to the scene file's `dt` if it has one.
+    /// Time step (s, or a fraction such as 1/60); defaults to the scene file's `dt` if it has one.
     #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--dt")))]
     pub(crate) dt: Option<f64>,
-    /// End time (s); defaults to the scene's t_end.
+    /// End time (s, or a fraction); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--t-end")))]
     pub(crate) t_end: Option<f64>,
     /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ

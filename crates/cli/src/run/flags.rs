@@ -47,8 +47,8 @@ impl Check {
     }
 }
 
-/// A number parsed as clap parses an `f64` (same message for text that is no number), then
-/// checked: the message of a failed check is the whole `error:` line.
+/// A number parsed as clap parses an `f64` (same message for text that is no number; a
+/// number of seconds may also be a fraction `a/b`, [`crate::seconds`]), then checked: the message of a failed check is the whole `error:` line.
 #[derive(Clone, Copy, Debug)]
 pub struct Checked(pub Check);
 
@@ -61,8 +61,13 @@ impl TypedValueParser for Checked {
         arg: Option<&clap::Arg>,
         value: &std::ffi::OsStr,
     ) -> Result<f64, clap::Error> {
-        let parse: fn(&str) -> Result<f64, std::num::ParseFloatError> = str::parse;
-        let number = parse.parse_ref(cmd, arg, value)?;
+        let number = match self.0 {
+            Check::Seconds(flag) => crate::seconds::Seconds(flag).parse_ref(cmd, arg, value)?,
+            _ => {
+                let parse: fn(&str) -> Result<f64, std::num::ParseFloatError> = str::parse;
+                parse.parse_ref(cmd, arg, value)?
+            }
+        };
         self.0
             .check(number)
             .map_err(|m| clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd))

@@ -7,6 +7,7 @@ mod convergence;
 mod determinism;
 mod errors;
 mod export;
+mod issue_022_command_line;
 mod methods;
 mod position_based;
 mod report;

@@ -1,0 +1,50 @@
+//! Issue 22, "The command line": fractions for times, `--fps`/`--substeps`, forgiving method
+//! names, the exit status of a diverged run, `convergence`'s range check, times as n dt,
+//! readable energies, the progress line.
+use crate::util::*;
+
+/// `run --json` without its wall-clock fields.
+fn result_without_wall_time(args: &[&str]) -> serde_json::Value {
+    let mut json = timestep(args).json();
+    json.as_object_mut().unwrap().remove("seconds");
+    json
+}
+
+#[test]
+fn a_fraction_is_the_same_bits_as_its_decimal() {
+    let fraction =
+        result_without_wall_time(&run_args("pendulum", "rk4", "1/60", "1/2", &["--json"]));
+    let decimal = result_without_wall_time(&run_args(
+        "pendulum",
+        "rk4",
+        "0.016666666666666666",
+        "0.5",
+        &["--json"],
+    ));
+    assert_eq!(
+        fraction["dt"].as_f64().unwrap().to_bits(),
+        (1.0f64 / 60.0).to_bits()
+    );
+    assert_eq!(fraction, decimal);
+}
+
+#[test]
+fn a_bad_fraction_is_refused_naming_the_flag() {
+    for (flag, value) in [
+        ("--dt", "1/0"),
+        ("--dt", "-1/60"),
+        ("--t-end", "1/2/3"),
+        ("--t-end", "a/b"),
+    ] {
+        let mut args = vec!["run", "--scene", "oscillator", "--method", "rk4"];
+        args.extend([flag, value]);
+        if flag == "--t-end" {
+            args.extend(["--dt", "0.1"]);
+        }
+        timestep(&args).fails_with(&[&format!("{flag}: {value} is not a number of seconds")]);
+    }
+    timestep(&["advise", "--scene", "oscillator", "--frame", "1/0"])
+        .fails_with(&["--frame: 1/0 is not a number of seconds"]);
+    timestep(&["work-precision", "--scene", "oscillator", "--t-end", "0/1"])
+        .fails_with(&["--t-end: 0/1 is not a number of seconds"]);
+}
