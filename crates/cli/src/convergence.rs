@@ -10,8 +10,8 @@ pub struct ConvergenceArgs {
     /// A built-in scene or a TOML file.
     #[arg(long)]
     scene: String,
-    /// Method name (see `timestep methods`).
-    #[arg(long)]
+    /// Method name (see `timestep methods`; any case, `_` for `-`).
+    #[arg(long, value_parser = crate::method_name::MethodName(false))]
     method: String,
     /// Print JSON instead of a table.
     #[arg(long)]

@@ -17,7 +17,7 @@ pub struct DtLimitArgs {
     #[arg(long)]
     scene: String,
     /// Method name (see `timestep methods`), or `all`.
-    #[arg(long, default_value = "all")]
+    #[arg(long, default_value = "all", value_parser = crate::method_name::MethodName(true))]
     method: String,
     /// Horizon of each classification run in periods of the fastest mode (at least t_end).
     #[arg(long, allow_hyphen_values = true, default_value_t = MeasureOptions::default().periods)]

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod advise;
 mod convergence;
 mod dt_limit;
+mod method_name;
 mod methods;
 mod output;
 mod report;

@@ -13,7 +13,7 @@ use timestep_stability::{
 #[derive(Args, Debug)]
 pub struct StabilityArgs {
     /// Method name (see `timestep methods`), or `all`.
-    #[arg(long, default_value = "all")]
+    #[arg(long, default_value = "all", value_parser = crate::method_name::MethodName(true))]
     method: String,
     /// Write `<method>.svg` per method, `overlay.svg`, `intercepts.json` and `intercepts.md` here.
     #[arg(long)]

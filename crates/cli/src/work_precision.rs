@@ -18,7 +18,7 @@ pub struct WorkPrecisionArgs {
     scene: String,
     /// Method names (see `timestep methods`), repeated or space-separated, or `all`. The
     /// embedded pairs (bs3, dopri5, tsit5) are swept over rtol = atol = 1e-2 ... 1e-8.
-    #[arg(long, num_args = 1.., default_value = "all")]
+    #[arg(long, num_args = 1.., default_value = "all", value_parser = crate::method_name::MethodName(true))]
     method: Vec<String>,
     /// End time (s); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_hyphen_values = true, value_parser = crate::seconds::Seconds("--t-end"))]

@@ -12,8 +12,8 @@ pub struct RunArgs {
     /// A built-in scene (oscillator, damped-oscillator, pendulum, chain-N, cloth-N) or a TOML file.
     #[arg(long)]
     pub(crate) scene: String,
-    /// Method name (see `timestep methods`).
-    #[arg(long)]
+    /// Method name (see `timestep methods`; any case, `_` for `-`).
+    #[arg(long, value_parser = crate::method_name::MethodName(false))]
     pub(crate) method: String,
     /// Time step (s, or a fraction such as 1/60); defaults to the scene file's `dt` if it has one.
     #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--dt")))]

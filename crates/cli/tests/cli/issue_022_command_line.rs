@@ -48,3 +48,62 @@ fn a_bad_fraction_is_refused_naming_the_flag() {
     timestep(&["work-precision", "--scene", "oscillator", "--t-end", "0/1"])
         .fails_with(&["--t-end: 0/1 is not a number of seconds"]);
 }
+
+#[test]
+fn method_names_ignore_case_and_take_underscores() {
+    let canonical = result_without_wall_time(&run_args(
+        "pendulum",
+        "backward-euler",
+        "0.01",
+        "0.2",
+        &["--json"],
+    ));
+    let typed = result_without_wall_time(&run_args(
+        "pendulum",
+        "Backward_Euler",
+        "0.01",
+        "0.2",
+        &["--json"],
+    ));
+    assert_eq!(typed["method"], "backward-euler");
+    assert_eq!(typed, canonical);
+    let rk4 = timestep(&[
+        "convergence",
+        "--scene",
+        "oscillator",
+        "--method",
+        "RK4",
+        "--json",
+    ])
+    .json();
+    assert_eq!(rk4["method"], "rk4");
+}
+
+#[test]
+fn a_near_miss_is_refused_with_the_name_it_was_meant_to_be() {
+    let err = timestep(&run_args("oscillator", "dopri", "0.1", "1", &[])).fails_with(&[
+        "--method: unknown method 'dopri'; valid methods: ",
+        "; did you mean dopri5?",
+    ]);
+    assert!(err.contains("forward-euler"), "{err}");
+    timestep(&[
+        "dt-limit",
+        "--scene",
+        "oscillator",
+        "--method",
+        "backward-eular",
+    ])
+    .fails_with(&[
+        "--method (or `all`): unknown method 'backward-eular'",
+        "did you mean backward-euler?",
+    ]);
+    timestep(&[
+        "work-precision",
+        "--scene",
+        "oscillator",
+        "--method",
+        "rk4",
+        "huen",
+    ])
+    .fails_with(&["unknown method 'huen'", "did you mean heun?"]);
+}
