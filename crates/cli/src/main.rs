@@ -80,11 +80,27 @@ fn restore_sigpipe() {
     }
 }
 
+/// A diverged run, its result already printed and written, exits with status 3 (a note on
+/// stderr says so); any other run goes on to exit 0.
+fn exit_on_divergence(outcome: run::Outcome) {
+    if let run::Outcome::Diverged { step, time } = outcome {
+        let at = match (step, time) {
+            (Some(k), Some(t)) => format!(" at step {k} (t = {t} s)"),
+            _ => String::new(),
+        };
+        eprintln!(
+            "note: the run diverged{at}: exit status {} (--allow-divergence exits 0)",
+            run::Outcome::DIVERGED_STATUS
+        );
+        std::process::exit(run::Outcome::DIVERGED_STATUS);
+    }
+}
+
 fn main() {
     restore_sigpipe();
     let cli = Cli::try_parse().unwrap_or_else(|err| exit_on_parse_error(err));
     let result: Result<()> = match cli.command {
-        Command::Run(args) => run::run(&args),
+        Command::Run(args) => run::run(&args).map(exit_on_divergence),
         Command::Methods(args) => methods::methods(&args),
         Command::Convergence(args) => convergence::convergence(&args),
         Command::Stability(args) => stability::stability(&args),

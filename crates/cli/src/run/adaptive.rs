@@ -2,7 +2,7 @@
 //! exact times by dense output, the stiffness message with a suggestion.
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
-use super::json::{RunJson, Stepped};
+use super::json::{Outcome, RunJson, Stepped};
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use timestep_integrators::{
@@ -43,7 +43,7 @@ fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) ->
 }
 
 /// `timestep run --method <pair>`.
-pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
+pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome> {
     // --tangent, --linear-solver and --threads do not apply: the registry says so in its own
     // words.
     by_name_configured(&args.method, &args.method_settings()).context("--method")?;
@@ -115,5 +115,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
     }
     .map(|found| stiffness_message(scene, &rk, found));
     let stepped = Stepped::Adaptive(tol, stiffness);
-    RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped).print(args.json)
+    let result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
+    result.print(args.json)?;
+    Ok(Outcome::of(&result, args.allow_divergence))
 }

@@ -43,6 +43,10 @@ pub struct RunArgs {
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     pub(crate) json: bool,
+    /// Exit 0 after a run that diverged (for stability studies); without it a diverged run
+    /// exits with status 3 after printing its summary or JSON and writing --out.
+    #[arg(long = "allow-divergence")]
+    pub(crate) allow_divergence: bool,
     /// Tangent of an implicit method's linear systems: exact, symmetric or definite
     /// (default: the method's own; see docs/methods.md).
     #[arg(long, value_enum)]

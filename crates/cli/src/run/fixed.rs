@@ -2,7 +2,7 @@
 //! bar and the frames it writes.
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
-use super::json::{RunJson, Stepped};
+use super::json::{Outcome, RunJson, Stepped};
 use crate::output::FrameWriter;
 use anyhow::{bail, Context, Result};
 use std::io::IsTerminal;
@@ -15,7 +15,7 @@ use timestep_precision::run_scene;
 use timestep_scenes::Scene;
 
 /// `timestep run` with a method at a fixed dt.
-pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<()> {
+pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
     if args.rtol.is_some() || args.atol.is_some() {
         let flag = if args.rtol.is_some() {
             "--rtol"
@@ -54,7 +54,8 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<()> {
     if let Some(w) = writer {
         w.finish()?;
     }
-    result.print(args.json)
+    result.print(args.json)?;
+    Ok(Outcome::of(&result, args.allow_divergence))
 }
 
 /// Run `scene` with `method` and return the JSON result (and write `out` if given).

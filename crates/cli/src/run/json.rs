@@ -70,6 +70,36 @@ pub struct RunJson {
     pub final_v: Vec<f64>,
 }
 
+/// How `timestep run` ends once its result is printed and written (docs/errors.md, "Exit
+/// status"): 0 for a run that did not diverge, 3 for one that did unless `--allow-divergence`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    /// Exit status 0.
+    Completed,
+    /// Exit status [`Outcome::DIVERGED_STATUS`], the step and time (s) it diverged at.
+    Diverged {
+        step: Option<usize>,
+        time: Option<f64>,
+    },
+}
+
+impl Outcome {
+    /// The exit status of a diverged run.
+    pub const DIVERGED_STATUS: i32 = 3;
+
+    /// The outcome of `result`: diverged only when it did and divergence is not allowed.
+    pub fn of(result: &RunJson, allow_divergence: bool) -> Self {
+        if result.diverged && !allow_divergence {
+            Outcome::Diverged {
+                step: result.diverged_step,
+                time: result.diverged_time,
+            }
+        } else {
+            Outcome::Completed
+        }
+    }
+}
+
 /// What the schedule adds to a run's result: the fixed step, or the error control.
 pub enum Stepped {
     /// A fixed-dt run with step `dt` (s).

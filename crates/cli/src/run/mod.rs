@@ -14,10 +14,11 @@ pub use args::RunArgs;
 pub use fixed::execute;
 pub use flags::positive;
 pub use inputs::load_scene;
+pub use json::Outcome;
 use timestep_integrators::embedded_pair;
 
-/// `timestep run`.
-pub fn run(args: &RunArgs) -> Result<()> {
+/// `timestep run`: the result is printed and written; the outcome says how to exit.
+pub fn run(args: &RunArgs) -> Result<Outcome> {
     let scene = load_scene(&args.scene)?;
     if let Some(rk) = embedded_pair(&args.method) {
         return adaptive::run_pair(args, &scene, rk);

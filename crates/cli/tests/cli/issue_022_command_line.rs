@@ -107,3 +107,47 @@ fn a_near_miss_is_refused_with_the_name_it_was_meant_to_be() {
     ])
     .fails_with(&["unknown method 'huen'", "did you mean heun?"]);
 }
+
+#[test]
+fn a_diverged_run_exits_3_after_its_json_and_its_file() {
+    let dir = temp_dir("issue-022-diverged");
+    // Heun on the pendulum at 0.05 s diverges at step 4 (energy growth).
+    let args = run_args(
+        "pendulum",
+        "heun",
+        "0.05",
+        "1",
+        &["--json", "--out", "traj.csv"],
+    );
+    let out = timestep_in(&dir, &args).exits_diverged();
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["diverged"], true);
+    let rows = std::fs::read_to_string(dir.join("traj.csv")).unwrap();
+    assert!(
+        rows.lines().count() > 1,
+        "the trajectory was written: {rows}"
+    );
+    let allowed = [&args[..], &["--allow-divergence"]].concat();
+    assert!(timestep_in(&dir, &allowed)
+        .ok()
+        .contains("\"diverged\":true"));
+    // An error-controlled run stopped by --max-steps is a diverged run too.
+    let pair = [
+        "run",
+        "--scene",
+        "chain-16",
+        "--method",
+        "bs3",
+        "--t-end",
+        "1",
+        "--max-steps",
+        "10",
+    ];
+    let summary = timestep(&pair).exits_diverged();
+    assert!(
+        summary.contains("DIVERGED at step 9") && summary.contains("(max_steps)"),
+        "{summary}"
+    );
+    // A run that does not diverge exits 0 whatever the flag.
+    timestep(&run_args("pendulum", "rk4", "0.01", "0.1", &[])).ok();
+}

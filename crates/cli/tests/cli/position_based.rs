@@ -127,7 +127,16 @@ fn every_option_gives_the_same_bits_run_after_run() {
     use crate::determinism::assert_deterministic;
     let dt = "0.016666666666666666";
     let base = [
-        "run", "--scene", "cloth-16", "--dt", dt, "--t-end", "0.5", "--json",
+        "run",
+        "--scene",
+        "cloth-16",
+        "--dt",
+        dt,
+        "--t-end",
+        "0.5",
+        "--json",
+        // Plain local/global iterations diverge here: the bits still must repeat.
+        "--allow-divergence",
     ];
     let with = |extra: &[&'static str]| {
         let mut args = base.to_vec();

@@ -76,8 +76,9 @@ fn steps_round_up_and_the_last_step_lands_on_t_end() {
 
 #[test]
 fn divergence_is_a_result_with_finite_numbers() {
-    // Forward Euler on pendulum at 0.05 s: blows up; the run still exits 0 with finite fields.
-    let j = timestep(&[
+    // Forward Euler on pendulum at 0.05 s: blows up; the run still prints its JSON with
+    // finite fields, then exits with status 3 (0 with --allow-divergence).
+    let args = [
         "run",
         "--scene",
         "pendulum",
@@ -85,9 +86,17 @@ fn divergence_is_a_result_with_finite_numbers() {
         "forward-euler",
         "--dt",
         "0.05",
-        "--json",
-    ])
-    .json();
+    ];
+    let json_args = [&args[..], &["--json"]].concat();
+    let diverged = timestep(&json_args);
+    let out = diverged.exits_diverged();
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let mut allowed = timestep(&[&json_args[..], &["--allow-divergence"]].concat()).json();
+    allowed["seconds"] = j["seconds"].clone();
+    assert_eq!(
+        allowed, j,
+        "--allow-divergence changes the exit status only"
+    );
     assert_eq!(j["diverged"], true);
     assert!(j["diverged_step"].as_u64().unwrap() >= 1);
     assert!(j["diverged_time"].as_f64().unwrap() > 0.0);
@@ -106,16 +115,7 @@ fn divergence_is_a_result_with_finite_numbers() {
     {
         assert!(v.as_f64().is_some(), "non-finite in final state");
     }
-    let text = timestep(&[
-        "run",
-        "--scene",
-        "pendulum",
-        "--method",
-        "forward-euler",
-        "--dt",
-        "0.05",
-    ])
-    .ok();
+    let text = timestep(&args).exits_diverged();
     assert!(text.contains("DIVERGED at step"), "{text}");
 }
 
@@ -317,12 +317,8 @@ fn a_run_that_overflows_stops_at_the_last_finite_state() {
         "traj.csv",
     ];
     let run = timestep_in(&dir, &args);
-    assert_eq!(
-        run.output.status.code(),
-        Some(0),
-        "divergence is a result, not an error"
-    );
-    let out = run.stdout();
+    // Divergence is a result, not an error: the JSON and the file, then exit status 3.
+    let out = run.exits_diverged();
     for word in ["NaN", "nan", "inf", "Infinity"] {
         assert!(!out.contains(word), "{word} in the JSON: {out}");
     }

@@ -60,6 +60,26 @@ impl Run {
         err
     }
 
+    /// Assert what docs/errors.md promises for a diverged run: exit status 3, stderr one
+    /// `note:` line naming --allow-divergence; return stdout (the summary or the JSON).
+    pub fn exits_diverged(&self) -> String {
+        assert_eq!(
+            self.output.status.code(),
+            Some(3),
+            "expected exit status 3 (diverged)\n{}",
+            self.describe()
+        );
+        let err = self.stderr();
+        assert!(
+            err.starts_with("note: the run diverged")
+                && err.contains("--allow-divergence")
+                && err.lines().count() == 1,
+            "expected one note line on stderr\n{}",
+            self.describe()
+        );
+        self.stdout()
+    }
+
     /// Parse stdout as JSON after asserting success.
     pub fn json(&self) -> serde_json::Value {
         let out = self.ok();
