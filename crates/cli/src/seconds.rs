@@ -5,10 +5,11 @@
 use clap::builder::TypedValueParser;
 use clap::error::ErrorKind;
 
-/// `text` as `a/b` (both positive finite decimals), or the message naming `flag`.
-pub fn fraction(flag: &str, text: &str) -> Result<f64, String> {
+/// `text` as `a/b` (both positive finite decimals), or the message naming `flag` and what
+/// its number counts (`unit`: "seconds").
+pub fn fraction_of(flag: &str, text: &str, unit: &str) -> Result<f64, String> {
     let bad = || {
-        format!("{flag}: {text} is not a number of seconds (a fraction a/b needs a and b positive finite decimals, e.g. 1/60)")
+        format!("{flag}: {text} is not a number of {unit} (a fraction a/b needs a and b positive finite decimals, e.g. 1/60)")
     };
     let (a, b) = text.split_once('/').ok_or_else(bad)?;
     let part = |s: &str| {
@@ -37,8 +38,26 @@ impl TypedValueParser for Seconds {
         arg: Option<&clap::Arg>,
         value: &std::ffi::OsStr,
     ) -> Result<f64, clap::Error> {
+        PerSecond(self.0, "seconds").parse_ref(cmd, arg, value)
+    }
+}
+
+/// The value parser of a flag whose number counts `.1` (`--fps`: frames per second): a
+/// decimal or a fraction (`30000/1001`), as [`Seconds`] parses a time.
+#[derive(Clone, Copy, Debug)]
+pub struct PerSecond(pub &'static str, pub &'static str);
+
+impl TypedValueParser for PerSecond {
+    type Value = f64;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<f64, clap::Error> {
         match value.to_str() {
-            Some(text) if text.contains('/') => fraction(self.0, text)
+            Some(text) if text.contains('/') => fraction_of(self.0, text, self.1)
                 .map_err(|m| clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd)),
             _ => {
                 let parse: fn(&str) -> Result<f64, std::num::ParseFloatError> = str::parse;
@@ -50,20 +69,23 @@ impl TypedValueParser for Seconds {
 
 #[cfg(test)]
 mod tests {
-    use super::fraction;
+    use super::fraction_of;
 
     #[test]
     fn a_fraction_is_one_correctly_rounded_division() {
         assert_eq!(
-            fraction("--dt", "1/60").unwrap().to_bits(),
+            fraction_of("--dt", "1/60", "seconds").unwrap().to_bits(),
             (1.0f64 / 60.0).to_bits()
         );
-        assert_eq!(fraction("--dt", "1/60").unwrap(), 0.016666666666666666);
-        assert_eq!(fraction("--dt", "1e-2/4").unwrap(), 0.0025);
+        assert_eq!(
+            fraction_of("--dt", "1/60", "seconds").unwrap(),
+            0.016666666666666666
+        );
+        assert_eq!(fraction_of("--dt", "1e-2/4", "seconds").unwrap(), 0.0025);
         for bad in [
             "1/0", "0/1", "-1/60", "1/-60", "1/inf", "nan/2", "1/2/3", "a/b", "/2", "1/",
         ] {
-            let e = fraction("--dt", bad).unwrap_err();
+            let e = fraction_of("--dt", bad, "seconds").unwrap_err();
             assert!(
                 e.starts_with(&format!("--dt: {bad} is not a number of seconds")),
                 "{e}"

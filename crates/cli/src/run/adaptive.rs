@@ -49,7 +49,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     by_name_configured(&args.method, &args.method_settings()).context("--method")?;
     let tol = tolerances(args.rtol, args.atol)?;
     let t_end = t_end(args, scene)?;
-    let dt = flag_or_scene("--dt", args.dt, scene.dt)?;
+    let dt = flag_or_scene("--dt", args.dt()?, scene.dt)?;
     let mut writer = match &args.out {
         Some(path) => Some(frame_writer(path, args.format, scene)?),
         None => None,
@@ -58,7 +58,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     system
         .validate_state(&scene.initial)
         .context("initial state")?;
-    let frame_interval = dt.map(|dt| dt * args.every as f64);
+    let frame_interval = dt.map(|dt| args.frame_interval(dt));
     let schedule = AdaptiveSchedule {
         initial_dt: dt,
         frame_interval: frame_interval.filter(|_| writer.is_some()),
@@ -67,7 +67,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     let frames = schedule.frame_interval.is_some();
     let mut ledger = EnergyLedger::for_order(system, rk.order());
     let mut ledger_seconds = 0.0;
-    let every = args.every;
+    let every = args.every();
     let mut last_written = None;
     let run = run_scene(
         scene,

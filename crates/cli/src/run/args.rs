@@ -28,10 +28,19 @@ pub struct RunArgs {
     /// Format of --out when its extension does not say (csv, jsonl, obj).
     #[arg(long, value_enum)]
     pub(crate) format: Option<OutFormat>,
+    /// Frames per second F (or a fraction such as 30000/1001): the step is dt = 1/(F N) with
+    /// N = --substeps, and --out gets one state per frame (every N-th step). Instead of --dt
+    /// and --every.
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["dt", "every"],
+        value_parser = Checked(Check::Rate("--fps")))]
+    pub(crate) fps: Option<f64>,
+    /// Steps per frame N with --fps (default 1).
+    #[arg(long, value_parser = Every("--substeps"))]
+    pub(crate) substeps: Option<usize>,
     /// Write every K-th step to --out (the first and last are always written). With an
     /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
     /// output instead.
-    #[arg(long, default_value_t = 1, value_parser = Every)]
+    #[arg(long, default_value_t = 1, value_parser = Every("--every"))]
     pub(crate) every: usize,
     /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
     #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Rtol))]
@@ -77,6 +86,40 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
+    /// The step the flags give (s): `--dt`, or 1/(F N) from `--fps F --substeps N`; checked.
+    pub(crate) fn dt(&self) -> anyhow::Result<Option<f64>> {
+        let Some(fps) = self.fps else {
+            if let Some(n) = self.substeps {
+                anyhow::bail!("--substeps {n} needs --fps: the substeps of which frame rate?");
+            }
+            return Ok(self.dt);
+        };
+        let n = self.substeps.unwrap_or(1);
+        let dt = 1.0 / (fps * n as f64);
+        if dt.is_finite() && dt > 0.0 {
+            Ok(Some(dt))
+        } else {
+            anyhow::bail!("--fps {fps} --substeps {n}: dt = 1/(F N) = {dt} s is not a positive finite number of seconds")
+        }
+    }
+
+    /// Steps per state written to --out: N with `--fps`, else `--every`.
+    pub(crate) fn every(&self) -> usize {
+        match self.fps {
+            Some(_) => self.substeps.unwrap_or(1),
+            None => self.every,
+        }
+    }
+
+    /// Time between written states (s) of a pair's dense output: 1/F with `--fps`, else
+    /// dt K with `--every K`.
+    pub(crate) fn frame_interval(&self, dt: f64) -> f64 {
+        match self.fps {
+            Some(fps) => 1.0 / fps,
+            None => dt * self.every as f64,
+        }
+    }
+
     /// The method settings these flags give: the one place a method flag maps into
     /// [`MethodSettings`] (a new method's flags add their fields here).
     pub(crate) fn method_settings(&self) -> MethodSettings {

@@ -28,7 +28,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         };
         bail!("{flag}: {e}");
     }
-    let dt = flag_or_scene("--dt", args.dt, scene.dt)?.with_context(|| {
+    let dt = flag_or_scene("--dt", args.dt()?, scene.dt)?.with_context(|| {
         format!(
             "--dt is required: scene '{}' gives no default dt",
             scene.name
@@ -47,7 +47,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         integrator.as_ref(),
         dt,
         t_end,
-        writer.as_mut().map(|w| (w, args.every)),
+        writer.as_mut().map(|w| (w, args.every())),
         !args.json,
         args.work.max_steps,
     )?;

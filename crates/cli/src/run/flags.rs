@@ -26,6 +26,8 @@ fn check_positive(flag: &str, value: f64) -> Result<f64, String> {
 pub enum Check {
     /// A positive finite number of seconds (`--dt`, `--t-end`).
     Seconds(&'static str),
+    /// A positive finite rate (`--fps`: frames per second).
+    Rate(&'static str),
     /// A relative tolerance (`--rtol`).
     Rtol,
     /// An absolute tolerance (`--atol`).
@@ -37,6 +39,10 @@ impl Check {
     fn check(self, value: f64) -> Result<f64, String> {
         match self {
             Check::Seconds(flag) => check_positive(flag, value),
+            Check::Rate(_) if value.is_finite() && value > 0.0 => Ok(value),
+            Check::Rate(flag) => Err(format!(
+                "{flag} must be a positive finite number of frames per second, got {value}"
+            )),
             Check::Rtol => Tolerances::new(value, 1.0)
                 .map(|_| value)
                 .map_err(|e| format!("--rtol: {e}")),
@@ -63,6 +69,9 @@ impl TypedValueParser for Checked {
     ) -> Result<f64, clap::Error> {
         let number = match self.0 {
             Check::Seconds(flag) => crate::seconds::Seconds(flag).parse_ref(cmd, arg, value)?,
+            Check::Rate(flag) => {
+                crate::seconds::PerSecond(flag, "frames per second").parse_ref(cmd, arg, value)?
+            }
             _ => {
                 let parse: fn(&str) -> Result<f64, std::num::ParseFloatError> = str::parse;
                 parse.parse_ref(cmd, arg, value)?
@@ -74,9 +83,10 @@ impl TypedValueParser for Checked {
     }
 }
 
-/// A whole number >= 1 for `--every` (clap's message for text that is no whole number).
+/// A whole number >= 1 for the flag `.0` (`--every`, `--substeps`; clap's message for text
+/// that is no whole number).
 #[derive(Clone, Copy, Debug)]
-pub struct Every;
+pub struct Every(pub &'static str);
 
 impl TypedValueParser for Every {
     type Value = usize;
@@ -90,7 +100,7 @@ impl TypedValueParser for Every {
         let parse: fn(&str) -> Result<usize, std::num::ParseIntError> = str::parse;
         let k = parse.parse_ref(cmd, arg, value)?;
         if k == 0 {
-            let m = "--every must be a whole number >= 1, got 0";
+            let m = format!("{} must be a whole number >= 1, got 0", self.0);
             return Err(clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd));
         }
         Ok(k)

@@ -151,3 +151,79 @@ fn a_diverged_run_exits_3_after_its_json_and_its_file() {
     // A run that does not diverge exits 0 whatever the flag.
     timestep(&run_args("pendulum", "rk4", "0.01", "0.1", &[])).ok();
 }
+
+#[test]
+fn fps_and_substeps_give_dt_and_write_once_per_frame() {
+    let dir = temp_dir("issue-022-fps");
+    let by_fps = [
+        "run",
+        "--scene",
+        "pendulum",
+        "--method",
+        "rk4",
+        "--t-end",
+        "1",
+        "--fps",
+        "60",
+        "--substeps",
+        "4",
+        "--out",
+        "fps.csv",
+        "--json",
+    ];
+    let j = timestep_in(&dir, &by_fps).json();
+    assert_eq!(
+        j["dt"].as_f64().unwrap().to_bits(),
+        (1.0f64 / 240.0).to_bits()
+    );
+    assert_eq!(j["steps"], 240);
+    let by_dt = run_args(
+        "pendulum",
+        "rk4",
+        "1/240",
+        "1",
+        &["--every", "4", "--out", "dt.csv"],
+    );
+    timestep_in(&dir, &by_dt).ok();
+    let fps = std::fs::read_to_string(dir.join("fps.csv")).unwrap();
+    assert_eq!(fps, std::fs::read_to_string(dir.join("dt.csv")).unwrap());
+    // The initial state and one state per frame: steps 0, 4, ..., 240.
+    let steps: Vec<usize> = fps
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(steps, (0..=60).map(|j| 4 * j).collect::<Vec<_>>());
+    // --fps alone is one step per frame, the same bits as --dt 1/60.
+    let alone = timestep(&[
+        "run", "--scene", "pendulum", "--method", "rk4", "--t-end", "1", "--fps", "60", "--json",
+    ])
+    .json();
+    assert_eq!(
+        alone["dt"].as_f64().unwrap().to_bits(),
+        (1.0f64 / 60.0).to_bits()
+    );
+}
+
+#[test]
+fn fps_refuses_dt_every_and_bad_values() {
+    let base = ["run", "--scene", "pendulum", "--method", "rk4"];
+    let with = |extra: &[&'static str]| [&base[..], extra].concat();
+    timestep(&with(&["--fps", "60", "--dt", "0.01"])).fails_with(&[
+        "--fps",
+        "--dt",
+        "cannot be used with",
+    ]);
+    timestep(&with(&["--fps", "60", "--every", "2"])).fails_with(&[
+        "--fps",
+        "--every",
+        "cannot be used with",
+    ]);
+    timestep(&with(&["--dt", "0.01", "--substeps", "2"])).fails_with(&["--substeps 2 needs --fps"]);
+    timestep(&with(&["--fps", "60", "--substeps", "0"]))
+        .fails_with(&["--substeps must be a whole number >= 1, got 0"]);
+    timestep(&with(&["--fps", "0"]))
+        .fails_with(&["--fps must be a positive finite number of frames per second, got 0"]);
+    timestep(&with(&["--fps", "1/0"]))
+        .fails_with(&["--fps: 1/0 is not a number of frames per second"]);
+}
