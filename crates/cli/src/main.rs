@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod advise;
 mod convergence;
 mod dt_limit;
+mod joules;
 mod method_name;
 mod methods;
 mod output;

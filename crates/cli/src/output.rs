@@ -81,15 +81,15 @@ impl TrajectoryWriter {
         })
     }
 
-    /// Append one state; the first I/O error is kept and reported by `finish`.
-    pub fn write(&mut self, step: usize, state: &State, energy: f64) {
+    /// Append one state at time `t` (s); the first I/O error is kept and reported by `finish`.
+    pub fn write(&mut self, step: usize, t: f64, state: &State, energy: f64) {
         if self.error.is_some() {
             return;
         }
         let Some(out) = self.out.as_mut() else { return };
         let result = match self.format {
             Format::Csv => {
-                let mut line = format!("{step},{},{}", state.t, energy);
+                let mut line = format!("{step},{t},{energy}");
                 for a in state.x.iter().chain(&state.v) {
                     line.push(',');
                     line.push_str(&a.to_string());
@@ -99,7 +99,7 @@ impl TrajectoryWriter {
             Format::JsonLines => {
                 let line = Line {
                     step,
-                    t: state.t,
+                    t,
                     energy,
                     x: &state.x,
                     v: &state.v,
@@ -247,8 +247,9 @@ impl ObjSequence {
         self.dir.join(name)
     }
 
-    /// Write the next frame; the first error is kept and reported by `finish`.
-    pub fn write(&mut self, step: usize, state: &State, energy: f64) {
+    /// Write the next frame, the state at time `time` (s); the first error is kept and
+    /// reported by `finish`.
+    pub fn write(&mut self, step: usize, time: f64, state: &State, energy: f64) {
         use std::fmt::Write as _;
         if self.error.is_some() {
             return;
@@ -258,8 +259,8 @@ impl ObjSequence {
         t.clear();
         let _ = writeln!(
             t,
-            "# timestep: {} step {step} t = {} s energy = {energy} J",
-            self.object, state.t
+            "# timestep: {} step {step} t = {time} s energy = {energy} J",
+            self.object
         );
         let _ = writeln!(t, "o {}", self.object);
         for p in state.x.chunks_exact(3) {
@@ -299,11 +300,11 @@ pub enum FrameWriter {
 }
 
 impl FrameWriter {
-    /// Append one state.
-    pub fn write(&mut self, step: usize, state: &State, energy: f64) {
+    /// Append one state, at time `t` (s).
+    pub fn write(&mut self, step: usize, t: f64, state: &State, energy: f64) {
         match self {
-            FrameWriter::Trajectory(w) => w.write(step, state, energy),
-            FrameWriter::Obj(w) => w.write(step, state, energy),
+            FrameWriter::Trajectory(w) => w.write(step, t, state, energy),
+            FrameWriter::Obj(w) => w.write(step, t, state, energy),
         }
     }
 

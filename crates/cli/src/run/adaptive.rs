@@ -83,14 +83,14 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
                 // Without frame times, every K-th accepted step as a fixed-step run writes.
                 if !frames && k % every == 0 {
                     if let Some(w) = writer.as_mut() {
-                        w.write(k, s, system.total_energy(s));
+                        w.write(k, s.t, s, system.total_energy(s));
                         last_written = Some(k);
                     }
                 }
             }
             Observation::Frame(j) => {
                 if let Some(w) = writer.as_mut() {
-                    w.write(j, s, system.total_energy(s));
+                    w.write(j, s.t, s, system.total_energy(s));
                 }
             }
         },
@@ -101,7 +101,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     if let Some(mut w) = writer {
         // The last state when it was not written (no frame grid, or the run stopped early).
         if (!frames && last_written != Some(k)) || (frames && failure.is_some()) {
-            w.write(k, &run.state, run.summary.energy_final());
+            w.write(k, run.state.t, &run.state, run.summary.energy_final());
         }
         w.finish()?;
     }

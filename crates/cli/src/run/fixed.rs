@@ -3,6 +3,7 @@
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
 use super::json::{Outcome, RunJson, Stepped};
+use super::step_clock::StepClock;
 use crate::output::FrameWriter;
 use anyhow::{bail, Context, Result};
 use std::io::IsTerminal;
@@ -74,6 +75,7 @@ pub fn execute(
     system
         .validate_state(&scene.initial)
         .context("initial state")?;
+    let clock = StepClock::new(scene.initial.t, dt, t_end);
     let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
         .then(|| indicatif::ProgressBar::new(planned as u64));
     let mut ledger = EnergyLedger::for_order(system, integrator.order());
@@ -96,7 +98,7 @@ pub fn execute(
             ledger_seconds += ledger_start.elapsed().as_secs_f64();
             if let Some((w, every)) = writer.as_mut() {
                 if k % *every == 0 || k == planned {
-                    w.write(k, s, seen.energy);
+                    w.write(k, clock.time(k), s, seen.energy);
                 }
             }
             if let Some(b) = &bar {
@@ -115,7 +117,12 @@ pub fn execute(
         // The last finite state, if the run stopped early and it was not written yet.
         let steps = run.summary.steps();
         if steps < planned && steps % every != 0 {
-            w.write(steps, &run.state, run.summary.energy_final());
+            w.write(
+                steps,
+                clock.time(steps),
+                &run.state,
+                run.summary.energy_final(),
+            );
         }
     }
     Ok(RunJson::new(

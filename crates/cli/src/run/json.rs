@@ -1,5 +1,7 @@
 //! The result of `timestep run`, filled from a scene run in one place for either schedule,
 //! and printed from one place: as JSON, or as the human-readable summary.
+use super::step_clock::StepClock;
+use crate::joules::{joules, signed_joules};
 use anyhow::Result;
 use serde::Serialize;
 use timestep_integrators::{
@@ -171,19 +173,27 @@ impl RunJson {
             final_x: Vec::new(),
             final_v: Vec::new(),
         };
-        json.schedule_fields(&run.summary, run.state.t, stepped);
+        json.schedule_fields(&run.summary, run.state.t, scene.initial.t, stepped);
         json.final_x = run.state.x;
         json.final_v = run.state.v;
         json
     }
 
-    /// The fields whose source depends on the schedule.
-    fn schedule_fields(&mut self, summary: &ScheduledSummary, t_reached: f64, stepped: Stepped) {
+    /// The fields whose source depends on the schedule; a fixed-dt run that started at `t0`
+    /// diverged at the time of its step ([`StepClock`]).
+    fn schedule_fields(
+        &mut self,
+        summary: &ScheduledSummary,
+        t_reached: f64,
+        t0: f64,
+        stepped: Stepped,
+    ) {
         match (summary, stepped) {
             (ScheduledSummary::Fixed(s), Stepped::Fixed(dt)) => {
                 self.dt = dt;
                 self.diverged_step = s.diverged_step;
-                self.diverged_time = s.diverged_time;
+                let clock = StepClock::new(t0, dt, self.t_end);
+                self.diverged_time = s.diverged_step.map(|k| clock.time(k));
                 self.non_finite = s.non_finite;
                 (self.energy_initial, self.energy_final) = (s.energy_initial, s.energy_final);
                 self.energy_max = s.energy_max;
@@ -233,13 +243,17 @@ pub fn print_summary(r: &RunJson) {
         r.scene, r.method, r.dt, r.t_end
     );
     println!("steps {}  wall time {:.3} s", r.steps, r.seconds);
+    let scale = r.energy_scale;
     println!(
-        "energy: initial {:.6e} J  final {:.6e} J  max {:.6e} J",
-        r.energy_initial, r.energy_final, r.energy_max
+        "energy: initial {}  final {}  max {}",
+        joules(r.energy_initial, scale),
+        joules(r.energy_final, scale),
+        joules(r.energy_max, scale)
     );
     println!(
-        "energy ledger: damping took {:.6e} J, the integrator changed {:+.6e} J",
-        r.energy_physical_loss, r.energy_numerical_change
+        "energy ledger: damping took {}, the integrator changed {}",
+        joules(r.energy_physical_loss, scale),
+        signed_joules(r.energy_numerical_change, scale)
     );
     if let (Some(rtol), Some(atol)) = (r.rtol, r.atol) {
         println!(

@@ -227,3 +227,64 @@ fn fps_refuses_dt_every_and_bad_values() {
     timestep(&with(&["--fps", "1/0"]))
         .fails_with(&["--fps: 1/0 is not a number of frames per second"]);
 }
+
+#[test]
+fn times_are_step_numbers_times_dt_not_sums() {
+    let dir = temp_dir("issue-022-times");
+    // 20 steps of 0.05 s: summed, step 19 would be at 0.9500000000000002 s.
+    let args = run_args("oscillator", "rk4", "0.05", "1", &["--out", "traj.csv"]);
+    timestep_in(&dir, &args).ok();
+    let csv = std::fs::read_to_string(dir.join("traj.csv")).unwrap();
+    let times: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(times[19], "0.95", "{csv}");
+    assert_eq!(times[7], "0.35");
+    assert_eq!(times[20], "1");
+    let jsonl = run_args("oscillator", "rk4", "1/60", "1", &["--out", "traj.jsonl"]);
+    timestep_in(&dir, &jsonl).ok();
+    let line = std::fs::read_to_string(dir.join("traj.jsonl")).unwrap();
+    let t57: serde_json::Value = serde_json::from_str(line.lines().nth(57).unwrap()).unwrap();
+    assert_eq!(t57["t"].as_f64().unwrap(), 0.95);
+    // Forward Euler on cloth-8 at 1 ms goes non-finite at step 36: at 0.036 s, not 0.036000000000000025 s.
+    let diverged = timestep(&run_args("cloth-8", "forward-euler", "0.001", "1", &[]));
+    let summary = diverged.exits_diverged();
+    assert!(
+        summary.contains("DIVERGED at step 36 (t = 0.036 s)"),
+        "{summary}"
+    );
+    let j = timestep(&run_args(
+        "cloth-8",
+        "forward-euler",
+        "0.001",
+        "1",
+        &["--json", "--allow-divergence"],
+    ))
+    .json();
+    assert_eq!(j["diverged_time"].as_f64().unwrap(), 0.036);
+}
+
+#[test]
+fn energies_in_the_summary_read_as_numbers() {
+    let oscillator = timestep(&run_args(
+        "oscillator",
+        "symplectic-euler",
+        "0.05",
+        "1",
+        &[],
+    ))
+    .ok();
+    assert!(
+        oscillator.contains("energy: initial 0.5 J  final 0.4890742 J  max 0.5 J")
+            && oscillator.contains("damping took 0 J, the integrator changed -0.0109258 J"),
+        "{oscillator}"
+    );
+    // cloth-8 starts at rest: its initial energy is round-off (1.463707e-27 J against 13.4 J).
+    let cloth = timestep(&run_args("cloth-8", "backward-euler", "0.01", "0.1", &[])).ok();
+    assert!(cloth.contains("energy: initial 0 J  final -"), "{cloth}");
+    for text in [&oscillator, &cloth] {
+        assert!(!text.contains("e0 J") && !text.contains("e-27"), "{text}");
+    }
+}
