@@ -32,7 +32,8 @@ enum Command {
     Run(run::RunArgs),
     /// List every method with its order, kind and description.
     Methods(methods::MethodsArgs),
-    /// Measure the observed order of a method on a scene (dt = 2^-4 ... 2^-8 s).
+    /// Measure the observed order of a method on a scene (dt = --dt-max / 2^i, default 2^-4 ...
+    /// 2^-8 s), and say when the points are not in the asymptotic range.
     Convergence(convergence::ConvergenceArgs),
     /// Stability regions and boundary intercepts of the methods (SVG plots with --out).
     Stability(stability::StabilityArgs),

@@ -24,7 +24,7 @@ pub fn fraction_of(flag: &str, text: &str, unit: &str) -> Result<f64, String> {
     }
 }
 
-/// The value parser of a time flag: `a/b` by [`fraction`], anything else as clap parses an
+/// The value parser of a time flag: `a/b` by [`fraction_of`], anything else as clap parses an
 /// `f64` (same message for text that is no number). Range checks are the flag's own.
 #[derive(Clone, Copy, Debug)]
 pub struct Seconds(pub &'static str);
