@@ -28,7 +28,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a scene with one method to t_end.
+    /// Run a scene with one method to t_end (a progress line on a terminal after 1 s; exit
+    /// status 3 if it diverges).
     Run(run::RunArgs),
     /// List every method with its order, kind and description.
     Methods(methods::MethodsArgs),

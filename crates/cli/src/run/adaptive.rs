@@ -3,6 +3,7 @@
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
 use super::json::{Outcome, RunJson, Stepped};
+use super::progress::ProgressLine;
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use timestep_integrators::{
@@ -69,6 +70,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     let mut ledger_seconds = 0.0;
     let every = args.every();
     let mut last_written = None;
+    let mut line = ProgressLine::new(true, scene.initial.t, t_end);
     let run = run_scene(
         scene,
         &rk,
@@ -77,6 +79,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
         args.work.max_steps,
         &mut |o, s, _| match o {
             Observation::Step(k) => {
+                line.tick(k, s.t);
                 let ledger_start = Instant::now();
                 ledger.observe(system, s);
                 ledger_seconds += ledger_start.elapsed().as_secs_f64();
@@ -96,6 +99,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
         },
     )
     .map_err(|e| run_error(e, &rk, scene))?;
+    line.finish();
     let seconds = run.seconds - ledger_seconds;
     let (k, failure) = (run.summary.steps(), run.summary.failure().cloned());
     if let Some(mut w) = writer {

@@ -3,10 +3,10 @@
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
 use super::json::{Outcome, RunJson, Stepped};
+use super::progress::ProgressLine;
 use super::step_clock::StepClock;
 use crate::output::FrameWriter;
 use anyhow::{bail, Context, Result};
-use std::io::IsTerminal;
 use std::time::Instant;
 use timestep_integrators::{
     by_name_configured, pair_names, step_count, EnergyLedger, Integrator, IntegratorError,
@@ -49,7 +49,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         dt,
         t_end,
         writer.as_mut().map(|w| (w, args.every())),
-        !args.json,
+        true,
         args.work.max_steps,
     )?;
     if let Some(w) = writer {
@@ -59,7 +59,8 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
     Ok(Outcome::of(&result, args.allow_divergence))
 }
 
-/// Run `scene` with `method` and return the JSON result (and write `out` if given).
+/// Run `scene` with `method` and return the JSON result (and write `out` if given); with
+/// `progress`, the progress line of a long run on a terminal's stderr.
 pub fn execute(
     scene: &Scene,
     integrator: &dyn Integrator,
@@ -76,8 +77,7 @@ pub fn execute(
         .validate_state(&scene.initial)
         .context("initial state")?;
     let clock = StepClock::new(scene.initial.t, dt, t_end);
-    let bar = (progress && planned >= 10_000 && std::io::stderr().is_terminal())
-        .then(|| indicatif::ProgressBar::new(planned as u64));
+    let mut line = ProgressLine::new(progress, scene.initial.t, t_end);
     let mut ledger = EnergyLedger::for_order(system, integrator.order());
     // The ledger's own evaluations are timed apart and left out of `seconds`. It takes each
     // state's energy (and, from symplectic Euler, the damping power) from the run's
@@ -101,18 +101,12 @@ pub fn execute(
                     w.write(k, clock.time(k), s, seen.energy);
                 }
             }
-            if let Some(b) = &bar {
-                if k % 1000 == 0 {
-                    b.set_position(k as u64);
-                }
-            }
+            line.tick(k, clock.time(k));
         },
     )
     .map_err(|e| run_error(e, integrator, scene))?;
     let seconds = run.seconds - ledger_seconds;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    line.finish();
     if let Some((w, every)) = writer {
         // The last finite state, if the run stopped early and it was not written yet.
         let steps = run.summary.steps();

@@ -1,5 +1,5 @@
 //! `timestep run`: one scene, one method, to t_end. The flags (`args`, their value checks in
-//! `flags`), what a run takes from them (`inputs`), the times of a fixed-dt run's steps (`step_clock`), the fixed-dt run (`fixed`), the embedded
+//! `flags`), what a run takes from them (`inputs`), the times of a fixed-dt run's steps (`step_clock`), the progress line (`progress`), the fixed-dt run (`fixed`), the embedded
 //! pairs' error-controlled run (`adaptive`), and the result both fill and print (`json`).
 //! Imports go one way: this dispatcher, then the two runs, then the rest.
 mod adaptive;
@@ -8,6 +8,7 @@ mod fixed;
 mod flags;
 mod inputs;
 mod json;
+mod progress;
 mod step_clock;
 
 use anyhow::Result;

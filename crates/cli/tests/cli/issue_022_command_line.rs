@@ -288,3 +288,55 @@ fn energies_in_the_summary_read_as_numbers() {
         assert!(!text.contains("e0 J") && !text.contains("e-27"), "{text}");
     }
 }
+
+/// A fixed-dt run of 2.4 s of CPU time here: 15 000 RK4 steps of cloth-16.
+const LONG_RUN: [&str; 11] = [
+    "run",
+    "--scene",
+    "cloth-16",
+    "--method",
+    "rk4",
+    "--dt",
+    "0.00001",
+    "--t-end",
+    "0.15",
+    "--max-steps",
+    "1e6",
+];
+
+#[test]
+fn no_progress_line_when_stderr_is_not_a_terminal() {
+    let start = std::time::Instant::now();
+    let run = timestep(&LONG_RUN);
+    let took = start.elapsed();
+    run.ok();
+    // The line would be due after 1 s: the run must have lasted that long to show anything.
+    assert!(
+        took > std::time::Duration::from_millis(1500),
+        "the run took only {took:?}"
+    );
+    assert_eq!(run.stderr(), "", "stderr is a pipe here");
+}
+
+#[test]
+fn a_progress_line_on_a_terminal_after_a_second() {
+    // `script` runs the command on a pseudo-terminal and copies what it prints.
+    let bin = env!("CARGO_BIN_EXE_timestep");
+    let on_terminal = |args: &[&str]| {
+        let command = format!("{bin} {}", args.join(" "));
+        let out = std::process::Command::new("script")
+            .args(["-qec", &command, "/dev/null"])
+            .output()
+            .expect("`script` (util-linux) runs a command on a pseudo-terminal");
+        assert!(out.status.success(), "{command}: {out:?}");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let long = on_terminal(&LONG_RUN);
+    assert!(long.contains("\r\x1b[Ktimestep run: t = "), "{long}");
+    assert!(long.contains("s of 0.15 s ("), "{long}");
+    let short = on_terminal(&run_args("oscillator", "rk4", "0.1", "1", &[]));
+    assert!(
+        !short.contains("timestep run: t = "),
+        "a run under a second shows no line: {short}"
+    );
+}
