@@ -98,6 +98,26 @@ pub enum SceneError {
         /// The particle.
         particle: usize,
     },
+    /// A `[[faces]]` entry with fewer than 3 particles.
+    #[error("{file}: faces[{face}].particles: a face needs at least 3 particles, got {count}")]
+    FaceTooSmall {
+        /// Path (or label) of the file.
+        file: String,
+        /// Index of the face.
+        face: usize,
+        /// Number of particles it lists.
+        count: usize,
+    },
+    /// A `[[faces]]` entry that lists a particle twice.
+    #[error("{file}: faces[{face}].particles: particle {particle} appears twice: a face visits each particle once")]
+    RepeatedFaceParticle {
+        /// Path (or label) of the file.
+        file: String,
+        /// Index of the face.
+        face: usize,
+        /// The repeated particle.
+        particle: usize,
+    },
     /// A generator asked for fewer particles per side than it needs.
     #[error("{generator}-{n}: n must be at least {min}, got {n}")]
     TooSmall {

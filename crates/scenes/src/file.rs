@@ -1,6 +1,7 @@
 //! The TOML scene-file format (documented key by key in docs/scenes.md).
 
 mod explicit;
+mod faces;
 
 use crate::generators::{generate, valid_builtins, Generator, GeneratorOverrides};
 use crate::{builtin, KnownAnswer, Scene, SceneError};
@@ -17,11 +18,13 @@ const TOP_KEYS: &[&str] = &[
     "particles",
     "springs",
     "forces",
+    "faces",
     "generator",
 ];
 const PARTICLE_KEYS: &[&str] = &["position", "velocity", "mass", "pinned"];
 const SPRING_KEYS: &[&str] = &["particles", "k", "rest_length", "damping"];
 const FORCE_KEYS: &[&str] = &["kind", "c", "g"];
+const FACE_KEYS: &[&str] = &["particles"];
 const GENERATOR_KEYS: &[&str] = &["kind", "n", "k", "c", "t_end", "gravity"];
 /// Kinds of `[[forces]]` entries.
 const FORCE_KINDS: &str = "drag, gravity";
@@ -36,6 +39,7 @@ pub(crate) fn valid_keys_for(key: &str) -> String {
             "particles" => PARTICLE_KEYS,
             "springs" => SPRING_KEYS,
             "forces" => FORCE_KEYS,
+            "faces" => FACE_KEYS,
             "generator" => GENERATOR_KEYS,
             _ => TOP_KEYS,
         }
@@ -54,6 +58,7 @@ struct RawScene {
     particles: Option<Vec<RawParticle>>,
     springs: Option<Vec<RawSpring>>,
     forces: Option<Vec<RawForce>>,
+    faces: Option<Vec<RawFace>>,
     generator: Option<RawGenerator>,
 }
 
@@ -81,6 +86,12 @@ struct RawForce {
     kind: String,
     c: Option<f64>,
     g: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFace {
+    particles: Vec<usize>,
 }
 
 #[derive(Deserialize)]
@@ -199,6 +210,7 @@ fn check_keys(file: &str, table: &toml::Table) -> Result<(), SceneError> {
         ("particles", PARTICLE_KEYS),
         ("springs", SPRING_KEYS),
         ("forces", FORCE_KEYS),
+        ("faces", FACE_KEYS),
     ] {
         if let Some(toml::Value::Array(items)) = table.get(section) {
             for (i, item) in items.iter().enumerate() {
@@ -345,6 +357,11 @@ fn convert_generator(raw: RawScene, dt: Option<f64>, ck: &Checker) -> Result<Sce
         "forces",
         raw.forces.is_some(),
         "the generator makes the forces; set generator.c or generator.gravity",
+    )?;
+    ck.not_with_generator(
+        "faces",
+        raw.faces.is_some(),
+        "the generator makes the faces (cloth: one quad per cell)",
     )?;
     ck.not_with_generator(
         "known_answer",

@@ -200,6 +200,7 @@ fn chain_parts(n: usize, k: f64) -> Parts {
         v: vec![0.0; 3 * n],
         x,
         springs,
+        faces: Vec::new(),
         dampers: Vec::new(),
         drag: None,
         gravity: None,
@@ -260,6 +261,7 @@ fn cloth_parts(n: usize, k: f64) -> Parts {
         v: vec![0.0; 3 * count],
         x,
         springs,
+        faces: cloth_faces(n),
         dampers: Vec::new(),
         drag: None,
         gravity: None,
@@ -267,6 +269,19 @@ fn cloth_parts(n: usize, k: f64) -> Parts {
         dt: None,
         known_answer: None,
     }
+}
+
+/// The quads of `cloth-n`, one per cell, rows of cells (i, j) with i fastest: (i, j),
+/// (i, j+1), (i+1, j+1), (i+1, j), counter-clockwise seen from +y (the normal points up).
+fn cloth_faces(n: usize) -> Vec<Vec<usize>> {
+    let p = |i: usize, j: usize| i + n * j;
+    let mut faces = Vec::with_capacity((n - 1) * (n - 1));
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            faces.push(vec![p(i, j), p(i, j + 1), p(i + 1, j + 1), p(i + 1, j)]);
+        }
+    }
+    faces
 }
 
 /// `chain-n`: a rope of `n` particles along x from a pinned end (see docs/scenes.md).
@@ -315,6 +330,7 @@ fn oscillator(damped: bool) -> Scene {
         x: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
         v: vec![0.0; 6],
         springs: vec![Spring::new(0, 1, 1.0, 0.0)],
+        faces: Vec::new(),
         dampers: Vec::new(),
         drag: damped.then_some(0.1),
         gravity: None,
@@ -340,6 +356,7 @@ fn pendulum() -> Scene {
         x: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
         v: vec![0.0; 6],
         springs: vec![Spring::new(0, 1, 1e4, 1.0)],
+        faces: Vec::new(),
         dampers: Vec::new(),
         drag: None,
         gravity: Some(STANDARD_GRAVITY),

@@ -23,6 +23,10 @@ pub struct Scene {
     pub springs: Vec<Spring>,
     /// The forces of `system` in the same order, as plain data (for comparison and rebuilding).
     pub forces: Vec<ForceSpec>,
+    /// The surface for rendering: polygons of at least 3 distinct particle indices, counter-
+    /// clockwise seen from the side their normal points to (`cloth-N`: one quad per grid
+    /// cell; a file's `[[faces]]`); empty for scenes without a surface.
+    pub faces: Vec<Vec<usize>>,
 }
 
 /// One force of a scene as plain data, in the order of [`System::force_list`].
@@ -163,6 +167,7 @@ impl Scene {
             known_answer: self.known_answer,
             springs: self.springs.clone(),
             forces: self.forces.clone(),
+            faces: self.faces.clone(),
         })
     }
 }
@@ -216,6 +221,7 @@ pub(crate) struct Parts {
     pub x: Vec<f64>,
     pub v: Vec<f64>,
     pub springs: Vec<Spring>,
+    pub faces: Vec<Vec<usize>>,
     pub dampers: Vec<DampedPair>,
     pub drag: Option<f64>,
     pub gravity: Option<[f64; 3]>,
@@ -262,6 +268,7 @@ impl Parts {
             known_answer: self.known_answer,
             springs: self.springs,
             forces,
+            faces: self.faces,
         })
     }
 }
@@ -279,6 +286,7 @@ mod tests {
             x: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0],
             v: vec![0.0; 9],
             springs: vec![Spring::new(0, 1, 10.0, 1.0), Spring::new(1, 2, 10.0, 1.0)],
+            faces: Vec::new(),
             dampers,
             drag: None,
             gravity: None,

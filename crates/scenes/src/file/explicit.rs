@@ -31,6 +31,7 @@ pub(super) fn convert_explicit(
     let particles = ParticleArrays::convert(&raw.particles.expect("explicit form"), ck)?;
     let (springs, dampers) = convert_springs(&raw.springs.unwrap_or_default(), &particles, ck)?;
     let forces = ForceEntries::convert(&raw.forces.unwrap_or_default(), top_gravity, ck)?;
+    let faces = super::faces::convert_faces(&raw.faces.unwrap_or_default(), particles.len(), ck)?;
 
     let scene = Parts {
         name: scene_name(raw.name, ck.file),
@@ -39,6 +40,7 @@ pub(super) fn convert_explicit(
         x: particles.x,
         v: particles.v,
         springs,
+        faces,
         dampers,
         drag: forces.drag.map(|(_, c)| c),
         gravity: forces.gravity,

@@ -317,3 +317,57 @@ fn builtin_states_are_valid_for_their_systems() {
         assert!(s.system.is_passive(), "{name}");
     }
 }
+
+#[test]
+fn cloth_faces_are_one_upward_quad_per_cell_sharing_each_inner_edge_once_each_way() {
+    let n = 5;
+    let s = builtin("cloth-5").unwrap();
+    assert_eq!(s.faces.len(), (n - 1) * (n - 1));
+    let mut directed_edges = std::collections::HashSet::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let face = &s.faces[i + (n - 1) * j];
+            // The four corners of cell (i, j), counter-clockwise seen from +y.
+            let mut corners = face.clone();
+            corners.sort_unstable();
+            let mut cell = vec![
+                p(n, i, j),
+                p(n, i + 1, j),
+                p(n, i, j + 1),
+                p(n, i + 1, j + 1),
+            ];
+            cell.sort_unstable();
+            assert_eq!(corners, cell, "face {face:?} of cell ({i}, {j})");
+            // Newell's normal of the polygon: area h^2 along +y.
+            let mut normal = [0.0; 3];
+            for k in 0..face.len() {
+                let (a, b) = (
+                    s.initial.position(face[k]),
+                    s.initial.position(face[(k + 1) % face.len()]),
+                );
+                normal[0] += (a[1] - b[1]) * (a[2] + b[2]);
+                normal[1] += (a[2] - b[2]) * (a[0] + b[0]);
+                normal[2] += (a[0] - b[0]) * (a[1] + b[1]);
+            }
+            let h = 1.0 / (n - 1) as f64;
+            assert!(close(normal[1] / 2.0, h * h) && normal[0] == 0.0 && normal[2] == 0.0);
+            for k in 0..face.len() {
+                let edge = (face[k], face[(k + 1) % face.len()]);
+                assert!(
+                    directed_edges.insert(edge),
+                    "edge {edge:?} twice the same way"
+                );
+            }
+        }
+    }
+    // Consistent orientation: an edge used both ways is an inner edge; 2 (n-1) (n-2) of them.
+    let inner = directed_edges
+        .iter()
+        .filter(|&&(a, b)| directed_edges.contains(&(b, a)))
+        .count();
+    assert_eq!(inner, 2 * 2 * (n - 1) * (n - 2));
+    // Scenes without a surface have no faces.
+    for name in ["oscillator", "pendulum", "chain-8"] {
+        assert!(builtin(name).unwrap().faces.is_empty(), "{name}");
+    }
+}

@@ -551,3 +551,51 @@ fn a_dt_that_cannot_advance_time_at_t_end_is_refused() {
     let text = two_particles("dt = 2.220446049250313e-16", "mass = 1.0", "k = 1.0");
     assert_eq!(parse(&text).unwrap().dt, Some(f64::EPSILON));
 }
+
+/// The two-particle scene with a third particle and these `[[faces]]` particle lists.
+fn with_faces(faces: &[&str]) -> String {
+    let mut text = two_particles("", "mass = 1.0", "k = 1.0")
+        + "[[particles]]\nposition = [0.0, 1.0, 0.0]\nmass = 1.0\n";
+    for f in faces {
+        text += &format!("[[faces]]\nparticles = {f}\n");
+    }
+    text
+}
+
+#[test]
+fn faces_need_three_distinct_particles_in_range() {
+    assert_eq!(
+        parse(&with_faces(&["[0, 1, 2]"])).unwrap().faces,
+        [[0, 1, 2]]
+    );
+    match parse_err(&with_faces(&["[0, 1, 2]", "[2, 1]"])) {
+        SceneError::FaceTooSmall { face, count, .. } => assert_eq!((face, count), (1, 2)),
+        other => panic!("expected FaceTooSmall, got {other:?}"),
+    }
+    let e = parse_err(&with_faces(&["[0, 1, 0]"]));
+    match &e {
+        SceneError::RepeatedFaceParticle { face, particle, .. } => {
+            assert_eq!((*face, *particle), (0, 0))
+        }
+        other => panic!("expected RepeatedFaceParticle, got {other:?}"),
+    }
+    assert!(e.to_string().contains("faces[0].particles"), "{e}");
+    match parse_err(&with_faces(&["[0, 1, 2]", "[0, 1, 2, 3]"])) {
+        SceneError::IndexOutOfRange {
+            field,
+            index,
+            count,
+            ..
+        } => assert_eq!((field.as_str(), index, count), ("faces[1].particles", 3, 3)),
+        other => panic!("expected IndexOutOfRange, got {other:?}"),
+    }
+    match parse_err(
+        &with_faces(&["[0, 1, 2]"]).replace("particles = [0, 1, 2]", "vertices = [0, 1, 2]"),
+    ) {
+        SceneError::UnknownKey { key, .. } => assert_eq!(key, "faces[0].vertices"),
+        other => panic!("expected UnknownKey, got {other:?}"),
+    }
+    // A generator makes its own faces.
+    let text = "[generator]\nkind = \"cloth\"\nn = 3\n[[faces]]\nparticles = [0, 1, 2]\n";
+    assert!(assert_invalid(text, "faces").contains("the generator makes the faces"));
+}

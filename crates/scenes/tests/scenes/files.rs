@@ -151,3 +151,29 @@ fn the_oscillator_files_carry_their_known_answers() {
     assert_eq!(s.known_answer, Some(KnownAnswer::DampedOscillator));
     assert_eq!(s.known_answer.unwrap().positions(0.0), s.initial.x);
 }
+
+/// The ```toml blocks of docs/scenes.md, in order.
+fn doc_examples() -> Vec<String> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/scenes.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    text.split("```toml\n")
+        .skip(1)
+        .map(|block| block.split("```").next().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn the_documented_examples_load_and_the_face_example_faces_up() {
+    let examples = doc_examples();
+    assert_eq!(examples.len(), 3, "docs/scenes.md has three toml examples");
+    for text in &examples {
+        parse(text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    }
+    let faces_example = examples.iter().find(|t| t.contains("[[faces]]")).unwrap();
+    let with_faces = parse(faces_example).unwrap();
+    assert_eq!(with_faces.faces, [[0, 2, 1]]);
+    // Counter-clockwise seen from +y: (x2 - x0) x (x1 - x0) along +y.
+    let [a, b, c] = [0, 2, 1].map(|p| with_faces.initial.position(p));
+    let (u, v) = ([b[0] - a[0], b[2] - a[2]], [c[0] - a[0], c[2] - a[2]]);
+    assert!(u[1] * v[0] - u[0] * v[1] > 0.0, "normal's y component");
+}

@@ -75,6 +75,7 @@ pub fn assert_same(a: &Scene, b: &Scene) {
     assert_eq!(a.t_end, b.t_end, "t_end of {}", a.name);
     assert_eq!(a.dt, b.dt, "dt of {}", a.name);
     assert_eq!(a.known_answer, b.known_answer, "known answer of {}", a.name);
+    assert_eq!(a.faces, b.faces, "faces of {}", a.name);
     let names = |s: &Scene| -> Vec<&'static str> {
         s.system.force_list().iter().map(|f| f.name()).collect()
     };
