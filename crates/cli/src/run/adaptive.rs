@@ -51,7 +51,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
     let t_end = t_end(args, scene)?;
     let dt = flag_or_scene("--dt", args.dt, scene.dt)?;
     let mut writer = match &args.out {
-        Some(path) => Some(frame_writer(path, args.format, scene)?),
+        Some(path) => Some(frame_writer(path, args, scene)?),
         None => None,
     };
     let system = &scene.system;
@@ -98,12 +98,13 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
     .map_err(|e| run_error(e, &rk, scene))?;
     let seconds = run.seconds - ledger_seconds;
     let (k, failure) = (run.summary.steps(), run.summary.failure().cloned());
+    let mut out = None;
     if let Some(mut w) = writer {
         // The last state when it was not written (no frame grid, or the run stopped early).
         if (!frames && last_written != Some(k)) || (frames && failure.is_some()) {
             w.write(k, &run.state, run.summary.energy_final());
         }
-        w.finish()?;
+        out = Some(w.finish()?);
     }
     if let (0, Some(failure), false) = (k, &failure, args.json) {
         // Nothing was accepted: the failure is the whole story.
@@ -115,5 +116,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<()> {
     }
     .map(|found| stiffness_message(scene, &rk, found));
     let stepped = Stepped::Adaptive(tol, stiffness);
-    RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped).print(args.json)
+    let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
+    result.out = out;
+    result.print(args.json)
 }

@@ -21,13 +21,21 @@ pub struct RunArgs {
     /// End time (s); defaults to the scene's t_end.
     #[arg(long = "t-end", allow_hyphen_values = true, value_parser = Checked(Check::Seconds("--t-end")))]
     pub(crate) t_end: Option<f64>,
-    /// Write the trajectory to this file (.csv, or .jsonl/.json for JSON lines), or an OBJ
-    /// sequence: a `.obj` pattern such as `frames/frame_####.obj`, or a directory with `--format obj`.
+    /// Write the trajectory to this file (.csv; .jsonl for JSON lines; .json for one JSON
+    /// array), a PC2 point cache for Blender's Mesh Cache modifier (.pc2, with the OBJ of the
+    /// first frame beside it, same stem), or an OBJ sequence: a `.obj` pattern such as
+    /// `frames/frame_####.obj`, or a directory with `--format obj`. An OBJ sequence first
+    /// removes the frames of the same pattern an earlier run left there (other files stay), so
+    /// old and new frames never mix. What was written, and removed, is printed.
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
-    /// Format of --out when its extension does not say (csv, jsonl, obj).
+    /// Format of --out when its extension does not say (csv, jsonl, json, obj, pc2).
     #[arg(long, value_enum)]
     pub(crate) format: Option<OutFormat>,
+    /// OBJ output (obj, pc2): write the springs as `l` elements beside the scene's faces
+    /// (without faces, as for a chain, the springs are always written as lines).
+    #[arg(long = "spring-lines")]
+    pub(crate) spring_lines: bool,
     /// Write every K-th step to --out (the first and last are always written). With an
     /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
     /// output instead.

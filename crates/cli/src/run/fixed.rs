@@ -39,10 +39,10 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<()> {
     let integrator =
         by_name_configured(&args.method, &args.method_settings()).context("--method")?;
     let mut writer = match &args.out {
-        Some(path) => Some(frame_writer(path, args.format, scene)?),
+        Some(path) => Some(frame_writer(path, args, scene)?),
         None => None,
     };
-    let result = execute(
+    let mut result = execute(
         scene,
         integrator.as_ref(),
         dt,
@@ -51,9 +51,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<()> {
         !args.json,
         args.work.max_steps,
     )?;
-    if let Some(w) = writer {
-        w.finish()?;
-    }
+    result.out = writer.map(FrameWriter::finish).transpose()?;
     result.print(args.json)
 }
 

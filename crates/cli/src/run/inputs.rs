@@ -2,7 +2,9 @@
 //! the frame writer; and the error of a run that could not start, naming what failed.
 use super::args::RunArgs;
 use super::flags::positive;
-use crate::output::{Format, FrameWriter, ObjSequence, OutFormat, TrajectoryWriter};
+use crate::output::{
+    Format, FrameWriter, Mesh, ObjSequence, OutFormat, PointCache, TrajectoryWriter,
+};
 use anyhow::{Context, Result};
 use timestep_integrators::Integrator;
 use timestep_precision::RunFailure;
@@ -41,18 +43,14 @@ pub fn run_error(e: RunFailure, integrator: &dyn Integrator, scene: &Scene) -> a
     }
 }
 
-/// The writer `--out` and `--format` ask for (fails before any work on a bad path).
-pub fn frame_writer(
-    path: &std::path::Path,
-    format: Option<OutFormat>,
-    scene: &Scene,
-) -> Result<FrameWriter> {
+/// The writer `--out`, `--format` and `--spring-lines` ask for (fails before any work on a
+/// bad path).
+pub fn frame_writer(path: &std::path::Path, args: &RunArgs, scene: &Scene) -> Result<FrameWriter> {
     let particles = scene.system.particle_count();
-    Ok(match OutFormat::resolve(path, format) {
-        Some(OutFormat::Obj) => {
-            let springs = scene.springs.iter().map(|s| (s.i, s.j)).collect();
-            FrameWriter::Obj(ObjSequence::create(path, &scene.name, springs)?)
-        }
+    let mesh = || Mesh::of_scene(scene, args.spring_lines);
+    Ok(match OutFormat::resolve(path, args.format) {
+        Some(OutFormat::Obj) => FrameWriter::Obj(ObjSequence::create(path, mesh())?),
+        Some(OutFormat::Pc2) => FrameWriter::Pc2(PointCache::create(path, mesh(), particles)?),
         Some(OutFormat::Csv) => {
             FrameWriter::Trajectory(TrajectoryWriter::create_as(path, particles, Format::Csv)?)
         }
@@ -61,6 +59,9 @@ pub fn frame_writer(
             particles,
             Format::JsonLines,
         )?),
+        Some(OutFormat::Json) => {
+            FrameWriter::Trajectory(TrajectoryWriter::create_as(path, particles, Format::Json)?)
+        }
         None => FrameWriter::Trajectory(TrajectoryWriter::create(path, particles)?),
     })
 }

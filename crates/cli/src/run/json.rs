@@ -1,5 +1,6 @@
 //! The result of `timestep run`, filled from a scene run in one place for either schedule,
 //! and printed from one place: as JSON, or as the human-readable summary.
+use crate::output::Written;
 use anyhow::Result;
 use serde::Serialize;
 use timestep_integrators::{
@@ -68,6 +69,9 @@ pub struct RunJson {
     pub atol: Option<f64>,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
+    /// The files `--out` wrote and the earlier frames it removed (absent without `--out`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub out: Option<Written>,
 }
 
 /// What the schedule adds to a run's result: the fixed step, or the error control.
@@ -140,6 +144,7 @@ impl RunJson {
             atol: None,
             final_x: Vec::new(),
             final_v: Vec::new(),
+            out: None,
         };
         json.schedule_fields(&run.summary, run.state.t, stepped);
         json.final_x = run.state.x;
@@ -239,5 +244,8 @@ pub fn print_summary(r: &RunJson) {
             println!("DIVERGED at step {k} (t = {t} s): {why}");
         }
         _ => println!("stable: no divergence"),
+    }
+    if let Some(out) = &r.out {
+        println!("{out}");
     }
 }

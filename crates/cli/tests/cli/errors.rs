@@ -36,6 +36,9 @@ const FILE_CASES: &[(&str, &str, &str, &str)] = &[
     ("all particles pinned", "position = [1.0, 0.0, 0.0]\nmass = 1.0", "position = [1.0, 0.0, 0.0]\nmass = 1.0\npinned = true", "all 2 particles are pinned: nothing can move"),
     ("unknown force kind", "k = 10.0\n", "k = 10.0\n[[forces]]\nkind = \"wind\"\n", "unknown force kind `wind`: valid kinds are drag, gravity"),
     ("dt too small to advance time in a file", "t_end = 1.0", "t_end = 1e300\ndt = 0.1", "dt: 1e-1 s is too small to advance time at t_end = 1e300 s (t_end + dt == t_end)"),
+    ("face of fewer than 3 particles", "k = 10.0\n", "k = 10.0\n[[faces]]\nparticles = [0, 1]\n", "faces[0].particles: a face needs at least 3 particles, got 2"),
+    ("face corner out of range", "k = 10.0\n", "k = 10.0\n[[faces]]\nparticles = [0, 1, 2]\n", "faces[0].particles: particle index 2 is out of range (the scene has 2 particles, indices 0..=1)"),
+    ("face visiting a particle twice", "k = 10.0\n", "k = 10.0\n[[faces]]\nparticles = [0, 1, 0]\n", "faces[0].particles: particle 0 appears twice: a face visits each particle once"),
 ];
 
 #[test]
@@ -208,7 +211,12 @@ fn bad_flags() {
         "--out",
         "x.parquet",
     ])
-    .fails_with(&["--out x.parquet: unknown extension \"parquet\"; valid: .csv, .jsonl, .json"]);
+    .fails_with(&["--out x.parquet: unknown extension \"parquet\"; valid: .csv, .jsonl, .json, .obj, .pc2 (or --format)"]);
+    timestep(&[
+        "run", "--scene", "cloth-4", "--method", "rk4", "--dt", "0.1", "--out", "x.obj", "--format",
+        "pc2",
+    ])
+    .fails_with(&["--out x.obj: a PC2 cache cannot be named .obj (the OBJ of the first frame goes beside it): name it .pc2"]);
 }
 
 #[test]

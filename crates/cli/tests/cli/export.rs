@@ -1,9 +1,16 @@
 //! `timestep run --out` OBJ sequences and the energy-ledger fields of `run --json`.
 use crate::util::*;
 
-/// Parse one OBJ frame: its vertices and its line elements (1-based indices).
-fn parse_obj(text: &str) -> (Vec<[f64; 3]>, Vec<(usize, usize)>) {
-    let (mut vertices, mut lines) = (Vec::new(), Vec::new());
+/// One OBJ file: its vertices, faces and line elements (1-based indices).
+pub struct Obj {
+    pub vertices: Vec<[f64; 3]>,
+    pub faces: Vec<Vec<usize>>,
+    pub lines: Vec<(usize, usize)>,
+}
+
+/// Parse one OBJ file (the elements timestep writes; any other is a failure).
+pub fn read_obj(text: &str) -> Obj {
+    let (mut vertices, mut faces, mut lines) = (Vec::new(), Vec::new(), Vec::new());
     for line in text.lines() {
         let mut parts = line.split_whitespace();
         match parts.next() {
@@ -12,6 +19,7 @@ fn parse_obj(text: &str) -> (Vec<[f64; 3]>, Vec<(usize, usize)>) {
                 assert_eq!(c.len(), 3, "{line}");
                 vertices.push([c[0], c[1], c[2]]);
             }
+            Some("f") => faces.push(parts.map(|p| p.parse().unwrap()).collect()),
             Some("l") => {
                 let c: Vec<usize> = parts.map(|p| p.parse().unwrap()).collect();
                 assert_eq!(c.len(), 2, "{line}");
@@ -21,11 +29,21 @@ fn parse_obj(text: &str) -> (Vec<[f64; 3]>, Vec<(usize, usize)>) {
             Some(other) => panic!("unexpected OBJ element {other:?} in {line}"),
         }
     }
-    (vertices, lines)
+    Obj {
+        vertices,
+        faces,
+        lines,
+    }
+}
+
+/// Parse one OBJ frame: its vertices and its line elements (1-based indices).
+fn parse_obj(text: &str) -> (Vec<[f64; 3]>, Vec<(usize, usize)>) {
+    let obj = read_obj(text);
+    (obj.vertices, obj.lines)
 }
 
 #[test]
-fn obj_pattern_writes_one_frame_per_written_step_with_springs_as_lines() {
+fn obj_pattern_writes_one_frame_per_written_step_with_faces_and_springs_as_lines() {
     let dir = temp_dir("obj-pattern");
     let pattern = dir.join("frame.obj");
     timestep(&[
@@ -42,14 +60,24 @@ fn obj_pattern_writes_one_frame_per_written_step_with_springs_as_lines() {
         "5",
         "--out",
         pattern.to_str().unwrap(),
+        "--spring-lines",
     ])
     .ok();
+    let scene = timestep_scenes::builtin("cloth-4").unwrap();
     // Steps 0, 5 and 10: frame_0001 is the initial state.
     for n in 1..=3 {
         let path = dir.join(format!("frame_{n:04}.obj"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-        let (vertices, lines) = parse_obj(&text);
+        let obj = read_obj(&text);
+        let (vertices, lines) = (obj.vertices, obj.lines);
         assert_eq!(vertices.len(), 16);
+        // One quad per cell, the scene's faces, 1-based.
+        let faces: Vec<Vec<usize>> = scene
+            .faces
+            .iter()
+            .map(|f| f.iter().map(|i| i + 1).collect())
+            .collect();
+        assert_eq!((obj.faces.len(), &obj.faces), (9, &faces));
         // cloth-4: 2N(N-1) + 2(N-1)^2 + 2N(N-2) = 24 + 18 + 16 springs (scenes.md).
         assert_eq!(lines.len(), 58);
         assert!(lines

@@ -9,6 +9,7 @@ mod errors;
 mod export;
 mod methods;
 mod position_based;
+mod render;
 mod report;
 mod run;
 mod stability;

@@ -1,0 +1,118 @@
+//! What `timestep run --out` writes: a trajectory file (CSV, JSON lines, JSON), an OBJ
+//! sequence, or a PC2 point cache beside one OBJ; and the report of what was written where.
+mod frames;
+mod mesh;
+mod obj;
+mod pc2;
+mod trajectory;
+
+use anyhow::Result;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use timestep_model::State;
+
+pub use mesh::Mesh;
+pub use obj::ObjSequence;
+pub use pc2::PointCache;
+pub use trajectory::{Format, TrajectoryWriter};
+
+/// The `--format` choices of `timestep run --out`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutFormat {
+    /// One CSV file.
+    Csv,
+    /// One JSON-lines file: one JSON object per written state.
+    Jsonl,
+    /// One JSON file: an array of the objects `jsonl` writes one per line.
+    Json,
+    /// A sequence of Wavefront OBJ files, one per written state.
+    Obj,
+    /// One PC2 point cache (Blender's Mesh Cache modifier) beside one OBJ of the first frame.
+    Pc2,
+}
+
+impl OutFormat {
+    /// The format `--out PATH` asks for: `format` if given, else the extension of `path`.
+    pub fn resolve(path: &Path, format: Option<OutFormat>) -> Option<OutFormat> {
+        format.or_else(|| match path.extension().and_then(|e| e.to_str()) {
+            Some("obj") => Some(OutFormat::Obj),
+            Some("csv") => Some(OutFormat::Csv),
+            Some("jsonl") => Some(OutFormat::Jsonl),
+            Some("json") => Some(OutFormat::Json),
+            Some("pc2") => Some(OutFormat::Pc2),
+            _ => None,
+        })
+    }
+}
+
+/// What `--out` wrote, and the frames of an earlier run it removed (`run --json`: `out`).
+#[derive(Serialize, Debug, Default)]
+pub struct Written {
+    /// Every file written, in order.
+    pub files: Vec<PathBuf>,
+    /// Frames of an earlier run of the same `--out` pattern, removed before the first step.
+    pub removed: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for Written {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.files.len() {
+            0..=2 => write!(f, "wrote {}", file_list(&self.files))?,
+            n => write!(f, "wrote {n} files: {}", file_list(&self.files))?,
+        }
+        match self.removed.len() {
+            0 => {}
+            1 => write!(
+                f,
+                "; removed 1 frame of an earlier run first: {}",
+                file_list(&self.removed)
+            )?,
+            n => write!(
+                f,
+                "; removed {n} frames of an earlier run first: {}",
+                file_list(&self.removed)
+            )?,
+        }
+        Ok(())
+    }
+}
+
+/// `nothing`, `a`, `a and b`, or `first ... last`.
+fn file_list(files: &[PathBuf]) -> String {
+    match files {
+        [] => "nothing".to_string(),
+        [a] => a.display().to_string(),
+        [a, b] => format!("{} and {}", a.display(), b.display()),
+        [a, .., z] => format!("{} ... {}", a.display(), z.display()),
+    }
+}
+
+/// Where `timestep run --out` sends the states it writes.
+pub enum FrameWriter {
+    /// One CSV, JSON-lines or JSON file.
+    Trajectory(TrajectoryWriter),
+    /// One OBJ file per written state.
+    Obj(ObjSequence),
+    /// One PC2 point cache and one OBJ of the first frame.
+    Pc2(PointCache),
+}
+
+impl FrameWriter {
+    /// Append one state.
+    pub fn write(&mut self, step: usize, state: &State, energy: f64) {
+        match self {
+            FrameWriter::Trajectory(w) => w.write(step, state, energy),
+            FrameWriter::Obj(w) => w.write(step, state, energy),
+            FrameWriter::Pc2(w) => w.write(step, state, energy),
+        }
+    }
+
+    /// Finish writing (rename into place, report the first error); what was written where.
+    pub fn finish(self) -> Result<Written> {
+        match self {
+            FrameWriter::Trajectory(w) => w.finish(),
+            FrameWriter::Obj(w) => w.finish(),
+            FrameWriter::Pc2(w) => w.finish(),
+        }
+    }
+}
