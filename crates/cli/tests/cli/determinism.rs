@@ -146,6 +146,8 @@ fn trajectory_files_are_byte_identical() {
     ];
     assert_trajectory_deterministic("traj.csv", &args);
     assert_trajectory_deterministic("traj.jsonl", &args);
+    assert_trajectory_deterministic("traj.json", &args);
+    assert_trajectory_deterministic("traj.pc2", &args);
 }
 
 #[test]
