@@ -43,6 +43,25 @@ pub fn run_error(e: RunFailure, integrator: &dyn Integrator, scene: &Scene) -> a
     }
 }
 
+/// `--spring-lines` only with an OBJ output (an OBJ sequence, or the OBJ beside a PC2 cache).
+pub fn check_spring_lines(args: &RunArgs) -> Result<()> {
+    if !args.spring_lines {
+        return Ok(());
+    }
+    let format = args
+        .out
+        .as_deref()
+        .map(|p| OutFormat::resolve(p, args.format));
+    match format {
+        Some(Some(OutFormat::Obj | OutFormat::Pc2)) => Ok(()),
+        Some(_) => anyhow::bail!(
+            "--spring-lines: applies to OBJ output (--out *.obj, *.pc2, or --format obj|pc2), not to --out {}",
+            args.out.as_deref().map_or(String::new(), |p| p.display().to_string())
+        ),
+        None => anyhow::bail!("--spring-lines: applies to OBJ output, and there is no --out"),
+    }
+}
+
 /// The writer `--out`, `--format` and `--spring-lines` ask for (fails before any work on a
 /// bad path).
 pub fn frame_writer(path: &std::path::Path, args: &RunArgs, scene: &Scene) -> Result<FrameWriter> {

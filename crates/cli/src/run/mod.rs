@@ -18,6 +18,7 @@ use timestep_integrators::embedded_pair;
 
 /// `timestep run`.
 pub fn run(args: &RunArgs) -> Result<()> {
+    inputs::check_spring_lines(args)?;
     let scene = load_scene(&args.scene)?;
     if let Some(rk) = embedded_pair(&args.method) {
         return adaptive::run_pair(args, &scene, rk);

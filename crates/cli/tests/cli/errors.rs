@@ -217,6 +217,22 @@ fn bad_flags() {
         "pc2",
     ])
     .fails_with(&["--out x.obj: a PC2 cache cannot be named .obj (the OBJ of the first frame goes beside it): name it .pc2"]);
+    timestep(&[
+        "run", "--scene", "cloth-4", "--method", "rk4", "--dt", "0.1", "--out", "x.csv",
+        "--spring-lines",
+    ])
+    .fails_with(&["--spring-lines: applies to OBJ output (--out *.obj, *.pc2, or --format obj|pc2), not to --out x.csv"]);
+    timestep(&[
+        "run",
+        "--scene",
+        "cloth-4",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.1",
+        "--spring-lines",
+    ])
+    .fails_with(&["--spring-lines: applies to OBJ output, and there is no --out"]);
 }
 
 #[test]
