@@ -1,8 +1,8 @@
 //! Standard particle scenes (oscillator, pendulum, chain, cloth) and a TOML scene-file format.
 //!
 //! A [`Scene`] is a ready-to-run [`timestep_model::System`] with its initial state, end time,
-//! springs (in the order reports index them) and, where one exists, a closed-form
-//! [`KnownAnswer`]. Scenes come from [`builtin`] names, the [`chain`] and [`cloth`]
+//! springs (in the order reports index them), the faces of its surface for rendering
+//! (`cloth-N`, a file's `[[faces]]`) and, where one exists, a closed-form [`KnownAnswer`]. Scenes come from [`builtin`] names, the [`chain`] and [`cloth`]
 //! generators, or scene files ([`load`], [`load_file`], [`from_toml_str`]); the definitions
 //! and the file format are in `docs/scenes.md`.
 //!
