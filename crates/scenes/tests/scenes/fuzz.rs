@@ -30,6 +30,8 @@ k = 10.0
 [[forces]]
 kind = "drag"
 c = 0.1
+[[faces]]
+particles = [0, 1, 2]
 "#;
 
 /// A generator file (mutations never insert digits here, so n stays small).
@@ -73,6 +75,7 @@ const TOKENS: &[&str] = &[
     "particles",
     "[[springs]]\n",
     "[[forces]]\n",
+    "[[faces]]\n",
     "[generator]\n",
     "\u{e9}",
     "\\u0000",
@@ -88,6 +91,15 @@ fn check(text: &str) -> Result<(), TestCaseError> {
             prop_assert!(scene.system.validate_state(&scene.initial).is_ok());
             prop_assert!(scene.system.particles().free_count() > 0);
             prop_assert!(scene.energy_scale().is_finite());
+            // Its faces have at least 3 particles, each in range and once.
+            let n = scene.particle_count();
+            for face in &scene.faces {
+                prop_assert!(face.len() >= 3 && face.iter().all(|&i| i < n), "{:?}", face);
+                let mut sorted = face.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                prop_assert_eq!(sorted.len(), face.len());
+            }
         }
         Err(SceneError::Model(e)) => {
             prop_assert!(!e.to_string().is_empty());
@@ -151,5 +163,53 @@ proptest! {
         0..12)) {
         let text: String = lines.iter().map(|(k, v)| format!("{k} = {v}\n")).collect();
         check(&text)?;
+    }
+}
+
+/// Four particles, p0 pinned, and one `[[faces]]` entry listing `face`.
+fn four_particles_with_face(face: &[usize]) -> String {
+    let mut text = String::from("t_end = 1.0\n");
+    for (i, p) in [
+        "[0.0, 0.0, 0.0]",
+        "[1.0, 0.0, 0.0]",
+        "[1.0, 0.0, 1.0]",
+        "[0.0, 0.0, 1.0]",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let kind = if i == 0 {
+            "pinned = true"
+        } else {
+            "mass = 1.0"
+        };
+        text += &format!("[[particles]]\nposition = {p}\n{kind}\n");
+    }
+    let list: Vec<String> = face.iter().map(|i| i.to_string()).collect();
+    text + &format!("[[faces]]\nparticles = [{}]\n", list.join(", "))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// A face loads exactly when it has at least 3 particles, all in range and distinct, and
+    /// then as given; else the error is the one for its first fault.
+    #[test]
+    fn a_face_loads_exactly_when_it_is_valid(face in prop::collection::vec(0usize..6, 0..7)) {
+        let result = from_toml_str(&four_particles_with_face(&face), LABEL);
+        let distinct = face.iter().enumerate().all(|(k, i)| !face[..k].contains(i));
+        let valid = face.len() >= 3 && face.iter().all(|&i| i < 4) && distinct;
+        match result {
+            Ok(scene) => {
+                prop_assert!(valid, "{:?} loaded", face);
+                prop_assert_eq!(scene.faces, vec![face]);
+            }
+            Err(SceneError::FaceTooSmall { count, .. }) => prop_assert_eq!(count, face.len()),
+            Err(SceneError::IndexOutOfRange { index, .. }) => prop_assert!(!valid && index >= 4),
+            Err(SceneError::RepeatedFaceParticle { particle, .. }) => {
+                prop_assert!(!distinct && face.iter().filter(|&&i| i == particle).count() > 1)
+            }
+            Err(e) => prop_assert!(false, "{:?}: unexpected {}", face, e),
+        }
     }
 }
