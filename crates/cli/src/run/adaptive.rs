@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use timestep_integrators::{
     by_name_configured, AdaptiveSchedule, EnergyLedger, ExplicitRk, Integrator, Observation,
-    Schedule, StiffnessReport, Tolerances,
+    Schedule, ScheduledSummary, StiffnessReport, Tolerances,
 };
 use timestep_precision::run_scene;
 use timestep_scenes::Scene;
@@ -43,6 +43,15 @@ fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) ->
     )
 }
 
+/// The stiffness message of an error-controlled run whose stiffness test fired.
+fn stiffness(summary: &ScheduledSummary, scene: &Scene, rk: &ExplicitRk) -> Option<String> {
+    match summary {
+        ScheduledSummary::Adaptive(a) => a.stiffness.as_ref(),
+        ScheduledSummary::Fixed(_) => None,
+    }
+    .map(|found| stiffness_message(scene, rk, found))
+}
+
 /// `timestep run --method <pair>`.
 pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome> {
     // --tangent, --linear-solver and --threads do not apply: the registry says so in its own
@@ -52,7 +61,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     let t_end = t_end(args, scene)?;
     let dt = flag_or_scene("--dt", args.dt()?, scene.dt)?;
     let mut writer = match &args.out {
-        Some(path) => Some(frame_writer(path, args.format, scene)?),
+        Some(path) => Some(frame_writer(path, args, scene)?),
         None => None,
     };
     let system = &scene.system;
@@ -102,24 +111,21 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     line.finish();
     let seconds = run.seconds - ledger_seconds;
     let (k, failure) = (run.summary.steps(), run.summary.failure().cloned());
+    let mut out = None;
     if let Some(mut w) = writer {
         // The last state when it was not written (no frame grid, or the run stopped early).
         if (!frames && last_written != Some(k)) || (frames && failure.is_some()) {
             w.write(k, run.state.t, &run.state, run.summary.energy_final());
         }
-        w.finish()?;
+        out = Some(w.finish()?);
     }
     if let (0, Some(failure), false) = (k, &failure, args.json) {
         // Nothing was accepted: the failure is the whole story.
         bail!("{failure}");
     }
-    let stiffness = match &run.summary {
-        timestep_integrators::ScheduledSummary::Adaptive(a) => a.stiffness.as_ref(),
-        timestep_integrators::ScheduledSummary::Fixed(_) => None,
-    }
-    .map(|found| stiffness_message(scene, &rk, found));
-    let stepped = Stepped::Adaptive(tol, stiffness);
-    let result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
+    let stepped = Stepped::Adaptive(tol, stiffness(&run.summary, scene, &rk));
+    let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
+    result.out = out;
     result.print(args.json)?;
     Ok(Outcome::of(&result, args.allow_divergence))
 }

@@ -2,6 +2,7 @@
 //! and printed from one place: as JSON, or as the human-readable summary.
 use super::step_clock::StepClock;
 use crate::joules::{joules, signed_joules};
+use crate::output::Written;
 use anyhow::Result;
 use serde::Serialize;
 use timestep_integrators::{
@@ -70,6 +71,9 @@ pub struct RunJson {
     pub atol: Option<f64>,
     pub final_x: Vec<f64>,
     pub final_v: Vec<f64>,
+    /// The files `--out` wrote and the earlier frames it removed (absent without `--out`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub out: Option<Written>,
 }
 
 /// How `timestep run` ends once its result is printed and written (docs/errors.md, "Exit
@@ -172,6 +176,7 @@ impl RunJson {
             atol: None,
             final_x: Vec::new(),
             final_v: Vec::new(),
+            out: None,
         };
         json.schedule_fields(&run.summary, run.state.t, scene.initial.t, stepped);
         json.final_x = run.state.x;
@@ -283,5 +288,8 @@ pub fn print_summary(r: &RunJson) {
             println!("DIVERGED at step {k} (t = {t} s): {why}");
         }
         _ => println!("stable: no divergence"),
+    }
+    if let Some(out) = &r.out {
+        println!("{out}");
     }
 }

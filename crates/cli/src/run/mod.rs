@@ -22,6 +22,7 @@ use timestep_integrators::embedded_pair;
 
 /// `timestep run`: the result is printed and written; the outcome says how to exit.
 pub fn run(args: &RunArgs) -> Result<Outcome> {
+    inputs::check_spring_lines(args)?;
     let scene = load_scene(&args.scene)?;
     if let Some(rk) = embedded_pair(&args.method) {
         return adaptive::run_pair(args, &scene, rk);

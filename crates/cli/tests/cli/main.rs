@@ -10,6 +10,7 @@ mod export;
 mod issue_022_command_line;
 mod methods;
 mod position_based;
+mod render;
 mod report;
 mod run;
 mod stability;
