@@ -29,6 +29,23 @@ fn a_fraction_is_the_same_bits_as_its_decimal() {
 }
 
 #[test]
+fn advise_takes_its_frame_as_a_fraction() {
+    let j = timestep(&[
+        "advise",
+        "--scene",
+        "oscillator",
+        "--frame",
+        "1/24",
+        "--json",
+    ])
+    .json();
+    assert_eq!(
+        j["frame"].as_f64().unwrap().to_bits(),
+        (1.0f64 / 24.0).to_bits()
+    );
+}
+
+#[test]
 fn a_bad_fraction_is_refused_naming_the_flag() {
     for (flag, value) in [
         ("--dt", "1/0"),
