@@ -1,11 +1,25 @@
 //! The progress line of a long run: on stderr, only when stderr is a terminal, once the run
-//! has taken more than [`AFTER`] of wall time; redrawn at most every [`REDRAW`], erased when
-//! the run ends. Nothing is printed to a pipe or a file, so scripts never see it.
+//! has taken more than [`AFTER`] of wall time (or `TIMESTEP_PROGRESS_AFTER_MS`, which the tests
+//! set to 0 so that no test depends on how fast the machine is); redrawn at most every
+//! [`REDRAW`], erased when the run ends. Nothing is printed to a pipe or a file, so scripts never
+//! see it.
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 /// Wall time after which a run shows its progress line.
 pub const AFTER: Duration = Duration::from_secs(1);
+
+/// The environment variable that replaces [`AFTER`] (milliseconds, a whole number).
+pub const AFTER_VAR: &str = "TIMESTEP_PROGRESS_AFTER_MS";
+
+/// The wall time after which the line shows: `AFTER_VAR` if it holds a whole number, else
+/// [`AFTER`].
+fn after() -> Duration {
+    std::env::var(AFTER_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .map_or(AFTER, Duration::from_millis)
+}
 
 /// Shortest time between two draws of the line.
 pub const REDRAW: Duration = Duration::from_millis(100);
@@ -17,6 +31,7 @@ const STRIDE: usize = 64;
 pub struct ProgressLine {
     enabled: bool,
     start: Instant,
+    after: Duration,
     last_draw: Option<Instant>,
     t0: f64,
     t_end: f64,
@@ -29,6 +44,7 @@ impl ProgressLine {
         ProgressLine {
             enabled: wanted && std::io::stderr().is_terminal(),
             start: Instant::now(),
+            after: after(),
             last_draw: None,
             t0,
             t_end,
@@ -42,7 +58,7 @@ impl ProgressLine {
         }
         let now = Instant::now();
         let elapsed = now - self.start;
-        if elapsed < AFTER || self.last_draw.is_some_and(|d| now - d < REDRAW) {
+        if elapsed < self.after || self.last_draw.is_some_and(|d| now - d < REDRAW) {
             return;
         }
         self.last_draw = Some(now);

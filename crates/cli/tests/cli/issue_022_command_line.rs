@@ -306,54 +306,48 @@ fn energies_in_the_summary_read_as_numbers() {
     }
 }
 
-/// A fixed-dt run of 2.4 s of CPU time here: 15 000 RK4 steps of cloth-16.
-const LONG_RUN: [&str; 11] = [
-    "run",
-    "--scene",
-    "cloth-16",
-    "--method",
-    "rk4",
-    "--dt",
-    "0.00001",
-    "--t-end",
-    "0.15",
-    "--max-steps",
-    "1e6",
+/// A run of a few hundred steps: with the progress line due at once
+/// (`TIMESTEP_PROGRESS_AFTER_MS=0`) it would draw it; no test depends on the machine's speed.
+const SHORT_RUN: [&str; 9] = [
+    "run", "--scene", "cloth-8", "--method", "rk4", "--dt", "0.001", "--t-end", "0.5",
 ];
 
 #[test]
 fn no_progress_line_when_stderr_is_not_a_terminal() {
-    let start = std::time::Instant::now();
-    let run = timestep(&LONG_RUN);
-    let took = start.elapsed();
-    run.ok();
-    // The line would be due after 1 s: the run must have lasted that long to show anything.
-    assert!(
-        took > std::time::Duration::from_millis(1500),
-        "the run took only {took:?}"
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_timestep"))
+        .args(SHORT_RUN)
+        .env("TIMESTEP_PROGRESS_AFTER_MS", "0")
+        .output()
+        .expect("run timestep");
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "",
+        "stderr is a pipe here"
     );
-    assert_eq!(run.stderr(), "", "stderr is a pipe here");
 }
 
 #[test]
-fn a_progress_line_on_a_terminal_after_a_second() {
+fn a_progress_line_on_a_terminal_once_due() {
     // `script` runs the command on a pseudo-terminal and copies what it prints.
     let bin = env!("CARGO_BIN_EXE_timestep");
-    let on_terminal = |args: &[&str]| {
-        let command = format!("{bin} {}", args.join(" "));
+    let on_terminal = |after_ms: &str| {
+        let command = format!("{bin} {}", SHORT_RUN.join(" "));
         let out = std::process::Command::new("script")
             .args(["-qec", &command, "/dev/null"])
+            .env("TIMESTEP_PROGRESS_AFTER_MS", after_ms)
             .output()
             .expect("`script` (util-linux) runs a command on a pseudo-terminal");
         assert!(out.status.success(), "{command}: {out:?}");
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
-    let long = on_terminal(&LONG_RUN);
-    assert!(long.contains("\r\x1b[Ktimestep run: t = "), "{long}");
-    assert!(long.contains("s of 0.15 s ("), "{long}");
-    let short = on_terminal(&run_args("oscillator", "rk4", "0.1", "1", &[]));
+    let due = on_terminal("0");
+    assert!(due.contains("\r\x1b[Ktimestep run: t = "), "{due}");
+    assert!(due.contains("s of 0.5 s ("), "{due}");
+    // Due after an hour: a run of well under that shows no line.
+    let not_due = on_terminal("3600000");
     assert!(
-        !short.contains("timestep run: t = "),
-        "a run under a second shows no line: {short}"
+        !not_due.contains("timestep run: t = "),
+        "a run shorter than the delay shows no line: {not_due}"
     );
 }
