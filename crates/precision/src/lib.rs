@@ -34,7 +34,7 @@ pub use run::{
     run_adaptive_once, run_once, run_options, run_scene, scene_energy_scale, AdaptiveOutcome,
     RunOutcome, SceneRun,
 };
-pub use scene_hash::scene_hash;
+pub use scene_hash::{content_hash, scene_hash};
 pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,
     WorkPrecision, ITERATING_START_DT, ITERATION_SWEEP, TOLERANCES,

@@ -78,6 +78,14 @@ pub fn scene_hash(scene: &Scene) -> String {
     format!("{:016x}", h.0)
 }
 
+/// Hex digest (16 digits, FNV-1a) of `bytes`: the same hash as [`scene_hash`], for other
+/// cache keys (e.g. the source text of the code that made a cached result).
+pub fn content_hash(bytes: &[u8]) -> String {
+    let mut h = Fnv1a::new();
+    h.bytes(bytes);
+    format!("{:016x}", h.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,6 +103,14 @@ mod tests {
         let mut renamed = a.try_clone().unwrap();
         renamed.name = "another".into();
         assert_eq!(scene_hash(&a), scene_hash(&renamed));
+    }
+
+    #[test]
+    fn content_hash_is_fnv1a_64() {
+        // The published FNV-1a 64-bit test vectors.
+        assert_eq!(content_hash(b""), "cbf29ce484222325");
+        assert_eq!(content_hash(b"a"), "af63dc4c8601ec8c");
+        assert_eq!(content_hash(b"foobar"), "85944171f73967e8");
     }
 
     #[test]
