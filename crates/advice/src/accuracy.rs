@@ -30,16 +30,22 @@ impl AccuracyCheck {
     /// Make the reference for `scene` over `[0, t_end]`, its check target
     /// `REFERENCE_SHARE * tolerance` (the other reference options are the defaults).
     pub fn new(scene: &Scene, t_end: f64, tolerance: f64) -> Result<Self, PrecisionError> {
-        let options = ReferenceOptions {
-            tolerance: REFERENCE_SHARE * tolerance,
-            ..ReferenceOptions::default()
-        };
+        let options = Self::reference_options(tolerance);
         let reference = Reference::obtain(scene, t_end, None, &options)?;
         Ok(Self {
             reference,
             t_end,
             tolerance,
         })
+    }
+
+    /// The options of the reference for `tolerance`: the defaults, with the check target
+    /// `REFERENCE_SHARE * tolerance`.
+    pub fn reference_options(tolerance: f64) -> ReferenceOptions {
+        ReferenceOptions {
+            tolerance: REFERENCE_SHARE * tolerance,
+            ..ReferenceOptions::default()
+        }
     }
 
     /// Run `method` at `dt` to `t_end` and compare with the reference. Within the tolerance

@@ -118,6 +118,9 @@ pub fn advise_with(
     scene.system.validate_state(&scene.initial)?;
     let analysis = analyse(scene)?;
     let (decided, screened) = screen(methods, &analysis, options)?;
+    crate::advice_bound(scene, screened.iter().map(|p| &p.candidate), options)?
+        .check(&format!("advice for {}", scene.name), options.max_steps)
+        .map_err(AdviceError::Precision)?;
     // Untimed: the reference, before any timing.
     let accuracy = match options.tolerance {
         Some(tolerance) => {

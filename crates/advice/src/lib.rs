@@ -13,6 +13,7 @@ mod cost;
 mod error;
 mod options;
 mod rank;
+mod work;
 
 pub use accuracy::{accuracy_t_end, AccuracyCheck, REFERENCE_SHARE};
 pub use advise::{advise, advise_with, Advice, COST_RECHECK_FACTOR, NAMED_SPRINGS};
@@ -21,6 +22,7 @@ pub use cost::{median, step_cost, CostFailure, CostSampling};
 pub use error::AdviceError;
 pub use options::{AdviceOptions, DEFAULT_FRAME};
 pub use rank::limit_text;
+pub use work::advice_bound;
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

@@ -33,6 +33,10 @@ pub struct AdviceOptions {
     /// Length (s) of the accuracy run (default `None`: the scene's `t_end`), rounded to a
     /// whole number of frames (at least one).
     pub accuracy_t_end: Option<f64>,
+    /// Most steps the advice may take, counted before any run by
+    /// [`advice_bound`](crate::advice_bound) (default 1e9, `DEFAULT_MAX_STEPS`); more is
+    /// `PrecisionError::TooManySteps`.
+    pub max_steps: usize,
 }
 
 impl Default for AdviceOptions {
@@ -52,6 +56,7 @@ impl Default for AdviceOptions {
             retries: 2,
             measure: MeasureOptions::default(),
             accuracy_t_end: None,
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         }
     }
 }

@@ -7,6 +7,7 @@ use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
 use timestep_advice::{advise, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME};
+use timestep_precision::PrecisionError;
 
 /// Arguments of `timestep advise`.
 #[derive(Args, Debug)]
@@ -32,6 +33,8 @@ pub struct AdviseArgs {
     /// candidate for 2 s of scene time: minutes on cloth-64.
     #[arg(long = "budget-ms", value_delimiter = ',', num_args = 1..)]
     budget_ms: Option<Vec<f64>>,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// `advise --budget-ms`: the frame-budget table of `scene`.
@@ -47,6 +50,10 @@ fn budget_command(
         bail!("--budget-ms measures at 60 frames per second with its own measures: it takes neither --frame nor --tolerance");
     }
     let candidates = timestep_precision::standard_candidates();
+    let work = format!("frame budget of {}", scene.name);
+    timestep_precision::frame_budget_bound(scene, &candidates)
+        .check(&work, args.work.max_steps)
+        .map_err(|e| crate::work::refuse_work(e, "", &work))?;
     let verbose = !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
     let table = timestep_precision::frame_budget(scene, &candidates, budgets, &mut |e| {
         if verbose {
@@ -189,6 +196,7 @@ pub fn advise_command(args: &AdviseArgs) -> Result<()> {
     let options = AdviceOptions {
         frame: args.frame,
         tolerance: args.tolerance,
+        max_steps: args.work.max_steps,
         ..AdviceOptions::default()
     };
     let advice = match advise(&scene, &options) {
@@ -197,6 +205,13 @@ pub fn advise_command(args: &AdviseArgs) -> Result<()> {
         }
         Err(AdviceError::InvalidTolerance { value }) => {
             bail!("--tolerance must be a finite number > 0 m, got {value}")
+        }
+        Err(AdviceError::Precision(e @ PrecisionError::TooManySteps { .. })) => {
+            return Err(crate::work::refuse_work(
+                e,
+                "use a longer --frame, leave out --tolerance or ",
+                "",
+            ))
         }
         r => r.with_context(|| format!("advice for {}", scene.name))?,
     };

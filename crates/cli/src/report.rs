@@ -2,7 +2,9 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
-use timestep_report::{build_report, prepare_out_dir, ReportOptions};
+use timestep_report::{
+    build_report, prepare_out_dir, report_bound, Plan, ReportError, ReportOptions,
+};
 
 /// Arguments of `timestep report`.
 #[derive(Args, Debug)]
@@ -19,16 +21,35 @@ pub struct ReportArgs {
     /// Print the JSON summary of every figure instead of the path and time.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// `timestep report`.
 pub fn report(args: &ReportArgs) -> Result<()> {
-    prepare_out_dir(&args.out)?;
     let options = ReportOptions {
         out: args.out.clone(),
         quick: args.quick,
         progress: !args.quiet && !args.json,
+        max_steps: args.work.max_steps,
     };
+    // The work, bounded before any (and before --out is created).
+    let plan = if args.quick {
+        Plan::quick()
+    } else {
+        Plan::full()
+    };
+    let work = format!("the {} report", plan.mode);
+    report_bound(&plan, &timestep_integrators::registry(), &args.out)
+        .map_err(|e| match e {
+            ReportError::Precision(e) => crate::work::refuse_work(e, "", &work),
+            e => anyhow::Error::new(e).context(work.clone()),
+        })
+        .and_then(|b| {
+            b.check(&work, options.max_steps)
+                .map_err(|e| crate::work::refuse_work(e, "", &work))
+        })?;
+    prepare_out_dir(&args.out)?;
     let summary = build_report(&options).context("building the report")?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

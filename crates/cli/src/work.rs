@@ -1,14 +1,15 @@
 //! Work bounds: every command counts the steps it is about to take before taking them,
 //! and refuses more than `--max-steps` (default 1e9) or a dt that cannot advance time.
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use timestep_integrators::{planned_steps, readable_number, StepError, DEFAULT_MAX_STEPS};
+use timestep_precision::PrecisionError;
 
 /// The `--max-steps` flag, shared by the commands that step.
 #[derive(Args, Debug, Clone, Copy)]
 pub struct MaxSteps {
-    /// Most steps the command may take (a run; a sweep in total; one method's dt-limit
-    /// search at most), checked before any work. A whole number, e.g. 1e10.
+    /// Most steps the command may take (a run; a sweep, an advice or a report in all; a
+    /// dt-limit search at most), checked before any work. A whole number, e.g. 1e10.
     #[arg(long = "max-steps", default_value_t = DEFAULT_MAX_STEPS, value_parser = parse_max_steps)]
     pub max_steps: usize,
 }
@@ -38,5 +39,25 @@ pub fn run_steps(t_start: f64, t_end: f64, dt: f64, max_steps: usize) -> Result<
             readable_number(t_end)
         ),
         Err(e) => Err(e.into()),
+    }
+}
+
+/// The error of work over `--max-steps` in the flag's words (what the work is, its most
+/// steps, its largest part, then `lower` and `raise --max-steps`); other errors under
+/// `context`.
+pub fn refuse_work(e: PrecisionError, lower: &str, context: &str) -> anyhow::Error {
+    match e {
+        PrecisionError::TooManySteps {
+            work,
+            steps,
+            limit,
+            largest,
+            largest_steps,
+        } => anyhow!(
+            "{work} may take up to {} steps, more than --max-steps {limit} (the most: {largest}, up to {} steps); {lower}raise --max-steps",
+            readable_number(steps),
+            readable_number(largest_steps)
+        ),
+        e => anyhow::Error::new(e).context(context.to_string()),
     }
 }

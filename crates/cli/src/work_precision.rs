@@ -44,6 +44,8 @@ pub struct WorkPrecisionArgs {
     /// Print points.json to stdout instead of the tables.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::MaxSteps,
 }
 
 /// Fixed-dt methods (dt sweeps) and embedded-pair names (tolerance sweeps).
@@ -141,9 +143,8 @@ fn print_tables(wp: &WorkPrecision) {
     println!("\n{}", cheapest_markdown(&wp.points_file()));
 }
 
-/// `timestep work-precision`.
-pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
-    let (methods, pairs) = methods(&args.method)?;
+/// The numeric flags, checked before any work.
+fn check_numbers(args: &WorkPrecisionArgs) -> Result<()> {
     if !(args.budget.is_finite() && args.budget > 0.0) {
         bail!(
             "--budget must be a positive finite number of seconds, got {}",
@@ -162,10 +163,14 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
     if let Some(t) = args.t_end {
         crate::run::positive("--t-end", t)?;
     }
+    Ok(())
+}
+
+/// `timestep work-precision`.
+pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
+    let (methods, pairs) = methods(&args.method)?;
+    check_numbers(args)?;
     let scene = load_scene(&args.scene)?;
-    if let Some(dir) = &args.out {
-        writable(dir)?;
-    }
     let opts = SweepOptions {
         t_end: args.t_end,
         budget: args.budget,
@@ -177,8 +182,17 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
             ..ReferenceOptions::default()
         },
         pairs,
+        max_steps: args.work.max_steps,
         ..SweepOptions::default()
     };
+    // The work, bounded before any (and before --out is created).
+    let work = format!("work-precision of {}", scene.name);
+    timestep_precision::sweep_bound(&scene, &methods, &opts)
+        .and_then(|b| b.check(&work, opts.max_steps))
+        .map_err(|e| crate::work::refuse_work(e, "lower --t-end or ", &work))?;
+    if let Some(dir) = &args.out {
+        writable(dir)?;
+    }
     let bar = std::io::stderr().is_terminal().then(|| {
         let pair_points = opts.pairs.len() * opts.tolerances.len().min(opts.points);
         let b = indicatif::ProgressBar::new((methods.len() * opts.points + pair_points) as u64);

@@ -1,5 +1,5 @@
 use thiserror::Error;
-use timestep_integrators::StepError;
+use timestep_integrators::{readable_number, StepError};
 use timestep_stability::StabilityError;
 
 /// Why a work-precision computation could not be done.
@@ -22,6 +22,25 @@ pub enum PrecisionError {
         check_difference: f64,
         /// Largest difference the options accept (m).
         allowed: f64,
+    },
+    /// A piece of work would take more steps than its limit, counted before any run.
+    #[error(
+        "{work} may take up to {} steps, more than the limit of {limit} steps (max_steps); \
+         the most: {largest}, up to {} steps",
+        readable_number(*.steps),
+        readable_number(*.largest_steps)
+    )]
+    TooManySteps {
+        /// The work, e.g. `work-precision of cloth-16`.
+        work: String,
+        /// Its most steps in all ([`WorkBound::total`](crate::WorkBound::total)).
+        steps: f64,
+        /// The limit.
+        limit: usize,
+        /// Its largest part, e.g. `the rk4 reference to t_end = 10 s`.
+        largest: String,
+        /// The most steps of that part.
+        largest_steps: f64,
     },
     /// An option is out of range.
     #[error("{option} must be {expected}, got {value}")]

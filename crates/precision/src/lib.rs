@@ -14,6 +14,7 @@ mod reference;
 mod run;
 mod scene_hash;
 mod sweep;
+mod work_bound;
 
 pub use charts::{
     error_vs_dt_chart, work_precision_chart, write_error_vs_dt_svg, write_work_precision_svg,
@@ -41,6 +42,9 @@ pub use sweep::{
 };
 /// The chart types `timestep-charts` draws (re-exported: the charts here return them).
 pub use timestep_charts::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use work_bound::{
+    frame_budget_bound, halvings, lowest_start_dt, run_step_bound, sweep_bound, WorkBound, WorkPart,
+};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

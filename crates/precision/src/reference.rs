@@ -2,6 +2,7 @@
 use crate::error::PrecisionError;
 use crate::run::{run_once, RunOutcome};
 use crate::scene_hash::scene_hash;
+use crate::work_bound::run_step_bound;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use timestep_integrators::{by_name, Integrator};
@@ -151,6 +152,16 @@ impl ReferenceOptions {
         Ok(())
     }
 
+    /// Most steps [`Reference::obtain`] may run for `scene` to `t_end`, counted before any
+    /// run (a cached reference runs none): rk4 at the first dt and at each of the
+    /// `max_halvings` halvings, each checked by a run at half its dt.
+    pub fn step_bound(&self, scene: &Scene, t_end: f64) -> Result<f64, PrecisionError> {
+        let dt = self.first_dt(scene, reference_method()?.as_ref())?;
+        Ok((0..=self.max_halvings + 1)
+            .map(|k| run_step_bound(scene.initial.t, t_end, dt / 2f64.powi(k as i32)))
+            .sum())
+    }
+
     /// The first reference step (s) for `scene`.
     fn first_dt(&self, scene: &Scene, rk4: &dyn Integrator) -> Result<f64, PrecisionError> {
         if let Some(dt) = self.dt {
@@ -162,6 +173,15 @@ impl ReferenceOptions {
             _ => self.max_dt,
         })
     }
+}
+
+/// The reference's method, [`REFERENCE_METHOD`].
+fn reference_method() -> Result<Box<dyn Integrator>, PrecisionError> {
+    by_name(REFERENCE_METHOD).map_err(|e| PrecisionError::Run {
+        method: REFERENCE_METHOD.into(),
+        dt: 0.0,
+        source: e.into(),
+    })
 }
 
 /// Cache file of the reference of `hash` over `[0, t_end]`.
@@ -250,11 +270,7 @@ impl Reference {
         t_end: f64,
         opts: &ReferenceOptions,
     ) -> Result<Reference, PrecisionError> {
-        let rk4 = by_name(REFERENCE_METHOD).map_err(|e| PrecisionError::Run {
-            method: REFERENCE_METHOD.into(),
-            dt: 0.0,
-            source: e.into(),
-        })?;
+        let rk4 = reference_method()?;
         let mut dt = opts.first_dt(scene, rk4.as_ref())?;
         let (mut coarse, mut fine) = run_pair(scene, rk4.as_ref(), dt, t_end)?;
         let mut halvings = 0;

@@ -41,6 +41,10 @@ pub struct SweepOptions {
     pub pairs: Vec<String>,
     /// Tolerances `rtol = atol` of the pairs' sweeps, loosest first (default [`TOLERANCES`]).
     pub tolerances: Vec<f64>,
+    /// Most steps the sweep may take, counted before any run by
+    /// [`sweep_bound`](crate::sweep_bound) (default 1e9, `DEFAULT_MAX_STEPS`); more is
+    /// [`PrecisionError::TooManySteps`].
+    pub max_steps: usize,
 }
 
 /// Default tolerances of a pair's sweep: `rtol = atol = 1e-2, 1e-3, ..., 1e-8`.
@@ -62,6 +66,7 @@ impl Default for SweepOptions {
             cache_dir: None,
             pairs: Vec::new(),
             tolerances: TOLERANCES.to_vec(),
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         }
     }
 }
@@ -315,6 +320,8 @@ pub fn sweep_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<WorkPrecision, PrecisionError> {
     let t_end = opts.validate(scene)?;
+    crate::sweep_bound(scene, methods, opts)?
+        .check(&format!("work-precision of {}", scene.name), opts.max_steps)?;
     let plans = plan_dts(scene, methods, opts, progress)?;
     progress(Progress::Reference);
     let reference = Reference::obtain(scene, t_end, opts.cache_dir.as_deref(), &opts.reference)?;

@@ -25,6 +25,7 @@ mod plan;
 mod progress;
 mod runs;
 pub mod sections;
+mod work;
 
 pub use error::ReportError;
 pub use numbers::{format_number, round4, LimitValue};
@@ -32,6 +33,7 @@ pub use plan::Plan;
 pub use progress::Progress;
 pub use runs::{trace, Trace};
 pub use sections::SECTION_IDS;
+pub use work::report_bound;
 
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -51,6 +53,9 @@ pub struct ReportOptions {
     pub quick: bool,
     /// Progress bars on a terminal.
     pub progress: bool,
+    /// Most steps the report may take, counted before any run by [`report_bound`] (default
+    /// 1e9, `DEFAULT_MAX_STEPS`); more is `PrecisionError::TooManySteps`.
+    pub max_steps: usize,
 }
 
 impl ReportOptions {
@@ -60,6 +65,7 @@ impl ReportOptions {
             out: out.into(),
             quick,
             progress: true,
+            max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
         }
     }
 }
@@ -128,13 +134,15 @@ pub fn prepare_out_dir(out: &Path) -> Result<(), ReportError> {
 /// `options.out` (files of other names there are left alone) and return the summary.
 pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let start = Instant::now();
-    prepare_out_dir(&options.out)?;
     let plan = if options.quick {
         Plan::quick()
     } else {
         Plan::full()
     };
     let methods = timestep_integrators::registry();
+    report_bound(&plan, &methods, &options.out)?
+        .check(&format!("the {} report", plan.mode), options.max_steps)?;
+    prepare_out_dir(&options.out)?;
     let ctx = sections::Context {
         out: &options.out,
         plan: &plan,

@@ -32,7 +32,8 @@ pub use limits::{
 };
 pub use measure::{
     check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, search_step_bound,
-    DtLimitReport, Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+    searches_step_bound, smallest_limit, DtLimitReport, Instability, MeasureOptions, Measured,
+    MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
 pub use plot::{MethodRegions, PlotWindow};

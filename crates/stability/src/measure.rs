@@ -275,6 +275,18 @@ pub fn search_step_bound(
     runs * requested_steps(p.horizon, p.floor.min(p.start), options)
 }
 
+/// Smallest non-zero limit [`measure_limit`] can report, known before any run: the floor
+/// of its search (a method unstable there is reported 0), or its start when lower.
+pub fn smallest_limit(
+    scene: &Scene,
+    predicted: Limit,
+    omega_max: f64,
+    options: &MeasureOptions,
+) -> f64 {
+    let p = search_plan(scene, predicted, omega_max, options);
+    p.floor.min(p.start)
+}
+
 /// A measured limit and how it was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
@@ -506,6 +518,22 @@ pub fn method_dt_limit(
     })
 }
 
+/// Most steps the searches of [`dt_limits`] may take on `scene` (its mode `analysis`) for
+/// `methods`, counted before any run: [`search_step_bound`] summed over the methods.
+pub fn searches_step_bound(
+    scene: &Scene,
+    analysis: &ModeAnalysis,
+    methods: &[Box<dyn Integrator>],
+    options: &MeasureOptions,
+) -> Result<f64, StabilityError> {
+    let mut steps = 0.0;
+    for m in methods {
+        let predicted = predicted_dt(m.as_ref(), analysis.omega_max, analysis.zeta)?;
+        steps += search_step_bound(scene, predicted, analysis.omega_max, options);
+    }
+    Ok(steps)
+}
+
 /// Predicted and measured dt limits of every method in `methods` on `scene` (in parallel
 /// across methods with the `parallel` feature).
 pub fn dt_limits(
@@ -516,11 +544,7 @@ pub fn dt_limits(
 ) -> Result<DtLimitReport, StabilityError> {
     let analysis = analyse(scene)?;
     // The work of every search, counted before the first run.
-    let mut steps = 0.0;
-    for m in methods {
-        let predicted = predicted_dt(m.as_ref(), analysis.omega_max, analysis.zeta)?;
-        steps += search_step_bound(scene, predicted, analysis.omega_max, options);
-    }
+    let steps = searches_step_bound(scene, &analysis, methods, options)?;
     if steps.is_nan() || steps > options.max_search_steps as f64 {
         return Err(StabilityError::TooManySteps {
             scene: scene.name.clone(),

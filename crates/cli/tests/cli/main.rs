@@ -12,4 +12,5 @@ mod position_based;
 mod report;
 mod run;
 mod stability;
+mod work_bounds;
 mod work_precision;

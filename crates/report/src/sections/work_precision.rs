@@ -4,8 +4,9 @@ use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, table};
 use crate::numbers::{format_number, round4};
-use crate::ReportError;
+use crate::{Plan, ReportError};
 use serde::Serialize;
+use std::path::Path;
 use timestep_integrators::pair_names;
 use timestep_precision::{
     cheapest, start_dt, sweep, write_work_precision_svg, ReferenceOptions, SweepOptions,
@@ -61,20 +62,19 @@ pub struct SceneWorkPrecision {
     pub cheapest: Vec<WpCheapest>,
 }
 
-/// Sweep one method at a time from its measured limit (so the limits are not measured twice),
-/// the reference cached in the report directory, and join the sweeps.
-fn scene_sweep(
-    ctx: &Context,
-    name: &'static str,
-    limits: &Limits,
-) -> Result<WorkPrecision, ReportError> {
-    let s = scene(name)?;
-    let quick = ctx.plan.mode == "quick";
-    let base = SweepOptions {
+/// The scenes of the section.
+pub fn scenes(plan: &Plan) -> [&'static str; 3] {
+    ["oscillator", "pendulum", plan.cloth]
+}
+
+/// The options of the section's sweeps (their dts aside), the reference cached in `out`.
+pub fn sweep_options(plan: &Plan, out: &Path) -> SweepOptions {
+    let quick = plan.mode == "quick";
+    SweepOptions {
         budget: if quick { 0.05 } else { 0.2 },
         repeats: 1,
         points: if quick { 4 } else { 8 },
-        measure: ctx.plan.measure,
+        measure: plan.measure,
         // A cheaper reference than `timestep work-precision`'s: fewer halvings, a short
         // budget per check run (coarser resolution on the cloth, shown as the dashed floor).
         reference: ReferenceOptions {
@@ -83,9 +83,20 @@ fn scene_sweep(
             budget: if quick { 0.5 } else { 2.0 },
             ..ReferenceOptions::default()
         },
-        cache_dir: Some(ctx.out.to_path_buf()),
+        cache_dir: Some(out.to_path_buf()),
         ..SweepOptions::default()
-    };
+    }
+}
+
+/// Sweep one method at a time from its measured limit (so the limits are not measured twice),
+/// the reference cached in the report directory, and join the sweeps.
+fn scene_sweep(
+    ctx: &Context,
+    name: &'static str,
+    limits: &Limits,
+) -> Result<WorkPrecision, ReportError> {
+    let s = scene(name)?;
+    let base = sweep_options(ctx.plan, ctx.out);
     let pairs = pair_names();
     let bar = ctx.progress.phase(
         &format!("work-precision on {name} (timed)"),
@@ -151,7 +162,7 @@ pub fn build(
          run exceeds the budget.</p>\n",
     );
     let mut summary = Vec::new();
-    for name in ["oscillator", "pendulum", ctx.plan.cloth] {
+    for name in scenes(ctx.plan) {
         let wp = scene_sweep(ctx, name, limits)?;
         let chart = format!("work-precision-{name}.svg");
         let file = wp.points_file();
