@@ -1,9 +1,11 @@
 //! `step/{method}/{scene}`: the cost of one step, each method at a dt where it is stable.
 use crate::case::{Body, Case, Group, Skipped};
 use crate::{scene, time_steps, warmed_stepper};
+use std::cell::OnceCell;
+use std::rc::Rc;
 use std::time::Duration;
 use timestep_integrators::{registry, MethodKind};
-use timestep_stability::{analyse, predicted_dt, Limit};
+use timestep_stability::{analyse, predicted_dt, Limit, ModeAnalysis};
 
 /// Scenes of the full run.
 pub const SCENES: [&str; 5] = ["chain-64", "cloth-16", "cloth-32", "cloth-64", "cloth-128"];
@@ -41,9 +43,10 @@ pub fn group(scenes: &[&str]) -> Group {
     let mut cases = Vec::new();
     let mut skipped = Vec::new();
     for &name in scenes {
-        let sc = scene(name);
-        let analysis = analyse(&sc).unwrap_or_else(|e| panic!("mode analysis of {name}: {e}"));
-        let particles = sc.system.particle_count() as u64;
+        let particles = scene(name).system.particle_count() as u64;
+        // The mode analysis (seconds on cloth-128) waits for the first case of the scene that
+        // is set up, so `-- --list` and filtered runs skip it.
+        let analysis: Rc<OnceCell<ModeAnalysis>> = Rc::default();
         for method in registry() {
             let info = method.info();
             let id = format!("{}/{name}", info.name);
@@ -57,12 +60,16 @@ pub fn group(scenes: &[&str]) -> Group {
                 });
                 continue;
             }
-            let predicted = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)
-                .unwrap_or_else(|e| panic!("predicted dt of {}: {e}", info.name));
-            let dt = step_dt(info.kind, info.name, predicted, analysis.omega_max);
-            let method_name = info.name;
-            let scene_name = name.to_string();
+            let (method_name, scene_name) = (info.name, name.to_string());
+            let analysis = Rc::clone(&analysis);
             cases.push(Case::new(id, particles, move || {
+                let a = analysis.get_or_init(|| {
+                    analyse(&scene(&scene_name))
+                        .unwrap_or_else(|e| panic!("mode analysis of {scene_name}: {e}"))
+                });
+                let predicted = predicted_dt(method.as_ref(), a.omega_max, a.zeta)
+                    .unwrap_or_else(|e| panic!("predicted dt of {method_name}: {e}"));
+                let dt = step_dt(info.kind, method_name, predicted, a.omega_max);
                 step_body(&scene_name, method_name, dt, 2)
             }));
         }

@@ -21,7 +21,7 @@ fn step_bodies_run_once() {
 
 #[test]
 fn step_skips_newton_methods_on_large_cloths() {
-    // Planning does not build the large scenes' steppers: only their mode analysis.
+    // Planning builds neither the large scenes' steppers nor their mode analysis.
     let group = step::group(&["cloth-64"]);
     let skipped: Vec<_> = group.skipped.iter().map(|s| s.id.as_str()).collect();
     assert_eq!(
