@@ -8,8 +8,8 @@ use timestep_integrators::{by_name, registry, Integrator};
 use timestep_model::{DenseJacobian, Wrt};
 use timestep_scenes::{builtin, Scene};
 use timestep_stability::{
-    analyse, check_run, horizon, method_dt_limit, oscillator_limit, predicted_dt, Limit,
-    MeasureOptions, MethodDtLimit,
+    analyse, check_run, horizon, method_dt_limit, oscillator_limit, predicted_dt, smallest_limit,
+    Limit, MeasureOptions, MethodDtLimit,
 };
 
 fn limit(scene: &Scene, method: &dyn Integrator) -> MethodDtLimit {
@@ -382,4 +382,26 @@ fn the_fastest_mode_of_simple_scenes_is_exact() {
     let cloth = analyse(&builtin("cloth-16").unwrap()).unwrap();
     assert!(cloth.gershgorin_omega >= cloth.omega_max);
     assert!(cloth.stiffness_mode.residual <= 1e-6 * cloth.omega_max.powi(2));
+}
+
+#[test]
+fn no_measured_limit_is_below_the_smallest_the_search_can_report() {
+    // `smallest_limit` is what work bounds start from before any run: every non-zero
+    // measured limit must be at least it (symplectic Euler is measured at 0.6 x its
+    // prediction on chain-4, so the prediction would not do).
+    let scene = builtin("chain-4").unwrap();
+    let analysis = analyse(&scene).unwrap();
+    let options = MeasureOptions::default();
+    for method in registry() {
+        let name = method.info().name;
+        let r = limit(&scene, method.as_ref());
+        let floor = smallest_limit(&scene, r.dt_predicted, analysis.omega_max, &options);
+        assert!(floor > 0.0 && floor.is_finite(), "{name}: floor {floor}");
+        if let Limit::Finite(m) = r.dt_measured {
+            assert!(
+                m == 0.0 || m >= floor,
+                "{name}: measured {m} s below {floor} s"
+            );
+        }
+    }
 }
