@@ -32,10 +32,8 @@ fn work_precision_to_an_absurd_t_end_is_refused_before_any_run() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &[
-            "work-precision of oscillator may take up to ",
-            " steps, more than --max-steps 1000000000 (the most: the rk4 reference to t_end = 1000 s, up to 1047552000 steps); lower --t-end or raise --max-steps",
-        ],
+        // The message docs/errors.md (row 48) lists.
+        &["error: work-precision of oscillator may take up to 1479953665 steps, more than --max-steps 1000000000 (the most: the rk4 reference to t_end = 1000 s, up to 1047552000 steps); lower --t-end or raise --max-steps\n"],
     );
     assert!(!out.exists(), "--out was created before the refusal");
 }
@@ -54,21 +52,14 @@ fn advice_at_an_absurd_frame_is_refused_before_any_run() {
             "--tolerance",
             "1e-3",
         ],
-        &[
-            "advice for oscillator may take up to ",
-            "more than --max-steps 1000000000 (the most: the accuracy runs of ",
-            "(from dt = 1e-7 s to t = 10 s), up to 700000000 steps)",
-            "; use a longer --frame, leave out --tolerance or raise --max-steps",
-        ],
+        // The message docs/errors.md (row 49) lists.
+        &["error: advice for oscillator may take up to 6321275520 steps, more than --max-steps 1000000000 (the most: the accuracy runs of projective-dynamics (from dt = 1e-7 s to t = 10 s), up to 700000000 steps); use a longer --frame, leave out --tolerance or raise --max-steps\n"],
     );
     // The frame-budget table counts its runs too: 120 frames of the rk4 reference x512 and
     // of every candidate.
     refused(
         &["advise", "--scene", "cloth-6", "--budget-ms", "1", "--max-steps", "1000"],
-        &[
-            "frame budget of cloth-6 may take up to ",
-            "more than --max-steps 1000 (the most: the rk4 reference x512, up to 61440 steps); raise --max-steps",
-        ],
+        &["error: frame budget of cloth-6 may take up to 152280 steps, more than --max-steps 1000 (the most: the rk4 reference x512, up to 61440 steps); raise --max-steps\n"],
     );
 }
 
@@ -85,11 +76,8 @@ fn a_report_over_max_steps_is_refused_before_its_directory_is_made() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &[
-            "the quick report may take up to ",
-            "more than --max-steps 1000000 (the most: stable dt of ",
-            "; raise --max-steps",
-        ],
+        // The message docs/errors.md (row 50) lists.
+        &["error: the quick report may take up to 54769750 steps, more than --max-steps 1000000 (the most: stable dt of chain-8, up to 17184417 steps); raise --max-steps\n"],
     );
     assert!(!out.exists(), "--out was created before the refusal");
 }
