@@ -183,6 +183,11 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
         },
         pairs,
         max_steps: args.work.max_steps,
+        // The searches are part of the bound above: the same limit.
+        measure: timestep_stability::MeasureOptions {
+            max_search_steps: args.work.max_steps,
+            ..SweepOptions::default().measure
+        },
         ..SweepOptions::default()
     };
     // The work, bounded before any (and before --out is created).
