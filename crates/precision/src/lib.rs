@@ -14,6 +14,7 @@ mod reference;
 mod run;
 mod scene_hash;
 mod sweep;
+mod work_bound;
 
 pub use charts::{
     error_vs_dt_chart, work_precision_chart, write_error_vs_dt_svg, write_work_precision_svg,
@@ -34,13 +35,16 @@ pub use run::{
     run_adaptive_once, run_once, run_options, run_scene, scene_energy_scale, AdaptiveOutcome,
     RunOutcome, SceneRun,
 };
-pub use scene_hash::scene_hash;
+pub use scene_hash::{content_hash, scene_hash};
 pub use sweep::{
     start_dt, sweep, sweep_with_progress, MethodStart, Point, Progress, SweepOptions,
     WorkPrecision, ITERATING_START_DT, ITERATION_SWEEP, TOLERANCES,
 };
 /// The chart types `timestep-charts` draws (re-exported: the charts here return them).
 pub use timestep_charts::{Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use work_bound::{
+    frame_budget_bound, halvings, lowest_start_dt, run_step_bound, sweep_bound, WorkBound, WorkPart,
+};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

@@ -14,4 +14,5 @@ mod render;
 mod report;
 mod run;
 mod stability;
+mod work_bounds;
 mod work_precision;
