@@ -60,6 +60,8 @@ pub struct EvalStats {
     /// Mixed-precision factorizations redone in `f64`: the `f32` `LL^T` failed or its
     /// refinement stalled (`LinearSolverStats::f64_fallbacks`; counted in `factorizations` too).
     pub f64_fallbacks: u64,
+    /// Successful `f32` factorizations of mixed precision (`LinearSolverStats::mixed_factorizations`).
+    pub mixed_factorizations: u64,
 }
 
 /// What one step did.

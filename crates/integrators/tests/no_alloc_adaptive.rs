@@ -1,5 +1,10 @@
 //! Error-controlled runs allocate nothing per accepted or rejected step, frames included:
-//! every allocation happens in the set-up before the first step is observed.
+//! every allocation happens in the set-up before the initial state is observed. The counted
+//! window runs from that observation (`Step(0)`, before the first trial step) to the last
+//! one, so every step of the run, each rejection included, falls inside it.
+//!
+//! The counter (`common/counting_alloc.rs`) sees this thread only; an error-controlled run
+//! starts no other thread.
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
 use counting_alloc::allocations;
@@ -20,12 +25,15 @@ fn accepted_and_rejected_steps_allocate_nothing() {
         };
         let (mut at_first, mut at_last, mut frames) = (None, 0, 0);
         let s = simulate_adaptive(&sc.system, &rk, &mut state, &options, &mut |o, _| match o {
-            Observation::Step(1) => at_first = Some(allocations()),
+            Observation::Step(0) => at_first = Some(allocations()),
             Observation::Step(_) => at_last = allocations(),
-            Observation::Frame(_) => frames += 1,
+            Observation::Frame(_) => {
+                frames += 1;
+                at_last = allocations();
+            }
         })
         .unwrap();
-        let first = at_first.expect("a first step");
+        let first = at_first.expect("the initial state observed");
         assert!(
             s.accepted_steps > 100 && s.rejected_steps > 3,
             "{name}: {s:?}"

@@ -283,6 +283,7 @@ impl Stepper for LinearizedStepper {
         EvalStats {
             cholesky_fallbacks: solver.llt_failures as u64,
             f64_fallbacks: solver.f64_fallbacks as u64,
+            mixed_factorizations: solver.mixed_factorizations as u64,
             // The solver's count: a mixed-precision solve that stalls refactorizes in f64.
             factorizations: solver.factorizations as u64,
             // Refinement corrections after the first f32 solve (0 with an f64 factor), plus

@@ -327,6 +327,7 @@ impl Stepper for ImplicitStepper {
         EvalStats {
             cholesky_fallbacks: self.solver.linear_solver().stats().llt_failures as u64,
             f64_fallbacks: self.solver.linear_solver().stats().f64_fallbacks as u64,
+            mixed_factorizations: self.solver.linear_solver().stats().mixed_factorizations as u64,
             rejected_steps: self.retries.total,
             ..self.stats
         }
