@@ -328,7 +328,9 @@ fn mixed_precision_follows_the_f64_trajectory() {
 #[test]
 fn mixed_precision_stays_stable_on_cloth_64() {
     // 20 steps from rest at 1/60 s: no halved step, and the f64 trajectory to 1e-8 m (kept
-    // short for the dev profile; the 60-step runs are the benchmarks).
+    // short for the dev profile; the 60-step runs are the benchmarks). Every step factors in
+    // f32 and none falls back to f64 (docs/newton.md: "no f64 fallback" on cloth-64), so a
+    // silent f64 factorization fails here, not only a visible one.
     let mixed = LinearizedBackwardEuler {
         precision: FactorPrecision::Mixed,
         ..Default::default()
@@ -337,9 +339,25 @@ fn mixed_precision_stays_stable_on_cloth_64() {
         precision: FactorPrecision::Double,
         ..Default::default()
     };
-    let (a, rejected_a) = run("cloth-64", &double, 20);
-    let (b, rejected_b) = run("cloth-64", &mixed, 20);
-    assert_eq!((rejected_a, rejected_b), (0, 0));
+    let sc = builtin("cloth-64").unwrap();
+    let (a, stats_a) = run_from("cloth-64", &sc.initial, &double, 20);
+    let (b, stats_b) = run_from("cloth-64", &sc.initial, &mixed, 20);
+    assert_eq!((stats_a.rejected_steps, stats_b.rejected_steps), (0, 0));
+    assert_eq!(stats_a.mixed_factorizations, 0, "{stats_a:?}");
+    assert_eq!(
+        (
+            stats_b.factorizations,
+            stats_b.mixed_factorizations,
+            stats_b.f64_fallbacks
+        ),
+        (20, 20, 0),
+        "not every step factored in f32: {stats_b:?}"
+    );
+    assert!(
+        stats_b.linear_iterations > 0,
+        "no refinement step: {stats_b:?}"
+    );
+    assert!(a.x != b.x, "the mixed run gave the f64 run's bits");
     let diff =
         a.x.iter()
             .zip(&b.x)

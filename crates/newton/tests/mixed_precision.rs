@@ -98,6 +98,12 @@ fn mixed_meets_the_f64_residual_tolerance_on_cloth_matrices() {
         let mut x = b.clone();
         mixed.solve_in_place(&mut x).unwrap();
         let e = omega(&p, &v, &x, &b);
+        // docs/newton.md: "an accepted mixed solution has the f64 solve's componentwise
+        // backward error or better" (so also MIXED_BACKWARD_ERROR_TOL, checked below).
+        assert!(
+            e <= e64,
+            "m={m} delta={delta}: mixed {e:e} above f64 {e64:e}"
+        );
         assert!(
             e <= MIXED_BACKWARD_ERROR_TOL,
             "mixed m={m} delta={delta}: {e:e}"
@@ -360,6 +366,7 @@ fn mixed_meets_the_f64_componentwise_backward_error_on_badly_scaled_rows() {
         }
         let (e64, e_mixed) = (errors[0], errors[1]);
         assert!(e64 <= MIXED_BACKWARD_ERROR_TOL, "m={m} f64: {e64:e}");
+        assert!(e_mixed <= e64, "m={m}: mixed {e_mixed:e} above f64 {e64:e}");
         assert!(
             e_mixed <= MIXED_BACKWARD_ERROR_TOL,
             "m={m} mixed: {e_mixed:e}"
