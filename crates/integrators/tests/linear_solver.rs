@@ -367,20 +367,35 @@ fn mixed_precision_stays_stable_on_cloth_64() {
 
 /// Only with threads compiled in (the `parallel` feature, which the benches crate turns on for
 /// `cargo test --workspace`); without it both runs would be sequential and the test vacuous.
+/// Whole trajectories: every state of a 30-step run (0.5 s) from the initial state, compared
+/// step by step.
 #[cfg(feature = "parallel")]
 #[test]
 fn two_threads_give_the_same_bits_on_cloth_64() {
+    let sc = builtin("cloth-64").unwrap();
     for precision in [FactorPrecision::Double, FactorPrecision::Mixed] {
-        let method = |threads| LinearizedBackwardEuler {
-            precision,
-            threads,
-            ..Default::default()
+        let trajectory = |threads| {
+            let method = LinearizedBackwardEuler {
+                precision,
+                threads,
+                ..Default::default()
+            };
+            let mut stepper = method.init(&sc.system).unwrap();
+            let mut state = sc.initial.clone();
+            let mut states = Vec::with_capacity(30);
+            for _ in 0..30 {
+                stepper.step(&sc.system, &mut state, DT).unwrap();
+                states.push(state.clone());
+            }
+            states
         };
-        let (a, _) = run("cloth-64", &method(1), 5);
-        let (b, _) = run("cloth-64", &method(2), 5);
-        assert!(
-            a.x == b.x && a.v == b.v,
-            "{precision:?}: 1 and 2 threads differ"
-        );
+        let (a, b) = (trajectory(1), trajectory(2));
+        for (k, (p, q)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                p.x == q.x && p.v == q.v,
+                "{precision:?}: 1 and 2 threads differ at step {}",
+                k + 1
+            );
+        }
     }
 }

@@ -68,7 +68,7 @@ pub fn assert_deterministic(args: &[&str]) {
 }
 
 /// Assert the `--out` file of `args` is byte-identical over two runs at each thread count.
-fn assert_trajectory_deterministic(name: &str, args: &[&str]) {
+pub fn assert_trajectory_deterministic(name: &str, args: &[&str]) {
     let dir = temp_dir(&format!("determinism-{name}"));
     let mut full: Vec<&str> = args.to_vec();
     full.extend(["--out", name]);

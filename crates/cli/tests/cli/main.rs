@@ -5,6 +5,7 @@ mod adaptive;
 mod advise;
 mod convergence;
 mod determinism;
+mod determinism_timed;
 mod errors;
 mod export;
 mod methods;

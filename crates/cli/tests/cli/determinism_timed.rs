@@ -1,0 +1,233 @@
+//! Same input, same numbers, for the commands whose output mixes results with wall times:
+//! `work-precision`, `advise` and `report` run at `RAYON_NUM_THREADS` 1, 2 and 4 and give the
+//! same JSON once the wall-clock values, and what is chosen by them, are cut out
+//! (docs/reliability.md, "Determinism"). The error-controlled pairs, whose output has no
+//! choice by time, are compared byte for byte as `run` is.
+use crate::determinism::{assert_deterministic, assert_trajectory_deterministic};
+use serde_json::{Map, Value};
+use std::path::Path;
+use std::process::Command;
+
+/// Thread counts the doc promises (docs/reliability.md, "Determinism").
+const THREADS: [&str; 3] = ["1", "2", "4"];
+
+/// `value` without wall-clock keys (`seconds`, `*_seconds`) and without `derived` (values
+/// chosen or computed from wall times), at every depth.
+fn without_wall_clock(value: &Value, derived: &[&str]) -> Value {
+    match value {
+        Value::Object(o) => Value::Object(
+            o.iter()
+                .filter(|(k, _)| !k.ends_with("seconds") && !derived.contains(&k.as_str()))
+                .map(|(k, v)| (k.clone(), without_wall_clock(v, derived)))
+                .collect::<Map<String, Value>>(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(|v| without_wall_clock(v, derived)).collect()),
+        v => v.clone(),
+    }
+}
+
+/// Run `timestep args` (each `{dir}` replaced by a fresh directory) with
+/// `RAYON_NUM_THREADS = threads`; stdout parsed as JSON.
+fn json_with_threads(args: &[&str], threads: &str, name: &str) -> Value {
+    let dir = crate::util::temp_dir(&format!("determinism-timed-{name}-{threads}"));
+    let args: Vec<String> = args
+        .iter()
+        .map(|a| a.replace("{dir}", dir.join("out").to_str().unwrap()))
+        .collect();
+    let out = Command::new(env!("CARGO_BIN_EXE_timestep"))
+        .args(&args)
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?} with {threads} threads: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: bad JSON ({e})"))
+}
+
+/// The JSON of `args` at each thread count, wall clock and `derived` cut; each compared with
+/// the first with `compare`. Returns the first, cut.
+fn assert_same_numbers(
+    name: &str,
+    args: &[&str],
+    derived: &[&str],
+    compare: fn(&Value, &Value, &str),
+) -> Value {
+    let runs: Vec<Value> = THREADS
+        .iter()
+        .map(|t| without_wall_clock(&json_with_threads(args, t, name), derived))
+        .collect();
+    for (threads, run) in THREADS.iter().zip(&runs).skip(1) {
+        compare(&runs[0], run, &format!("{name}: 1 and {threads} threads"));
+    }
+    runs.into_iter().next().unwrap()
+}
+
+fn equal(a: &Value, b: &Value, what: &str) {
+    assert!(a == b, "{what} differ:\n{a:#}\n{b:#}");
+}
+
+#[test]
+fn work_precision_gives_the_same_points_at_every_thread_count() {
+    // The stable-dt bisections of the four methods and the first reference pair run in
+    // parallel; every point's dt, steps, error and energy error must not depend on it. The
+    // cheapest table is not in the JSON (it is chosen by wall time).
+    let args = [
+        "work-precision",
+        "--scene",
+        "oscillator",
+        "--method",
+        "heun",
+        "rk4",
+        "dopri5",
+        "backward-euler",
+        "--t-end",
+        "2",
+        "--repeats",
+        "1",
+        "--json",
+    ];
+    let first = assert_same_numbers("work-precision", &args, &[], equal);
+    let points = first["points"].as_array().unwrap();
+    assert!(points.len() > 20, "{first:#}");
+    assert!(points[0].get("error").is_some() && points[0].get("seconds").is_none());
+}
+
+/// Advise's candidates by method, compared where both runs computed a value: which candidates
+/// get a check run (`confirmed`, `error`, `energy_change`) follows the ranking by measured cost.
+fn same_candidates(a: &Value, b: &Value, what: &str) {
+    let by_method = |v: &Value| -> Vec<Value> {
+        let mut c = v["candidates"].as_array().unwrap().clone();
+        c.sort_by_key(|c| c["method"].as_str().unwrap().to_string());
+        c
+    };
+    let (ca, cb) = (by_method(a), by_method(b));
+    assert_eq!(ca.len(), cb.len(), "{what}");
+    for (x, y) in ca.iter().zip(&cb) {
+        let (x, y) = (x.as_object().unwrap(), y.as_object().unwrap());
+        assert_eq!(
+            x.keys().collect::<Vec<_>>(),
+            y.keys().collect::<Vec<_>>(),
+            "{what}"
+        );
+        for (k, vx) in x {
+            let vy = &y[k];
+            let by_ranking = ["confirmed", "error", "energy_change"].contains(&k.as_str());
+            if by_ranking && (vx.is_null() || vy.is_null()) {
+                continue;
+            }
+            assert!(vx == vy, "{what}: {} {k}: {vx} against {vy}", x["method"]);
+        }
+    }
+    let rest = |v: &Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().remove("candidates");
+        v
+    };
+    equal(&rest(a), &rest(b), what);
+}
+
+#[test]
+fn advise_gives_the_same_candidates_at_every_thread_count() {
+    // Ranks, verdicts, reasons and the recommendation follow measured costs; every other
+    // number (substeps, dt, predicted stable dt, the reference, the checked errors) must not
+    // depend on the thread count.
+    let args = [
+        "advise",
+        "--scene",
+        "chain-4",
+        "--frame",
+        "0.05",
+        "--tolerance",
+        "1e-3",
+        "--json",
+    ];
+    let derived = [
+        "rank",
+        "verdict",
+        "why",
+        "recommendation",
+        "recommendation_line",
+        "cost_per_simulated_second",
+    ];
+    let first = assert_same_numbers("advise", &args, &derived, same_candidates);
+    let checked = first["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| !c["error"].is_null())
+        .count();
+    assert!(checked >= 1, "no candidate was checked: {first:#}");
+}
+
+/// The report's summaries compared whole, except each work-precision sweep's points: a
+/// method's sweep stops when a run exceeds the wall-time budget, so one run may have more of
+/// them, and the points both runs have (per method, in sweep order) must be the same.
+fn same_report(a: &Value, b: &Value, what: &str) {
+    let take_points = |v: &Value| {
+        let mut v = v.clone();
+        let sweeps: Vec<Value> = v["work_precision"]
+            .as_array_mut()
+            .unwrap()
+            .iter_mut()
+            .map(|w| w.as_object_mut().unwrap().remove("points").unwrap())
+            .collect();
+        (v, sweeps)
+    };
+    let ((ra, pa), (rb, pb)) = (take_points(a), take_points(b));
+    equal(&ra, &rb, what);
+    for (sa, sb) in pa.iter().zip(&pb) {
+        let of = |s: &Value, m: &str| -> Vec<Value> {
+            let pts = s.as_array().unwrap().iter();
+            pts.filter(|p| p["method"] == m).cloned().collect()
+        };
+        let methods: std::collections::BTreeSet<&str> = sa
+            .as_array()
+            .unwrap()
+            .iter()
+            .chain(sb.as_array().unwrap())
+            .map(|p| p["method"].as_str().unwrap())
+            .collect();
+        for m in methods {
+            let (xa, xb) = (of(sa, m), of(sb, m));
+            let n = xa.len().min(xb.len());
+            assert!(n > 0, "{what}: {m} has no point in one run");
+            assert!(
+                xa[..n] == xb[..n],
+                "{what}: {m}'s points differ:\n{xa:?}\n{xb:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn report_gives_the_same_numbers_at_every_thread_count() {
+    // Wall-derived: each `*seconds`, the frame budget's milliseconds and winners, and the
+    // cheapest method per error level (picked by time). The stability regions, the stable-dt
+    // bisections and the energy runs run in parallel; their numbers must not move.
+    let args = ["report", "--quick", "--json", "--out", "{dir}"];
+    let derived = ["ms_per_frame", "winners", "cheapest", "index"];
+    let first = assert_same_numbers("report", &args, &derived, same_report);
+    assert!(first["stable_dt"].as_array().is_some_and(|a| !a.is_empty()));
+}
+
+#[test]
+fn error_controlled_pairs_are_byte_identical_at_every_thread_count() {
+    for method in ["bs3", "dopri5", "tsit5"] {
+        let args = [
+            "run", "--scene", "chain-16", "--method", method, "--rtol", "1e-6", "--atol", "1e-6",
+            "--t-end", "1", "--json",
+        ];
+        assert_deterministic(&args);
+        assert_deterministic(&args[..args.len() - 1]);
+        // Frames by dense output every 0.05 s on a cloth the controller keeps rejecting on.
+        let frames = [
+            "run", "--scene", "cloth-8", "--method", method, "--rtol", "1e-4", "--dt", "0.05",
+            "--every", "1", "--t-end", "0.5", "--json",
+        ];
+        assert_trajectory_deterministic(&format!("{method}-frames.csv"), &frames);
+    }
+}
