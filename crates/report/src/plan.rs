@@ -29,7 +29,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// The default report (under 2 minutes in release on 2 cores).
+    /// The default report (under 2 minutes in release on 2 cores so far; CI's log records it).
     pub fn full() -> Self {
         Self {
             mode: "full",
@@ -46,7 +46,7 @@ impl Plan {
         }
     }
 
-    /// The quick report for tests (under 20 s in the dev profile): smaller chain and cloth,
+    /// The quick report for tests (8-10 s in the dev profile on 2 cores; CI's log records it): smaller chain and cloth,
     /// shorter stable-dt horizons.
     pub fn quick() -> Self {
         Self {

@@ -11,6 +11,7 @@ mod export;
 mod methods;
 mod position_based;
 mod report;
+mod report_numbers;
 mod run;
 mod stability;
 mod work_precision;
