@@ -79,7 +79,7 @@ impl PiController {
     /// `beta1 = 1/k - 0.75 beta2` with `k = q + 1` the order of the error estimate
     /// (HW II, IV.2, p. 28-29; `BETA` and `EXPO1` of `dopri5.f`): 0.17 for the 5(4) pairs,
     /// 0.303 for bs3. At a steady step the accepted error settles at
-    /// `0.9^(1 / (beta1 - beta2)) = 0.45` (5(4)) of the tolerance.
+    /// `0.9^(1 / (beta1 - beta2)) = 0.44` (5(4)) of the tolerance.
     pub fn for_method(method: &ExplicitRk) -> Self {
         let k = method
             .tableau
