@@ -3,6 +3,8 @@
 //! linear-solver choice step through moving cloth at 1/60 s (poor contraction and rejected
 //! reuses refresh the factorization), a change of step size (a lagged factor is refreshed on
 //! the coefficient rule) and a `reset` (a forced refresh), counted by a global allocator.
+//! The counter (`common/counting_alloc.rs`) sees this thread only: the methods run at the
+//! default one thread, where the solver starts no other thread.
 use timestep_integrators::{
     BackwardEuler, Bdf2, ImplicitMidpoint, ImplicitOptions, Integrator, LinearSolverChoice,
 };

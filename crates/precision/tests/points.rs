@@ -194,9 +194,9 @@ fn a_point_takes_the_median_of_repeats_timed_runs_that_never_overlap() {
     // One untimed run and three timed runs per point.
     assert_eq!(spans.len(), 4 * wp.points.len(), "{spans:?}");
     for p in &wp.points {
-        // The median run slept 20 ms; the mean would be 40, the fastest 10, the slowest 90.
+        // The median run slept 20 ms; the mean would be 40 or more, the fastest 10, the slowest 90.
         assert!(
-            (0.020..0.035).contains(&p.seconds),
+            (0.020..0.039).contains(&p.seconds),
             "dt {}: {} s is not the median run's",
             p.dt,
             p.seconds

@@ -1,4 +1,5 @@
-//! A global allocator that counts allocations and reallocations made on the calling thread,
+//! A global allocator that counts allocations and reallocations made on the calling thread
+//! only (a helper thread's allocations are not seen: `no_alloc.rs` counts every thread),
 //! for the per-step allocation tests of the reuse and linear-solver paths. Include it with
 //! `#[path = "common/counting_alloc.rs"] mod counting_alloc;`; `allocations()` reads the count.
 use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
