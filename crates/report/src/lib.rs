@@ -184,7 +184,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let summary = Summary {
         mode: plan.mode,
         index: index.display().to_string(),
-        seconds: round4(start.elapsed().as_secs_f64()),
+        seconds: start.elapsed().as_secs_f64(),
         phases,
         sections: sections.iter().map(|s| s.id).collect(),
         methods: methods_summary,
@@ -212,7 +212,7 @@ fn timed<T>(
     let value = run()?;
     phases.push(PhaseTime {
         phase,
-        seconds: round4(since.elapsed().as_secs_f64()),
+        seconds: since.elapsed().as_secs_f64(),
     });
     Ok(value)
 }

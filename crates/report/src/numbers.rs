@@ -1,4 +1,5 @@
-//! Every number the page shows goes through here, so the JSON summary and the page agree.
+//! Every number the page shows goes through here: the JSON summary keeps each number at full
+//! f64 precision, the page rounds it to 4 significant digits.
 use serde::Serialize;
 use timestep_stability::Limit;
 
@@ -10,9 +11,11 @@ pub fn round4(x: f64) -> f64 {
     format!("{x:.3e}").parse().unwrap_or(x)
 }
 
-/// The text of a number on the page: Rust's shortest form for 1e-3 <= |x| < 1e6 (and 0),
-/// exponent form (`1.234e-7`) otherwise. The JSON summary holds the same rounded values.
+/// The text of a number on the page: `x` rounded to 4 significant digits ([`round4`]), in
+/// Rust's shortest form for 1e-3 <= |x| < 1e6 (and 0), exponent form (`1.234e-7`) otherwise.
+/// The JSON summary holds the unrounded value.
 pub fn format_number(x: f64) -> String {
+    let x = round4(x);
     let a = x.abs();
     if x == 0.0 || (1e-3..1e6).contains(&a) || !x.is_finite() {
         format!("{x}")
@@ -25,7 +28,7 @@ pub fn format_number(x: f64) -> String {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum LimitValue {
-    /// A finite limit (0: unstable at every dt), rounded to 4 digits.
+    /// A finite limit (0: unstable at every dt), at full precision.
     Value(f64),
     /// `"inf"` or `"n/a"`.
     Text(&'static str),
@@ -34,7 +37,7 @@ pub enum LimitValue {
 impl From<Limit> for LimitValue {
     fn from(l: Limit) -> Self {
         match l {
-            Limit::Finite(v) => LimitValue::Value(round4(v)),
+            Limit::Finite(v) => LimitValue::Value(v),
             Limit::Infinite => LimitValue::Text("inf"),
             Limit::NotApplicable => LimitValue::Text("n/a"),
         }
@@ -69,13 +72,15 @@ mod tests {
             999999.0,
         ] {
             let r = round4(x);
-            let text = format_number(r);
+            let text = format_number(x);
+            assert_eq!(format_number(r), text, "{x}: the page rounds");
             assert_eq!(text.parse::<f64>().unwrap(), r, "{x} -> {text}");
             // serde_json writes the same value, which parses back to the same text.
             let json: f64 = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
             assert_eq!(format_number(json), text);
         }
-        assert_eq!(format_number(round4(1.23456e-7)), "1.235e-7");
-        assert_eq!(format_number(round4(0.016666666)), "0.01667");
+        assert_eq!(format_number(1.23456e-7), "1.235e-7");
+        assert_eq!(format_number(0.016666666), "0.01667");
+        assert_eq!(format_number(-2.785293563), "-2.785");
     }
 }

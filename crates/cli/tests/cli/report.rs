@@ -66,6 +66,7 @@ fn quick_report_has_every_section_chart_and_number() {
         let file = &part[..part.find('"').unwrap()];
         assert!(dir.join(file).exists(), "page shows missing {file}");
     }
+    full_precision(&summary);
     // Every number of the summary appears in the page, as the page writes numbers.
     let mut all = Vec::new();
     numbers(&summary, &mut all);
@@ -116,6 +117,26 @@ fn quick_report_has_every_section_chart_and_number() {
             "{s}"
         );
     }
+}
+
+/// The summary keeps full f64 precision (only the page rounds): RK4's real-axis intercept in
+/// summary.json is the exact f64 `timestep_stability::intercepts` computes.
+fn full_precision(summary: &serde_json::Value) {
+    let rk4 = timestep_integrators::by_name("rk4").unwrap();
+    let exact = timestep_stability::intercepts(rk4.as_ref())
+        .unwrap()
+        .real_limit
+        .value()
+        .unwrap();
+    let row = summary["stability"]["intercepts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["method"] == "rk4")
+        .unwrap();
+    let written = row["real_limit"].to_string().parse::<f64>().unwrap();
+    assert_eq!(written.to_bits(), exact.to_bits(), "{written} != {exact}");
+    assert!((exact + 2.785293563).abs() < 1e-9, "{exact}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Energy against time on `oscillator` and `pendulum`, and the phase portrait of `oscillator`.
 use super::{scene, Context, Section};
 use crate::html::{command, dt_flag, escape, figure, run_command, table};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::runs::{trace, Trace};
 use crate::ReportError;
 use rayon::prelude::*;
@@ -141,7 +141,7 @@ fn energy_chart(
     let chart = LineChart {
         title: format!(
             "{name}: total energy, every method at dt = {} s",
-            format_number(round4(dt))
+            format_number(dt)
         ),
         x_desc: "time t (s)".into(),
         y_desc: "total energy E (J)".into(),
@@ -155,15 +155,15 @@ fn energy_chart(
         .iter()
         .map(|t| EnergyRun {
             method: t.method,
-            energy_initial: round4(t.summary.energy_initial),
-            energy_final: round4(t.summary.energy_final),
+            energy_initial: t.summary.energy_initial,
+            energy_final: t.summary.energy_final,
             diverged_step: t.summary.diverged_step,
         })
         .collect();
     Ok((
         EnergyChart {
             scene: name,
-            dt: round4(dt),
+            dt,
             chart: file,
             runs,
         },
@@ -185,7 +185,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
         if let Some(&(x, v)) = points.last() {
             runs.push(PhaseRun {
                 method: t.method,
-                radius_final: round4((x * x + v * v).sqrt()),
+                radius_final: (x * x + v * v).sqrt(),
             });
         }
         extent = extent.max(
@@ -236,7 +236,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
     Ok((
         vec![osc, pen],
         PhaseSummary {
-            dt: round4(ctx.plan.oscillator_dt),
+            dt: ctx.plan.oscillator_dt,
             chart: chart_file,
             runs,
         },

@@ -2,7 +2,7 @@
 use super::energy::{all_methods, energy_lines, energy_window};
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, run_command, table};
-use crate::numbers::{format_number, round4, LimitValue};
+use crate::numbers::{format_number, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_charts::{plot_lines, LineChart};
@@ -80,10 +80,10 @@ fn stiff_spring(name: &'static str) -> Result<StiffSpring, ReportError> {
         scene: name,
         spring,
         particles: [a, b],
-        k: round4(k),
+        k,
         limiting_springs: stiff.limiting_springs(3),
         limiting_particles: stiff.limiting_particles(2),
-        omega_max: [round4(plain.omega_max), round4(stiff.omega_max)],
+        omega_max: [plain.omega_max, stiff.omega_max],
         symplectic_euler_dt: [
             predicted_dt(se.as_ref(), plain.omega_max, plain.zeta)?.into(),
             predicted_dt(se.as_ref(), stiff.omega_max, stiff.zeta)?.into(),
@@ -121,7 +121,7 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
     Ok((
         FailureSummary {
             scene: name,
-            dt: round4(dt),
+            dt,
             chart,
             rows,
             stiff,
@@ -151,7 +151,7 @@ fn failure_rows(traces: &[crate::runs::Trace]) -> Vec<FailureRow> {
                 (None, false, Some(_)) => "energy",
                 _ => "-",
             },
-            energy_max: round4(t.summary.energy_max),
+            energy_max: t.summary.energy_max,
         })
         .collect()
 }
@@ -175,7 +175,7 @@ fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
          compared with the measured limits of the stable-dt table. Diverged: {}. Held: {}. \
          Diverged means the energy rose above 10 energy scales, the state became non-finite, \
          or an implicit step failed for good.</p>\n",
-        format_number(round4(dt)),
+        format_number(dt),
         if failed.is_empty() {
             "none".to_string()
         } else {

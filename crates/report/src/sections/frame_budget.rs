@@ -2,7 +2,7 @@
 //! of CPU per 60 fps frame (docs/benchmarks.md, "Frame budget").
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
@@ -40,10 +40,10 @@ pub struct BudgetSummary {
 fn row(e: &BudgetEntry) -> BudgetRow {
     BudgetRow {
         label: e.label.clone(),
-        ms_per_frame: round4(e.ms_per_frame),
-        error: e.error.map(round4),
-        max_strain: round4(e.max_strain),
-        kinetic_energy_ratio: e.kinetic_energy_ratio.map(round4),
+        ms_per_frame: e.ms_per_frame,
+        error: e.error,
+        max_strain: e.max_strain,
+        kinetic_energy_ratio: e.kinetic_energy_ratio,
         diverged: e.diverged,
     }
 }

@@ -3,7 +3,7 @@ use super::energy::{all_methods, energy_lines, energy_window};
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, run_command, table};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::runs::Trace;
 use crate::ReportError;
 use serde::Serialize;
@@ -51,7 +51,7 @@ fn scene_ledger(
         .filter(|v| *v > 0.0)
         .unwrap_or(1e-3);
     // Round the step to 3 digits so the command line reproduces it exactly.
-    let dt = round4(ctx.plan.ledger_fraction * se);
+    let dt = crate::numbers::round4(ctx.plan.ledger_fraction * se);
     let traces = all_methods(ctx, &s, dt, false)?;
     let physical_chart = format!("ledger-physical-{name}.svg");
     let numerical_chart = format!("ledger-numerical-{name}.svg");
@@ -78,9 +78,9 @@ fn scene_ledger(
         .iter()
         .map(|t| LedgerRow {
             method: t.method,
-            energy_change: round4(t.summary.energy_final - t.summary.energy_initial),
-            physical_loss: round4(*t.physical_loss.last().unwrap_or(&0.0)),
-            numerical_change: round4(*t.numerical_change.last().unwrap_or(&0.0)),
+            energy_change: t.summary.energy_final - t.summary.energy_initial,
+            physical_loss: *t.physical_loss.last().unwrap_or(&0.0),
+            numerical_change: *t.numerical_change.last().unwrap_or(&0.0),
             diverged_step: t.summary.diverged_step,
         })
         .collect();

@@ -2,7 +2,7 @@
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::{format_number, round4, LimitValue};
+use crate::numbers::{format_number, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
 use std::time::Instant;
@@ -54,7 +54,7 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
             method: info.name,
             order: info.order,
             kind: info.kind.as_str(),
-            step_seconds: round4(step_seconds),
+            step_seconds,
             stable_dt: limits
                 .measured(plan.cloth, info.name)
                 .map(LimitValue::from)

@@ -1,7 +1,7 @@
 //! The replay: the cloth and the chain animated in the page, two methods side by side.
 use super::{scene, Context, Section};
 use crate::html::{command, dt_flag, escape};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::runs::trace;
 use crate::ReportError;
 use serde::Serialize;
@@ -143,7 +143,7 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
     let html = replay_html(dt, &summary, &json);
     Ok((
         ReplaySummary {
-            dt: round4(dt),
+            dt,
             scenes: summary,
         },
         Section {
@@ -161,7 +161,7 @@ fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> St
          frames per second of wall time), {} on the left, {} on the right at the same dt \
          and the same view (x + 0.4 z across, y - 0.3 z up). Symplectic Euler is far \
          above its stable dt here and blows up; linearized backward Euler holds.</p>\n",
-        format_number(round4(dt)),
+        format_number(dt),
         REPLAY_METHODS[0],
         REPLAY_METHODS[1]
     );

@@ -1,7 +1,7 @@
 //! The stable dt of each standard scene per method, predicted and measured side by side.
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::{format_number, round4, LimitValue};
+use crate::numbers::{format_number, LimitValue};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_stability::{dt_limits, DtLimitReport, Limit};
@@ -63,8 +63,8 @@ pub fn build(ctx: &Context) -> Result<(Vec<SceneLimits>, Limits, Section), Repor
         .iter()
         .map(|r| SceneLimits {
             scene: r.scene.clone(),
-            omega_max: round4(r.analysis.omega_max),
-            zeta: round4(r.analysis.zeta),
+            omega_max: r.analysis.omega_max,
+            zeta: r.analysis.zeta,
             methods: r
                 .methods
                 .iter()

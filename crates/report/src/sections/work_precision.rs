@@ -3,7 +3,7 @@
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, table};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::ReportError;
 use serde::Serialize;
 use timestep_integrators::pair_names;
@@ -182,9 +182,9 @@ fn scene_summary(
         .iter()
         .map(|p| WpPoint {
             method: p.method.clone(),
-            dt: round4(p.dt),
-            error: p.error.map(round4),
-            seconds: round4(p.seconds),
+            dt: p.dt,
+            error: p.error,
+            seconds: p.seconds,
             diverged: p.diverged,
         })
         .collect();
@@ -193,8 +193,8 @@ fn scene_summary(
         .map(|c| WpCheapest {
             level: c.level,
             method: c.best.method,
-            dt: round4(c.best.dt),
-            seconds: round4(c.best.seconds),
+            dt: c.best.dt,
+            seconds: c.best.seconds,
             interpolated: c.best.interpolated,
         })
         .collect();
@@ -202,8 +202,8 @@ fn scene_summary(
         scene: name.to_string(),
         t_end: wp.t_end,
         chart,
-        reference_dt: round4(wp.reference.dt),
-        reference_check: round4(wp.reference.check_difference),
+        reference_dt: wp.reference.dt,
+        reference_check: wp.reference.check_difference,
         points,
         cheapest: cheap,
     }
