@@ -1,7 +1,10 @@
-//! Line charts on linear axes (energy against time, phase portraits), legend in the upper
-//! right corner.
+//! Line charts on linear axes (energy against time, phase portraits), the legend in a column
+//! to the right of the plot.
 use crate::error::ChartError;
-use crate::style::{draw_legend, palette, CAPTION, DASH, MARGIN, REFERENCE_GREY};
+use crate::layout::{Layout, PixelBox};
+use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::style::{palette, CAPTION, DASH, LABEL, MARGIN, REFERENCE_COLOR};
+use crate::ticks::tick_label;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -14,7 +17,8 @@ pub struct ChartLine {
     pub color: usize,
     /// Points joined in order; non-finite points and points outside the window break the line.
     pub points: Vec<(f64, f64)>,
-    /// Dashed grey, for references such as an exact solution.
+    /// Dashed in the reference colour ([`crate::REFERENCE`]), for references such as an
+    /// exact solution.
     pub reference: bool,
     /// A cross drawn at this point with the line's colour (e.g. where a run diverged).
     pub mark: Option<(f64, f64)>,
@@ -69,9 +73,46 @@ fn segments(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64
     out
 }
 
+/// The legend entries: one per line; a line that a later line covers (identical within 0.1%
+/// of each axis, less than a pixel) says which one hides it.
+fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64)) -> Vec<LegendEntry> {
+    let curves: Vec<Vec<(f64, f64)>> = chart.lines.iter().map(|l| l.points.clone()).collect();
+    let tol = (1e-3 * (x.1 - x.0).abs(), 1e-3 * (y.1 - y.0).abs());
+    let hidden = hidden_under(&curves, tol);
+    chart
+        .lines
+        .iter()
+        .zip(hidden)
+        .map(|(line, under)| LegendEntry {
+            name: line.name.clone(),
+            color: line_color(line),
+            swatch: if line.reference {
+                Swatch::Dashed
+            } else {
+                Swatch::Line
+            },
+            note: under.map(|j| format!("hidden under {}", chart.lines[j].name)),
+        })
+        .collect()
+}
+
+fn line_color(line: &ChartLine) -> RGBColor {
+    if line.reference {
+        REFERENCE_COLOR
+    } else {
+        palette(line.color)
+    }
+}
+
 /// Write `chart` as an SVG to `path`.
 pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), ChartError> {
-    let err = |x: &dyn std::fmt::Display| ChartError::new(path, x);
+    let layout = draw(path, chart).map_err(|x| ChartError::new(path, x))?;
+    layout.record(path)
+}
+
+/// Draw `chart` into the SVG at `path`; returns where its plot and legend went.
+fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
+    let err = |x: &dyn std::fmt::Display| x.to_string();
     let all = || chart.lines.iter().flat_map(|l| l.points.iter());
     let x = chart
         .x_range
@@ -79,42 +120,39 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), ChartError> {
     let y = chart
         .y_range
         .unwrap_or_else(|| data_range(all().map(|p| p.1), 0.05));
+    let legend = entries(chart, x, y);
     let root = SVGBackend::new(path, chart.size).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
-    let mut c = ChartBuilder::on(&root)
+    let (plot, column) =
+        root.split_horizontally(chart.size.0.saturating_sub(legend_width(&legend)));
+    let mut c = ChartBuilder::on(&plot)
         .caption(&chart.title, CAPTION)
         .margin(MARGIN)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
+        .x_label_area_size(48)
+        .y_label_area_size(76)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|x| err(&x))?;
+    let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     c.configure_mesh()
         .x_desc(chart.x_desc.as_str())
         .y_desc(chart.y_desc.as_str())
+        .label_style(LABEL)
+        .axis_desc_style(LABEL)
+        .x_label_formatter(&|v| tick_label(*v, xs))
+        .y_label_formatter(&|v| tick_label(*v, ys))
         .light_line_style(WHITE)
         .draw()
         .map_err(|x| err(&x))?;
     for line in &chart.lines {
-        let color = if line.reference {
-            REFERENCE_GREY
-        } else {
-            palette(line.color)
-        };
-        let style = color.stroke_width(if line.reference { 1 } else { 2 });
-        let mut labelled = false;
+        let color = line_color(line);
+        let style = color.stroke_width(2);
         for seg in segments(&line.points, x, y) {
-            let anno = if line.reference {
+            if line.reference {
                 c.draw_series(DashedLineSeries::new(seg, DASH.0, DASH.1, style))
-                    .map_err(|x| err(&x))?
+                    .map_err(|x| err(&x))?;
             } else {
                 c.draw_series(LineSeries::new(seg, style))
-                    .map_err(|x| err(&x))?
-            };
-            if !labelled {
-                anno.label(line.name.as_str()).legend(move |(px, py)| {
-                    PathElement::new(vec![(px, py), (px + 18, py)], color.stroke_width(2))
-                });
-                labelled = true;
+                    .map_err(|x| err(&x))?;
             }
         }
         if let Some((mx, my)) = line.mark {
@@ -123,8 +161,13 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), ChartError> {
                 .map_err(|x| err(&x))?;
         }
     }
-    draw_legend(&mut c, SeriesLabelPosition::UpperRight).map_err(|x| err(&x))?;
-    root.present().map_err(|x| err(&x))
+    let area = PixelBox::of_area(c.plotting_area());
+    let legend = draw_legend(&column, &legend, area.y0).map_err(|x| err(&x))?;
+    root.present().map_err(|x| err(&x))?;
+    Ok(Layout {
+        plots: vec![area],
+        legend,
+    })
 }
 
 #[cfg(test)]

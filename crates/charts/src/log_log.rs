@@ -1,7 +1,9 @@
 //! Log-log line charts (error against wall time or dt), with points flagged on the edges and
 //! the legend in a panel of its own.
 use crate::error::ChartError;
-use crate::style::{palette, CAPTION, DASH, GREY, MARGIN};
+use crate::layout::{Layout, PixelBox};
+use crate::legend::{draw_legend, legend_width, LegendEntry, Swatch};
+use crate::style::{palette, CAPTION, DASH, GREY, LABEL, MARGIN, NOTE_FONT};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -68,37 +70,72 @@ fn log_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     }
 }
 
+/// The legend entries: one line and marker per series, then the floor.
+fn entries(chart: &LogLogChart) -> Vec<LegendEntry> {
+    let series = chart.series.iter().enumerate().map(|(k, s)| LegendEntry {
+        name: s.name.clone(),
+        color: palette(k),
+        swatch: Swatch::LineAndDot,
+        note: None,
+    });
+    let floor = chart.floor.iter().map(|(_, label)| LegendEntry {
+        name: label.clone(),
+        color: GREY,
+        swatch: Swatch::Dashed,
+        note: None,
+    });
+    series.chain(floor).collect()
+}
+
 /// Write `chart` as an SVG, log scale on both axes, to `path`.
 pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), ChartError> {
-    let err = |x: &dyn std::fmt::Display| ChartError::new(path, x);
-    let positive = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+    let layout = draw(path, chart).map_err(|x| ChartError::new(path, x))?;
+    layout.record(path)
+}
+
+/// A finite positive point (the others are not drawn on log axes).
+fn positive(&(x, y): &(f64, f64)) -> bool {
+    x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0
+}
+
+/// The x and y windows: the positive points, flags and floor, padded.
+fn windows(chart: &LogLogChart) -> ((f64, f64), (f64, f64)) {
     let xs = chart
         .series
         .iter()
         .flat_map(|s| s.points.iter().filter(|p| positive(p)).map(|p| p.0))
         .chain(chart.flagged.iter().map(|f| f.x));
-    let x = log_range(xs, 1.5);
     let ys = chart
         .series
         .iter()
         .flat_map(|s| s.points.iter().filter(|p| positive(p)).map(|p| p.1))
         .chain(chart.floor.iter().map(|f| f.0));
-    let y = log_range(ys, 3.0);
-    let root = SVGBackend::new(path, (1060, 640)).into_drawing_area();
+    (log_range(xs, 1.5), log_range(ys, 3.0))
+}
+
+/// Draw `chart` into the SVG at `path`; returns where its plot and legend went.
+fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
+    let err = |x: &dyn std::fmt::Display| x.to_string();
+    let (x, y) = windows(chart);
+    let legend = entries(chart);
+    let column = legend_width(&legend).max(240);
+    let root = SVGBackend::new(path, (820 + column, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
-    let (upper, foot) = root.split_vertically(610);
-    // The legend gets its own panel on the right: it never hides a line.
-    let (plot, legend) = upper.split_horizontally(820);
+    let (upper, foot) = root.split_vertically(604);
+    // The legend gets its own column on the right: it never hides a line.
+    let (plot, side) = upper.split_horizontally(820);
     let mut c = ChartBuilder::on(&plot)
         .caption(&chart.title, CAPTION)
         .margin(MARGIN)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
         .build_cartesian_2d((x.0..x.1).log_scale(), (y.0..y.1).log_scale())
         .map_err(|x| err(&x))?;
     c.configure_mesh()
         .x_desc(chart.x_desc.as_str())
         .y_desc(chart.y_desc.as_str())
+        .label_style(LABEL)
+        .axis_desc_style(LABEL)
         .x_label_formatter(&|v| format!("{v:.0e}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .light_line_style(WHITE)
@@ -137,33 +174,17 @@ pub fn plot_log_log(path: &Path, chart: &LogLogChart) -> Result<(), ChartError> 
         }
         .map_err(|x| err(&x))?;
     }
-    draw_legend(&legend, chart).map_err(|x| err(&x))?;
-    foot.draw(&Text::new(chart.note.clone(), (76, 4), ("sans-serif", 14)))
-        .map_err(|x| err(&x))?;
-    root.present().map_err(|x| err(&x))
-}
-
-/// The legend panel of a log-log chart: one line and marker per series, then the floor.
-fn draw_legend<DB: DrawingBackend>(
-    legend: &DrawingArea<DB, plotters::coord::Shift>,
-    chart: &LogLogChart,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let font = ("sans-serif", 13);
-    let mut row = 48;
-    for (k, s) in chart.series.iter().enumerate() {
-        let color = palette(k);
-        legend.draw(&PathElement::new(
-            vec![(4, row), (26, row)],
-            color.stroke_width(2),
-        ))?;
-        legend.draw(&Circle::new((15, row), 3, color.filled()))?;
-        legend.draw(&Text::new(s.name.clone(), (32, row - 7), font))?;
-        row += 20;
-    }
-    if let Some((_, label)) = &chart.floor {
-        row += 6;
-        legend.draw(&PathElement::new(vec![(4, row), (26, row)], GREY))?;
-        legend.draw(&Text::new(label.clone(), (32, row - 7), font))?;
-    }
-    Ok(())
+    let area = PixelBox::of_area(c.plotting_area());
+    let legend = draw_legend(&side, &legend, area.y0).map_err(|x| err(&x))?;
+    foot.draw(&Text::new(
+        chart.note.clone(),
+        (76, 4),
+        ("sans-serif", NOTE_FONT),
+    ))
+    .map_err(|x| err(&x))?;
+    root.present().map_err(|x| err(&x))?;
+    Ok(Layout {
+        plots: vec![area],
+        legend,
+    })
 }

@@ -1,7 +1,11 @@
-//! Region figures: two panels side by side, each with shaded cells and boundary lines on
-//! linear axes (the stability regions of `timestep stability`).
+//! Region figures: two panels side by side, each with shaded cells, boundary lines and ticks
+//! on the stable side of each boundary, on linear axes (the stability regions of `timestep
+//! stability`); the legend of both panels in a column to their right.
 use crate::error::ChartError;
-use crate::style::{draw_legend, palette, CAPTION, GREY, MARGIN};
+use crate::layout::{Layout, PixelBox};
+use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::style::{palette, CAPTION, GREY, LABEL, MARGIN};
+use crate::ticks::tick_label;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -20,6 +24,9 @@ pub struct RegionLayer {
     pub cells: Option<Vec<Cell>>,
     /// Boundary polylines, drawn 2 px wide.
     pub boundary: Vec<Vec<(f64, f64)>>,
+    /// Short segments from a boundary point into the stable side, drawn 1 px wide in the
+    /// layer's colour (which side of the boundary is stable, without shading).
+    pub stable_ticks: Vec<[(f64, f64); 2]>,
 }
 
 /// One panel: layers on linear axes, axis lines through zero when zero is inside.
@@ -37,7 +44,7 @@ pub struct RegionPanel {
     pub y: (f64, f64),
     /// Layers: all shadings first, then all boundaries, in this order.
     pub layers: Vec<RegionLayer>,
-    /// A legend in the upper left corner.
+    /// Its layers in the figure's legend (a column right of both panels).
     pub legend: bool,
 }
 
@@ -53,7 +60,7 @@ pub enum RegionSide {
 /// Two halves side by side, written as one SVG.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegionFigure {
-    /// Size in pixels; each half is `size.0 / 2` wide.
+    /// Size in pixels; the halves share its width less the legend column.
     pub size: (u32, u32),
     /// The left half.
     pub left: RegionSide,
@@ -63,20 +70,91 @@ pub struct RegionFigure {
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
-fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<(), String> {
+/// The panels of `figure` that have their layers in the legend.
+fn legend_panels(figure: &RegionFigure) -> Vec<(&'static str, &RegionPanel)> {
+    [("left", &figure.left), ("right", &figure.right)]
+        .into_iter()
+        .filter_map(|(side, s)| match s {
+            RegionSide::Panel(p) if p.legend => Some((side, p)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// One entry per layer name (with a boundary) over the legend panels; a layer whose boundary
+/// a later layer's covers (the same curve) says which one hides it, and in which panel unless
+/// in both.
+fn entries(figure: &RegionFigure) -> Vec<LegendEntry> {
+    let panels = legend_panels(figure);
+    let mut out: Vec<LegendEntry> = Vec::new();
+    let mut notes: Vec<Vec<(&str, String)>> = Vec::new();
+    for (side, panel) in &panels {
+        let curves: Vec<Vec<(f64, f64)>> =
+            panel.layers.iter().map(|l| l.boundary.concat()).collect();
+        let tol = (
+            1e-3 * (panel.x.1 - panel.x.0).abs(),
+            1e-3 * (panel.y.1 - panel.y.0).abs(),
+        );
+        let hidden = hidden_under(&curves, tol);
+        for (layer, under) in panel.layers.iter().zip(hidden) {
+            if layer.boundary.is_empty() {
+                continue;
+            }
+            let k = match out.iter().position(|e| e.name == layer.name) {
+                Some(k) => k,
+                None => {
+                    out.push(LegendEntry {
+                        name: layer.name.clone(),
+                        color: palette(layer.color),
+                        swatch: Swatch::Line,
+                        note: None,
+                    });
+                    notes.push(Vec::new());
+                    out.len() - 1
+                }
+            };
+            if let Some(j) = under {
+                notes[k].push((side, panel.layers[j].name.clone()));
+            }
+        }
+    }
+    for (e, n) in out.iter_mut().zip(notes) {
+        e.note = match n.as_slice() {
+            [] => None,
+            [(_, a)] if panels.len() == 1 => Some(format!("hidden under {a}")),
+            [(_, a), (_, b)] if a == b => Some(format!("hidden under {a}")),
+            _ => Some(format!(
+                "hidden under {}",
+                n.iter()
+                    .map(|(side, name)| format!("{name} ({side})"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        };
+    }
+    out
+}
+
+/// Draw `panel` in `area`; returns its plot area's box.
+fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<PixelBox, String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let (x, y) = (panel.x, panel.y);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, CAPTION)
         .margin(MARGIN)
-        .x_label_area_size(36)
-        .y_label_area_size(44)
+        .x_label_area_size(46)
+        .y_label_area_size(60)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|x| e(&x))?;
+    let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     chart
         .configure_mesh()
         .x_desc(panel.x_desc.as_str())
         .y_desc(panel.y_desc.as_str())
+        .label_style(LABEL)
+        .axis_desc_style(LABEL)
+        .x_label_formatter(&|v| tick_label(*v, xs))
+        .y_label_formatter(&|v| tick_label(*v, ys))
         .light_line_style(WHITE)
         .draw()
         .map_err(|x| e(&x))?;
@@ -100,45 +178,62 @@ fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<(), String> {
     }
     for layer in &panel.layers {
         let color = palette(layer.color);
-        let style = color.stroke_width(2);
-        let mut labelled = false;
+        chart
+            .draw_series(
+                layer
+                    .stable_ticks
+                    .iter()
+                    .map(|t| PathElement::new(t.to_vec(), color.stroke_width(1))),
+            )
+            .map_err(|x| e(&x))?;
         for line in &layer.boundary {
-            let anno = chart
-                .draw_series(LineSeries::new(line.iter().copied(), style))
+            chart
+                .draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(2)))
                 .map_err(|x| e(&x))?;
-            if panel.legend && !labelled {
-                anno.label(layer.name.as_str())
-                    .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 18, py)], color));
-                labelled = true;
-            }
         }
     }
-    if panel.legend {
-        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(|x| e(&x))?;
-    }
-    Ok(())
+    Ok(PixelBox::of_area(chart.plotting_area()))
 }
 
-fn draw_side(area: &Area, side: &RegionSide, height: u32) -> Result<(), String> {
+/// Draw one half; returns its plot area's box, if it is a panel.
+fn draw_side(area: &Area, side: &RegionSide, height: u32) -> Result<Option<PixelBox>, String> {
     match side {
-        RegionSide::Panel(panel) => draw_panel(area, panel),
+        RegionSide::Panel(panel) => draw_panel(area, panel).map(Some),
         RegionSide::Message(text) => area
             .draw(&Text::new(
                 text.as_str(),
                 (40, height as i32 / 2 - 10),
                 CAPTION,
             ))
+            .map(|_| None)
             .map_err(|x| x.to_string()),
     }
 }
 
 /// Write `figure` as an SVG to `path`.
 pub fn plot_regions(path: &Path, figure: &RegionFigure) -> Result<(), ChartError> {
-    let err = |x: String| ChartError::new(path, x);
+    let layout = draw(path, figure).map_err(|x| ChartError::new(path, x))?;
+    layout.record(path)
+}
+
+/// Draw `figure` into the SVG at `path`; returns where its panels and legend went.
+fn draw(path: &Path, figure: &RegionFigure) -> Result<Layout, String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let legend = entries(figure);
+    let column = if legend.is_empty() {
+        0
+    } else {
+        legend_width(&legend)
+    };
     let root = SVGBackend::new(path, figure.size).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| err(x.to_string()))?;
-    let (left, right) = root.split_horizontally(figure.size.0 / 2);
-    draw_side(&left, &figure.left, figure.size.1).map_err(err)?;
-    draw_side(&right, &figure.right, figure.size.1).map_err(err)?;
-    root.present().map_err(|x| err(x.to_string()))
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let (panels, right_column) = root.split_horizontally(figure.size.0.saturating_sub(column));
+    let (left, right) = panels.split_horizontally(figure.size.0.saturating_sub(column) / 2);
+    let mut plots = Vec::new();
+    plots.extend(draw_side(&left, &figure.left, figure.size.1)?);
+    plots.extend(draw_side(&right, &figure.right, figure.size.1)?);
+    let top = plots.first().map_or(MARGIN as i32, |p| p.y0);
+    let legend = draw_legend(&right_column, &legend, top).map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(Layout { plots, legend })
 }

@@ -30,27 +30,30 @@ pub(crate) fn palette(index: usize) -> RGBColor {
 /// Axis lines through zero, reference-floor lines and their legend entry.
 pub(crate) const GREY: RGBColor = RGBColor(160, 160, 160);
 
-/// Dashed reference lines (an exact solution) of a line chart.
-pub(crate) const REFERENCE_GREY: RGBColor = RGBColor(120, 120, 120);
+/// Dashed reference lines (an exact solution) of a line chart: a dark grey that is no colour
+/// of the palette (far from its grey and its black).
+pub const REFERENCE: (u8, u8, u8) = (50, 50, 50);
 
-/// The caption font.
-pub(crate) const CAPTION: (&str, u32) = ("sans-serif", 18);
+/// [`REFERENCE`] as a plotters colour.
+pub(crate) const REFERENCE_COLOR: RGBColor = RGBColor(REFERENCE.0, REFERENCE.1, REFERENCE.2);
+
+// Font sizes are plotters' sizes: its SVG backend writes `font-size` = size / 1.24.
+
+/// The caption font (16.1 px in the SVG).
+pub(crate) const CAPTION: (&str, u32) = ("sans-serif", 20);
+
+/// Tick labels and axis descriptions: 14.5 px in the SVG, so at least 11 px on the report's
+/// 1100 px wide page for charts up to 1450 px wide.
+pub(crate) const LABEL: (&str, u32) = ("sans-serif", 18);
+
+/// Legend entries (14.5 px in the SVG).
+pub(crate) const LEGEND_FONT: u32 = 18;
+
+/// The grey second line of a legend entry, and notes under a chart (14.5 px in the SVG).
+pub(crate) const NOTE_FONT: u32 = 18;
 
 /// Pixels around each chart.
 pub(crate) const MARGIN: u32 = 12;
 
 /// Dash and gap (pixels) of dashed lines.
-pub(crate) const DASH: (u32, u32) = (6, 4);
-
-/// The legend box: black border on translucent white.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.85))
-        .position(position)
-        .draw()
-}
+pub(crate) const DASH: (u32, u32) = (10, 6);

@@ -113,6 +113,7 @@ fn a_region_figure_with_a_shaded_panel_and_a_message_is_unchanged() {
             color: 0,
             cells: Some(vec![[(-2.0, -0.5), (0.0, 0.5)], [(-1.5, 0.5), (-0.5, 0.9)]]),
             boundary: vec![circle],
+            stable_ticks: vec![[(-1.0, 1.0), (-1.0, 0.8)], [(0.0, 0.0), (-0.2, 0.0)]],
         }],
         legend: true,
     };

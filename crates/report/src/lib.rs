@@ -28,6 +28,7 @@ pub mod sections;
 
 pub use error::ReportError;
 pub use numbers::{format_number, round4, LimitValue};
+pub use page::PAGE_WIDTH_PX;
 pub use plan::Plan;
 pub use progress::Progress;
 pub use runs::{trace, Trace};

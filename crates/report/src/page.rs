@@ -4,7 +4,10 @@ use crate::numbers::format_number;
 use crate::sections::Section;
 use crate::{Plan, Summary};
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+/// The width of the page's column (px): charts wider than this are scaled down to it.
+pub const PAGE_WIDTH_PX: u32 = 1100;
+
+const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}\
 th{background:#f0f0f0}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}\
 figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}code{background:#f6f6f6;padding:0 3px}\
@@ -16,7 +19,9 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
     let mut h =
         String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>timestep report</title>\n");
-    h.push_str(&format!("<style>{STYLE}</style>\n"));
+    h.push_str(&format!(
+        "<style>body{{max-width:{PAGE_WIDTH_PX}px}}{STYLE}</style>\n"
+    ));
     // Script errors are recorded on the page so that a headless browser check can see them.
     h.push_str(
         "<script>window.addEventListener('error', function (e) { \

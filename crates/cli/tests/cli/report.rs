@@ -60,8 +60,20 @@ fn quick_report_has_every_section_chart_and_number() {
     assert!(charts.len() >= 12, "{charts:?}");
     for svg in &charts {
         let text = std::fs::read_to_string(svg).unwrap();
-        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg:?}: {e}"));
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg:?}: {e}"));
+        chart_is_readable(svg, &doc);
     }
+    // Heun and midpoint share R(z) = 1 + z + z^2/2, backward Euler and its linearized form
+    // R(z) = 1/(1 - z): the overlay's legend says which curve hides which.
+    let overlay = std::fs::read_to_string(dir.join("stability-overlay.svg")).unwrap();
+    let entry = |name: &str| {
+        overlay
+            .find(&format!("\n{name}\n"))
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let note = |under: &str| overlay.find(&format!("hidden under {under}")).unwrap();
+    assert!(note("midpoint") > entry("heun") && note("midpoint") < entry("midpoint"));
+    assert!(note("projective-dynamics") > entry("backward-euler"));
     for part in page.split("<img src=\"").skip(1) {
         let file = &part[..part.find('"').unwrap()];
         assert!(dir.join(file).exists(), "page shows missing {file}");
@@ -116,6 +128,52 @@ fn quick_report_has_every_section_chart_and_number() {
             s["diverged_step"][0].is_null() && s["diverged_step"][1].is_number(),
             "{s}"
         );
+    }
+}
+
+/// A box `[x0, y0, x1, y1]` of an SVG rect.
+fn rect_box(n: roxmltree::Node) -> [f64; 4] {
+    let a = |k: &str| n.attribute(k).unwrap().parse::<f64>().unwrap();
+    [a("x"), a("y"), a("x") + a("width"), a("y") + a("height")]
+}
+
+/// One chart of the report: its legend (if any) lies outside every plot area, every text is
+/// at least 11 px tall at the page's width, and no tick reads `-0.0`.
+fn chart_is_readable(svg: &Path, doc: &roxmltree::Document) {
+    let root = doc.root_element();
+    let width: f64 = root.attribute("width").unwrap().parse().unwrap();
+    let boxes = |class: &str| -> Vec<[f64; 4]> {
+        root.descendants()
+            .filter(|n| n.has_tag_name("rect") && n.attribute("class") == Some(class))
+            .map(rect_box)
+            .collect()
+    };
+    let plots = boxes("plot-area");
+    assert!(!plots.is_empty(), "{svg:?}: no plot area recorded");
+    for legend in boxes("legend") {
+        for p in &plots {
+            let overlap =
+                legend[0] < p[2] && p[0] < legend[2] && legend[1] < p[3] && p[1] < legend[3];
+            assert!(
+                !overlap,
+                "{svg:?}: legend {legend:?} overlaps plot area {p:?}"
+            );
+        }
+    }
+    let scale = (timestep_report::PAGE_WIDTH_PX as f64 / width).min(1.0);
+    for t in root.descendants().filter(|n| n.has_tag_name("text")) {
+        let size: f64 = t.attribute("font-size").unwrap().parse().unwrap();
+        let label = t.text().unwrap_or("").trim();
+        assert!(
+            size * scale >= 11.0,
+            "{svg:?}: {label:?} is {:.1} px on the page",
+            size * scale
+        );
+        let zero = label
+            .trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.');
+        assert!(!(label.starts_with('-') && zero), "{svg:?}: tick {label:?}");
     }
 }
 

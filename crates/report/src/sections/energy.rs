@@ -229,7 +229,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
             lines,
             x_range: Some((-e, e)),
             y_range: Some((-e, e)),
-            size: (760, 760),
+            size: (1000, 720),
         },
     )?;
     let phase = phase_section(ctx, osc.dt, chart_file, &runs);

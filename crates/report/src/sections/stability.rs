@@ -78,8 +78,13 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         "<p>Where one step of each method is stable. Left: the complex plane of \
          <code>z = &lambda; dt</code> (test equation <code>y' = &lambda; y</code>; partitioned \
          methods have no such form). Right: the damped oscillator over <code>w dt</code> and the \
-         damping ratio <code>zeta</code>. Inside a boundary the spectral radius of the \
-         amplification matrix is at most 1. The table gives where each boundary crosses the \
+         damping ratio <code>zeta</code>. Each boundary is where the spectral radius of the \
+         amplification matrix is 1; the short ticks along it, in its colour, point into its \
+         stable side (radius at most 1). For the explicit methods that is inside their closed \
+         curves; backward Euler, linearized backward Euler, BDF2, XPBD and projective dynamics \
+         are stable outside their curves (their unstable regions are the bounded ones, in the \
+         right half plane), implicit midpoint on the left of the imaginary axis. The legend names \
+         the curves that another method's identical curve hides. The table gives where each boundary crosses the \
          axes (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
     );
     html.push_str(&figure(
