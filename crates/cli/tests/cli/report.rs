@@ -79,6 +79,7 @@ fn quick_report_has_every_section_chart_and_number() {
         assert!(dir.join(file).exists(), "page shows missing {file}");
     }
     full_precision(&summary);
+    pairs_in_tables(&summary, &page);
     // Every number of the summary appears in the page, as the page writes numbers.
     let mut all = Vec::new();
     numbers(&summary, &mut all);
@@ -175,6 +176,34 @@ fn chart_is_readable(svg: &Path, doc: &roxmltree::Document) {
             .all(|c| c == '0' || c == '.');
         assert!(!(label.starts_with('-') && zero), "{svg:?}: tick {label:?}");
     }
+}
+
+/// The methods and stability tables have a row for each embedded pair; a pair's intercepts
+/// are the library's (dopri5 at a fixed dt is stable to about -3.3 on the real axis).
+fn pairs_in_tables(summary: &serde_json::Value, page: &str) {
+    let row = |table: &serde_json::Value, m: &str| {
+        table
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["method"] == m)
+            .unwrap_or_else(|| panic!("no row for {m}"))
+            .clone()
+    };
+    for pair in ["bs3", "dopri5", "tsit5"] {
+        let m = row(&summary["methods"]["rows"], pair);
+        let order = timestep_integrators::by_name(pair).unwrap().info().order;
+        assert_eq!(m["order"].as_u64(), Some(order as u64), "{m}");
+        assert!(m["step_seconds"].as_f64().unwrap() > 0.0, "{m}");
+        let i = row(&summary["stability"]["intercepts"], pair);
+        let method = timestep_integrators::by_name(pair).unwrap();
+        let exact = timestep_stability::intercepts(method.as_ref()).unwrap();
+        assert_eq!(i["real_limit"].as_f64(), exact.real_limit.value(), "{i}");
+        assert!(page.contains(&format!("<td>{pair}</td>")));
+    }
+    let dopri5 = row(&summary["stability"]["intercepts"], "dopri5");
+    let real = dopri5["real_limit"].as_f64().unwrap();
+    assert!((-3.4..-3.2).contains(&real), "{real}");
 }
 
 /// The summary keeps full f64 precision (only the page rounds): RK4's real-axis intercept in

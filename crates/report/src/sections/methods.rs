@@ -46,9 +46,16 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
     let bar = ctx
         .progress
         .phase("per-step cost (timed, one at a time)", ctx.methods.len());
+    let pairs = timestep_integrators::embedded_pairs();
+    let all: Vec<&dyn Integrator> = ctx
+        .methods
+        .iter()
+        .map(|m| m.as_ref())
+        .chain(pairs.iter().map(|p| p as &dyn Integrator))
+        .collect();
     let mut rows = Vec::new();
-    for m in ctx.methods {
-        let step_seconds = median_step_seconds(ctx, m.as_ref(), &s)?;
+    for &m in &all {
+        let step_seconds = median_step_seconds(ctx, m, &s)?;
         let info = m.info();
         rows.push(MethodRow {
             method: info.name,
@@ -63,7 +70,7 @@ pub fn build(ctx: &Context, limits: &Limits) -> Result<(MethodsSummary, Section)
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let html = methods_html(ctx, &rows);
+    let html = methods_html(ctx, &all, &rows);
     Ok((
         MethodsSummary {
             cost_scene: plan.cost_scene,
@@ -99,12 +106,13 @@ fn median_step_seconds(ctx: &Context, m: &dyn Integrator, s: &Scene) -> Result<f
     Ok(times[times.len() / 2])
 }
 
-/// The section's text and table, one row per method.
-fn methods_html(ctx: &Context, rows: &[MethodRow]) -> String {
+/// The section's text and table, one row per method of `all` (the fixed-step methods, then
+/// the embedded pairs).
+fn methods_html(ctx: &Context, all: &[&dyn Integrator], rows: &[MethodRow]) -> String {
     let plan = ctx.plan;
     let cells: Vec<Vec<String>> = rows
         .iter()
-        .zip(ctx.methods)
+        .zip(all)
         .map(|(r, m)| {
             vec![
                 escape(r.method),
@@ -120,7 +128,9 @@ fn methods_html(ctx: &Context, rows: &[MethodRow]) -> String {
         "<p>Every method of timestep. Step cost: median wall time of one step on \
          <code>{}</code> over {} steps at dt = {} s from the initial state (the same dt \
          for every method; criterion benchmarks: docs/benchmarks.md). Stable dt: measured on <code>{}</code> \
-         (next section).</p>\n",
+         (next section). The embedded pairs (bs3, dopri5, tsit5) choose their own steps \
+         under error control; their step cost here is one fixed step with their higher-order \
+         weights, and their stable dt is not measured (n/a).</p>\n",
         plan.cost_scene,
         plan.cost_steps,
         format_number(plan.cost_dt),

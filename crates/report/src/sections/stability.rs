@@ -50,17 +50,22 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         })
         .collect();
     bar.finish_and_clear();
+    let row = |i: timestep_stability::Intercepts| InterceptRow {
+        method: i.method,
+        real_limit: i.real_limit.into(),
+        imag_limit: i.imag_limit.into(),
+        oscillator_wdt_limit: i.oscillator_wdt_limit.into(),
+    };
     let mut regions = Vec::new();
     let mut rows = Vec::new();
     for r in results {
         let (reg, i) = r?;
         regions.push(reg);
-        rows.push(InterceptRow {
-            method: i.method,
-            real_limit: i.real_limit.into(),
-            imag_limit: i.imag_limit.into(),
-            oscillator_wdt_limit: i.oscillator_wdt_limit.into(),
-        });
+        rows.push(row(i));
+    }
+    // The embedded pairs as fixed-step methods (their higher-order weights): table only.
+    for pair in timestep_integrators::embedded_pairs() {
+        rows.push(row(intercepts(&pair)?));
     }
     plot_overlay(&ctx.file(OVERLAY_SVG), &regions, &window)?;
     let cells: Vec<Vec<String>> = rows
@@ -85,7 +90,8 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
          are stable outside their curves (their unstable regions are the bounded ones, in the \
          right half plane), implicit midpoint on the left of the imaginary axis. The legend names \
          the curves that another method's identical curve hides. The table gives where each boundary crosses the \
-         axes (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
+         axes, for the embedded pairs too (bs3, dopri5, tsit5 stepping at a fixed dt with their \
+         higher-order weights; not drawn) (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
     );
     html.push_str(&figure(
         OVERLAY_SVG,
