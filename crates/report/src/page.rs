@@ -61,5 +61,8 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
         ));
     }
     h.push_str("</body>\n</html>\n");
-    h
+    let out = std::path::Path::new(&summary.index)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    crate::doc_links::link_docs(&h, out)
 }

@@ -80,6 +80,7 @@ fn quick_report_has_every_section_chart_and_number() {
     }
     full_precision(&summary);
     pairs_in_tables(&summary, &page);
+    doc_references_are_links(&dir, &page);
     // Every number of the summary appears in the page, as the page writes numbers.
     let mut all = Vec::new();
     numbers(&summary, &mut all);
@@ -204,6 +205,30 @@ fn pairs_in_tables(summary: &serde_json::Value, page: &str) {
     let dopri5 = row(&summary["stability"]["intercepts"], "dopri5");
     let real = dopri5["real_limit"].as_f64().unwrap();
     assert!((-3.4..-3.2).contains(&real), "{real}");
+}
+
+/// Every `docs/NAME.md` on the page is a link to that file, which exists.
+fn doc_references_are_links(dir: &Path, page: &str) {
+    let mut rest = page.to_string();
+    let mut links = 0;
+    while let Some(start) = rest.find("<a href=\"") {
+        let tail = &rest[start + 9..];
+        let href = &tail[..tail.find('"').unwrap()];
+        let text_start = start + 9 + href.len() + 2;
+        let end = text_start + rest[text_start..].find("</a>").unwrap();
+        let text = rest[text_start..end].to_string();
+        if let Some(name) = text.strip_prefix("docs/") {
+            assert!(href.ends_with(name), "{href} for {text}");
+            assert!(dir.join(href).is_file(), "{text} links to missing {href}");
+            links += 1;
+        }
+        rest.replace_range(start..end + 4, "");
+    }
+    assert!(links >= 5, "{links} doc links");
+    assert!(!rest.contains("docs/"), "an unlinked doc reference: {}", {
+        let i = rest.find("docs/").unwrap();
+        &rest[i.saturating_sub(40)..(i + 40).min(rest.len())]
+    });
 }
 
 /// The summary keeps full f64 precision (only the page rounds): RK4's real-axis intercept in

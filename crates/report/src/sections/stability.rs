@@ -68,6 +68,22 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         rows.push(row(intercepts(&pair)?));
     }
     plot_overlay(&ctx.file(OVERLAY_SVG), &regions, &window)?;
+    let html = stability_html(&rows);
+    Ok((
+        StabilitySummary {
+            overlay: OVERLAY_SVG,
+            intercepts: rows,
+        },
+        Section {
+            id: "stability",
+            title: "Stability regions".into(),
+            html,
+        },
+    ))
+}
+
+/// The section's text, the overlay and the intercept table.
+fn stability_html(rows: &[InterceptRow]) -> String {
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -107,15 +123,5 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         &cells,
     ));
     html.push_str(&command("timestep stability --out stability"));
-    Ok((
-        StabilitySummary {
-            overlay: OVERLAY_SVG,
-            intercepts: rows,
-        },
-        Section {
-            id: "stability",
-            title: "Stability regions".into(),
-            html,
-        },
-    ))
+    html
 }
