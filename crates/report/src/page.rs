@@ -10,7 +10,7 @@ pub const PAGE_WIDTH_PX: u32 = 1100;
 const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}\
 th{background:#f0f0f0}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}\
-figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}code{background:#f6f6f6;padding:0 3px}\
+figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}p.cut{font-size:0.9em;color:#8a4b00;margin-top:-0.6em}code{background:#f6f6f6;padding:0 3px}\
 .pair{display:flex;gap:1em;flex-wrap:wrap}.pair canvas{border:1px solid #ccc;background:#fff}nav a{margin-right:1em}";
 
 /// The whole page.

@@ -81,6 +81,7 @@ fn quick_report_has_every_section_chart_and_number() {
     full_precision(&summary);
     pairs_in_tables(&summary, &page);
     doc_references_are_links(&dir, &page);
+    cut_short_sweeps_are_named(&summary, &page);
     // Every number of the summary appears in the page, as the page writes numbers.
     let mut all = Vec::new();
     numbers(&summary, &mut all);
@@ -205,6 +206,55 @@ fn pairs_in_tables(summary: &serde_json::Value, page: &str) {
     let dopri5 = row(&summary["stability"]["intercepts"], "dopri5");
     let real = dopri5["real_limit"].as_f64().unwrap();
     assert!((-3.4..-3.2).contains(&real), "{real}");
+}
+
+/// A sweep the budget cut short ends with a run over the budget before its last point (fewer
+/// points than a full sweep), and the note beside its chart names it.
+fn cut_short_sweeps_are_named(summary: &serde_json::Value, page: &str) {
+    for wp in summary["work_precision"].as_array().unwrap() {
+        let budget = wp["run_budget_seconds"].as_f64().unwrap();
+        let cut: Vec<&str> = wp["stopped_early"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m.as_str().unwrap())
+            .collect();
+        let chart = wp["chart"].as_str().unwrap();
+        let after = &page[page.find(chart).unwrap()..];
+        let note = &after[after.find("<p class=\"cut\">").unwrap()..];
+        let note = &note[..note.find("</p>").unwrap()];
+        let points = wp["points"].as_array().unwrap();
+        let of = |m: &str| {
+            points
+                .iter()
+                .filter(|q| q["method"] == m)
+                .collect::<Vec<_>>()
+        };
+        let full = points
+            .iter()
+            .map(|p| of(p["method"].as_str().unwrap()).len())
+            .max()
+            .unwrap();
+        for p in points {
+            let method = p["method"].as_str().unwrap();
+            let runs = of(method);
+            let over = runs.last().unwrap()["seconds"].as_f64().unwrap() > budget;
+            let cut_here = over && runs.len() < full;
+            assert_eq!(
+                cut.contains(&method),
+                cut_here,
+                "{method} on {chart}: {runs:?}"
+            );
+        }
+        for m in &cut {
+            assert!(note.contains(m), "{m} not in the note of {chart}: {note}");
+        }
+        assert_eq!(
+            cut.is_empty(),
+            note.contains("No sweep was cut short"),
+            "{note}"
+        );
+    }
 }
 
 /// Every `docs/NAME.md` on the page is a link to that file, which exists.

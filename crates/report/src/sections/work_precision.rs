@@ -59,6 +59,10 @@ pub struct SceneWorkPrecision {
     pub points: Vec<WpPoint>,
     /// The cheapest method per error level.
     pub cheapest: Vec<WpCheapest>,
+    /// The wall-time budget of one run (s): a run over it ends its method's sweep.
+    pub run_budget_seconds: f64,
+    /// The methods whose sweep a run over the budget cut short (fewer points than planned).
+    pub stopped_early: Vec<String>,
 }
 
 /// Sweep one method at a time from its measured limit (so the limits are not measured twice),
@@ -206,6 +210,26 @@ fn scene_summary(
         reference_check: wp.reference.check_difference,
         points,
         cheapest: cheap,
+        run_budget_seconds: wp.budget,
+        stopped_early: wp.stopped_early.clone(),
+    }
+}
+
+/// The note beside a chart that says which sweeps the budget cut short.
+fn stopped_early_note(s: &SceneWorkPrecision) -> String {
+    let budget = format_number(s.run_budget_seconds);
+    if s.stopped_early.is_empty() {
+        format!("<p class=\"cut\">No sweep was cut short: every run took under {budget} s.</p>\n")
+    } else {
+        format!(
+            "<p class=\"cut\">Cut short by the budget (a run over {budget} s ends a method's \
+             sweep, so these lines have fewer points): {}.</p>\n",
+            s.stopped_early
+                .iter()
+                .map(|m| escape(m))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     }
 }
 
@@ -221,6 +245,7 @@ fn scene_html(s: &SceneWorkPrecision) -> String {
         &s.chart,
         &format!("{name}: max position error at t_end (m) against wall time (s)"),
     ));
+    html.push_str(&stopped_early_note(s));
     html.push_str(&format!(
         "<p>Reference: rk4 at dt = {} s; the run at dt/2 differs by {} m.</p>\n",
         format_number(s.reference_dt),
