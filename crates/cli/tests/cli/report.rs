@@ -125,6 +125,21 @@ fn quick_report_has_every_section_chart_and_number() {
             );
         }
     }
+    // The replay: a scrubber and a frame counter per panel, pinned particles listed, the
+    // cloth's faces the (n - 1)^2 cells of its grid.
+    let panels = 2 * summary["replay"]["scenes"].as_array().unwrap().len();
+    assert_eq!(page.matches("<input type=\"range\"").count(), panels);
+    assert_eq!(page.matches("class=\"frame\">frame 0 /").count(), panels);
+    let cloth = &summary["replay"]["scenes"][0];
+    assert_eq!(
+        (cloth["scene"].as_str(), cloth["faces"].as_u64()),
+        (Some("cloth-6"), Some(25))
+    );
+    assert_eq!(cloth["pinned"], serde_json::json!([0, 5]));
+    assert_eq!(
+        summary["replay"]["scenes"][1]["pinned"],
+        serde_json::json!([0])
+    );
     // The replay's failing method fails, the other holds.
     for s in summary["replay"]["scenes"].as_array().unwrap() {
         assert!(

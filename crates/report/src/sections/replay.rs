@@ -1,4 +1,6 @@
-//! The replay: the cloth and the chain animated in the page, two methods side by side.
+//! The replay: the cloth and the chain animated in the page in real time, two methods side by
+//! side, each panel with its frame counter and scrubber; the cloth as shaded faces in a
+//! perspective view, pinned particles drawn (the player: `replay.js`).
 use super::{scene, Context, Section};
 use crate::html::{command, dt_flag, escape};
 use crate::numbers::format_number;
@@ -6,6 +8,7 @@ use crate::runs::trace;
 use crate::ReportError;
 use serde::Serialize;
 use timestep_integrators::by_name;
+use timestep_scenes::Scene;
 
 /// The two methods shown: one that holds at 1/60 s and one that fails visibly.
 pub const REPLAY_METHODS: [&str; 2] = ["linearized-backward-euler", "symplectic-euler"];
@@ -19,8 +22,14 @@ pub struct SceneReplay {
     pub methods: [&'static str; 2],
     /// Frames each run recorded (a run stops at its last finite state).
     pub frames: [usize; 2],
+    /// Frames of the whole replay (steps to t_end, plus the initial state).
+    pub frames_total: usize,
     /// First step each run met the divergence rule.
     pub diverged_step: [Option<usize>; 2],
+    /// The pinned particles (drawn as black squares).
+    pub pinned: Vec<usize>,
+    /// Faces drawn (quads of the cloth's grid; 0 for the chain, drawn as lines).
+    pub faces: usize,
 }
 
 /// The replay's figures.
@@ -44,55 +53,28 @@ struct SceneData {
     scene: &'static str,
     frames_total: usize,
     springs: Vec<[usize; 2]>,
-    /// Screen window `[x0, x1, y0, y1]` of the oblique view of the first run.
-    window: [f64; 4],
+    pinned: Vec<usize>,
+    faces: Vec<[usize; 4]>,
     runs: Vec<RunData>,
 }
 
-/// Oblique view: screen x = x + 0.4 z, screen y = y - 0.3 z (the cloth starts flat in x-z).
-fn view(p: &[f64]) -> (f64, f64) {
-    (p[0] + 0.4 * p[2], p[1] - 0.3 * p[2])
+/// The cloth's quads, from its row-major `n x n` grid (particle `i + n j` at `(i h, 0, j h)`,
+/// `crates/scenes`), each `[(i, j), (i+1, j), (i+1, j+1), (i, j+1)]`; none for a scene that
+/// is not a `cloth-n` grid. Kept in one function so that the scenes' own face lists can
+/// replace it.
+pub fn cloth_quads(scene: &Scene) -> Vec<[usize; 4]> {
+    let count = scene.system.particles().len();
+    let n = (count as f64).sqrt().round() as usize;
+    if !scene.name.starts_with("cloth-") || n < 2 || n * n != count {
+        return Vec::new();
+    }
+    let p = |i: usize, j: usize| i + n * j;
+    (0..n - 1)
+        .flat_map(|j| (0..n - 1).map(move |i| [p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)]))
+        .collect()
 }
 
-const SCRIPT: &str = r#"
-(function () {
-  var data = JSON.parse(document.getElementById('replay-data').textContent);
-  var canvases = document.querySelectorAll('canvas[data-scene]');
-  var frame = 0, playing = true;
-  function draw() {
-    canvases.forEach(function (c) {
-      var s = data.scenes[+c.dataset.scene], run = s.runs[+c.dataset.run];
-      var want = frame % s.frames_total, k = Math.min(want, run.frames.length - 1);
-      var x = run.frames[k], g = c.getContext('2d'), w = s.window;
-      var sx = c.width / (w[1] - w[0]), sy = c.height / (w[3] - w[2]), sc = Math.min(sx, sy);
-      // Clamped a canvas beyond the edges, so an exploding run shows as rays to the border.
-      function clamp(v, n) { return Math.max(-n, Math.min(2 * n, v)); }
-      function px(i) { return clamp((x[3 * i] + 0.4 * x[3 * i + 2] - w[0]) * sc, c.width); }
-      function py(i) { return clamp(c.height - (x[3 * i + 1] - 0.3 * x[3 * i + 2] - w[2]) * sc, c.height); }
-      g.clearRect(0, 0, c.width, c.height);
-      g.strokeStyle = +c.dataset.run === 0 ? '#1f77b4' : '#d62728';
-      g.lineWidth = 1;
-      g.beginPath();
-      s.springs.forEach(function (e) { g.moveTo(px(e[0]), py(e[0])); g.lineTo(px(e[1]), py(e[1])); });
-      g.stroke();
-      var status = 't = ' + (want * data.dt).toFixed(3) + ' s';
-      if (run.diverged_step !== null && want >= run.diverged_step) status += ', diverged at step ' + run.diverged_step;
-      if (want > k) status += ', stopped: non-finite';
-      g.fillStyle = '#000';
-      g.font = '13px sans-serif';
-      g.fillText(status, 8, 16);
-    });
-    document.getElementById('replay-frame').textContent = String(frame);
-    document.body.setAttribute('data-replay-frame', String(frame));
-  }
-  document.getElementById('replay-toggle').addEventListener('click', function () {
-    playing = !playing;
-    this.textContent = playing ? 'pause' : 'play';
-  });
-  setInterval(function () { if (playing) { frame += 1; draw(); } }, 1000 / 30);
-  draw();
-})();
-"#;
+const SCRIPT: &str = include_str!("replay.js");
 
 /// Run both methods on the cloth and the chain at the frame step and embed the frames.
 pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
@@ -116,26 +98,24 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
                 frames,
             });
         }
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for f in &runs[0].frames {
-            for p in f.chunks_exact(3) {
-                let (a, b) = view(p);
-                (x0, x1, y0, y1) = (x0.min(a), x1.max(a), y0.min(b), y1.max(b));
-            }
-        }
-        let pad = 0.1 * (x1 - x0).max(y1 - y0).max(1e-3);
+        let pinned = s.system.particles().pinned();
+        let faces = cloth_quads(&s);
         let frames_total = timestep_integrators::step_count(s.t_end, dt) + 1;
         summary.push(SceneReplay {
             scene: name,
             methods: REPLAY_METHODS,
             frames: [runs[0].frames.len(), runs[1].frames.len()],
+            frames_total,
             diverged_step: [runs[0].diverged_step, runs[1].diverged_step],
+            pinned: pinned.clone(),
+            faces: faces.len(),
         });
         data.push(SceneData {
             scene: name,
             frames_total,
             springs: s.springs.iter().map(|sp| [sp.i, sp.j]).collect(),
-            window: [x0 - pad, x1 + pad, y0 - pad, y1 + pad],
+            pinned,
+            faces,
             runs,
         });
     }
@@ -157,16 +137,19 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
 /// The section: the two canvases per scene, the frames as JSON and the player script.
 fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> String {
     let mut html = format!(
-        "<p>The cloth and the chain animated at dt = 1/60 s = {} s (one frame per step, 30 \
-         frames per second of wall time), {} on the left, {} on the right at the same dt \
-         and the same view (x + 0.4 z across, y - 0.3 z up). Symplectic Euler is far \
-         above its stable dt here and blows up; linearized backward Euler holds.</p>\n",
+        "<p>The cloth and the chain animated at dt = 1/60 s = {} s in real time (one frame per \
+         step, 60 frames per second of wall time: frame k shows at k dt), {} on the left, {} \
+         on the right at the same dt and the same perspective view of each scene. The cloth is \
+         drawn as shaded faces of its grid, the chain as its springs; black squares are the \
+         pinned particles. Each panel has its frame counter and scrubber: dragging one holds \
+         that panel at the frame; play resumes every panel. Symplectic Euler is far above its \
+         stable dt here and blows up; linearized backward Euler holds.</p>\n",
         format_number(dt),
         REPLAY_METHODS[0],
         REPLAY_METHODS[1]
     );
     html.push_str(
-        "<p><button id=\"replay-toggle\">pause</button> frame <span id=\"replay-frame\">0</span></p>\n",
+        "<p><button id=\"replay-toggle\">pause</button> frames played: <span id=\"replay-frame\">0</span></p>\n",
     );
     for (k, s) in summary.iter().enumerate() {
         html.push_str(&format!(
@@ -179,11 +162,15 @@ fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> St
                 None => "stable".into(),
             };
             html.push_str(&format!(
-                "<figure><canvas width=\"440\" height=\"360\" data-scene=\"{k}\" data-run=\"{r}\"></canvas>\
-                 <figcaption>{}: {} frames, {}</figcaption></figure>\n",
-                escape(method),
+                "<figure class=\"replay-panel\" data-frame=\"0\"><canvas width=\"440\" height=\"360\" \
+                 data-scene=\"{k}\" data-run=\"{r}\"></canvas><div><input type=\"range\" min=\"0\" \
+                 max=\"{last}\" value=\"0\" aria-label=\"frame of {m} on {scene}\"> <span \
+                 class=\"frame\">frame 0 / {last}</span></div><figcaption>{m}: {} frames, {}</figcaption></figure>\n",
                 s.frames[r],
-                fate
+                fate,
+                m = escape(method),
+                scene = s.scene,
+                last = s.frames_total - 1,
             ));
         }
         html.push_str("</div>\n");
@@ -200,4 +187,47 @@ fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> St
         "<script type=\"application/json\" id=\"replay-data\">{json}</script>\n<script>{SCRIPT}</script>\n"
     ));
     html
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cloth_quads_are_the_cells_of_the_grid_and_the_chain_has_none() {
+        let s = crate::sections::scene("cloth-6").unwrap();
+        let quads = cloth_quads(&s);
+        assert_eq!(quads.len(), 25);
+        let spring = |a: usize, b: usize| {
+            s.springs
+                .iter()
+                .any(|sp| (sp.i, sp.j) == (a, b) || (sp.i, sp.j) == (b, a))
+        };
+        let x = |i: usize| {
+            [
+                s.initial.x[3 * i],
+                s.initial.x[3 * i + 1],
+                s.initial.x[3 * i + 2],
+            ]
+        };
+        let h = 1.0 / 5.0;
+        for q in &quads {
+            // The four edges are structural springs of rest length h, the diagonals shear.
+            for k in 0..4 {
+                let (a, b) = (q[k], q[(k + 1) % 4]);
+                assert!(spring(a, b), "{q:?}: no spring {a}-{b}");
+                let d: f64 = (0..3)
+                    .map(|c| (x(a)[c] - x(b)[c]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!((d - h).abs() < 1e-12, "{q:?}: edge {a}-{b} is {d} m");
+            }
+            assert!(spring(q[0], q[2]) && spring(q[1], q[3]), "{q:?}: diagonals");
+        }
+        let mut corners: Vec<usize> = quads.iter().flatten().copied().collect();
+        corners.sort_unstable();
+        corners.dedup();
+        assert_eq!(corners.len(), 36, "every particle is a corner");
+        assert!(cloth_quads(&crate::sections::scene("chain-8").unwrap()).is_empty());
+    }
 }
