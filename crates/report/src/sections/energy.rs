@@ -148,7 +148,7 @@ fn energy_chart(
         lines: energy_lines(ctx, &traces, |t| &t.energies),
         x_range: Some((0.0, s.t_end)),
         y_range: Some(energy_window(&traces, |t| &t.energies)),
-        size: (1000, 560),
+        size: (1100, 560),
     };
     plot_lines(&ctx.file(&file), &chart)?;
     let runs = traces

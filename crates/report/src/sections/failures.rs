@@ -107,7 +107,7 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
             lines: energy_lines(ctx, &traces, |t| &t.energies),
             x_range: Some((0.0, s.t_end)),
             y_range: Some(energy_window(&traces, |t| &t.energies)),
-            size: (1000, 560),
+            size: (1100, 560),
         },
     )?;
     let rows = failure_rows(&traces);

@@ -70,7 +70,7 @@ fn scene_ledger(
                 lines: energy_lines(ctx, &traces, pick),
                 x_range: Some((0.0, s.t_end)),
                 y_range: Some(energy_window(&traces, pick)),
-                size: (1000, 480),
+                size: (1100, 480),
             },
         )?;
     }
