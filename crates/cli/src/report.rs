@@ -16,7 +16,8 @@ pub struct ReportArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
-    /// Print the JSON summary of every figure instead of the path and time.
+    /// Print the JSON summary of every figure (every number at full f64 precision; the page
+    /// rounds to 4 digits) instead of the path and time.
     #[arg(long)]
     json: bool,
 }
