@@ -17,6 +17,7 @@
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+mod doc_links;
 mod error;
 mod html;
 mod numbers;
@@ -29,6 +30,7 @@ mod work;
 
 pub use error::ReportError;
 pub use numbers::{format_number, round4, LimitValue};
+pub use page::PAGE_WIDTH_PX;
 pub use plan::Plan;
 pub use progress::Progress;
 pub use runs::{trace, Trace};
@@ -192,7 +194,7 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let summary = Summary {
         mode: plan.mode,
         index: index.display().to_string(),
-        seconds: round4(start.elapsed().as_secs_f64()),
+        seconds: start.elapsed().as_secs_f64(),
         phases,
         sections: sections.iter().map(|s| s.id).collect(),
         methods: methods_summary,
@@ -220,7 +222,7 @@ fn timed<T>(
     let value = run()?;
     phases.push(PhaseTime {
         phase,
-        seconds: round4(since.elapsed().as_secs_f64()),
+        seconds: since.elapsed().as_secs_f64(),
     });
     Ok(value)
 }

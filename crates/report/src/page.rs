@@ -4,10 +4,13 @@ use crate::numbers::format_number;
 use crate::sections::Section;
 use crate::{Plan, Summary};
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+/// The width of the page's column (px): charts wider than this are scaled down to it.
+pub const PAGE_WIDTH_PX: u32 = 1100;
+
+const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}\
 th{background:#f0f0f0}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}\
-figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}code{background:#f6f6f6;padding:0 3px}\
+figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}p.cut{font-size:0.9em;color:#8a4b00;margin-top:-0.6em}code{background:#f6f6f6;padding:0 3px}\
 .pair{display:flex;gap:1em;flex-wrap:wrap}.pair canvas{border:1px solid #ccc;background:#fff}nav a{margin-right:1em}";
 
 /// The whole page.
@@ -16,7 +19,9 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
     let mut h =
         String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>timestep report</title>\n");
-    h.push_str(&format!("<style>{STYLE}</style>\n"));
+    h.push_str(&format!(
+        "<style>body{{max-width:{PAGE_WIDTH_PX}px}}{STYLE}</style>\n"
+    ));
     // Script errors are recorded on the page so that a headless browser check can see them.
     h.push_str(
         "<script>window.addEventListener('error', function (e) { \
@@ -56,5 +61,8 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
         ));
     }
     h.push_str("</body>\n</html>\n");
-    h
+    let out = std::path::Path::new(&summary.index)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    crate::doc_links::link_docs(&h, out)
 }

@@ -50,19 +50,40 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         })
         .collect();
     bar.finish_and_clear();
+    let row = |i: timestep_stability::Intercepts| InterceptRow {
+        method: i.method,
+        real_limit: i.real_limit.into(),
+        imag_limit: i.imag_limit.into(),
+        oscillator_wdt_limit: i.oscillator_wdt_limit.into(),
+    };
     let mut regions = Vec::new();
     let mut rows = Vec::new();
     for r in results {
         let (reg, i) = r?;
         regions.push(reg);
-        rows.push(InterceptRow {
-            method: i.method,
-            real_limit: i.real_limit.into(),
-            imag_limit: i.imag_limit.into(),
-            oscillator_wdt_limit: i.oscillator_wdt_limit.into(),
-        });
+        rows.push(row(i));
+    }
+    // The embedded pairs as fixed-step methods (their higher-order weights): table only.
+    for pair in timestep_integrators::embedded_pairs() {
+        rows.push(row(intercepts(&pair)?));
     }
     plot_overlay(&ctx.file(OVERLAY_SVG), &regions, &window)?;
+    let html = stability_html(&rows);
+    Ok((
+        StabilitySummary {
+            overlay: OVERLAY_SVG,
+            intercepts: rows,
+        },
+        Section {
+            id: "stability",
+            title: "Stability regions".into(),
+            html,
+        },
+    ))
+}
+
+/// The section's text, the overlay and the intercept table.
+fn stability_html(rows: &[InterceptRow]) -> String {
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -78,9 +99,15 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         "<p>Where one step of each method is stable. Left: the complex plane of \
          <code>z = &lambda; dt</code> (test equation <code>y' = &lambda; y</code>; partitioned \
          methods have no such form). Right: the damped oscillator over <code>w dt</code> and the \
-         damping ratio <code>zeta</code>. Inside a boundary the spectral radius of the \
-         amplification matrix is at most 1. The table gives where each boundary crosses the \
-         axes (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
+         damping ratio <code>zeta</code>. Each boundary is where the spectral radius of the \
+         amplification matrix is 1; the short ticks along it, in its colour, point into its \
+         stable side (radius at most 1). For the explicit methods that is inside their closed \
+         curves; backward Euler, linearized backward Euler, BDF2, XPBD and projective dynamics \
+         are stable outside their curves (their unstable regions are the bounded ones, in the \
+         right half plane), implicit midpoint on the left of the imaginary axis. The legend names \
+         the curves that another method's identical curve hides. The table gives where each boundary crosses the \
+         axes, for the embedded pairs too (bs3, dopri5, tsit5 stepping at a fixed dt with their \
+         higher-order weights; not drawn) (dimensionless; inf: no limit, 0: unstable at every dt, n/a: no first-order form).</p>\n",
     );
     html.push_str(&figure(
         OVERLAY_SVG,
@@ -96,15 +123,5 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
         &cells,
     ));
     html.push_str(&command("timestep stability --out stability"));
-    Ok((
-        StabilitySummary {
-            overlay: OVERLAY_SVG,
-            intercepts: rows,
-        },
-        Section {
-            id: "stability",
-            title: "Stability regions".into(),
-            html,
-        },
-    ))
+    html
 }

@@ -3,7 +3,7 @@
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, table};
-use crate::numbers::{format_number, round4};
+use crate::numbers::format_number;
 use crate::{Plan, ReportError};
 use serde::Serialize;
 use std::path::Path;
@@ -60,6 +60,10 @@ pub struct SceneWorkPrecision {
     pub points: Vec<WpPoint>,
     /// The cheapest method per error level.
     pub cheapest: Vec<WpCheapest>,
+    /// The wall-time budget of one run (s): a run over it ends its method's sweep.
+    pub run_budget_seconds: f64,
+    /// The methods whose sweep a run over the budget cut short (fewer points than planned).
+    pub stopped_early: Vec<String>,
 }
 
 /// The scenes of the section.
@@ -193,9 +197,9 @@ fn scene_summary(
         .iter()
         .map(|p| WpPoint {
             method: p.method.clone(),
-            dt: round4(p.dt),
-            error: p.error.map(round4),
-            seconds: round4(p.seconds),
+            dt: p.dt,
+            error: p.error,
+            seconds: p.seconds,
             diverged: p.diverged,
         })
         .collect();
@@ -204,8 +208,8 @@ fn scene_summary(
         .map(|c| WpCheapest {
             level: c.level,
             method: c.best.method,
-            dt: round4(c.best.dt),
-            seconds: round4(c.best.seconds),
+            dt: c.best.dt,
+            seconds: c.best.seconds,
             interpolated: c.best.interpolated,
         })
         .collect();
@@ -213,10 +217,30 @@ fn scene_summary(
         scene: name.to_string(),
         t_end: wp.t_end,
         chart,
-        reference_dt: round4(wp.reference.dt),
-        reference_check: round4(wp.reference.check_difference),
+        reference_dt: wp.reference.dt,
+        reference_check: wp.reference.check_difference,
         points,
         cheapest: cheap,
+        run_budget_seconds: wp.budget,
+        stopped_early: wp.stopped_early.clone(),
+    }
+}
+
+/// The note beside a chart that says which sweeps the budget cut short.
+fn stopped_early_note(s: &SceneWorkPrecision) -> String {
+    let budget = format_number(s.run_budget_seconds);
+    if s.stopped_early.is_empty() {
+        format!("<p class=\"cut\">No sweep was cut short: every run took under {budget} s.</p>\n")
+    } else {
+        format!(
+            "<p class=\"cut\">Cut short by the budget (a run over {budget} s ends a method's \
+             sweep, so these lines have fewer points): {}.</p>\n",
+            s.stopped_early
+                .iter()
+                .map(|m| escape(m))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     }
 }
 
@@ -232,6 +256,7 @@ fn scene_html(s: &SceneWorkPrecision) -> String {
         &s.chart,
         &format!("{name}: max position error at t_end (m) against wall time (s)"),
     ));
+    html.push_str(&stopped_early_note(s));
     html.push_str(&format!(
         "<p>Reference: rk4 at dt = {} s; the run at dt/2 differs by {} m.</p>\n",
         format_number(s.reference_dt),
