@@ -1,8 +1,46 @@
 //! The tolerance check: a short work-precision run of a finalist against a converged reference.
-use crate::candidate::Accuracy;
-use timestep_integrators::Integrator;
-use timestep_precision::{position_error, run_once, PrecisionError, Reference, ReferenceOptions};
+use crate::candidate::{Accuracy, EnergySplit};
+use timestep_integrators::{EnergyLedger, Integrator, Observation, Schedule, DEFAULT_MAX_STEPS};
+use timestep_model::State;
+use timestep_precision::{position_error, run_scene, PrecisionError, Reference, ReferenceOptions};
 use timestep_scenes::Scene;
+
+/// Run `method` at `dt` from the scene's initial state to `t_end` with the energy ledger of
+/// `timestep run` (the rule for its order, fed the run's own energies): the final state,
+/// whether the run diverged (the rule of `timestep run`), and where the energy went.
+pub fn energy_split(
+    scene: &Scene,
+    method: &dyn Integrator,
+    dt: f64,
+    t_end: f64,
+) -> Result<(State, bool, EnergySplit), PrecisionError> {
+    let system = &scene.system;
+    let mut ledger = EnergyLedger::for_order(system, method.order());
+    let run = run_scene(
+        scene,
+        method,
+        Schedule::Fixed { dt },
+        t_end,
+        DEFAULT_MAX_STEPS,
+        &mut |o, s, seen| {
+            if let (Observation::Step(_), Some(seen)) = (o, seen) {
+                ledger.observe_with(system, s, seen.energy, seen.damping_power);
+            }
+        },
+    )
+    .map_err(|source| PrecisionError::Run {
+        method: method.info().name.to_string(),
+        dt,
+        source,
+    })?;
+    let diverged = run.summary.diverged() || !run.state.is_finite();
+    let split = EnergySplit {
+        t_end,
+        numerical_j: ledger.numerical_change(),
+        damping_j: ledger.physical_loss(),
+    };
+    Ok((run.state, diverged, split))
+}
 
 /// The reference's check target is this fraction of the tolerance, so that its own error
 /// (about its check difference) takes at most a tenth of the tolerance.
@@ -42,7 +80,8 @@ impl AccuracyCheck {
         })
     }
 
-    /// Run `method` at `dt` to `t_end` and compare with the reference. Within the tolerance
+    /// Run `method` at `dt` to `t_end` (with the energy ledger, [`energy_split`]) and compare
+    /// with the reference. Within the tolerance
     /// when `error + check difference <= tolerance`: the reference's own error is about its
     /// check difference, so the true error is then below the tolerance too.
     pub fn check(
@@ -50,16 +89,16 @@ impl AccuracyCheck {
         scene: &Scene,
         method: &dyn Integrator,
         dt: f64,
-    ) -> Result<Accuracy, PrecisionError> {
-        let run = run_once(scene, method, dt, self.t_end)?;
-        let diverged = run.summary.diverged() || !run.state.is_finite();
-        let error = position_error(&self.reference, &run.state.x);
-        let energy_change = scene.system.total_energy(&run.state) - self.reference.energy;
-        Ok(Accuracy {
+    ) -> Result<(Accuracy, EnergySplit), PrecisionError> {
+        let (state, diverged, split) = energy_split(scene, method, dt, self.t_end)?;
+        let error = position_error(&self.reference, &state.x);
+        let energy_change = scene.system.total_energy(&state) - self.reference.energy;
+        let accuracy = Accuracy {
             error,
             energy_change,
             diverged,
             within: !diverged && error + self.reference.check_difference <= self.tolerance,
-        })
+        };
+        Ok((accuracy, split))
     }
 }

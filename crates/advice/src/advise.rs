@@ -1,16 +1,18 @@
 //! The advice: candidates from the spectrum, costs measured on the scene, finalists
 //! confirmed (stability, and accuracy when a tolerance is given) in order of cost.
-use crate::accuracy::{accuracy_t_end, AccuracyCheck};
-use crate::candidate::{substeps_for, Accuracy, Candidate, Confirmation, Verdict};
+use crate::accuracy::{accuracy_t_end, energy_split, AccuracyCheck};
+use crate::candidate::{Accuracy, Candidate, Confirmation, EnergySplit, Verdict};
 use crate::cost::{step_cost, CostFailure};
-use crate::rank::{instability_text, limit_text, lose_on_cost, miss, rank, win};
+use crate::limit::{measure, screen};
+use crate::rank::{
+    instability_text, limit_text, limit_used_text, lose_on_cost, miss, rank, tie_noise, win,
+};
 use crate::{AdviceError, AdviceOptions};
 use std::time::Instant;
-use timestep_integrators::{registry, Integrator};
+use timestep_integrators::{embedded_pairs, registry, Integrator};
 use timestep_scenes::Scene;
 use timestep_stability::{
-    analyse, check_run, horizon, oscillator_radius, predicted_dt, Limit, ModeAnalysis,
-    StabilityError,
+    analyse, check_run, horizon, oscillator_radius, Limit, ModeAnalysis, StabilityError,
 };
 
 /// How many limiting springs the advice names.
@@ -25,7 +27,7 @@ pub struct Advice {
     pub frame: f64,
     /// Tolerance (m), when one was given.
     pub tolerance: Option<f64>,
-    /// Fraction of the predicted stable dt the substeps use.
+    /// Fraction of the stable dt (measured, or predicted) the substeps use.
     pub safety: f64,
     /// The scene's fastest mode, its damping ratio and what carries it.
     pub analysis: ModeAnalysis,
@@ -46,20 +48,39 @@ impl Advice {
             .filter(|c| c.verdict == Verdict::Recommended)
     }
 
+    /// The candidate tied with the recommendation (verdict [`Verdict::Tie`]), if any.
+    pub fn tie(&self) -> Option<&Candidate> {
+        self.recommendation()?;
+        self.candidates.iter().find(|c| c.verdict == Verdict::Tie)
+    }
+
     /// The one recommendation line of `timestep advise`.
     pub fn recommendation_line(&self) -> String {
         match self.recommendation() {
-            Some(c) => format!(
-                "recommendation: {} ({} step{} of {:.4e} s per {:.4e} s frame; predicted stable dt {}), \
-                 predicted {:.4e} s per simulated second",
-                c.method,
-                c.substeps,
-                if c.substeps == 1 { "" } else { "s" },
-                c.dt,
-                self.frame,
-                limit_text(c.stable_dt),
-                c.cost_per_simulated_second.unwrap_or(f64::NAN)
-            ),
+            Some(c) => {
+                let tie = match self.tie() {
+                    Some(t) => format!(
+                        "tie between {} and {} (within the measured cost noise of {:.0}%): ",
+                        c.method,
+                        t.method,
+                        100.0 * tie_noise(c, t)
+                    ),
+                    None => String::new(),
+                };
+                format!(
+                    "recommendation: {tie}{} ({} step{} of {:.4e} s per {:.4e} s frame; {} stable \
+                     dt {}), predicted {:.4e} s per simulated second{}",
+                    c.method,
+                    c.substeps,
+                    if c.substeps == 1 { "" } else { "s" },
+                    c.dt,
+                    self.frame,
+                    c.limit_source().as_str(),
+                    limit_used_text(c),
+                    c.cost_per_simulated_second.unwrap_or(f64::NAN),
+                    energy_text(c.energy)
+                )
+            }
             None => match self.tolerance {
                 Some(t) => format!(
                     "recommendation: none; no candidate is stable within {t:.3e} m at these \
@@ -71,20 +92,36 @@ impl Advice {
     }
 }
 
-/// Advice for `scene` over the registry's fixed-step methods.
+/// "; the integrator changed the energy by X J where the damping took Y J over T s".
+fn energy_text(energy: Option<EnergySplit>) -> String {
+    match energy {
+        Some(e) => format!(
+            "; over {} s the integrator changed the energy by {:+.3e} J where the damping took \
+             {:.3e} J",
+            e.t_end, e.numerical_j, e.damping_j
+        ),
+        None => String::new(),
+    }
+}
+
+/// Advice for `scene` over every method of the registry and the embedded pairs (`bs3`,
+/// `dopri5`, `tsit5`), the pairs stepped like the others at a fixed number of substeps per
+/// frame with their higher-order weights (error control does not fit a fixed frame).
 pub fn advise(scene: &Scene, options: &AdviceOptions) -> Result<Advice, AdviceError> {
-    // The registry holds the fixed-step methods only; the embedded pairs stand apart
-    // (`timestep_integrators::embedded_pairs`), and advice is over fixed steps per frame.
-    advise_with(scene, &registry(), options)
+    let mut methods = registry();
+    for pair in embedded_pairs() {
+        methods.push(Box::new(pair));
+    }
+    advise_with(scene, &methods, options)
 }
 
 /// A candidate still in the running, and the method it steps with.
-struct Pending {
-    method: usize,
-    candidate: Candidate,
-    retries: usize,
+pub(crate) struct Pending {
+    pub(crate) method: usize,
+    pub(crate) candidate: Candidate,
+    pub(crate) retries: usize,
     /// Confirmed and checked already; back in line because its check run cost more.
-    checked: bool,
+    pub(crate) checked: bool,
 }
 
 /// A Newton method's confirmation run whose time per step exceeds this multiple of the
@@ -106,9 +143,11 @@ fn both<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + 
     }
 }
 
-/// Advice for `scene` over `methods` (adaptive methods are not candidates: pass fixed-step
-/// ones). Untimed work first (spectrum, reference), then the step costs one at a time, then
-/// the finalists in order of predicted cost until one is stable (and accurate enough).
+/// Advice for `scene` over `methods`, each stepped at a fixed number of substeps per frame.
+/// Untimed work first (spectrum, measured limits of the methods predicted "inf", reference),
+/// then the step costs one at a time, then the finalists in order of predicted cost until one
+/// is stable (and accurate enough) and a runner-up, then (with a tolerance) the accuracy of
+/// the rest, the ranking with its tie rule, and the energy ledger of the recommendation.
 pub fn advise_with(
     scene: &Scene,
     methods: &[Box<dyn Integrator>],
@@ -117,7 +156,7 @@ pub fn advise_with(
     options.validate()?;
     scene.system.validate_state(&scene.initial)?;
     let analysis = analyse(scene)?;
-    let (decided, screened) = screen(methods, &analysis, options)?;
+    let (decided, screened) = screen(scene, methods, &analysis, options)?;
     // Untimed: the reference, before any timing.
     let accuracy = match options.tolerance {
         Some(tolerance) => {
@@ -140,8 +179,24 @@ pub fn advise_with(
         selection.cost_or_decide(p)?;
     }
     let winner = selection.select()?;
-    let mut candidates = selection.ranked(winner);
+    // The runner-up is checked like the winner, so that a tie names two usable candidates.
+    let runner_up = match winner {
+        Some(_) => selection.select()?,
+        None => None,
+    };
+    if let Some(check) = &accuracy {
+        selection.check_the_rest(check)?;
+    }
+    let mut candidates = selection.ranked(winner, runner_up);
     rank(&mut candidates);
+    let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
+    for c in &mut candidates {
+        let shown = matches!(c.verdict, Verdict::Recommended | Verdict::Tie);
+        if shown && c.energy.is_none() {
+            let method = methods[c.registry_index].as_ref();
+            c.energy = Some(energy_split(scene, method, c.dt, t_end)?.2);
+        }
+    }
     Ok(Advice {
         scene: scene.name.clone(),
         frame: options.frame,
@@ -154,53 +209,8 @@ pub fn advise_with(
     })
 }
 
-/// The candidates from the spectrum alone: those decided already (unstable at every dt, or
-/// needing more substeps than allowed), and the others at their predicted substeps.
-fn screen(
-    methods: &[Box<dyn Integrator>],
-    analysis: &ModeAnalysis,
-    options: &AdviceOptions,
-) -> Result<(Vec<Decided>, Vec<Pending>), AdviceError> {
-    let frame = options.frame;
-    let mut decided = Vec::new();
-    let mut pending = Vec::new();
-    for (index, method) in methods.iter().enumerate() {
-        let limit = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
-        let Some(k) = substeps_for(frame, limit, options.safety) else {
-            let mut c = Candidate::new(method.as_ref(), 1, frame, limit);
-            c.verdict = Verdict::Unstable;
-            c.why = format!(
-                "unstable at every dt on the fastest mode (w = {:.4e} rad/s, zeta = {:.4})",
-                analysis.omega_max, analysis.zeta
-            );
-            decided.push((index, c));
-            continue;
-        };
-        if k > options.max_substeps as f64 {
-            let mut c = Candidate::new(method.as_ref(), options.max_substeps, frame, limit);
-            c.substeps = k as usize;
-            c.dt = frame / k;
-            c.verdict = Verdict::TooManySubsteps;
-            c.why = format!(
-                "needs {k} substeps (predicted stable dt {}), more than the {} allowed",
-                limit_text(limit),
-                options.max_substeps
-            );
-            decided.push((index, c));
-            continue;
-        }
-        pending.push(Pending {
-            method: index,
-            candidate: Candidate::new(method.as_ref(), k as usize, frame, limit),
-            retries: 0,
-            checked: false,
-        });
-    }
-    Ok((decided, pending))
-}
-
 /// A candidate decided (or the winner), with the index of its method.
-type Decided = (usize, Candidate);
+pub(crate) type Decided = (usize, Candidate);
 
 /// The advice's working set: the candidates decided, and those still in the running.
 struct Selection<'a> {
@@ -217,7 +227,7 @@ struct Selection<'a> {
 /// What confirming a finalist decided.
 enum Finalist {
     /// It won.
-    Wins(Decided),
+    Wins(Box<Decided>),
     /// It was decided, retried or re-costed: choose the cheapest again.
     Next,
 }
@@ -248,31 +258,81 @@ impl Selection<'_> {
         })
     }
 
-    /// Finalists in order of predicted cost until one is usable.
+    /// Finalists in order of predicted cost until one is usable (measured, confirmed and
+    /// within the tolerance), removed from the running; its verdict is not written yet.
     fn select(&mut self) -> Result<Option<Decided>, AdviceError> {
         while let Some(i) = self.cheapest() {
             if self.pending[i].checked {
                 // Confirmed and within the tolerance already, and still the cheapest at its
                 // corrected cost.
-                return Ok(Some(self.win(i)));
+                return Ok(Some(self.take(i)));
             }
             if let Finalist::Wins(winner) = self.confirm_finalist(i)? {
-                return Ok(Some(winner));
+                return Ok(Some(*winner));
             }
         }
         Ok(None)
     }
 
-    /// Remove pending candidate `i` as the winner.
-    fn win(&mut self, i: usize) -> Decided {
+    /// Remove pending candidate `i` from the running.
+    fn take(&mut self, i: usize) -> Decided {
         let p = self.pending.swap_remove(i);
-        let mut c = p.candidate;
-        win(&mut c, self.options.tolerance);
-        (p.method, c)
+        (p.method, p.candidate)
+    }
+
+    /// Measure the limit of pending candidate `i` if not done yet: true when that moved it
+    /// (decided, or re-costed at new substeps), so the cheapest must be chosen again.
+    fn measure_finalist(&mut self, i: usize) -> Result<bool, AdviceError> {
+        let p = &mut self.pending[i];
+        if !self.options.confirm || p.candidate.measured_dt.is_some() {
+            return Ok(false);
+        }
+        let method = self.methods[p.method].as_ref();
+        let substeps = p.candidate.substeps;
+        let in_running = measure(
+            self.scene,
+            method,
+            &mut p.candidate,
+            self.analysis,
+            self.options,
+        )?;
+        if !in_running {
+            let p = self.pending.swap_remove(i);
+            self.decided.push((p.method, p.candidate));
+            return Ok(true);
+        }
+        if p.candidate.substeps != substeps {
+            let p = self.pending.swap_remove(i);
+            self.cost_or_decide(p)?;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// With a tolerance: run every candidate still in the running against the reference, so
+    /// that none is ranked usable without a measured error; those that miss are decided so.
+    fn check_the_rest(&mut self, check: &AccuracyCheck) -> Result<(), AdviceError> {
+        let mut i = 0;
+        while i < self.pending.len() {
+            let p = &mut self.pending[i];
+            let method = self.methods[p.method].as_ref();
+            let (a, split) = check.check(self.scene, method, p.candidate.dt)?;
+            p.candidate.accuracy = Some(a);
+            p.candidate.energy = Some(split);
+            if a.within {
+                i += 1;
+            } else {
+                self.reject_inaccurate(i, check)?;
+            }
+        }
+        Ok(())
     }
 
     /// Confirm pending candidate `i` (stability, and accuracy when a tolerance is given).
     fn confirm_finalist(&mut self, i: usize) -> Result<Finalist, AdviceError> {
+        if self.measure_finalist(i)? {
+            return Ok(Finalist::Next);
+        }
         let (scene, analysis, options) = (self.scene, self.analysis, self.options);
         let method = self.methods[self.pending[i].method].as_ref();
         let accuracy = self.accuracy;
@@ -287,7 +347,8 @@ impl Selection<'_> {
             )
         };
         let confirmation = confirmation?;
-        let checked: Option<Accuracy> = checked?;
+        let checked: Option<(Accuracy, EnergySplit)> = checked?;
+        let (checked, split) = (checked.map(|x| x.0), checked.map(|x| x.1));
         let p = &mut self.pending[i];
         let stable = confirmation.as_ref().map_or(true, |k| k.stable);
         p.candidate.confirmation = confirmation;
@@ -296,6 +357,7 @@ impl Selection<'_> {
             return Ok(Finalist::Next);
         }
         p.candidate.accuracy = checked;
+        p.candidate.energy = split;
         if let (Some(a), Some(check)) = (checked, accuracy) {
             if !a.within {
                 self.reject_inaccurate(i, check)?;
@@ -305,7 +367,7 @@ impl Selection<'_> {
         if self.recost(i) {
             return Ok(Finalist::Next);
         }
-        Ok(Finalist::Wins(self.win(i)))
+        Ok(Finalist::Wins(Box::new(self.take(i))))
     }
 
     /// Candidate `i` was unstable: retry at twice the substeps while retries and substeps
@@ -378,17 +440,25 @@ impl Selection<'_> {
         false
     }
 
-    /// Every candidate in registry order: the decided ones, the winner, and the rest of the
-    /// pending ones as losing on cost to the winner.
-    fn ranked(mut self, winner: Option<Decided>) -> Vec<Candidate> {
-        if let Some((_, w)) = &winner {
-            for p in self.pending.drain(..) {
-                let mut c = p.candidate;
-                lose_on_cost(&mut c, w);
-                self.decided.push((p.method, c));
-            }
+    /// Every candidate in registry order: the decided ones, the winner, and the runner-up
+    /// and the rest of the pending ones as losing on cost to the winner.
+    fn ranked(mut self, winner: Option<Decided>, runner_up: Option<Decided>) -> Vec<Candidate> {
+        let Some((index, mut w)) = winner else {
+            self.decided.extend(runner_up);
+            return self.into_registry_order();
+        };
+        win(&mut w, self.options.tolerance);
+        let rest = self.pending.drain(..).map(|p| (p.method, p.candidate));
+        for (method, mut c) in runner_up.into_iter().chain(rest) {
+            lose_on_cost(&mut c, &w);
+            self.decided.push((method, c));
         }
-        self.decided.extend(winner);
+        self.decided.push((index, w));
+        self.into_registry_order()
+    }
+
+    /// The decided candidates in registry order.
+    fn into_registry_order(mut self) -> Vec<Candidate> {
         self.decided.sort_by_key(|(index, _)| *index);
         self.decided.into_iter().map(|(_, c)| c).collect()
     }
@@ -403,8 +473,10 @@ fn measure_cost(
     options: &AdviceOptions,
 ) -> Result<Result<(), ()>, AdviceError> {
     match step_cost(scene, method, c.dt, &options.cost)? {
-        Ok(seconds) => {
+        Ok(cost) => {
+            let seconds = cost.seconds;
             c.step_seconds = Some(seconds);
+            c.cost_noise = Some(cost.noise);
             // substeps / frame steps per simulated second: step_seconds / dt.
             c.cost_per_simulated_second = Some(seconds / c.dt);
             Ok(Ok(()))

@@ -21,6 +21,9 @@ pub enum Verdict {
     Costlier,
     /// Needs several substeps per frame and is costlier for it, or needs more than the limit.
     TooManySubsteps,
+    /// As cheap as the recommendation within the measured noise of the step costs: either
+    /// will do (the recommendation is the one earlier in the registry).
+    Tie,
     /// Unstable at every dt, or at its dt (and at the retried substeps).
     Unstable,
     /// Misses the tolerance, and ends with less energy than the reference.
@@ -36,6 +39,7 @@ impl Verdict {
             Verdict::Recommended => "recommended",
             Verdict::Costlier => "costlier",
             Verdict::TooManySubsteps => "too-many-substeps",
+            Verdict::Tie => "tie",
             Verdict::Unstable => "unstable",
             Verdict::TooDissipative => "too-dissipative",
             Verdict::TooInaccurate => "too-inaccurate",
@@ -46,7 +50,7 @@ impl Verdict {
     pub fn usable(self) -> bool {
         matches!(
             self,
-            Verdict::Recommended | Verdict::Costlier | Verdict::TooManySubsteps
+            Verdict::Recommended | Verdict::Costlier | Verdict::TooManySubsteps | Verdict::Tie
         )
     }
 }
@@ -78,6 +82,36 @@ pub struct Accuracy {
     pub within: bool,
 }
 
+/// Where a run's energy went, by the energy ledger (`timestep_integrators::EnergyLedger`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergySplit {
+    /// Length of the run (s).
+    pub t_end: f64,
+    /// Energy the integrator removed (< 0) or injected (> 0) over the run (J).
+    pub numerical_j: f64,
+    /// Energy the physical damping forces took out over the run (J, >= 0).
+    pub damping_j: f64,
+}
+
+/// Which stable dt set a candidate's substeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitSource {
+    /// The predicted limit from the fastest mode (`predicted_dt`).
+    Predicted,
+    /// The limit measured on the scene by the search of `timestep dt-limit`.
+    Measured,
+}
+
+impl LimitSource {
+    /// Name in the CLI's JSON: `measured` or `predicted`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LimitSource::Predicted => "predicted",
+            LimitSource::Measured => "measured",
+        }
+    }
+}
+
 /// One way to step a frame: a method with `substeps` equal steps, and its outcome.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Candidate {
@@ -93,10 +127,20 @@ pub struct Candidate {
     pub dt: f64,
     /// Predicted stable dt (s) from the scene's fastest mode: finite, `Infinite`, or 0.
     pub stable_dt: Limit,
+    /// Stable dt (s) measured on the scene by the search of `timestep dt-limit`, its dt cut
+    /// at `frame / safety` (`Infinite`: stable up to there); `None` when not measured.
+    pub measured_dt: Option<Limit>,
+    /// Position of the method in the list advised over (the registry's order).
+    pub registry_index: usize,
     /// Median wall time (s) of one step at `dt`, measured on the scene (`None`: not measured).
     pub step_seconds: Option<f64>,
     /// Predicted wall time per simulated second: `step_seconds * substeps / frame`.
     pub cost_per_simulated_second: Option<f64>,
+    /// Relative spread of the step-cost samples, `(max - min) / median` (0 for one sample).
+    pub cost_noise: Option<f64>,
+    /// The energy ledger of a run at `dt` (the recommendation, its tie, and with a tolerance
+    /// every candidate run against the reference).
+    pub energy: Option<EnergySplit>,
     /// The stability confirmation run, when one was made.
     pub confirmation: Option<Confirmation>,
     /// The accuracy run, when one was made.
@@ -120,8 +164,12 @@ impl Candidate {
             substeps,
             dt: frame / substeps as f64,
             stable_dt: limit,
+            measured_dt: None,
+            registry_index: 0,
             step_seconds: None,
             cost_per_simulated_second: None,
+            cost_noise: None,
+            energy: None,
             confirmation: None,
             accuracy: None,
             rank: 0,
@@ -136,7 +184,22 @@ impl Candidate {
         self.dt = frame / substeps as f64;
         self.step_seconds = None;
         self.cost_per_simulated_second = None;
+        self.cost_noise = None;
         self.accuracy = None;
+        self.energy = None;
+    }
+
+    /// Which limit set the substeps: measured once a measurement was made.
+    pub fn limit_source(&self) -> LimitSource {
+        match self.measured_dt {
+            Some(_) => LimitSource::Measured,
+            None => LimitSource::Predicted,
+        }
+    }
+
+    /// The limit the substeps follow: the measured one when there is one, else the predicted.
+    pub fn limit_used(&self) -> Limit {
+        self.measured_dt.unwrap_or(self.stable_dt)
     }
 
     /// "symplectic-euler x 40" style label.

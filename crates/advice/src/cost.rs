@@ -12,6 +12,17 @@ pub enum CostFailure {
     NonFinite,
 }
 
+/// A measured step cost and how much its samples spread.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCost {
+    /// Median over the samples of the wall time per step (s).
+    pub seconds: f64,
+    /// Spread of the samples' time per step over their median, the lowest and highest sample
+    /// left out from 4 samples on (0 for one sample): the noise a comparison of two costs
+    /// must clear.
+    pub noise: f64,
+}
+
 /// How a step cost is sampled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostSampling {
@@ -35,7 +46,7 @@ pub fn step_cost(
     method: &dyn Integrator,
     dt: f64,
     sampling: &CostSampling,
-) -> Result<Result<f64, CostFailure>, timestep_integrators::IntegratorError> {
+) -> Result<Result<StepCost, CostFailure>, timestep_integrators::IntegratorError> {
     let system = &scene.system;
     let mut stepper = method.init(system)?;
     let mut state = scene.initial.clone();
@@ -69,7 +80,20 @@ pub fn step_cost(
             break;
         }
     }
-    Ok(Ok(median(&mut per_step)))
+    Ok(Ok(summarise(&mut per_step)))
+}
+
+/// The median of non-empty `samples` and their spread over it: second-highest minus
+/// second-lowest from 4 samples on (highest minus lowest below), so one interrupted batch
+/// does not widen it.
+pub(crate) fn summarise(samples: &mut [f64]) -> StepCost {
+    let seconds = median(samples);
+    // Sorted by `median`.
+    let n = samples.len();
+    let cut = usize::from(n >= 4);
+    let spread = samples[n - 1 - cut] - samples[cut];
+    let noise = if seconds > 0.0 { spread / seconds } else { 0.0 };
+    StepCost { seconds, noise }
 }
 
 /// Median of a non-empty slice (mean of the middle two for even lengths).
@@ -85,11 +109,22 @@ pub fn median(values: &mut [f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::median;
+    use super::{median, summarise};
 
     #[test]
     fn median_ignores_one_interrupted_step() {
         assert_eq!(median(&mut [1.0, 100.0, 2.0]), 2.0);
         assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+    }
+
+    #[test]
+    fn the_noise_is_the_spread_without_the_extreme_samples() {
+        let cost = summarise(&mut [2.0, 100.0, 2.2, 1.8, 0.5]);
+        assert_eq!(cost.seconds, 2.0);
+        assert!((cost.noise - 0.2).abs() < 1e-12, "{cost:?}");
+        // Three samples: the whole range.
+        let cost = summarise(&mut [1.0, 3.0, 2.0]);
+        assert_eq!((cost.seconds, cost.noise), (2.0, 1.0));
+        assert_eq!(summarise(&mut [4.0]).noise, 0.0);
     }
 }

@@ -11,16 +11,19 @@ mod advise;
 mod candidate;
 mod cost;
 mod error;
+mod limit;
 mod options;
 mod rank;
 
-pub use accuracy::{accuracy_t_end, AccuracyCheck, REFERENCE_SHARE};
+pub use accuracy::{accuracy_t_end, energy_split, AccuracyCheck, REFERENCE_SHARE};
 pub use advise::{advise, advise_with, Advice, COST_RECHECK_FACTOR, NAMED_SPRINGS};
-pub use candidate::{substeps_for, Accuracy, Candidate, Confirmation, Verdict};
-pub use cost::{median, step_cost, CostFailure, CostSampling};
+pub use candidate::{
+    substeps_for, Accuracy, Candidate, Confirmation, EnergySplit, LimitSource, Verdict,
+};
+pub use cost::{median, step_cost, CostFailure, CostSampling, StepCost};
 pub use error::AdviceError;
 pub use options::{AdviceOptions, DEFAULT_FRAME};
-pub use rank::limit_text;
+pub use rank::{limit_text, tie_noise, MIN_COST_NOISE};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

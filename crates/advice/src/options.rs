@@ -13,8 +13,8 @@ pub struct AdviceOptions {
     /// Largest position error (m) at the end of the accuracy run, against a converged
     /// reference (default `None`: no accuracy check, stability and cost decide); > 0.
     pub tolerance: Option<f64>,
-    /// Fraction of the predicted stable dt an explicit step may use (default 0.9, in (0, 1]):
-    /// `substeps = ceil(frame / (safety * stable_dt))`. Lower is safer and costlier.
+    /// Fraction of the stable dt (measured, else predicted) a step may use (default 0.9, in
+    /// (0, 1]): `substeps = ceil(frame / (safety * stable_dt))`. Lower is safer and costlier.
     pub safety: f64,
     /// Most substeps per frame a candidate may need (default 1000); more is a loss without
     /// a cost measurement.
@@ -22,8 +22,10 @@ pub struct AdviceOptions {
     /// How each candidate's step cost is measured, one candidate at a time (default: 2
     /// untimed steps, then the median of 5 samples of at least 5 ms each, at most 1 s).
     pub cost: CostSampling,
-    /// Confirm a finalist's stability at its dt with one classification run of `dt-limit`
-    /// (default true). Off, the predicted limit alone decides (cheaper, less safe).
+    /// Measure the stable dt by the search of `dt-limit` (for every method predicted "inf",
+    /// and for each finalist) and confirm a finalist's stability at its dt with one
+    /// classification run of `dt-limit` (default true). Off, the predicted limit alone
+    /// decides (cheaper, less safe).
     pub confirm: bool,
     /// Doublings of the substeps a finalist gets when its confirmation run is unstable
     /// (default 2: an implicit method is tried at 1, 2 and 4 substeps).

@@ -1,6 +1,6 @@
 //! Ranking: the recommendation first, then the usable losers by cost, then the ones that
 //! missed the tolerance, then the unstable ones; and the words for why each loser loses.
-use crate::candidate::{Candidate, Verdict};
+use crate::candidate::{Candidate, LimitSource, Verdict};
 use std::cmp::Ordering;
 use timestep_stability::{Instability, Limit};
 
@@ -8,24 +8,94 @@ use timestep_stability::{Instability, Limit};
 fn class(c: &Candidate) -> u8 {
     match c.verdict {
         Verdict::Recommended => 0,
-        Verdict::Costlier | Verdict::TooManySubsteps if c.cost_per_simulated_second.is_some() => 1,
+        Verdict::Costlier | Verdict::TooManySubsteps | Verdict::Tie
+            if c.cost_per_simulated_second.is_some() =>
+        {
+            1
+        }
         Verdict::TooDissipative | Verdict::TooInaccurate => 2,
         _ => 3,
     }
 }
 
-/// Sort `candidates` (given in registry order) into rank order and number them from 1.
-/// Within a class: cheaper first; unmeasured last, in registry order (the sort is stable).
+/// Sort `candidates` into rank order and number them from 1. Within a class: cheaper first;
+/// unmeasured last, in registry order. Then the tie rule: when the first usable loser costs
+/// within [`tie_noise`] of the recommendation, both are a tie, the one earlier in the registry
+/// is recommended and the other's verdict is [`Verdict::Tie`] (so near-equal costs do not
+/// flip the recommendation from run to run).
 pub fn rank(candidates: &mut [Candidate]) {
     let cost = |c: &Candidate| c.cost_per_simulated_second.unwrap_or(f64::INFINITY);
     candidates.sort_by(|a, b| {
         class(a)
             .cmp(&class(b))
             .then_with(|| cost(a).partial_cmp(&cost(b)).unwrap_or(Ordering::Equal))
+            .then(a.registry_index.cmp(&b.registry_index))
     });
+    if let [first, second, ..] = candidates {
+        tie(first, second);
+    }
+    if candidates.len() >= 2 && candidates[1].verdict == Verdict::Recommended {
+        candidates.swap(0, 1);
+    }
     for (i, c) in candidates.iter_mut().enumerate() {
         c.rank = i + 1;
     }
+}
+
+/// Smallest relative cost difference two candidates must show to be told apart (10%): the
+/// medians of repeated advice runs on cloth-16 moved 1-9% between runs on a loaded machine
+/// (linearized backward Euler against symplectic Euler x 40, issue 22), more than the
+/// spread of one run's samples sometimes shows.
+pub const MIN_COST_NOISE: f64 = 0.1;
+
+/// The relative cost difference below which `a` and `b` are a tie: the larger of their
+/// measured sample spreads and [`MIN_COST_NOISE`].
+pub fn tie_noise(a: &Candidate, b: &Candidate) -> f64 {
+    let spread = |c: &Candidate| c.cost_noise.unwrap_or(0.0);
+    spread(a).max(spread(b)).max(MIN_COST_NOISE)
+}
+
+/// The tie rule on the recommendation `first` and the first usable loser `second`: within
+/// the noise, the one earlier in the registry keeps (or takes) the recommendation.
+fn tie(first: &mut Candidate, second: &mut Candidate) {
+    let usable_loser = matches!(second.verdict, Verdict::Costlier | Verdict::TooManySubsteps);
+    let (Some(a), Some(b), Verdict::Recommended, true) = (
+        first.cost_per_simulated_second,
+        second.cost_per_simulated_second,
+        first.verdict,
+        usable_loser,
+    ) else {
+        return;
+    };
+    let noise = tie_noise(first, second);
+    let ratio = b / a;
+    if ratio - 1.0 > noise {
+        return;
+    }
+    let (keep, other) = if first.registry_index <= second.registry_index {
+        (first, second)
+    } else {
+        (second, first)
+    };
+    let words = |me: &Candidate, them: &Candidate| {
+        format!(
+            "tie with {}: {:.4e} against {:.4e} s per simulated second, {ratio:.2}x apart, \
+             within the measured cost noise of {:.0}%",
+            them.label(),
+            me.cost_per_simulated_second.unwrap_or(f64::NAN),
+            them.cost_per_simulated_second.unwrap_or(f64::NAN),
+            100.0 * noise
+        )
+    };
+    let keep_text = format!(
+        "{}; recommended as the earlier in the registry",
+        words(keep, other)
+    );
+    let other_text = format!("{}; either will do", words(other, keep));
+    keep.verdict = Verdict::Recommended;
+    other.verdict = Verdict::Tie;
+    keep.why = keep_text;
+    other.why = other_text;
 }
 
 /// A limit in words: "inf", "0" or the number of seconds.
@@ -34,6 +104,16 @@ pub fn limit_text(limit: Limit) -> String {
         Limit::Finite(0.0) => "0".into(),
         Limit::Finite(v) => format!("{v:.3e} s"),
         Limit::Infinite | Limit::NotApplicable => "inf".into(),
+    }
+}
+
+/// The limit a candidate's substeps follow, in words: a measured "inf" is "stable up to" the
+/// longest step the advice tries.
+pub fn limit_used_text(c: &Candidate) -> String {
+    match c.measured_dt {
+        Some(Limit::Infinite | Limit::NotApplicable) => "inf (up to frame / safety)".into(),
+        Some(l) => limit_text(l),
+        None => limit_text(c.stable_dt),
     }
 }
 
@@ -70,17 +150,19 @@ pub fn lose_on_cost(c: &mut Candidate, winner: &Candidate) {
     if c.substeps > 1 {
         c.verdict = Verdict::TooManySubsteps;
         let text = format!(
-            "needs {} substeps (predicted stable dt {}): {ratio:.2}x the cost of {}",
+            "needs {} substeps ({} stable dt {}): {ratio:.2}x the cost of {}",
             c.substeps,
-            limit_text(c.stable_dt),
+            c.limit_source().as_str(),
+            limit_used_text(c),
             winner.method
         );
         set_why(c, text);
     } else {
         c.verdict = Verdict::Costlier;
-        let stable = match &c.confirmation {
-            Some(k) if k.stable => "stable",
-            _ => "predicted stable",
+        let stable = match (&c.confirmation, c.limit_source()) {
+            (Some(k), _) if k.stable => "stable",
+            (_, LimitSource::Measured) => "measured stable",
+            (_, LimitSource::Predicted) => "predicted stable",
         };
         let text = format!(
             "{stable} at the frame dt, but {ratio:.2}x the cost of {}",
@@ -136,4 +218,97 @@ pub fn miss(c: &mut Candidate, tolerance: f64, check: f64, radius: f64) {
         a.error, a.energy_change, c.order
     );
     set_why(c, text);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{lose_on_cost, rank, win, MIN_COST_NOISE};
+    use crate::candidate::{Candidate, Verdict};
+    use timestep_integrators::by_name;
+    use timestep_stability::Limit;
+
+    /// A stable candidate of `method` at `substeps` per 1/60 s frame costing `cost` s per
+    /// simulated second with sample spread `noise`, at registry position `index`.
+    fn costed(method: &str, index: usize, substeps: usize, cost: f64, noise: f64) -> Candidate {
+        let m = by_name(method).unwrap();
+        let mut c = Candidate::new(m.as_ref(), substeps, 1.0 / 60.0, Limit::Infinite);
+        c.registry_index = index;
+        c.cost_per_simulated_second = Some(cost);
+        c.step_seconds = Some(cost * c.dt);
+        c.cost_noise = Some(noise);
+        c
+    }
+
+    /// The candidates as `advise` hands them to `rank`: registry order, the cheapest the
+    /// winner, the others losing on cost to it.
+    fn ranked(mut list: Vec<Candidate>) -> Vec<Candidate> {
+        let best = (0..list.len())
+            .min_by(|&a, &b| {
+                let cost = |i: usize| list[i].cost_per_simulated_second.unwrap();
+                cost(a).total_cmp(&cost(b))
+            })
+            .unwrap();
+        win(&mut list[best], None);
+        let winner = list[best].clone();
+        for (i, c) in list.iter_mut().enumerate() {
+            if i != best {
+                lose_on_cost(c, &winner);
+            }
+        }
+        rank(&mut list);
+        list
+    }
+
+    #[test]
+    fn two_costs_within_the_noise_are_a_tie_named_the_same_way_whichever_was_cheaper() {
+        // Issue 22: three runs on cloth-16 gave 1.01-1.09x between linearized backward Euler
+        // (registry 7) and symplectic Euler x 40 (registry 1), and flipped the winner.
+        for (se_cost, lbe_cost) in [(1.00, 1.05), (1.05, 1.00), (1.00, 1.09), (1.09, 1.00)] {
+            let list = ranked(vec![
+                costed("symplectic-euler", 1, 40, se_cost, 0.02),
+                costed("rk4", 4, 23, 2.0, 0.02),
+                costed("linearized-backward-euler", 7, 1, lbe_cost, 0.02),
+            ]);
+            let verdicts: Vec<_> = list.iter().map(|c| (c.method, c.verdict)).collect();
+            assert_eq!(
+                verdicts,
+                [
+                    ("symplectic-euler", Verdict::Recommended),
+                    ("linearized-backward-euler", Verdict::Tie),
+                    ("rk4", Verdict::TooManySubsteps),
+                ],
+                "costs {se_cost} and {lbe_cost}"
+            );
+            assert!(list[0]
+                .why
+                .starts_with("tie with linearized-backward-euler"));
+            assert!(list[1].why.starts_with("tie with symplectic-euler"));
+            assert_eq!(list.iter().map(|c| c.rank).collect::<Vec<_>>(), [1, 2, 3]);
+        }
+    }
+
+    #[test]
+    fn a_difference_beyond_the_measured_noise_is_no_tie() {
+        // 1.09x apart: a tie under the 10% floor, not when the samples spread 5% and the
+        // costs are 1.3x apart; a wider measured spread (40%) makes 1.3x a tie again.
+        let apart = ranked(vec![
+            costed("symplectic-euler", 1, 40, 1.3, 0.05),
+            costed("linearized-backward-euler", 7, 1, 1.0, 0.05),
+        ]);
+        assert_eq!(apart[0].method, "linearized-backward-euler");
+        assert_eq!(apart[0].verdict, Verdict::Recommended);
+        assert_eq!(apart[1].verdict, Verdict::TooManySubsteps);
+        let noisy = ranked(vec![
+            costed("symplectic-euler", 1, 40, 1.3, 0.4),
+            costed("linearized-backward-euler", 7, 1, 1.0, 0.05),
+        ]);
+        assert_eq!(noisy[0].method, "symplectic-euler");
+        assert_eq!(noisy[1].verdict, Verdict::Tie);
+        // Just above the floor with no spread: told apart.
+        let floor = ranked(vec![
+            costed("symplectic-euler", 1, 40, 1.0 + MIN_COST_NOISE + 1e-6, 0.0),
+            costed("linearized-backward-euler", 7, 1, 1.0, 0.0),
+        ]);
+        assert_eq!(floor[1].verdict, Verdict::TooManySubsteps);
+    }
 }

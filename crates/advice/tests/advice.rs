@@ -1,8 +1,11 @@
 //! The advice of issue 13 on the standard scenes, and its bad input.
-use timestep_advice::{advise, advise_with, substeps_for, AdviceError, AdviceOptions, Verdict};
-use timestep_integrators::{by_name, MethodKind};
+use timestep_advice::{
+    advise, advise_with, substeps_for, AdviceError, AdviceOptions, LimitSource, Verdict,
+};
+use timestep_integrators::{by_name, embedded_pairs, registry, Integrator, MethodKind};
+use timestep_precision::run_once;
 use timestep_scenes::builtin;
-use timestep_stability::{analyse, predicted_dt};
+use timestep_stability::{analyse, check_run, horizon, predicted_dt, Limit};
 
 mod common;
 use common::{stiff_spring, stiff_spring_cloth};
@@ -16,7 +19,10 @@ fn the_stiff_spring_cloth_at_a_sixtieth_of_a_second_gets_an_implicit_method() {
     assert_eq!(advice.frame, 1.0 / 60.0);
     let best = advice.recommendation().expect("a recommendation");
     assert_eq!(best.kind, MethodKind::Implicit, "{:#?}", advice.candidates);
-    assert_eq!(best.substeps, 1, "{best:?}");
+    // One step per frame, or XPBD (kind implicit) at the substeps of its measured limit
+    // (1.9e-3 s on cloth-16 though linear theory says "inf"; issue 22).
+    let limit = best.limit_used().value().unwrap_or(f64::INFINITY);
+    assert!(best.substeps == 1 || best.dt <= 0.9 * limit, "{best:?}");
     assert_eq!(advice.limiting_springs[0], stiff_spring(&scene));
     let se = advice
         .candidates
@@ -135,17 +141,119 @@ fn explicit_substeps_follow_the_predicted_limit() {
 }
 
 #[test]
-fn a_method_predicted_stable_but_unstable_at_the_frame_gets_substeps() {
-    // docs/stability.md: implicit midpoint measures 1.194e-2 s on cloth-16 though linear
-    // theory calls it unconditionally stable; at 1/60 s its check run fails, at 1/120 s not.
+fn implicit_midpoint_on_cloth_16_follows_its_measured_limit_not_the_prediction() {
+    // Issue 22: linear theory calls implicit midpoint unconditionally stable, `dt-limit`
+    // measures 1.2e-2 s on cloth-16 and `run --dt 1/60` diverges at step 57; the advice once
+    // called it "predicted stable at the frame dt".
     let scene = builtin("cloth-16").unwrap();
+    let options = AdviceOptions::default();
     let im = by_name("implicit-midpoint").unwrap();
-    let advice = advise_with(&scene, &[im], &AdviceOptions::default()).unwrap();
+    let advice = advise_with(&scene, &[im], &options).unwrap();
     let c = &advice.candidates[0];
-    assert_eq!(c.verdict, Verdict::Recommended, "{c:?}");
+    assert_eq!(c.stable_dt, Limit::Infinite, "{c:?}");
+    assert_eq!(c.limit_source(), LimitSource::Measured, "{c:?}");
+    let measured = c
+        .measured_dt
+        .and_then(|l| l.value())
+        .expect("a finite measured limit");
+    // dt-limit's classification run: unstable at the frame dt, stable at the measured dt.
+    let mode = analyse(&scene).unwrap();
+    let h = horizon(&scene, mode.omega_max, &options.measure);
+    let im = by_name("implicit-midpoint").unwrap();
+    let rise = options.measure.bounded_rise;
+    let run_at = |dt: f64| check_run(&scene, im.as_ref(), dt, h, rise, &options.measure).unwrap();
+    assert!(!run_at(options.frame).stable());
+    assert!(run_at(measured).stable());
+    // The substeps follow the measured limit: 2 per frame.
+    let k = substeps_for(options.frame, Limit::Finite(measured), options.safety);
+    assert_eq!(Some(c.substeps as f64), k, "{c:?}");
     assert_eq!(c.substeps, 2, "{c:?}");
-    assert!(c.why.contains("unstable at 1 substep"), "{c:?}");
-    assert!(c.confirmation.as_ref().unwrap().stable);
+    assert_eq!(c.verdict, Verdict::Recommended, "{c:?}");
+    assert!(c.confirmation.as_ref().unwrap().stable, "{c:?}");
+    let line = advice.recommendation_line();
+    assert!(line.contains("measured stable dt"), "{line}");
+    assert!(!line.contains("predicted stable"), "{line}");
+}
+
+#[test]
+fn with_a_tolerance_every_usable_candidate_has_a_measured_error_within_it() {
+    // Issue 22: at --tolerance 0.01 on cloth-16 linearized backward Euler was ranked second,
+    // "costlier", though its error at 1/60 s is 0.1-1 m: it was never run against the reference.
+    let scene = builtin("cloth-16").unwrap();
+    let tolerance = 0.01;
+    let options = AdviceOptions {
+        tolerance: Some(tolerance),
+        ..AdviceOptions::default()
+    };
+    let advice = advise(&scene, &options).unwrap();
+    let check = advice.accuracy.as_ref().unwrap();
+    for c in advice.candidates.iter().filter(|c| c.verdict.usable()) {
+        let a = c
+            .accuracy
+            .unwrap_or_else(|| panic!("no accuracy run: {c:?}"));
+        assert!(
+            a.within && a.error + check.reference.check_difference <= tolerance,
+            "{c:?}"
+        );
+    }
+    let lbe = advice
+        .candidates
+        .iter()
+        .find(|c| c.method == "linearized-backward-euler")
+        .unwrap();
+    let a = lbe
+        .accuracy
+        .expect("linearized backward Euler's accuracy run");
+    assert!(a.error > tolerance, "{lbe:?}");
+    assert!(!lbe.verdict.usable(), "{lbe:?}");
+    assert!(
+        lbe.why.contains(&format!("error {:.3e} m", a.error)),
+        "{lbe:?}"
+    );
+}
+
+#[test]
+fn the_recommendation_states_its_numerical_energy_change_against_the_damping() {
+    // Issue 22: linearized backward Euler at 1/60 s on cloth-16 takes 4.29 J where the
+    // damping takes 0.036 J ("underwater cloth").
+    let scene = builtin("cloth-16").unwrap();
+    let lbe = by_name("linearized-backward-euler").unwrap();
+    let advice = advise_with(&scene, &[lbe], &AdviceOptions::default()).unwrap();
+    let c = advice.recommendation().expect("a recommendation");
+    let e = c.energy.expect("the energy ledger of the recommendation");
+    assert!((e.t_end - scene.t_end).abs() < 1e-12, "{e:?}");
+    // The ledger balances against the same run's energies: numerical - damping = E(T) - E(0).
+    let lbe = by_name("linearized-backward-euler").unwrap();
+    let run = run_once(&scene, lbe.as_ref(), c.dt, e.t_end).unwrap();
+    let system = &scene.system;
+    let change = system.total_energy(&run.state) - system.total_energy(&scene.initial);
+    let imbalance = e.numerical_j - e.damping_j - change;
+    assert!(
+        imbalance.abs() <= 1e-9 * change.abs().max(1.0),
+        "{e:?}, change {change}"
+    );
+    // Over-damped: the integrator takes more than ten times what the damping takes.
+    assert!(
+        e.numerical_j < 0.0 && -e.numerical_j > 10.0 * e.damping_j,
+        "{e:?}"
+    );
+    let line = advice.recommendation_line();
+    assert!(
+        line.contains(&format!("{:+.3e} J", e.numerical_j)),
+        "{line}"
+    );
+}
+
+#[test]
+fn every_method_of_the_registry_and_every_embedded_pair_is_a_candidate() {
+    let scene = builtin("damped-oscillator").unwrap();
+    let advice = advise(&scene, &AdviceOptions::default()).unwrap();
+    let mut names: Vec<&str> = advice.candidates.iter().map(|c| c.method).collect();
+    names.sort();
+    let mut expected: Vec<&str> = registry().iter().map(|m| m.info().name).collect();
+    expected.extend(embedded_pairs().iter().map(|m| m.info().name));
+    expected.sort();
+    assert_eq!(names, expected);
 }
 
 #[test]

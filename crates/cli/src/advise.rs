@@ -17,8 +17,9 @@ pub struct AdviseArgs {
     /// Frame time (s), stepped as equal substeps.
     #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FRAME)]
     frame: f64,
-    /// Largest position error (m) at the scene's t_end against a converged reference; checked
-    /// with a short run of each finalist.
+    /// Largest position error (m) at the scene's t_end against a converged reference; every
+    /// candidate it ranks usable is checked with a run to that time, those that miss are
+    /// listed with their error.
     #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Print every candidate as JSON instead of the table.
@@ -71,11 +72,26 @@ struct CandidateJson {
     substeps: usize,
     dt: f64,
     stable_dt: Value,
+    /// The limit measured by dt-limit's search up to frame / safety ("inf": stable up to
+    /// there), `null` when not measured.
+    measured_dt: Option<Value>,
+    /// Which limit set the substeps: "measured" or "predicted".
+    limit_source: &'static str,
     confirmed: Option<bool>,
     step_seconds: Option<f64>,
     cost_per_simulated_second: Option<f64>,
+    /// (max - min) / median of the step-cost samples.
+    cost_noise: Option<f64>,
     verdict: &'static str,
     why: String,
+    /// Position error (m) at `accuracy_t_end` against the reference (with a tolerance).
+    measured_error: Option<f64>,
+    /// Energy the integrator changed over the ledger run (J), when one was made.
+    energy_numerical_j: Option<f64>,
+    /// Energy the physical damping took out over that run (J).
+    energy_damping_j: Option<f64>,
+    /// Length of that run (s).
+    energy_t_end: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     error: Option<Option<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -92,7 +108,12 @@ struct AdviceJson {
     zeta: f64,
     limiting_springs: Vec<usize>,
     reference: Option<String>,
+    /// End time (s) of the accuracy runs, with a tolerance.
+    accuracy_t_end: Option<f64>,
     recommendation: Option<&'static str>,
+    /// The recommendation and the candidate tied with it, when their costs are within the
+    /// measured noise.
+    tie: Option<[&'static str; 2]>,
     recommendation_line: String,
     candidates: Vec<CandidateJson>,
 }
@@ -108,7 +129,12 @@ fn to_json(a: &Advice) -> AdviceJson {
         zeta: a.analysis.zeta,
         limiting_springs: a.limiting_springs.clone(),
         reference: a.accuracy.as_ref().map(|c| c.reference.description.clone()),
+        accuracy_t_end: a.accuracy.as_ref().map(|c| c.t_end),
         recommendation: a.recommendation().map(|c| c.method),
+        tie: a
+            .recommendation()
+            .zip(a.tie())
+            .map(|(r, t)| [r.method, t.method]),
         recommendation_line: a.recommendation_line(),
         candidates: a
             .candidates
@@ -121,11 +147,18 @@ fn to_json(a: &Advice) -> AdviceJson {
                 substeps: c.substeps,
                 dt: c.dt,
                 stable_dt: limit_json(c.stable_dt),
+                measured_dt: c.measured_dt.map(limit_json),
+                limit_source: c.limit_source().as_str(),
                 confirmed: c.confirmation.as_ref().map(|k| k.stable),
                 step_seconds: c.step_seconds,
                 cost_per_simulated_second: c.cost_per_simulated_second,
+                cost_noise: c.cost_noise,
                 verdict: c.verdict.as_str(),
                 why: c.why.clone(),
+                measured_error: c.accuracy.map(|x| x.error),
+                energy_numerical_j: c.energy.map(|e| e.numerical_j),
+                energy_damping_j: c.energy.map(|e| e.damping_j),
+                energy_t_end: c.energy.map(|e| e.t_end),
                 error: checked.then(|| c.accuracy.map(|x| x.error)),
                 energy_change: checked.then(|| c.accuracy.map(|x| x.energy_change)),
             })
@@ -153,8 +186,8 @@ fn print_table(a: &Advice) {
     }
     let checked = a.tolerance.is_some();
     print!(
-        "{:>4} {:<26} {:>8} {:>11} {:>11} {:>11} {:>11}",
-        "rank", "method", "substeps", "dt", "stable dt", "step s", "s/sim s"
+        "{:>4} {:<26} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "rank", "method", "substeps", "dt", "predicted", "measured", "step s", "s/sim s"
     );
     if checked {
         print!(" {:>10}", "error m");
@@ -162,13 +195,17 @@ fn print_table(a: &Advice) {
     println!("  verdict: why");
     let num = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.3e}"));
     for c in &a.candidates {
+        let measured = c.measured_dt.map_or("-".into(), |l| {
+            limit_text(l).trim_end_matches(" s").to_string()
+        });
         print!(
-            "{:>4} {:<26} {:>8} {:>11.3e} {:>11} {:>11} {:>11}",
+            "{:>4} {:<26} {:>8} {:>11.3e} {:>11} {:>11} {:>11} {:>11}",
             c.rank,
             c.method,
             c.substeps,
             c.dt,
             limit_text(c.stable_dt).trim_end_matches(" s"),
+            measured,
             num(c.step_seconds),
             num(c.cost_per_simulated_second)
         );

@@ -39,7 +39,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Error against wall time per method (dt sweeps from the stable dt; SVG and JSON with --out).
     WorkPrecision(work_precision::WorkPrecisionArgs),
-    /// Which method, with how many substeps per frame, steps a scene most cheaply, and why.
+    /// Which method, with how many substeps per frame (at its measured stable dt), steps a
+    /// scene most cheaply, and why; near-equal costs are a tie naming both.
     Advise(advise::AdviseArgs),
 }
 

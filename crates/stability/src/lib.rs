@@ -31,8 +31,9 @@ pub use limits::{
     axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,
 };
 pub use measure::{
-    check_run, dt_limits, horizon, measure_limit, method_dt_limit, predicted_dt, search_step_bound,
-    DtLimitReport, Instability, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+    check_run, dt_limits, horizon, measure_limit, measure_limit_up_to, method_dt_limit,
+    predicted_dt, search_step_bound, DtLimitReport, Instability, LimitQuestion, MeasureOptions,
+    Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
 pub use plot::{MethodRegions, PlotWindow};

@@ -298,10 +298,47 @@ pub fn measure_limit(
     options: &MeasureOptions,
     on_run: &(dyn Fn(&str, &RunCheck) + Sync),
 ) -> Result<Measured, StabilityError> {
+    let search = LimitQuestion {
+        ceiling: f64::INFINITY,
+        enough: &|_, _| false,
+    };
+    measure_limit_up_to(
+        scene, method, predicted, omega_max, &search, options, on_run,
+    )
+}
+
+/// How much of the limit a caller needs: no dt above `ceiling` (s) is tried, and the
+/// bisection stops early once `enough(lo, hi)` holds for its bracket (lo stable, hi not).
+pub struct LimitQuestion<'a> {
+    /// Largest dt tried (s); stable there gives `Limit::Infinite`, read "stable up to here".
+    pub ceiling: f64,
+    /// True when the bracket `[lo, hi]` answers the caller (e.g. both ends give the same
+    /// substeps per frame); the bisection also stops at `rel_width`.
+    pub enough: &'a dyn Fn(f64, f64) -> bool,
+}
+
+/// [`measure_limit`] asked `question`: the same runs and bisection, the search's start and
+/// ceiling cut to `question.ceiling`, the bisection stopped once `question.enough` holds
+/// (what `timestep advise` needs of a method it steps at most once per frame: the substeps).
+/// `Measured::stable_dt` is then the largest dt found stable, the safe figure to step at.
+pub fn measure_limit_up_to(
+    scene: &Scene,
+    method: &dyn Integrator,
+    predicted: Limit,
+    omega_max: f64,
+    question: &LimitQuestion,
+    options: &MeasureOptions,
+    on_run: &(dyn Fn(&str, &RunCheck) + Sync),
+) -> Result<Measured, StabilityError> {
+    let ceiling = question.ceiling;
+    let mut plan = search_plan(scene, predicted, omega_max, options);
+    plan.ceiling = plan.ceiling.min(ceiling);
+    plan.start = plan.start.min(plan.ceiling);
+    plan.floor = plan.floor.min(plan.start);
     let mut search = LimitSearch {
         scene,
         method,
-        plan: search_plan(scene, predicted, omega_max, options),
+        plan,
         options,
         on_run,
         runs: 0,
@@ -321,7 +358,7 @@ pub fn measure_limit(
         }
         Bracket::UnstableAtFloor => return Ok(search.measured(Limit::Finite(0.0), None)),
     };
-    while hi / lo - 1.0 > options.rel_width {
+    while hi / lo - 1.0 > options.rel_width && !(question.enough)(lo, hi) {
         let mid = (lo * hi).sqrt();
         if search.test(mid)? {
             lo = mid;

@@ -8,8 +8,8 @@ use timestep_integrators::{by_name, registry, Integrator};
 use timestep_model::{DenseJacobian, Wrt};
 use timestep_scenes::{builtin, Scene};
 use timestep_stability::{
-    analyse, check_run, horizon, method_dt_limit, oscillator_limit, predicted_dt, Limit,
-    MeasureOptions, MethodDtLimit,
+    analyse, check_run, horizon, measure_limit_up_to, method_dt_limit, oscillator_limit,
+    predicted_dt, Limit, LimitQuestion, MeasureOptions, MethodDtLimit,
 };
 
 fn limit(scene: &Scene, method: &dyn Integrator) -> MethodDtLimit {
@@ -382,4 +382,46 @@ fn the_fastest_mode_of_simple_scenes_is_exact() {
     let cloth = analyse(&builtin("cloth-16").unwrap()).unwrap();
     assert!(cloth.gershgorin_omega >= cloth.omega_max);
     assert!(cloth.stiffness_mode.residual <= 1e-6 * cloth.omega_max.powi(2));
+}
+
+#[test]
+fn a_limit_asked_up_to_a_ceiling_stops_there_and_at_the_bracket_asked_for() {
+    // Symplectic Euler on the undamped oscillator (w = 1): stable exactly for dt < 2 s.
+    let scene = builtin("oscillator").unwrap();
+    let se = by_name("symplectic-euler").unwrap();
+    let options = MeasureOptions::default();
+    let predicted = predicted_dt(se.as_ref(), 1.0, 0.0).unwrap();
+    let ask = |ceiling: f64, enough: &dyn Fn(f64, f64) -> bool| {
+        let question = LimitQuestion { ceiling, enough };
+        measure_limit_up_to(
+            &scene,
+            se.as_ref(),
+            predicted,
+            1.0,
+            &question,
+            &options,
+            &|_, _| {},
+        )
+        .unwrap()
+    };
+    // Below the limit: stable at the ceiling, one run, "inf up to there".
+    let low = ask(1.5, &|_, _| false);
+    assert_eq!(
+        (low.limit, low.stable_dt, low.runs),
+        (Limit::Infinite, Some(1.5), 1)
+    );
+    // Above it, a 10% bracket: it holds the limit, and takes fewer runs than the full search.
+    let coarse = ask(10.0, &|lo, hi| hi / lo < 1.1);
+    let (lo, hi) = (
+        coarse.stable_dt.unwrap(),
+        coarse.unstable.as_ref().unwrap().0,
+    );
+    assert!(lo < 2.0 && 2.0 <= hi && hi / lo < 1.1, "{coarse:?}");
+    let full = ask(f64::INFINITY, &|_, _| false);
+    assert!(coarse.runs < full.runs, "{} vs {}", coarse.runs, full.runs);
+    let dt_limit = limit(&scene, se.as_ref()).measured;
+    assert_eq!(
+        full, dt_limit,
+        "no ceiling, nothing asked: the search of dt-limit"
+    );
 }

@@ -3,14 +3,14 @@
 use crate::util::timestep;
 use serde_json::Value;
 
-/// The fixed-step methods of `timestep methods --json`: every method but the adaptive pairs.
-fn fixed_step_names() -> Vec<String> {
+/// Every method of `timestep methods --json`, the adaptive pairs included (issue 22: the
+/// advice steps them at a fixed number of substeps per frame like the others).
+fn method_names() -> Vec<String> {
     let list = timestep(&["methods", "--json"]).json();
     list.as_array()
         .unwrap()
         .iter()
         .map(|m| m["name"].as_str().unwrap().to_string())
-        .filter(|n| !["bs3", "dopri5", "tsit5"].contains(&n.as_str()))
         .collect()
 }
 
@@ -34,7 +34,7 @@ fn advise_json_gives_every_candidate_with_its_fields() {
         .map(|c| c["method"].as_str().unwrap().to_string())
         .collect();
     names.sort();
-    let mut expected = fixed_step_names();
+    let mut expected = method_names();
     expected.sort();
     assert_eq!(names, expected);
     for (i, c) in list.iter().enumerate() {
@@ -49,6 +49,12 @@ fn advise_json_gives_every_candidate_with_its_fields() {
             "verdict",
             "why",
             "error",
+            "measured_dt",
+            "limit_source",
+            "cost_noise",
+            "measured_error",
+            "energy_numerical_j",
+            "energy_damping_j",
         ] {
             assert!(c.get(k).is_some(), "{k} missing in {c}");
         }
@@ -93,10 +99,23 @@ fn advise_json_gives_every_candidate_with_its_fields() {
         .find(|c| c["method"] == "backward-euler")
         .unwrap();
     assert_eq!(be["stable_dt"], "inf");
-    // Losers on cost were never finalists: no check run, no accuracy run.
-    for c in list.iter().filter(|c| c["verdict"] == "costlier") {
-        assert!(c["confirmed"].is_null() && c["error"].is_null(), "{c}");
+    // Issue 22: every usable candidate was run against the reference at the stated horizon,
+    // its error within the tolerance; the implicit methods' limits were measured.
+    assert_eq!(out["accuracy_t_end"], 10.0);
+    for c in list.iter().filter(|c| {
+        ["recommended", "tie", "costlier", "too-many-substeps"]
+            .contains(&c["verdict"].as_str().unwrap())
+    }) {
+        let error = c["measured_error"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{c}"));
+        assert!(error <= 1e-6 && c["error"] == c["measured_error"], "{c}");
+        assert!(c["energy_numerical_j"].is_number(), "{c}");
+        if c["kind"] == "implicit" {
+            assert_eq!(c["limit_source"], "measured", "{c}");
+        }
     }
+    assert!(out.get("tie").is_some(), "{out}");
 }
 
 #[test]
@@ -111,6 +130,24 @@ fn advise_json_without_a_tolerance_has_no_error_field() {
     }
     assert_eq!(out["candidates"][0]["confirmed"], true);
     assert_eq!(out["recommendation"], out["candidates"][0]["method"]);
+    // A tie names the recommendation and the rank-2 candidate, whose verdict says so.
+    if let Some(tie) = out["tie"].as_array() {
+        assert_eq!(tie[0], out["recommendation"], "{out}");
+        let second = &out["candidates"][1];
+        assert_eq!(
+            (&tie[1], &second["verdict"]),
+            (&second["method"], &"tie".into())
+        );
+    } else {
+        assert!(out["tie"].is_null(), "{out}");
+        assert!(out["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|c| c["verdict"] != "tie"));
+    }
+    let best = &out["candidates"][0];
+    assert!(best["energy_numerical_j"].is_number() && best["energy_damping_j"].is_number());
 }
 
 #[test]
@@ -127,7 +164,7 @@ fn advise_prints_a_ranked_table_and_one_recommendation_line() {
         .position(|l| l.starts_with("rank method"))
         .unwrap();
     let rows = &lines[header + 1..lines.len() - 1];
-    assert_eq!(rows.len(), fixed_step_names().len(), "{out}");
+    assert_eq!(rows.len(), method_names().len(), "{out}");
     for (i, row) in rows.iter().enumerate() {
         assert!(
             row.trim_start().starts_with(&format!("{} ", i + 1)),
@@ -137,10 +174,18 @@ fn advise_prints_a_ranked_table_and_one_recommendation_line() {
     // The recommended method is the one of rank 1, named in the line.
     let first = rows[0].split_whitespace().nth(1).unwrap();
     assert!(rows[0].contains("recommended: "), "{out}");
-    assert!(
-        last.starts_with(&format!("recommendation: {first} (")),
-        "{out}"
-    );
+    // A tie (issue 22) names both, the recommended one first, then recommends it.
+    let second = rows[1].split_whitespace().nth(1).unwrap();
+    let tie = format!("recommendation: tie between {first} and {second} (");
+    if rows[1].contains(" tie: ") {
+        assert!(last.starts_with(&tie), "{out}");
+        assert!(last.contains(&format!("): {first} (")), "{out}");
+    } else {
+        assert!(
+            last.starts_with(&format!("recommendation: {first} (")),
+            "{out}"
+        );
+    }
 }
 
 #[test]

@@ -1,0 +1,120 @@
+//! The stable dt a candidate's substeps follow: predicted from the scene's fastest mode, or
+//! measured on the scene by the search of `timestep dt-limit` (`measure_limit_up_to`).
+use crate::advise::{Decided, Pending};
+use crate::candidate::{substeps_for, Candidate, LimitSource, Verdict};
+use crate::rank::limit_text;
+use crate::{AdviceError, AdviceOptions};
+use timestep_integrators::Integrator;
+use timestep_scenes::Scene;
+use timestep_stability::{measure_limit_up_to, predicted_dt, Limit, LimitQuestion, ModeAnalysis};
+
+/// The candidates from the spectrum: those decided already (unstable at every dt, or needing
+/// more substeps than allowed), and the others at their substeps. A method linear theory calls
+/// unconditionally stable gets its limit measured here, before any timing (`confirm` on):
+/// its nonlinear limit can be far below the frame (implicit midpoint on cloth-16: 1.2e-2 s).
+pub(crate) fn screen(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+) -> Result<(Vec<Decided>, Vec<Pending>), AdviceError> {
+    let frame = options.frame;
+    let mut decided = Vec::new();
+    let mut pending = Vec::new();
+    for (index, method) in methods.iter().enumerate() {
+        let limit = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
+        let mut c = Candidate::new(method.as_ref(), 1, frame, limit);
+        c.registry_index = index;
+        let unbounded = matches!(limit, Limit::Infinite | Limit::NotApplicable);
+        let in_running = if unbounded && options.confirm {
+            measure(scene, method.as_ref(), &mut c, analysis, options)?
+        } else {
+            set_substeps_from(&mut c, limit, analysis, options)
+        };
+        let p = Pending {
+            method: index,
+            candidate: c,
+            retries: 0,
+            checked: false,
+        };
+        if in_running {
+            pending.push(p);
+        } else {
+            decided.push((index, p.candidate));
+        }
+    }
+    Ok((decided, pending))
+}
+
+/// Set the substeps of `c` for `limit`: false when that decides it (unstable at every dt,
+/// or more substeps than allowed), its verdict and reason written.
+fn set_substeps_from(
+    c: &mut Candidate,
+    limit: Limit,
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+) -> bool {
+    let frame = options.frame;
+    let source = c.limit_source().as_str();
+    let Some(k) = substeps_for(frame, limit, options.safety) else {
+        c.set_substeps(1, frame);
+        c.verdict = Verdict::Unstable;
+        c.why = match c.limit_source() {
+            LimitSource::Predicted => format!(
+                "unstable at every dt on the fastest mode (w = {:.4e} rad/s, zeta = {:.4})",
+                analysis.omega_max, analysis.zeta
+            ),
+            LimitSource::Measured => {
+                "measured unstable at every dt down to the floor of dt-limit's search".into()
+            }
+        };
+        return false;
+    };
+    if k > options.max_substeps as f64 {
+        c.set_substeps(k as usize, frame);
+        c.verdict = Verdict::TooManySubsteps;
+        c.why = format!(
+            "needs {k} substeps ({source} stable dt {}), more than the {} allowed",
+            limit_text(limit),
+            options.max_substeps
+        );
+        return false;
+    }
+    if k as usize != c.substeps {
+        c.set_substeps(k as usize, frame);
+    }
+    true
+}
+
+/// Measure the stable dt of `c` by the search of `timestep dt-limit`, no dt above
+/// `frame / safety` tried (a longer step is never used), and set its substeps from it; false
+/// when that decides it (see [`set_substeps_from`]).
+pub(crate) fn measure(
+    scene: &Scene,
+    method: &dyn Integrator,
+    c: &mut Candidate,
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+) -> Result<bool, AdviceError> {
+    let k = |dt: f64| substeps_for(options.frame, Limit::Finite(dt), options.safety);
+    let question = LimitQuestion {
+        ceiling: options.frame / options.safety,
+        enough: &|lo, hi| k(lo) == k(hi),
+    };
+    let measured = measure_limit_up_to(
+        scene,
+        method,
+        c.stable_dt,
+        analysis.omega_max,
+        &question,
+        &options.measure,
+        &|_, _| {},
+    )?;
+    // Step at the largest dt found stable (the bracket's stable end), not its midpoint.
+    let limit = match (measured.limit, measured.stable_dt) {
+        (Limit::Finite(_), Some(lo)) => Limit::Finite(lo),
+        (limit, _) => limit,
+    };
+    c.measured_dt = Some(limit);
+    Ok(set_substeps_from(c, limit, analysis, options))
+}
