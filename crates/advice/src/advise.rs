@@ -6,6 +6,7 @@ use crate::cost::{step_cost, CostFailure};
 use crate::limit::{measure, screen};
 use crate::rank::{
     instability_text, limit_text, limit_used_text, lose_on_cost, miss, rank, tie_noise, win,
+    within_noise,
 };
 use crate::{AdviceError, AdviceOptions};
 use std::time::Instant;
@@ -48,23 +49,37 @@ impl Advice {
             .filter(|c| c.verdict == Verdict::Recommended)
     }
 
-    /// The candidate tied with the recommendation (verdict [`Verdict::Tie`]), if any.
-    pub fn tie(&self) -> Option<&Candidate> {
-        self.recommendation()?;
-        self.candidates.iter().find(|c| c.verdict == Verdict::Tie)
+    /// The candidates tied with the recommendation (verdict [`Verdict::Tie`]), cheapest first;
+    /// empty when there is no tie.
+    pub fn ties(&self) -> Vec<&Candidate> {
+        if self.recommendation().is_none() {
+            return Vec::new();
+        }
+        let tied = self.candidates.iter().filter(|c| c.verdict == Verdict::Tie);
+        tied.collect()
     }
 
     /// The one recommendation line of `timestep advise`.
     pub fn recommendation_line(&self) -> String {
         match self.recommendation() {
             Some(c) => {
-                let tie = match self.tie() {
-                    Some(t) => format!(
-                        "tie between {} and {} (within the measured cost noise of {:.0}%): ",
-                        c.method,
-                        t.method,
-                        100.0 * tie_noise(c, t)
-                    ),
+                let ties = self.ties();
+                let tie = match ties.last() {
+                    Some(last) => {
+                        let noise = ties.iter().map(|t| tie_noise(c, t)).fold(0.0, f64::max);
+                        let others: Vec<&str> = ties.iter().map(|t| t.method).collect();
+                        format!(
+                            "tie between {}{} and {} (within the measured cost noise of \
+                             {:.0}%): ",
+                            c.method,
+                            others[..others.len() - 1]
+                                .iter()
+                                .map(|m| format!(", {m}"))
+                                .collect::<String>(),
+                            last.method,
+                            100.0 * noise
+                        )
+                    }
                     None => String::new(),
                 };
                 format!(
@@ -179,15 +194,22 @@ pub fn advise_with(
         selection.cost_or_decide(p)?;
     }
     let winner = selection.select()?;
-    // The runner-up is checked like the winner, so that a tie names two usable candidates.
-    let runner_up = match winner {
-        Some(_) => selection.select()?,
-        None => None,
-    };
+    // The next cheapest are checked like the winner while they cost within its noise, and
+    // one beyond, so that a tie names only usable candidates (the tie rule is `rank`'s).
+    let mut followers = Vec::new();
+    if let Some((_, w)) = &winner {
+        while let Some(next) = selection.select()? {
+            let within = within_noise(w, &next.1);
+            followers.push(next);
+            if !within {
+                break;
+            }
+        }
+    }
     if let Some(check) = &accuracy {
         selection.check_the_rest(check)?;
     }
-    let mut candidates = selection.ranked(winner, runner_up);
+    let mut candidates = selection.ranked(winner, followers);
     rank(&mut candidates);
     let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
     for c in &mut candidates {
@@ -440,16 +462,16 @@ impl Selection<'_> {
         false
     }
 
-    /// Every candidate in registry order: the decided ones, the winner, and the runner-up
-    /// and the rest of the pending ones as losing on cost to the winner.
-    fn ranked(mut self, winner: Option<Decided>, runner_up: Option<Decided>) -> Vec<Candidate> {
+    /// Every candidate in registry order: the decided ones, the winner, and the checked
+    /// followers and the rest of the pending ones as losing on cost to the winner.
+    fn ranked(mut self, winner: Option<Decided>, followers: Vec<Decided>) -> Vec<Candidate> {
         let Some((index, mut w)) = winner else {
-            self.decided.extend(runner_up);
+            self.decided.extend(followers);
             return self.into_registry_order();
         };
         win(&mut w, self.options.tolerance);
         let rest = self.pending.drain(..).map(|p| (p.method, p.candidate));
-        for (method, mut c) in runner_up.into_iter().chain(rest) {
+        for (method, mut c) in followers.into_iter().chain(rest) {
             lose_on_cost(&mut c, &w);
             self.decided.push((method, c));
         }

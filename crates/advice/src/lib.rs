@@ -23,7 +23,7 @@ pub use candidate::{
 pub use cost::{median, step_cost, CostFailure, CostSampling, StepCost};
 pub use error::AdviceError;
 pub use options::{AdviceOptions, DEFAULT_FRAME};
-pub use rank::{limit_text, tie_noise, MIN_COST_NOISE};
+pub use rank::{limit_text, tie_noise, within_noise, MIN_COST_NOISE};
 
 /// The crate README's example, run as a doctest.
 #[cfg(doctest)]

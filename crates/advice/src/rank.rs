@@ -19,10 +19,11 @@ fn class(c: &Candidate) -> u8 {
 }
 
 /// Sort `candidates` into rank order and number them from 1. Within a class: cheaper first;
-/// unmeasured last, in registry order. Then the tie rule: when the first usable loser costs
-/// within [`tie_noise`] of the recommendation, both are a tie, the one earlier in the registry
-/// is recommended and the other's verdict is [`Verdict::Tie`] (so near-equal costs do not
-/// flip the recommendation from run to run).
+/// unmeasured last, in registry order. Then the tie rule: the usable losers that cost within
+/// [`tie_noise`] of the recommendation (in cost order, up to the first that does not) tie
+/// with it; the one of the group earliest in the registry is recommended and the others'
+/// verdict is [`Verdict::Tie`], so near-equal costs do not flip the recommendation from run
+/// to run.
 pub fn rank(candidates: &mut [Candidate]) {
     let cost = |c: &Candidate| c.cost_per_simulated_second.unwrap_or(f64::INFINITY);
     candidates.sort_by(|a, b| {
@@ -31,12 +32,7 @@ pub fn rank(candidates: &mut [Candidate]) {
             .then_with(|| cost(a).partial_cmp(&cost(b)).unwrap_or(Ordering::Equal))
             .then(a.registry_index.cmp(&b.registry_index))
     });
-    if let [first, second, ..] = candidates {
-        tie(first, second);
-    }
-    if candidates.len() >= 2 && candidates[1].verdict == Verdict::Recommended {
-        candidates.swap(0, 1);
-    }
+    tie(candidates);
     for (i, c) in candidates.iter_mut().enumerate() {
         c.rank = i + 1;
     }
@@ -55,47 +51,77 @@ pub fn tie_noise(a: &Candidate, b: &Candidate) -> f64 {
     spread(a).max(spread(b)).max(MIN_COST_NOISE)
 }
 
-/// The tie rule on the recommendation `first` and the first usable loser `second`: within
-/// the noise, the one earlier in the registry keeps (or takes) the recommendation.
-fn tie(first: &mut Candidate, second: &mut Candidate) {
-    let usable_loser = matches!(second.verdict, Verdict::Costlier | Verdict::TooManySubsteps);
-    let (Some(a), Some(b), Verdict::Recommended, true) = (
-        first.cost_per_simulated_second,
-        second.cost_per_simulated_second,
-        first.verdict,
-        usable_loser,
-    ) else {
+/// True when `c` costs within the noise of the cheaper candidate `best`.
+pub fn within_noise(best: &Candidate, c: &Candidate) -> bool {
+    match (best.cost_per_simulated_second, c.cost_per_simulated_second) {
+        (Some(a), Some(b)) => b / a - 1.0 <= tie_noise(best, c),
+        _ => false,
+    }
+}
+
+/// True when `c`, a usable loser, costs within the noise of the recommendation `best`.
+fn ties_with(best: &Candidate, c: &Candidate) -> bool {
+    matches!(c.verdict, Verdict::Costlier | Verdict::TooManySubsteps) && within_noise(best, c)
+}
+
+/// The tie rule on sorted `candidates` (see [`rank`]).
+fn tie(candidates: &mut [Candidate]) {
+    let Some(best) = candidates.first() else {
         return;
     };
-    let noise = tie_noise(first, second);
-    let ratio = b / a;
-    if ratio - 1.0 > noise {
+    if best.verdict != Verdict::Recommended {
         return;
     }
-    let (keep, other) = if first.registry_index <= second.registry_index {
-        (first, second)
-    } else {
-        (second, first)
+    let group = 1 + candidates[1..]
+        .iter()
+        .take_while(|c| ties_with(best, c))
+        .count();
+    if group == 1 {
+        return;
+    }
+    let cheapest = best.cost_per_simulated_second.unwrap_or(f64::NAN);
+    let noise = (1..group)
+        .map(|i| tie_noise(&candidates[0], &candidates[i]))
+        .fold(0.0, f64::max);
+    let lead = (0..group)
+        .min_by_key(|&i| candidates[i].registry_index)
+        .unwrap_or(0);
+    candidates[..=lead].rotate_right(1);
+    let names = |skip: usize| {
+        candidates[..group]
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != skip)
+            .map(|(_, c)| c.label())
+            .collect::<Vec<_>>()
+            .join(", ")
     };
-    let words = |me: &Candidate, them: &Candidate| {
-        format!(
-            "tie with {}: {:.4e} against {:.4e} s per simulated second, {ratio:.2}x apart, \
-             within the measured cost noise of {:.0}%",
-            them.label(),
-            me.cost_per_simulated_second.unwrap_or(f64::NAN),
-            them.cost_per_simulated_second.unwrap_or(f64::NAN),
-            100.0 * noise
-        )
-    };
-    let keep_text = format!(
-        "{}; recommended as the earlier in the registry",
-        words(keep, other)
-    );
-    let other_text = format!("{}; either will do", words(other, keep));
-    keep.verdict = Verdict::Recommended;
-    other.verdict = Verdict::Tie;
-    keep.why = keep_text;
-    other.why = other_text;
+    let texts: Vec<String> = (0..group)
+        .map(|i| {
+            let c = &candidates[i];
+            let mine = c.cost_per_simulated_second.unwrap_or(f64::NAN);
+            let role = if i == 0 {
+                "recommended as the earliest of them in the registry"
+            } else {
+                "either will do"
+            };
+            format!(
+                "tie with {}: {mine:.4e} s per simulated second, {:.2}x the cheapest, within \
+                 the measured cost noise of {:.0}%; {role}",
+                names(i),
+                mine / cheapest,
+                100.0 * noise
+            )
+        })
+        .collect();
+    for (i, (c, text)) in candidates.iter_mut().zip(texts).enumerate() {
+        c.verdict = if i == 0 {
+            Verdict::Recommended
+        } else {
+            Verdict::Tie
+        };
+        c.why = text;
+    }
 }
 
 /// A limit in words: "inf", "0" or the number of seconds.
@@ -284,6 +310,31 @@ mod tests {
                 .starts_with("tie with linearized-backward-euler"));
             assert!(list[1].why.starts_with("tie with symplectic-euler"));
             assert_eq!(list.iter().map(|c| c.rank).collect::<Vec<_>>(), [1, 2, 3]);
+        }
+    }
+
+    #[test]
+    fn every_candidate_within_the_noise_of_the_cheapest_ties_and_the_earliest_leads() {
+        // Issue 22 at load 9 on cloth-16: XPBD x 10 cheapest, velocity Verlet x 38 and
+        // symplectic Euler x 40 inside the noise in either order; rk4 x 23 beyond it.
+        for (vv_cost, se_cost) in [(1.2, 1.3), (1.3, 1.2)] {
+            let list = ranked(vec![
+                costed("symplectic-euler", 1, 40, se_cost, 0.4),
+                costed("rk4", 4, 23, 2.0, 0.05),
+                costed("velocity-verlet", 5, 38, vv_cost, 0.4),
+                costed("xpbd", 10, 10, 1.0, 0.05),
+            ]);
+            let verdicts: Vec<_> = list.iter().map(|c| (c.method, c.verdict)).collect();
+            assert_eq!(verdicts[0], ("symplectic-euler", Verdict::Recommended));
+            assert_eq!(verdicts[3], ("rk4", Verdict::TooManySubsteps));
+            let mut tied: Vec<_> = verdicts[1..3].to_vec();
+            tied.sort_by_key(|(m, _)| *m);
+            assert_eq!(
+                tied,
+                [("velocity-verlet", Verdict::Tie), ("xpbd", Verdict::Tie)],
+                "{verdicts:?}"
+            );
+            assert!(list[0].why.contains("xpbd") && list[0].why.contains("velocity-verlet"));
         }
     }
 

@@ -111,9 +111,9 @@ struct AdviceJson {
     /// End time (s) of the accuracy runs, with a tolerance.
     accuracy_t_end: Option<f64>,
     recommendation: Option<&'static str>,
-    /// The recommendation and the candidate tied with it, when their costs are within the
-    /// measured noise.
-    tie: Option<[&'static str; 2]>,
+    /// The recommendation and the candidates tied with it (costs within the measured noise),
+    /// `null` when there is no tie.
+    tie: Option<Vec<&'static str>>,
     recommendation_line: String,
     candidates: Vec<CandidateJson>,
 }
@@ -133,8 +133,11 @@ fn to_json(a: &Advice) -> AdviceJson {
         recommendation: a.recommendation().map(|c| c.method),
         tie: a
             .recommendation()
-            .zip(a.tie())
-            .map(|(r, t)| [r.method, t.method]),
+            .filter(|_| !a.ties().is_empty())
+            .map(|r| {
+                let tied = a.ties().into_iter().map(|t| t.method);
+                std::iter::once(r.method).chain(tied).collect()
+            }),
         recommendation_line: a.recommendation_line(),
         candidates: a
             .candidates

@@ -133,11 +133,15 @@ fn advise_json_without_a_tolerance_has_no_error_field() {
     // A tie names the recommendation and the rank-2 candidate, whose verdict says so.
     if let Some(tie) = out["tie"].as_array() {
         assert_eq!(tie[0], out["recommendation"], "{out}");
-        let second = &out["candidates"][1];
-        assert_eq!(
-            (&tie[1], &second["verdict"]),
-            (&second["method"], &"tie".into())
-        );
+        assert!(tie.len() >= 2, "{out}");
+        for (i, name) in tie.iter().enumerate().skip(1) {
+            let c = &out["candidates"][i];
+            assert_eq!(
+                (name, &c["verdict"]),
+                (&c["method"], &"tie".into()),
+                "{out}"
+            );
+        }
     } else {
         assert!(out["tie"].is_null(), "{out}");
         assert!(out["candidates"]
@@ -174,11 +178,22 @@ fn advise_prints_a_ranked_table_and_one_recommendation_line() {
     // The recommended method is the one of rank 1, named in the line.
     let first = rows[0].split_whitespace().nth(1).unwrap();
     assert!(rows[0].contains("recommended: "), "{out}");
-    // A tie (issue 22) names both, the recommended one first, then recommends it.
-    let second = rows[1].split_whitespace().nth(1).unwrap();
-    let tie = format!("recommendation: tie between {first} and {second} (");
-    if rows[1].contains(" tie: ") {
-        assert!(last.starts_with(&tie), "{out}");
+    // A tie (issue 22) names every tied candidate, the recommended one first, then
+    // recommends it.
+    let tied: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.contains(" tie: "))
+        .map(|r| r.split_whitespace().nth(1).unwrap())
+        .collect();
+    if !tied.is_empty() {
+        let (names, _) = last.split_once(" (within").unwrap_or(("", ""));
+        assert!(
+            names.starts_with(&format!("recommendation: tie between {first}")),
+            "{out}"
+        );
+        for name in &tied {
+            assert!(names.contains(name), "{name} not named: {out}");
+        }
         assert!(last.contains(&format!("): {first} (")), "{out}");
     } else {
         assert!(
