@@ -47,11 +47,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let advice = advise(&scene, &options)?;
     for c in &advice.candidates {
         println!(
-            "{:>2} {:<26} {:>5} substeps  stable dt {:>11}  {:>11} s/s  {}: {}",
+            "{:>2} {:<26} {:>5} substeps  {} stable dt {:>11}  {:>11} s/s  {}: {}",
             c.rank,
             c.method,
             c.substeps,
-            limit_text(c.stable_dt),
+            c.limit_source().as_str(),
+            limit_text(c.limit_used()),
             c.cost_per_simulated_second
                 .map_or("-".into(), |x| format!("{x:.3e}")),
             c.verdict.as_str(),
