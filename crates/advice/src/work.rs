@@ -1,19 +1,25 @@
 //! The most steps advice may take, counted before any run (`AdviceOptions::max_steps`).
 use crate::accuracy::{accuracy_t_end, AccuracyCheck};
-use crate::{AdviceError, AdviceOptions, Candidate};
-use timestep_integrators::readable_number;
+use crate::candidate::substeps_for;
+use crate::{AdviceError, AdviceOptions};
+use timestep_integrators::{readable_number, Integrator};
 use timestep_precision::{run_step_bound, WorkBound};
 use timestep_scenes::Scene;
+use timestep_stability::{predicted_dt, search_step_bound, ModeAnalysis};
 
-/// Most steps [`advise`](crate::advise) may take on `scene` for the `screened` candidates
-/// (those not decided by the spectrum alone), before any run: the reference (with a
-/// tolerance), and per candidate, at its substeps and at each doubling a retry may try, one
-/// confirmation run (at most `measure.max_steps` steps) and one accuracy run to the accuracy
-/// end time. The step-cost samples are not counted: they stop on time
-/// (`cost.budget_seconds` per candidate), not on a count.
-pub fn advice_bound<'a>(
+/// Most steps [`advise`](crate::advise) may take on `scene` for `methods`, before any run:
+/// the reference (with a tolerance), and per method its stable-dt search (with `confirm`: any
+/// candidate's limit may be measured), and at each substep count a retry may try, one
+/// confirmation run (at most `measure.max_steps` steps), one accuracy run (with a tolerance)
+/// and one energy-ledger run to the accuracy end time. A measured limit can set any substep
+/// count up to `max_substeps` (more decides the candidate without a run), so with `confirm`
+/// the runs are counted at `max_substeps`; without it, at the predicted substeps. The
+/// step-cost samples are not counted: they stop on time (`cost.budget_seconds` per
+/// candidate), not on a count.
+pub fn advice_bound(
     scene: &Scene,
-    screened: impl IntoIterator<Item = &'a Candidate>,
+    methods: &[Box<dyn Integrator>],
+    analysis: &ModeAnalysis,
     options: &AdviceOptions,
 ) -> Result<WorkBound, AdviceError> {
     let mut bound = WorkBound::default();
@@ -27,32 +33,46 @@ pub fn advice_bound<'a>(
     }
     let m = &options.measure;
     let confirm_steps = m.max_steps.max(4 * m.windows.max(2)) as f64;
-    for c in screened {
+    for method in methods {
+        let name = method.info().name;
+        let predicted = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
+        let first = if options.confirm {
+            bound.add(
+                format!("the stable-dt search of {name}"),
+                search_step_bound(scene, predicted, analysis.omega_max, m),
+            );
+            options.max_substeps
+        } else {
+            match substeps_for(options.frame, predicted, options.safety) {
+                Some(k) if k <= options.max_substeps as f64 => k as usize,
+                _ => continue, // decided by the spectrum: never run
+            }
+        };
         let tries = (0..=options.retries)
-            .map(|r| c.substeps.saturating_mul(1 << r.min(63)))
-            .take_while(|&k| k == c.substeps || k <= options.max_substeps);
-        let (mut confirmations, mut accuracy) = (0.0, 0.0);
+            .map(|r| first.saturating_mul(1 << r.min(63)))
+            .take_while(|&k| k == first || k <= options.max_substeps);
+        let (mut confirmations, mut runs) = (0.0, 0.0);
         for substeps in tries {
             if options.confirm {
                 confirmations += confirm_steps;
             }
-            if options.tolerance.is_some() {
-                let dt = options.frame / substeps as f64;
-                accuracy += run_step_bound(scene.initial.t, t_end, dt);
-            }
+            let dt = options.frame / substeps as f64;
+            let per_run = run_step_bound(scene.initial.t, t_end, dt);
+            runs += per_run
+                * if options.tolerance.is_some() {
+                    2.0
+                } else {
+                    1.0
+                };
         }
-        bound.add(
-            format!("the confirmation runs of {}", c.method),
-            confirmations,
-        );
+        bound.add(format!("the confirmation runs of {name}"), confirmations);
         bound.add(
             format!(
-                "the accuracy runs of {} (from dt = {} s to t = {} s)",
-                c.method,
-                readable_number(c.dt),
+                "the accuracy and energy runs of {name} (from dt = {} s to t = {} s)",
+                readable_number(options.frame / first as f64),
                 readable_number(t_end)
             ),
-            accuracy,
+            runs,
         );
     }
     Ok(bound)

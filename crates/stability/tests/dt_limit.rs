@@ -8,8 +8,8 @@ use timestep_integrators::{by_name, registry, Integrator};
 use timestep_model::{DenseJacobian, Wrt};
 use timestep_scenes::{builtin, Scene};
 use timestep_stability::{
-    analyse, check_run, horizon, method_dt_limit, oscillator_limit, predicted_dt, smallest_limit,
-    Limit, MeasureOptions, MethodDtLimit,
+    analyse, check_run, horizon, measure_limit_up_to, method_dt_limit, oscillator_limit,
+    predicted_dt, smallest_limit, Limit, LimitQuestion, MeasureOptions, MethodDtLimit,
 };
 
 fn limit(scene: &Scene, method: &dyn Integrator) -> MethodDtLimit {
@@ -404,4 +404,46 @@ fn no_measured_limit_is_below_the_smallest_the_search_can_report() {
             );
         }
     }
+}
+
+#[test]
+fn a_limit_asked_up_to_a_ceiling_stops_there_and_at_the_bracket_asked_for() {
+    // Symplectic Euler on the undamped oscillator (w = 1): stable exactly for dt < 2 s.
+    let scene = builtin("oscillator").unwrap();
+    let se = by_name("symplectic-euler").unwrap();
+    let options = MeasureOptions::default();
+    let predicted = predicted_dt(se.as_ref(), 1.0, 0.0).unwrap();
+    let ask = |ceiling: f64, enough: &dyn Fn(f64, f64) -> bool| {
+        let question = LimitQuestion { ceiling, enough };
+        measure_limit_up_to(
+            &scene,
+            se.as_ref(),
+            predicted,
+            1.0,
+            &question,
+            &options,
+            &|_, _| {},
+        )
+        .unwrap()
+    };
+    // Below the limit: stable at the ceiling, one run, "inf up to there".
+    let low = ask(1.5, &|_, _| false);
+    assert_eq!(
+        (low.limit, low.stable_dt, low.runs),
+        (Limit::Infinite, Some(1.5), 1)
+    );
+    // Above it, a 10% bracket: it holds the limit, and takes fewer runs than the full search.
+    let coarse = ask(10.0, &|lo, hi| hi / lo < 1.1);
+    let (lo, hi) = (
+        coarse.stable_dt.unwrap(),
+        coarse.unstable.as_ref().unwrap().0,
+    );
+    assert!(lo < 2.0 && 2.0 <= hi && hi / lo < 1.1, "{coarse:?}");
+    let full = ask(f64::INFINITY, &|_, _| false);
+    assert!(coarse.runs < full.runs, "{} vs {}", coarse.runs, full.runs);
+    let dt_limit = limit(&scene, se.as_ref()).measured;
+    assert_eq!(
+        full, dt_limit,
+        "no ceiling, nothing asked: the search of dt-limit"
+    );
 }
