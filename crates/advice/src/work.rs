@@ -5,11 +5,12 @@ use crate::{AdviceError, AdviceOptions};
 use timestep_integrators::{readable_number, Integrator};
 use timestep_precision::{run_step_bound, WorkBound};
 use timestep_scenes::Scene;
-use timestep_stability::{predicted_dt, search_step_bound, ModeAnalysis};
+use timestep_stability::{predicted_dt, search_run_bound, search_step_bound, ModeAnalysis};
 
 /// Most steps [`advise`](crate::advise) may take on `scene` for `methods`, before any run:
-/// the reference (with a tolerance), and per method its stable-dt search (with `confirm`: any
-/// candidate's limit may be measured), and at each substep count a retry may try, one
+/// the reference (with a tolerance), and per method that the spectrum does not decide (a
+/// limit the frame's `max_substeps` cannot meet is never run) its stable-dt search (with
+/// `confirm`: any candidate's limit may be measured), and at each substep count a retry may try, one
 /// confirmation run (at most `measure.max_steps` steps), one accuracy run (with a tolerance)
 /// and one energy-ledger run to the accuracy end time. A measured limit can set any substep
 /// count up to `max_substeps` (more decides the candidate without a run), so with `confirm`
@@ -36,17 +37,22 @@ pub fn advice_bound(
     for method in methods {
         let name = method.info().name;
         let predicted = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
+        let by_prediction = substeps_for(options.frame, predicted, options.safety)
+            .filter(|&k| k <= options.max_substeps as f64);
+        let Some(predicted_substeps) = by_prediction else {
+            continue; // decided by the spectrum: never run, never measured
+        };
         let first = if options.confirm {
+            // Each search run stops at `measure.max_steps` steps.
+            let runs = search_run_bound(scene, predicted, analysis.omega_max, m);
             bound.add(
                 format!("the stable-dt search of {name}"),
-                search_step_bound(scene, predicted, analysis.omega_max, m),
+                search_step_bound(scene, predicted, analysis.omega_max, m)
+                    .min(runs * m.max_steps as f64),
             );
             options.max_substeps
         } else {
-            match substeps_for(options.frame, predicted, options.safety) {
-                Some(k) if k <= options.max_substeps as f64 => k as usize,
-                _ => continue, // decided by the spectrum: never run
-            }
+            predicted_substeps as usize
         };
         let tries = (0..=options.retries)
             .map(|r| first.saturating_mul(1 << r.min(63)))

@@ -4,6 +4,7 @@
 //! the sampled steps (and not of other methods), `error + check <= tolerance`, and the
 //! substeps a miss suggests, `ceil(k (error / tolerance)^(1/order))`.
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 use timestep_advice::{advise_with, AdviceOptions, Verdict, COST_RECHECK_FACTOR};
 use timestep_integrators::{
@@ -13,18 +14,78 @@ use timestep_integrators::{
 use timestep_model::{State, System};
 use timestep_scenes::builtin;
 
+/// The frame of these tests and the longest step the advice's limit search tries at it
+/// (`frame / safety`): a search of a method called stable at every dt makes its first run
+/// there, the check runs at `frame / substeps`, so a stepper can tell them apart by dt.
+const FRAME: f64 = 1.0 / 60.0;
+
+fn search_ceiling() -> f64 {
+    FRAME / AdviceOptions::default().safety
+}
+
+/// A step of the scene (not of the stability probe's 2-particle oscillator, dof 6) at a dt
+/// below the search's ceiling: a step of a cost sample or of a check run.
+fn a_scene_step_below_the_ceiling(system: &System, dt: f64) -> bool {
+    system.dof() > 6 && dt < 0.99 * search_ceiling()
+}
+
+/// Backward Euler that the advice's limit search finds stable (its one run at the ceiling),
+/// but that gains 10% kinetic energy in every step of the scene longer than `FRAME / 4`
+/// below the ceiling: the check runs at 1 and 2 substeps are unstable, at 4 stable.
+struct FailsAboveAQuarterFrame(Box<dyn Integrator>);
+
+impl Integrator for FailsAboveAQuarterFrame {
+    fn info(&self) -> MethodInfo {
+        self.0.info()
+    }
+    fn order(&self) -> u32 {
+        self.0.order()
+    }
+    fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
+        Ok(Box::new(FailingStepper(self.0.init(system)?)))
+    }
+}
+
+struct FailingStepper(Box<dyn Stepper>);
+
+impl Stepper for FailingStepper {
+    fn step(
+        &mut self,
+        system: &System,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, StepError> {
+        let report = self.0.step(system, state, dt)?;
+        if a_scene_step_below_the_ceiling(system, dt) && dt > 1.0001 * FRAME / 4.0 {
+            // Energy growth the check run's test sees; finite for the cost samples' steps.
+            for v in state.v.iter_mut() {
+                *v *= 1.05;
+            }
+        }
+        Ok(report)
+    }
+    fn stats(&self) -> EvalStats {
+        self.0.stats()
+    }
+}
+
 #[test]
 fn an_unstable_finalist_is_retried_at_most_retries_times_then_unstable() {
-    // docs/stability.md: implicit midpoint on cloth-16 is unstable at 1/60 s, stable at 1/120.
     assert_eq!(AdviceOptions::default().retries, 2, "docs: at most twice");
-    let scene = builtin("cloth-16").unwrap();
-    for (retries, verdict, substeps) in [(0, Verdict::Unstable, 1), (1, Verdict::Recommended, 2)] {
+    let scene = builtin("chain-4").unwrap();
+    for (retries, verdict, substeps) in [
+        (0, Verdict::Unstable, 1),
+        (1, Verdict::Unstable, 2),
+        (2, Verdict::Recommended, 4),
+    ] {
         let options = AdviceOptions {
             retries,
+            frame: FRAME,
             ..AdviceOptions::default()
         };
-        let im = by_name("implicit-midpoint").unwrap();
-        let advice = advise_with(&scene, &[im], &options).unwrap();
+        let method: Box<dyn Integrator> =
+            Box::new(FailsAboveAQuarterFrame(by_name("backward-euler").unwrap()));
+        let advice = advise_with(&scene, &[method], &options).unwrap();
         let c = &advice.candidates[0];
         assert_eq!(
             (c.verdict, c.substeps),
@@ -35,13 +96,14 @@ fn an_unstable_finalist_is_retried_at_most_retries_times_then_unstable() {
     }
 }
 
-/// Backward Euler whose check run is slow: every stepper after the first one made on a scene
-/// (the first measures the step cost) sleeps 2 ms a step. `newton: false` hides its linear
-/// solver, so the advice takes it for a method whose steps cost the same all run.
+/// Backward Euler whose check run is slow: the steppers of the scene that step below the
+/// search's ceiling, after the first (the cost sample), sleep 2 ms a step. `newton: false`
+/// hides its linear solver, so the advice takes it for a method whose steps cost the same all
+/// run.
 struct SlowCheckRun {
     inner: Box<dyn Integrator>,
     newton: bool,
-    scene_inits: AtomicUsize,
+    sampled_or_checked: Arc<AtomicUsize>,
 }
 
 impl Integrator for SlowCheckRun {
@@ -55,18 +117,19 @@ impl Integrator for SlowCheckRun {
         self.inner.linear_solver().filter(|_| self.newton)
     }
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
-        // The stability probe's oscillator has two particles (dof 6); the scene more.
-        let slow = system.dof() > 6 && self.scene_inits.fetch_add(1, Ordering::SeqCst) > 0;
         Ok(Box::new(SlowStepper {
             inner: self.inner.init(system)?,
-            slow,
+            seen: Arc::clone(&self.sampled_or_checked),
+            slow: None,
         }))
     }
 }
 
 struct SlowStepper {
     inner: Box<dyn Stepper>,
-    slow: bool,
+    seen: Arc<AtomicUsize>,
+    /// Decided at the first step: whether this stepper is slow.
+    slow: Option<bool>,
 }
 
 impl Stepper for SlowStepper {
@@ -76,7 +139,11 @@ impl Stepper for SlowStepper {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, StepError> {
-        if self.slow {
+        let seen = &self.seen;
+        let slow = *self.slow.get_or_insert_with(|| {
+            a_scene_step_below_the_ceiling(system, dt) && seen.fetch_add(1, Ordering::SeqCst) > 0
+        });
+        if slow {
             std::thread::sleep(Duration::from_millis(2));
         }
         self.inner.step(system, state, dt)
@@ -93,10 +160,14 @@ fn a_newton_method_whose_check_run_is_slower_is_costed_at_the_check_run() {
         let method = SlowCheckRun {
             inner: by_name("backward-euler").unwrap(),
             newton,
-            scene_inits: AtomicUsize::new(0),
+            sampled_or_checked: Arc::new(AtomicUsize::new(0)),
         };
         let methods: Vec<Box<dyn Integrator>> = vec![Box::new(method)];
-        let advice = advise_with(&scene, &methods, &AdviceOptions::default()).unwrap();
+        let options = AdviceOptions {
+            frame: FRAME,
+            ..AdviceOptions::default()
+        };
+        let advice = advise_with(&scene, &methods, &options).unwrap();
         let c = &advice.candidates[0];
         assert_eq!(c.verdict, Verdict::Recommended, "{c:?}");
         let check = c

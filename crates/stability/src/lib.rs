@@ -32,8 +32,8 @@ pub use limits::{
 };
 pub use measure::{
     check_run, dt_limits, horizon, measure_limit, measure_limit_up_to, method_dt_limit,
-    predicted_dt, search_step_bound, searches_step_bound, smallest_limit, DtLimitReport,
-    Instability, LimitQuestion, MeasureOptions, Measured, MethodDtLimit, RunCheck,
+    predicted_dt, search_run_bound, search_step_bound, searches_step_bound, smallest_limit,
+    DtLimitReport, Instability, LimitQuestion, MeasureOptions, Measured, MethodDtLimit, RunCheck,
 };
 pub use modal::{analyse, lanczos_largest, Eigenpair, Linearization, ModeAnalysis, Share};
 pub use plot::{MethodRegions, PlotWindow};

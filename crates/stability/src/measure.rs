@@ -257,9 +257,23 @@ fn search_plan(
 }
 
 /// Most steps [`measure_limit`] can ask for, counted before any run: its most runs
-/// (bracketing up to the ceiling or down to the floor, then bisection to `rel_width`) times
-/// the steps of a run at the smallest dt it tries, before the per-run cap `max_steps`.
+/// ([`search_run_bound`]) times the steps of a run at the smallest dt it tries, before the
+/// per-run cap `max_steps`.
 pub fn search_step_bound(
+    scene: &Scene,
+    predicted: Limit,
+    omega_max: f64,
+    options: &MeasureOptions,
+) -> f64 {
+    let p = search_plan(scene, predicted, omega_max, options);
+    search_run_bound(scene, predicted, omega_max, options)
+        * requested_steps(p.horizon, p.floor.min(p.start), options)
+}
+
+/// Most classification runs [`measure_limit`] can make: bracketing up to the ceiling or down
+/// to the floor, then bisection to `rel_width`. Each run is at most `options.max_steps`
+/// steps, so `runs x max_steps` also bounds the search's work.
+pub fn search_run_bound(
     scene: &Scene,
     predicted: Limit,
     omega_max: f64,
@@ -271,8 +285,7 @@ pub fn search_step_bound(
     let down = ((p.start / p.floor).ln() / ln_step).floor().max(0.0) + 1.0;
     // Each bisection halves ln(hi / lo), which starts at most ln(step).
     let bisect = (ln_step / options.rel_width.ln_1p()).log2().ceil().max(0.0);
-    let runs = 1.0 + up.max(down) + bisect;
-    runs * requested_steps(p.horizon, p.floor.min(p.start), options)
+    1.0 + up.max(down) + bisect
 }
 
 /// Smallest non-zero limit [`measure_limit`] can report, known before any run: the floor
