@@ -97,7 +97,9 @@ fn work_precision_gives_the_same_points_at_every_thread_count() {
 }
 
 /// Advise's candidates by method, compared where both runs computed a value: which candidates
-/// get a check run (`confirmed`, `error`, `energy_change`) follows the ranking by measured cost.
+/// get a check run, a measured limit or an energy-ledger run (`confirmed`, `error`,
+/// `energy_change`, `measured_dt`, `measured_error`, `energy_*`) follows the ranking by
+/// measured cost.
 fn same_candidates(a: &Value, b: &Value, what: &str) {
     let by_method = |v: &Value| -> Vec<Value> {
         let mut c = v["candidates"].as_array().unwrap().clone();
@@ -115,7 +117,17 @@ fn same_candidates(a: &Value, b: &Value, what: &str) {
         );
         for (k, vx) in x {
             let vy = &y[k];
-            let by_ranking = ["confirmed", "error", "energy_change"].contains(&k.as_str());
+            let by_ranking = [
+                "confirmed",
+                "error",
+                "energy_change",
+                "measured_dt",
+                "measured_error",
+                "energy_numerical_j",
+                "energy_damping_j",
+                "energy_t_end",
+            ]
+            .contains(&k.as_str());
             if by_ranking && (vx.is_null() || vy.is_null()) {
                 continue;
             }
@@ -152,6 +164,11 @@ fn advise_gives_the_same_candidates_at_every_thread_count() {
         "recommendation",
         "recommendation_line",
         "cost_per_simulated_second",
+        // The spread of the cost samples, the tie it decides, and whether a candidate's limit
+        // was measured (finalists are chosen by cost) or predicted.
+        "cost_noise",
+        "tie",
+        "limit_source",
     ];
     let first = assert_same_numbers("advise", &args, &derived, same_candidates);
     let checked = first["candidates"]
