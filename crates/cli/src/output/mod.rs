@@ -6,7 +6,7 @@ mod obj;
 mod pc2;
 mod trajectory;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use timestep_model::State;
@@ -15,6 +15,22 @@ pub use mesh::Mesh;
 pub use obj::ObjSequence;
 pub use pc2::PointCache;
 pub use trajectory::{Format, TrajectoryWriter};
+
+/// Create `<path>.tmp`, where a writer writes until its run ends and renames it to `path`
+/// (so a failed run never leaves a half-written file under the name asked for).
+fn create_temp(path: &Path) -> Result<(PathBuf, std::fs::File)> {
+    let mut temp = path.as_os_str().to_owned();
+    temp.push(".tmp");
+    let temp_path = PathBuf::from(temp);
+    let file = std::fs::File::create(&temp_path).with_context(|| {
+        format!(
+            "--out {}: cannot write {}",
+            path.display(),
+            temp_path.display()
+        )
+    })?;
+    Ok((temp_path, file))
+}
 
 /// The `--format` choices of `timestep run --out`.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]

@@ -44,16 +44,7 @@ impl PointCache {
                 path.display()
             );
         }
-        let mut temp = path.as_os_str().to_owned();
-        temp.push(".tmp");
-        let temp_path = PathBuf::from(temp);
-        let file = File::create(&temp_path).with_context(|| {
-            format!(
-                "--out {}: cannot write {}",
-                path.display(),
-                temp_path.display()
-            )
-        })?;
+        let (temp_path, file) = super::create_temp(path)?;
         let count = i32::try_from(points).with_context(|| {
             format!(
                 "--out {}: {points} points overflow PC2's int32",

@@ -57,16 +57,7 @@ impl TrajectoryWriter {
 
     /// Open `<path>.tmp` beside `path` for `format`, whatever the extension.
     pub fn create_as(path: &Path, particles: usize, format: Format) -> Result<Self> {
-        let mut temp = path.as_os_str().to_owned();
-        temp.push(".tmp");
-        let temp_path = PathBuf::from(temp);
-        let file = File::create(&temp_path).with_context(|| {
-            format!(
-                "--out {}: cannot write {}",
-                path.display(),
-                temp_path.display()
-            )
-        })?;
+        let (temp_path, file) = super::create_temp(path)?;
         let mut out = BufWriter::new(file);
         if format == Format::Csv {
             let mut header = String::from("step,t,energy");
