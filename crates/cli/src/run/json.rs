@@ -280,6 +280,13 @@ pub fn print_summary(r: &RunJson) {
                 format!("the error-controlled run stopped: {f}")
             } else if let Some(f) = &r.failure {
                 format!("an implicit step failed: {f}")
+            } else if r.non_finite && k < r.steps {
+                // The energy test tripped first; the run went on until the state blew up.
+                format!(
+                    "energy rose by more than 10x the scene's energy scale; the state became \
+                     non-finite after step {} (run stopped)",
+                    r.steps
+                )
             } else if r.non_finite {
                 "the state became non-finite (run stopped)".into()
             } else {

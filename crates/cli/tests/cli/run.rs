@@ -120,6 +120,35 @@ fn divergence_is_a_result_with_finite_numbers() {
 }
 
 #[test]
+fn a_run_that_blows_up_after_its_energy_rose_names_both() {
+    // Forward Euler on cloth-8 trips the energy test at step 36 and goes on until the state
+    // is non-finite: the line names the energy rise at the diverged step and the step the
+    // run stopped after (not "became non-finite" at step 36, where the state was finite).
+    let args = [
+        "run",
+        "--scene",
+        "cloth-8",
+        "--method",
+        "forward-euler",
+        "--dt",
+        "0.001",
+    ];
+    let j = timestep(&[&args[..], &["--json", "--allow-divergence"]].concat()).json();
+    let (diverged, steps) = (
+        j["diverged_step"].as_u64().unwrap(),
+        j["steps"].as_u64().unwrap(),
+    );
+    assert!(diverged < steps && j["non_finite"] == true, "{j}");
+    let text = timestep(&args).exits_diverged();
+    let line = format!(
+        "DIVERGED at step {diverged} (t = {} s): energy rose by more than 10x the scene's energy \
+         scale; the state became non-finite after step {steps} (run stopped)",
+        j["diverged_time"]
+    );
+    assert!(text.contains(&line), "{text}");
+}
+
+#[test]
 fn trajectory_files_in_csv_and_json_lines() {
     let dir = temp_dir("trajectory");
     let csv = dir.join("traj.csv");
