@@ -117,8 +117,9 @@ fn the_energy_error_is_relative_to_the_energy_scale_exactly() {
 }
 
 /// Sleeps (ms) of the runs of one point: the untimed run, then the three timed ones. Their
-/// median is 20 ms; their mean 40 ms, their smallest 10, their largest 90.
-const SLEEPS_MS: [u64; 4] = [0, 10, 90, 20];
+/// median is 40 ms; their mean 120 ms, their smallest 20, their largest 300 (far apart, so a
+/// sleep that overshoots by tens of milliseconds on a loaded machine cannot pass for another).
+const SLEEPS_MS: [u64; 4] = [0, 20, 300, 40];
 
 /// rk4 whose runs sleep [`SLEEPS_MS`] in turn (at their first step) and record when each
 /// starts (set-up) and ends (its last step so far).
@@ -194,9 +195,10 @@ fn a_point_takes_the_median_of_repeats_timed_runs_that_never_overlap() {
     // One untimed run and three timed runs per point.
     assert_eq!(spans.len(), 4 * wp.points.len(), "{spans:?}");
     for p in &wp.points {
-        // The median run slept 20 ms; the mean would be 40 or more, the fastest 10, the slowest 90.
+        // The median run slept 40 ms; the mean would be 120 or more, the fastest 20, the
+        // slowest 300.
         assert!(
-            (0.020..0.039).contains(&p.seconds),
+            (0.040..0.110).contains(&p.seconds),
             "dt {}: {} s is not the median run's",
             p.dt,
             p.seconds
