@@ -222,11 +222,18 @@ fn same_report(a: &Value, b: &Value, what: &str) {
 
 #[test]
 fn report_gives_the_same_numbers_at_every_thread_count() {
-    // Wall-derived: each `*seconds`, the frame budget's milliseconds and winners, and the
-    // cheapest method per error level (picked by time). The stability regions, the stable-dt
-    // bisections and the energy runs run in parallel; their numbers must not move.
+    // Wall-derived: each `*seconds`, the frame budget's milliseconds and winners, the
+    // cheapest method per error level (picked by time), and the work-precision sweeps that a
+    // run over the wall-time budget cut short (`stopped_early`). The stability regions, the
+    // stable-dt bisections and the energy runs run in parallel; their numbers must not move.
     let args = ["report", "--quick", "--json", "--out", "{dir}"];
-    let derived = ["ms_per_frame", "winners", "cheapest", "index"];
+    let derived = [
+        "ms_per_frame",
+        "winners",
+        "cheapest",
+        "index",
+        "stopped_early",
+    ];
     let first = assert_same_numbers("report", &args, &derived, same_report);
     assert!(first["stable_dt"].as_array().is_some_and(|a| !a.is_empty()));
 }
