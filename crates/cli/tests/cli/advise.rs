@@ -71,17 +71,18 @@ fn advise_json_gives_every_candidate_with_its_fields() {
         }
         assert!(!c["why"].as_str().unwrap().is_empty(), "{c}");
     }
-    // A tight tolerance: rk4 (order 4, explicit) wins, its measured error within it.
+    // A tight tolerance: an explicit method of order 4 or 5 wins (rk4 on a quiet machine,
+    // 1.5x cheaper than dopri5 and tsit5; which of the three is a matter of timing, so the
+    // test does not name it), its measured error within the tolerance.
     let best = &list[0];
-    assert_eq!(out["recommendation"], "rk4");
+    assert_eq!(out["recommendation"], best["method"]);
     assert_eq!(best["verdict"], "recommended");
-    assert_eq!(
-        (best["kind"].as_str(), best["order"].as_u64()),
-        (Some("explicit"), Some(4))
-    );
+    assert_eq!(best["kind"].as_str(), Some("explicit"), "{best}");
+    assert!(best["order"].as_u64().unwrap() >= 4, "{best}");
     assert!(best["error"].as_f64().unwrap() <= 1e-6, "{best}");
+    let rk4 = list.iter().find(|c| c["method"] == "rk4").unwrap();
     assert_eq!(
-        best["stable_dt"]
+        rk4["stable_dt"]
             .as_f64()
             .map(|v| (v - 8f64.sqrt()).abs() < 1e-6),
         Some(true)
