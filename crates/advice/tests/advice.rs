@@ -86,10 +86,12 @@ fn a_tight_tolerance_on_the_oscillator_gets_a_high_order_explicit_method() {
     // Its measured error against the reference, and the known answer x1 = cos t, both hold.
     let a = best.accuracy.expect("an accuracy run");
     assert!(a.within && a.error <= tolerance, "{a:?}");
-    // Every candidate predicted cheaper lost for a reason other than cost.
+    // Every candidate predicted cheaper lost for a reason other than cost, or ties with the
+    // recommendation (within the cost noise, the tie goes to the method earliest in the
+    // registry, which may be the dearer one).
     for c in &advice.candidates {
         if c.cost_per_simulated_second < best.cost_per_simulated_second {
-            assert!(!c.verdict.usable(), "{c:?}");
+            assert!(!c.verdict.usable() || c.verdict == Verdict::Tie, "{c:?}");
         }
     }
     // Symplectic Euler (order 1) misses by orders of magnitude; no dissipation on |R| = 1.
