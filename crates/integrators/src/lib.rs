@@ -72,7 +72,7 @@ pub use error::{readable_number, AdaptiveError, IntegratorError, StepError};
 
 // Limits: the work bounds of a run and the divergence watch.
 pub use adaptive::{DEFAULT_DT_FLOOR, DEFAULT_MAX_REJECTIONS};
-pub use simulation::{planned_steps, step_count, DivergenceWatch};
+pub use simulation::{planned_steps, step_count, steps_to_cover, DivergenceWatch};
 pub use simulation::{DEFAULT_MAX_STEPS, ENERGY_RISE_FACTOR};
 
 // Running: one schedule (fixed dt or error-controlled) through one entry, with the older

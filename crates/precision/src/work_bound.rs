@@ -3,7 +3,7 @@
 use crate::error::PrecisionError;
 use crate::frame_budget::{BudgetCandidate, FRAME_RATE, REFERENCE_STEPS_PER_FRAME, RUN_TIME};
 use crate::sweep::{start_dt, SweepOptions, ITERATING_START_DT, ITERATION_SWEEP};
-use timestep_integrators::{readable_number, Integrator};
+use timestep_integrators::{readable_number, steps_to_cover, Integrator};
 use timestep_scenes::Scene;
 use timestep_stability::{
     analyse, predicted_dt, search_step_bound, smallest_limit, Limit, ModeAnalysis,
@@ -72,9 +72,9 @@ impl WorkBound {
 }
 
 /// Steps of one fixed-dt run from `t_start` to `t_end` at `dt`, as `planned_steps` counts
-/// them, without a limit: `ceil((t_end - t_start) / dt - 1e-9)` (NaN for a NaN input).
+/// them, without a limit ([`steps_to_cover`]).
 pub fn run_step_bound(t_start: f64, t_end: f64, dt: f64) -> f64 {
-    ((t_end - t_start) / dt - 1e-9).ceil().max(0.0)
+    steps_to_cover(t_end - t_start, dt)
 }
 
 /// Most steps of the points of one fixed-dt sweep over `dts`: each point one run for the

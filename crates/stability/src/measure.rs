@@ -3,7 +3,7 @@
 use crate::limits::{oscillator_limit, Limit};
 use crate::modal::{analyse, ModeAnalysis};
 use crate::StabilityError;
-use timestep_integrators::Integrator;
+use timestep_integrators::{steps_to_cover, Integrator};
 use timestep_scenes::Scene;
 
 /// How runs are classified and how far the bisection goes (see docs/stability.md).
@@ -187,8 +187,7 @@ pub fn check_run(
 /// `max_steps`: `ceil(horizon / dt)`, at least 4 per window (so every run gets the same
 /// growth test).
 fn requested_steps(horizon: f64, dt: f64, options: &MeasureOptions) -> f64 {
-    (horizon / dt - 1e-9)
-        .ceil()
+    steps_to_cover(horizon, dt)
         .max(1.0)
         .max(4.0 * options.windows.max(2) as f64)
 }

@@ -6,9 +6,16 @@ use crate::StepError;
 /// sensible dt (cloth-128 at 1e-6 s for 1 s is 1e6 steps), and few enough to refuse a typo.
 pub const DEFAULT_MAX_STEPS: usize = 1_000_000_000;
 
-/// Number of steps to reach `duration` with step `dt`: `ceil(duration / dt - 1e-9)`.
+/// Steps to cover `duration` with step `dt`, as a float (an absurd request counts without
+/// overflow): `ceil(duration / dt - 1e-9)`, at least 0 (also for a NaN quotient). The one
+/// formula of every step count and work bound.
+pub fn steps_to_cover(duration: f64, dt: f64) -> f64 {
+    (duration / dt - 1e-9).ceil().max(0.0)
+}
+
+/// Number of steps to reach `duration` with step `dt`: [`steps_to_cover`] as a count.
 pub fn step_count(duration: f64, dt: f64) -> usize {
-    (duration / dt - 1e-9).ceil().max(0.0) as usize
+    steps_to_cover(duration, dt) as usize
 }
 
 /// The steps of a run from `t_start` to `t_end` with step `dt`, checked before any work:
@@ -36,7 +43,7 @@ pub fn planned_steps(
             });
         }
     }
-    let steps = ((t_end - t_start) / dt - 1e-9).ceil().max(0.0);
+    let steps = steps_to_cover(t_end - t_start, dt);
     if steps.is_nan() || steps > max_steps as f64 {
         return Err(StepError::TooManySteps {
             steps,

@@ -9,7 +9,7 @@ mod schedule;
 mod stepping_loop;
 
 pub(crate) use bounds::StepBudget;
-pub use bounds::{planned_steps, step_count, DEFAULT_MAX_STEPS};
+pub use bounds::{planned_steps, step_count, steps_to_cover, DEFAULT_MAX_STEPS};
 pub(crate) use divergence::is_diverged;
 pub use divergence::{DivergenceWatch, ENERGY_RISE_FACTOR};
 pub use fixed::{simulate, simulate_observed, ObservedEnergy, RunOptions, RunSummary};
