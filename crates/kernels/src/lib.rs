@@ -1,0 +1,17 @@
+//! Per-spring kernels over structure-of-arrays spring data, for time integration in
+//! physics-based animation.
+//!
+//! [`SpringArrays`] holds a list of springs one field per array. The kernels (the damped
+//! spring force, the XPBD and tether passes, projective dynamics' local step) read those
+//! arrays and flat `3n` particle arrays (`x0, y0, z0, x1, ...`). Work is only ever split where
+//! it is independent, so the thread count never changes a bit of a result.
+#![warn(missing_docs)]
+
+/// The crate README's example, run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
+mod arrays;
+
+pub use arrays::SpringArrays;
