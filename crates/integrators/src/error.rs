@@ -33,7 +33,7 @@ pub enum IntegratorError {
         name: String,
     },
     /// A thread count was given for a method without a linear solve.
-    #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2")]
+    #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint, bdf2 and xpbd")]
     NoThreads {
         /// The method name.
         name: String,
@@ -53,6 +53,27 @@ pub enum IntegratorError {
     /// An acceleration for a method without one.
     #[error("method '{name}' has no acceleration: --accelerate applies to projective-dynamics")]
     NoAcceleration {
+        /// The method given.
+        name: String,
+    },
+    /// Tethers for a method other than XPBD.
+    #[error("method '{name}' has no tethers: --tethers applies to xpbd")]
+    NoTethers {
+        /// The method given.
+        name: String,
+    },
+    /// A tether slack that is not a finite number >= 1.
+    #[error("tether slack must be a finite number >= 1, got {slack}")]
+    BadTetherSlack {
+        /// The slack given.
+        slack: f64,
+    },
+    /// Tethers on a system without a pinned particle to tie them to.
+    #[error("tethers need a pinned particle: the system has none")]
+    TethersWithoutPins,
+    /// A constraint order for a method other than XPBD.
+    #[error("method '{name}' has no constraint order: --order applies to xpbd")]
+    NoOrder {
         /// The method given.
         name: String,
     },

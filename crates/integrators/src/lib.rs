@@ -55,7 +55,7 @@ pub use registry::{
 pub use registry::{embedded_pair, embedded_pairs, method_names, pair_names};
 pub use symplectic_euler::SymplecticEuler;
 pub use velocity_verlet::VelocityVerlet;
-pub use xpbd::Xpbd;
+pub use xpbd::{ConstraintOrder, Xpbd, DEFAULT_XPBD_ORDER};
 
 // Options: how the implicit methods solve, the tangent, the error control of the pairs,
 // projective dynamics' constants.

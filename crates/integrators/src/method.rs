@@ -136,6 +136,17 @@ pub trait Integrator: Send + Sync {
         None
     }
 
+    /// The slack of XPBD's tethers when they are on (`None` for every other method and
+    /// without tethers).
+    fn tethers(&self) -> Option<f64> {
+        None
+    }
+
+    /// The order XPBD's passes visit the constraints in (`None` for every other method).
+    fn constraint_order(&self) -> Option<crate::ConstraintOrder> {
+        None
+    }
+
     /// The method as an embedded pair, when it has an error estimate for error-controlled
     /// steps ([`simulate_adaptive`](crate::simulate_adaptive)); `None` for the others.
     fn embedded_pair(&self) -> Option<&crate::ExplicitRk> {

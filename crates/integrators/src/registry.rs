@@ -3,6 +3,7 @@ use crate::{
     IntegratorError, LinearSolverChoice, LinearizedBackwardEuler, MethodKind, ProjectiveDynamics,
     SymplecticEuler, TangentMode, VelocityVerlet, Xpbd,
 };
+use crate::{ConstraintOrder, DEFAULT_XPBD_ORDER};
 
 /// Every method, in the order they are listed: explicit, symplectic, then implicit.
 /// A new method appears in the CLI by being added here.
@@ -26,7 +27,7 @@ pub fn registry_with(
 
 /// What `timestep run` can set on the implicit methods; each `None` keeps every method's own
 /// default.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MethodSettings {
     /// The tangent the implicit methods assemble (`--tangent`).
     pub tangent: Option<TangentMode>,
@@ -38,6 +39,10 @@ pub struct MethodSettings {
     pub iterations: Option<usize>,
     /// Projective dynamics' acceleration (`--accelerate`).
     pub accelerate: Option<Acceleration>,
+    /// XPBD's tether slack (`--tethers`; finite, >= 1).
+    pub tethers: Option<f64>,
+    /// XPBD's constraint order (`--order`).
+    pub order: Option<ConstraintOrder>,
 }
 
 impl MethodSettings {
@@ -60,6 +65,8 @@ pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>
         threads,
         iterations,
         accelerate,
+        tethers,
+        order,
     } = *settings;
     let defaults = ImplicitOptions::default();
     let options = ImplicitOptions {
@@ -96,6 +103,9 @@ pub fn registry_configured(settings: &MethodSettings) -> Vec<Box<dyn Integrator>
         Box::new(Bdf2 { options }),
         Box::new(Xpbd {
             iterations: iterations.unwrap_or(Xpbd::default().iterations),
+            tethers,
+            order: order.unwrap_or(DEFAULT_XPBD_ORDER),
+            threads,
         }),
         Box::new(ProjectiveDynamics {
             iterations: iterations.unwrap_or(ProjectiveDynamics::default().iterations),
@@ -147,7 +157,8 @@ pub fn by_name_with(
 /// every other `by_name*` is a wrapper kept for compatibility). A setting the method has no use
 /// for is an error: a tangent for an explicit method `NoTangent`, a linear solver for a method
 /// without Newton iterations `NoLinearSolver`, threads for a method without a linear solve
-/// `NoThreads`; zero threads is `ZeroThreads`.
+/// `NoThreads`, tethers or an order for a method other than XPBD `NoTethers`, `NoOrder`; zero
+/// threads is `ZeroThreads`, a tether slack that is not finite and >= 1 `BadTetherSlack`.
 pub fn by_name_configured(
     name: &str,
     settings: &MethodSettings,
@@ -189,6 +200,13 @@ pub fn by_name_configured(
     }
     if settings.threads.is_some() && method.threads().is_none() {
         return Err(IntegratorError::NoThreads { name: name.into() });
+    }
+    if settings.tethers.is_some() && method.constraint_order().is_none() {
+        return Err(IntegratorError::NoTethers { name: name.into() });
+    }
+    crate::xpbd::check_tether_slack(settings.tethers)?;
+    if settings.order.is_some() && method.constraint_order().is_none() {
+        return Err(IntegratorError::NoOrder { name: name.into() });
     }
     Ok(method)
 }

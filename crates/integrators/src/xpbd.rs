@@ -6,44 +6,91 @@ use crate::spring_constraints::SpringConstraints;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
 };
+use timestep_kernels::{Colouring, SpringArrays, Tethers, XpbdConstraints};
 use timestep_model::{State, System};
-
-/// Below this fraction of the rest length (or at exactly zero length for a spring of rest
-/// length 0) a spring's ends count as coincident and its constraint is skipped.
-const COINCIDENT: f64 = 1e-12;
 
 /// XPBD with `iterations` Gauss-Seidel passes over the springs per step; one step is one
 /// substep. Spring damping on a spring's own pair is XPBD's constraint damping.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Xpbd {
     /// Gauss-Seidel passes over the springs per step (>= 1; default 1).
     pub iterations: usize,
+    /// Tethers (long-range attachments) of this slack (finite, >= 1) after the passes:
+    /// each free particle kept within `slack` times its initial distance to its nearest
+    /// pinned particles (`docs/methods.md`, "XPBD", "Tethers"); `None` (default): off.
+    pub tethers: Option<f64>,
+    /// The order a pass visits the constraints in (default [`DEFAULT_XPBD_ORDER`]).
+    pub order: ConstraintOrder,
+    /// Threads of the rayon pool the run is given (`timestep run --threads`); the passes
+    /// split large colours across the pool they run in, so this only records the setting.
+    /// `None`: the pool the caller runs the stepper in. The bits never depend on it.
+    pub threads: Option<usize>,
 }
 
-impl Default for Xpbd {
-    fn default() -> Self {
-        Self { iterations: 1 }
+/// The order XPBD's Gauss-Seidel pass visits the constraints in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ConstraintOrder {
+    /// The scene's order (for `cloth-N`, the generator's).
+    #[default]
+    Scene,
+    /// Greedy colours (`docs/methods.md`, "XPBD", "Coloured order"): colour 0, 1, ..., each
+    /// colour in scene order; a colour's constraints are independent.
+    Coloured,
+}
+
+impl ConstraintOrder {
+    /// Every order, in CLI order.
+    pub const ALL: [ConstraintOrder; 2] = [ConstraintOrder::Scene, ConstraintOrder::Coloured];
+
+    /// The CLI name (`scene`, `coloured`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ConstraintOrder::Scene => "scene",
+            ConstraintOrder::Coloured => "coloured",
+        }
     }
 }
 
-/// One constraint as the passes read it: the pair, `1/k`, `c/k` and the rest length.
-#[derive(Debug, Clone, Copy)]
-struct Constraint {
-    i: usize,
-    j: usize,
-    rest_length: f64,
-    /// Compliance per h^-2: `alpha = inv_k / h^2`.
-    inv_k: f64,
-    /// Damping per h^-1: `gamma = c_over_k / h`.
-    c_over_k: f64,
-    /// `w_i + w_j` (1/kg).
-    w_sum: f64,
+/// XPBD's default constraint order: the one place to change it.
+pub const DEFAULT_XPBD_ORDER: ConstraintOrder = ConstraintOrder::Scene;
+
+impl Default for Xpbd {
+    fn default() -> Self {
+        Self {
+            iterations: 1,
+            tethers: None,
+            order: DEFAULT_XPBD_ORDER,
+            threads: None,
+        }
+    }
+}
+
+/// The error of a tether slack that is not a finite number >= 1, if it is one.
+pub(crate) fn check_tether_slack(slack: Option<f64>) -> Result<(), IntegratorError> {
+    match slack {
+        Some(slack) if !(slack.is_finite() && slack >= 1.0) => {
+            Err(IntegratorError::BadTetherSlack { slack })
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The tethers of a stepper: the slack until the first step, then the tethers set up from the
+/// pose that step starts from.
+enum TetherState {
+    Off,
+    Pending(f64),
+    Ready(Tethers),
 }
 
 struct XpbdStepper {
     iterations: usize,
     split: SpringConstraints,
-    constraints: Vec<Constraint>,
+    /// The constraints in the order the passes visit them.
+    constraints: XpbdConstraints,
+    /// Colour starts of the coloured order; `None` in scene order.
+    colour_starts: Option<Vec<usize>>,
+    tethers: TetherState,
     /// Forces of everything that is not a spring (N), flat `3n`.
     f: Vec<f64>,
     x_prev: Vec<f64>,
@@ -67,30 +114,56 @@ impl Integrator for Xpbd {
         Some(self.iterations)
     }
 
+    fn threads(&self) -> Option<usize> {
+        self.threads
+    }
+
+    fn tethers(&self) -> Option<f64> {
+        self.tethers
+    }
+
+    fn constraint_order(&self) -> Option<ConstraintOrder> {
+        Some(self.order)
+    }
+
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
         if self.iterations == 0 {
             return Err(IntegratorError::ZeroIterations { name: "xpbd" });
         }
-        let split = SpringConstraints::new(system);
+        check_tether_slack(self.tethers)?;
         let w = system.particles().inverse_masses();
-        let constraints: Vec<Constraint> = split
-            .springs
-            .iter()
-            .filter(|d| d.spring.k > 0.0 && w[d.spring.i] + w[d.spring.j] > 0.0)
-            .map(|d| Constraint {
-                i: d.spring.i,
-                j: d.spring.j,
-                rest_length: d.spring.rest_length,
-                inv_k: 1.0 / d.spring.k,
-                c_over_k: d.c / d.spring.k,
-                w_sum: w[d.spring.i] + w[d.spring.j],
-            })
-            .collect();
+        let tethers = match self.tethers {
+            None => TetherState::Off,
+            Some(_) if !w.contains(&0.0) => return Err(IntegratorError::TethersWithoutPins),
+            Some(slack) => TetherState::Pending(slack),
+        };
+        let split = SpringConstraints::new(system);
+        let mut springs = SpringArrays::default();
+        for d in &split.springs {
+            let s = &d.spring;
+            springs.push(s.i, s.j, s.k, s.rest_length, d.c);
+        }
+        let scene_order = XpbdConstraints::new(&springs, w);
+        let (constraints, colour_starts) = match self.order {
+            ConstraintOrder::Scene => (scene_order, None),
+            ConstraintOrder::Coloured => {
+                let colouring = Colouring::greedy(
+                    scene_order.first_particles(),
+                    scene_order.second_particles(),
+                );
+                (
+                    scene_order.permuted(&colouring.order),
+                    Some(colouring.starts),
+                )
+            }
+        };
         let n = system.dof();
         Ok(Box::new(XpbdStepper {
             iterations: self.iterations,
             lambda: vec![0.0; constraints.len()],
             constraints,
+            colour_starts,
+            tethers,
             split,
             f: vec![0.0; n],
             x_prev: vec![0.0; n],
@@ -101,33 +174,25 @@ impl Integrator for Xpbd {
 
 impl XpbdStepper {
     /// One Gauss-Seidel pass over the constraints (step 3 of `docs/methods.md`, "XPBD").
-    fn pass(&mut self, x: &mut [f64], w: &[f64], h: f64) {
-        let (inv_h, inv_h2) = (1.0 / h, 1.0 / (h * h));
-        let xp = &self.x_prev;
-        for (c, lambda) in self.constraints.iter().zip(self.lambda.iter_mut()) {
-            let (a, b) = (3 * c.i, 3 * c.j);
-            let d = [x[a] - x[b], x[a + 1] - x[b + 1], x[a + 2] - x[b + 2]];
-            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if l <= COINCIDENT * c.rest_length || l == 0.0 {
-                continue;
+    fn pass(&mut self, x: &mut [f64], h: f64) {
+        match &self.colour_starts {
+            None => self
+                .constraints
+                .pass_in_order(x, &self.x_prev, &mut self.lambda, h),
+            Some(starts) => {
+                self.constraints
+                    .pass_coloured(starts, x, &self.x_prev, &mut self.lambda, h)
             }
-            let inv_l = 1.0 / l;
-            let n = [d[0] * inv_l, d[1] * inv_l, d[2] * inv_l];
-            // n . ((x_i - x_prev_i) - (x_j - x_prev_j)): the pair's relative motion this step.
-            let mut motion = 0.0;
-            for k in 0..3 {
-                motion += n[k] * ((x[a + k] - xp[a + k]) - (x[b + k] - xp[b + k]));
-            }
-            let alpha = c.inv_k * inv_h2;
-            let gamma = c.c_over_k * inv_h;
-            let dlambda = -(l - c.rest_length + alpha * *lambda + gamma * motion)
-                / ((1.0 + gamma) * c.w_sum + alpha);
-            *lambda += dlambda;
-            let (si, sj) = (w[c.i] * dlambda, w[c.j] * dlambda);
-            for k in 0..3 {
-                x[a + k] += si * n[k];
-                x[b + k] -= sj * n[k];
-            }
+        }
+    }
+
+    /// The tether pass, setting the tethers up first from `x_start` at the first step.
+    fn tether_pass(&mut self, x_start: &[f64], w: &[f64], x: &mut [f64]) {
+        if let TetherState::Pending(slack) = self.tethers {
+            self.tethers = TetherState::Ready(Tethers::new(x_start, w, slack));
+        }
+        if let TetherState::Ready(tethers) = &self.tethers {
+            tethers.project(x);
         }
     }
 }
@@ -175,9 +240,13 @@ impl Stepper for XpbdStepper {
         // 3. lambda = 0, then the passes.
         self.lambda.fill(0.0);
         for _ in 0..self.iterations {
-            self.pass(&mut state.x, w, h);
+            self.pass(&mut state.x, h);
         }
-        // 4. v = (x - x_prev) / h for free particles.
+        // 4. Tethers, when on (the pose the first step starts from is their initial pose).
+        let x_prev = std::mem::take(&mut self.x_prev);
+        self.tether_pass(&x_prev, w, &mut state.x);
+        self.x_prev = x_prev;
+        // 5. v = (x - x_prev) / h for free particles.
         let inv_h = 1.0 / h;
         let moved = state.x.chunks_exact(3).zip(self.x_prev.chunks_exact(3));
         for ((v, (x, xp)), &wi) in state.v.chunks_exact_mut(3).zip(moved).zip(w) {

@@ -13,8 +13,9 @@ use std::hint::black_box;
 use std::sync::atomic::{AtomicU64, Ordering};
 use timestep_integrators::{
     by_name, by_name_with_tangent, registry, simulate, simulate_observed, Acceleration,
-    BackwardEuler, Bdf2, EnergyLedger, ImplicitOptions, Integrator, LinearizedBackwardEuler,
-    MethodKind, ProjectiveDynamics, RunOptions, Stepper, TangentMode, Xpbd,
+    BackwardEuler, Bdf2, ConstraintOrder, EnergyLedger, ImplicitOptions, Integrator,
+    LinearizedBackwardEuler, MethodKind, ProjectiveDynamics, RunOptions, Stepper, TangentMode,
+    Xpbd,
 };
 use timestep_model::{State, System};
 use timestep_scenes::{builtin, Scene};
@@ -154,7 +155,18 @@ fn every_method_with_its_defaults(cloth: &Scene) {
 /// XPBD with several passes and projective dynamics under every acceleration (the registry
 /// has their defaults only), at 1/60 s; the first step of Chebyshev runs its calibration.
 fn position_based_options(cloth: &Scene) {
-    let mut methods: Vec<Box<dyn Integrator>> = vec![Box::new(Xpbd { iterations: 3 })];
+    let mut methods: Vec<Box<dyn Integrator>> = vec![Box::new(Xpbd {
+        iterations: 3,
+        ..Xpbd::default()
+    })];
+    for order in ConstraintOrder::ALL {
+        methods.push(Box::new(Xpbd {
+            iterations: 2,
+            tethers: Some(1.0),
+            order,
+            ..Xpbd::default()
+        }));
+    }
     for accelerate in Acceleration::ALL {
         methods.push(Box::new(ProjectiveDynamics {
             iterations: 7,
@@ -165,9 +177,49 @@ fn position_based_options(cloth: &Scene) {
         let mut stepper = method.init(&cloth.system).unwrap();
         let mut state = cloth.initial.clone();
         let (n, _) = warm_steps(stepper.as_mut(), &cloth.system, &mut state, 1.0 / 60.0, 20);
-        let label = format!("{} {:?}", method.info().name, method.acceleration());
+        let label = format!(
+            "{} {:?} {:?} {:?}",
+            method.info().name,
+            method.acceleration(),
+            method.tethers(),
+            method.constraint_order()
+        );
         assert_eq!(n, 0, "{label}: {n} allocations in 20 steps");
     }
+}
+
+/// XPBD in coloured order with tethers on cloth-64 inside a rayon pool of two threads, where
+/// the large colours and the tether slots are split across both (with the `parallel`
+/// feature; without it the same path runs on one thread). Every thread's allocations count.
+fn xpbd_split_across_two_threads() {
+    let cloth = builtin("cloth-64").unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let method = Xpbd {
+        tethers: Some(1.0),
+        order: ConstraintOrder::Coloured,
+        ..Xpbd::default()
+    };
+    let mut stepper = method.init(&cloth.system).unwrap();
+    let mut state = cloth.initial.clone();
+    let dt = 1.0 / 600.0;
+    pool.install(|| stepper.step(&cloth.system, &mut state, dt).unwrap());
+    // The pool's threads settle after their first jobs before the count starts.
+    pool.install(|| stepper.step(&cloth.system, &mut state, dt).unwrap());
+    let (n, ()) = counted_on_all_threads(|| {
+        pool.install(|| {
+            for _ in 0..10 {
+                stepper.step(&cloth.system, &mut state, dt).unwrap();
+            }
+        })
+    });
+    assert!(state.is_finite());
+    assert_eq!(
+        n, 0,
+        "xpbd coloured with tethers on two threads: {n} allocations in 10 steps"
+    );
 }
 
 /// Every implicit method under every tangent mode. `Exact` with spring damping (cloth) has an
@@ -406,6 +458,7 @@ fn no_path_users_hit_allocates_after_set_up() {
     let pendulum = builtin("pendulum").unwrap();
     every_method_with_its_defaults(&cloth);
     position_based_options(&cloth);
+    xpbd_split_across_two_threads();
     every_tangent_mode(&cloth, &pendulum);
     retried_half_steps(&pendulum);
     cholesky_fallback();

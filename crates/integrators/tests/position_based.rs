@@ -255,7 +255,12 @@ fn zero_iterations_and_misplaced_options_are_refused() {
         "{err:?}"
     );
     let (system, _) = oscillator(1.0, 0.0, 1.0);
-    assert!(Xpbd { iterations: 0 }.init(&system).is_err());
+    assert!(Xpbd {
+        iterations: 0,
+        ..Xpbd::default()
+    }
+    .init(&system)
+    .is_err());
     let pd = by_name_configured(
         "projective-dynamics",
         &settings(Some(7), Some(Acceleration::None)),

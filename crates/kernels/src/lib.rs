@@ -13,5 +13,12 @@
 struct ReadmeDoctests;
 
 mod arrays;
+mod colouring;
+mod shared;
+mod tethers;
+mod xpbd_pass;
 
 pub use arrays::SpringArrays;
+pub use colouring::Colouring;
+pub use tethers::{Tethers, MAX_TETHERS_PER_PARTICLE, TETHER_SPLIT_MIN_PARTICLES};
+pub use xpbd_pass::{XpbdConstraints, COINCIDENT, XPBD_SPLIT_MIN_CONSTRAINTS};

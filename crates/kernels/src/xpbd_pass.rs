@@ -1,0 +1,298 @@
+//! One XPBD Gauss-Seidel pass over compliant distance constraints (Macklin, Müller, Chentanez
+//! 2016), in the constraints' own order or colour by colour. Formulas: `docs/methods.md`,
+//! "XPBD", step 3.
+use crate::shared::SharedPositions;
+use crate::SpringArrays;
+use std::ops::Range;
+
+/// Below this fraction of the rest length (or at exactly zero length for a constraint of rest
+/// length 0) a constraint's ends count as coincident and the constraint is skipped.
+pub const COINCIDENT: f64 = 1e-12;
+
+/// Constraints a colour needs before the coloured pass splits it across two threads of the
+/// current rayon pool (feature `parallel`). Measured on cloth-64 (docs/benchmarks.md,
+/// "Kernels: XPBD and tethers").
+pub const XPBD_SPLIT_MIN_CONSTRAINTS: usize = 1024;
+
+/// Constraints solved together: gathered, solved lanes at a time, then scattered.
+const LANES: usize = 8;
+
+/// XPBD's distance constraints in structure-of-arrays order: constraint `s` keeps particles
+/// `i[s]` and `j[s]` at `rest_length[s]` with compliance `inv_k[s] / h^2` and damping
+/// `c_over_k[s] / h`; `w_i`, `w_j` are the particles' inverse masses (1/kg).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct XpbdConstraints {
+    i: Vec<u32>,
+    j: Vec<u32>,
+    rest_length: Vec<f64>,
+    inv_k: Vec<f64>,
+    c_over_k: Vec<f64>,
+    w_i: Vec<f64>,
+    w_j: Vec<f64>,
+    w_sum: Vec<f64>,
+    /// One more than the largest particle index (0 without constraints).
+    particles: usize,
+}
+
+impl XpbdConstraints {
+    /// The constraints of `springs`, in their order, leaving out every spring with `k <= 0`
+    /// or `w_i + w_j <= 0` (`inverse_masses` per particle, 0 when pinned).
+    ///
+    /// # Panics
+    /// If a spring names a particle that `inverse_masses` does not have.
+    pub fn new(springs: &SpringArrays, inverse_masses: &[f64]) -> Self {
+        let mut c = Self::default();
+        for s in 0..springs.len() {
+            let (i, j, k) = (springs.i[s], springs.j[s], springs.k[s]);
+            let (wi, wj) = (inverse_masses[i as usize], inverse_masses[j as usize]);
+            if k > 0.0 && wi + wj > 0.0 {
+                c.i.push(i);
+                c.j.push(j);
+                c.rest_length.push(springs.rest_length[s]);
+                c.inv_k.push(1.0 / k);
+                c.c_over_k.push(springs.c[s] / k);
+                c.w_i.push(wi);
+                c.w_j.push(wj);
+                c.w_sum.push(wi + wj);
+                c.particles = c.particles.max(i.max(j) as usize + 1);
+            }
+        }
+        c
+    }
+
+    /// The same constraints visited in `order` (indices into these constraints).
+    ///
+    /// # Panics
+    /// If an index of `order` is out of range.
+    pub fn permuted(&self, order: &[u32]) -> Self {
+        let pick = |v: &[f64]| order.iter().map(|&s| v[s as usize]).collect();
+        Self {
+            i: order.iter().map(|&s| self.i[s as usize]).collect(),
+            j: order.iter().map(|&s| self.j[s as usize]).collect(),
+            rest_length: pick(&self.rest_length),
+            inv_k: pick(&self.inv_k),
+            c_over_k: pick(&self.c_over_k),
+            w_i: pick(&self.w_i),
+            w_j: pick(&self.w_j),
+            w_sum: pick(&self.w_sum),
+            particles: self.particles,
+        }
+    }
+
+    /// Number of constraints.
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// True when there are no constraints.
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+
+    /// First particles of the constraints, in their order.
+    pub fn first_particles(&self) -> &[u32] {
+        &self.i
+    }
+
+    /// Second particles of the constraints, in their order.
+    pub fn second_particles(&self) -> &[u32] {
+        &self.j
+    }
+
+    /// One Gauss-Seidel pass in the constraints' order over positions `x` (flat `3n`), with
+    /// `x_prev` the positions at the start of the step, `lambda` one multiplier per constraint
+    /// and `h` the step (s).
+    ///
+    /// # Panics
+    /// If `x`, `x_prev` or `lambda` is shorter than the constraints need.
+    pub fn pass_in_order(&self, x: &mut [f64], x_prev: &[f64], lambda: &mut [f64], h: f64) {
+        self.check_lengths(x, x_prev, lambda);
+        let step = StepCoefficients::new(h);
+        for (s, lambda) in lambda.iter_mut().enumerate().take(self.len()) {
+            let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
+            let d = [x[a] - x[b], x[a + 1] - x[b + 1], x[a + 2] - x[b + 2]];
+            let r = [
+                (x[a] - x_prev[a]) - (x[b] - x_prev[b]),
+                (x[a + 1] - x_prev[a + 1]) - (x[b + 1] - x_prev[b + 1]),
+                (x[a + 2] - x_prev[a + 2]) - (x[b + 2] - x_prev[b + 2]),
+            ];
+            let (l, n, dlambda) = self.solve_one(s, d, r, *lambda, step);
+            if skipped(l, self.rest_length[s]) {
+                continue;
+            }
+            *lambda += dlambda;
+            let (si, sj) = (self.w_i[s] * dlambda, self.w_j[s] * dlambda);
+            for k in 0..3 {
+                x[a + k] += si * n[k];
+                x[b + k] -= sj * n[k];
+            }
+        }
+    }
+
+    /// One Gauss-Seidel pass colour by colour: the constraints `starts[c]..starts[c + 1]`
+    /// form colour `c` and share no particle (a [`Colouring`](crate::Colouring) of these
+    /// constraints, permuted by its order, gives both). The result is the bits of
+    /// [`XpbdConstraints::pass_in_order`]; a colour of [`XPBD_SPLIT_MIN_CONSTRAINTS`] or more
+    /// is split across two threads of the current rayon pool (feature `parallel`).
+    ///
+    /// # Panics
+    /// If `starts` does not run from 0 to the number of constraints without decreasing, or a
+    /// slice is too short. A colour whose constraints share a particle gives wrong results.
+    pub fn pass_coloured(
+        &self,
+        starts: &[usize],
+        x: &mut [f64],
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        h: f64,
+    ) {
+        self.check_lengths(x, x_prev, lambda);
+        assert!(
+            starts.first().map_or(true, |&s| s == 0)
+                && starts.windows(2).all(|w| w[0] <= w[1])
+                && starts.last().copied().unwrap_or(0) == self.len(),
+            "colour starts run from 0 to the number of constraints"
+        );
+        let step = StepCoefficients::new(h);
+        let x = SharedPositions::new(x);
+        for w in starts.windows(2) {
+            let range = w[0]..w[1];
+            self.project_colour(range.clone(), x, x_prev, &mut lambda[range], step);
+        }
+    }
+
+    fn check_lengths(&self, x: &[f64], x_prev: &[f64], lambda: &[f64]) {
+        assert!(
+            x.len() >= 3 * self.particles
+                && x_prev.len() >= 3 * self.particles
+                && lambda.len() >= self.len(),
+            "positions of {} particles and {} multipliers",
+            self.particles,
+            self.len()
+        );
+    }
+
+    /// One colour, in two halves on two threads when it is large enough.
+    fn project_colour(
+        &self,
+        range: Range<usize>,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        step: StepCoefficients,
+    ) {
+        #[cfg(feature = "parallel")]
+        if crate::shared::worth_splitting(range.len(), XPBD_SPLIT_MIN_CONSTRAINTS) {
+            let mid = range.start + (range.len() / 2).next_multiple_of(LANES);
+            let (low, high) = lambda.split_at_mut(mid - range.start);
+            rayon::join(
+                || self.project_independent(range.start..mid, x, x_prev, low, step),
+                || self.project_independent(mid..range.end, x, x_prev, high, step),
+            );
+            return;
+        }
+        self.project_independent(range, x, x_prev, lambda, step);
+    }
+
+    /// Constraints `range`, which share no particle, `LANES` at a time: gather every
+    /// constraint's ends, solve them all, then scatter (the bits of one at a time, since no
+    /// constraint reads what another writes).
+    fn project_independent(
+        &self,
+        range: Range<usize>,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        step: StepCoefficients,
+    ) {
+        let mut start = range.start;
+        for lambda in lambda.chunks_mut(LANES) {
+            let m = lambda.len();
+            let mut d = [[0.0; 3]; LANES];
+            let mut r = [[0.0; 3]; LANES];
+            for t in 0..m {
+                let (a, b) = (
+                    3 * self.i[start + t] as usize,
+                    3 * self.j[start + t] as usize,
+                );
+                for k in 0..3 {
+                    // SAFETY: `check_lengths` bounds every index; a colour's constraints
+                    // share no particle, so no other thread touches a or b.
+                    let (xa, xb) = unsafe { (x.get(a + k), x.get(b + k)) };
+                    d[t][k] = xa - xb;
+                    r[t][k] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
+                }
+            }
+            let mut solved = [(0.0, [0.0; 3], 0.0); LANES];
+            for t in 0..m {
+                solved[t] = self.solve_one(start + t, d[t], r[t], lambda[t], step);
+            }
+            for t in 0..m {
+                let s = start + t;
+                let (l, n, dlambda) = solved[t];
+                if skipped(l, self.rest_length[s]) {
+                    continue;
+                }
+                lambda[t] += dlambda;
+                let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
+                let (si, sj) = (self.w_i[s] * dlambda, self.w_j[s] * dlambda);
+                for (k, nk) in n.iter().enumerate() {
+                    // SAFETY: as above.
+                    unsafe {
+                        x.set(a + k, x.get(a + k) + si * nk);
+                        x.set(b + k, x.get(b + k) - sj * nk);
+                    }
+                }
+            }
+            start += m;
+        }
+    }
+
+    /// Constraint `s` with ends `d = x_i - x_j`, relative motion `r` this step and multiplier
+    /// `lambda`: its length, direction and `dlambda`.
+    #[inline(always)]
+    fn solve_one(
+        &self,
+        s: usize,
+        d: [f64; 3],
+        r: [f64; 3],
+        lambda: f64,
+        step: StepCoefficients,
+    ) -> (f64, [f64; 3], f64) {
+        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let inv_l = 1.0 / l;
+        let n = [d[0] * inv_l, d[1] * inv_l, d[2] * inv_l];
+        // n . ((x_i - x_prev_i) - (x_j - x_prev_j)): the pair's relative motion this step.
+        let mut motion = 0.0;
+        for k in 0..3 {
+            motion += n[k] * r[k];
+        }
+        let alpha = self.inv_k[s] * step.inv_h2;
+        let gamma = self.c_over_k[s] * step.inv_h;
+        let dlambda = -(l - self.rest_length[s] + alpha * lambda + gamma * motion)
+            / ((1.0 + gamma) * self.w_sum[s] + alpha);
+        (l, n, dlambda)
+    }
+}
+
+/// True when a constraint of length `l` and rest length `rest` has coincident ends.
+#[inline(always)]
+fn skipped(l: f64, rest: f64) -> bool {
+    l <= COINCIDENT * rest || l == 0.0
+}
+
+/// `1/h` and `1/h^2` of a step.
+#[derive(Debug, Clone, Copy)]
+struct StepCoefficients {
+    inv_h: f64,
+    inv_h2: f64,
+}
+
+impl StepCoefficients {
+    fn new(h: f64) -> Self {
+        Self {
+            inv_h: 1.0 / h,
+            inv_h2: 1.0 / (h * h),
+        }
+    }
+}
