@@ -6,13 +6,20 @@
 //!   target <= 10 ms and <= 55x `baseline/plain-loop/cloth-64`;
 //! - `setup/projective-dynamics/cloth-64`: `init` and the first step (the factorization and
 //!   one plain iteration), target <= 30 ms.
+//! - `xpbd-substep/{scene,coloured}-{1,2}t/cloth-64`: one XPBD substep (1/600 s, one pass) in
+//!   scene and coloured order on pools of 1 and 2 threads (issue 27: <= 150 us on 1 thread,
+//!   <= 80 us on 2; `scene-1t` is the loop before the kernels), and with tethers
+//!   (`coloured-tethers-2t`);
+//! - `tether-pass/{1,2}t/cloth-64`: the tether pass alone (2 pins), target <= 15 us.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::time::Duration;
 use timestep_benches::groups::baseline::plain_loop_body;
-use timestep_benches::groups::position_based::{setup_body, step_body, FRAME};
+use timestep_benches::groups::position_based::{
+    setup_body, step_body, tether_pass_body, xpbd_body, FRAME,
+};
 use timestep_benches::groups::step;
 use timestep_benches::scene;
-use timestep_integrators::Acceleration;
+use timestep_integrators::{Acceleration, ConstraintOrder};
 
 const SCENE: &str = "cloth-64";
 const EXPLICIT_DT: f64 = 7e-5;
@@ -41,6 +48,21 @@ fn position_based(c: &mut Criterion) {
             setup_body(SCENE),
         ),
     ];
+    for order in ConstraintOrder::ALL {
+        for threads in [1, 2] {
+            let id = format!("{}-{threads}t", order.as_str());
+            bodies.push(("xpbd-substep", id, xpbd_body(SCENE, order, None, threads)));
+        }
+    }
+    bodies.push((
+        "xpbd-substep",
+        "coloured-tethers-2t".to_string(),
+        xpbd_body(SCENE, ConstraintOrder::Coloured, Some(1.0), 2),
+    ));
+    for threads in [1, 2] {
+        let id = format!("{threads}t");
+        bodies.push(("tether-pass", id, tether_pass_body(SCENE, threads)));
+    }
     for accelerate in Acceleration::ALL {
         let id = format!("projective-dynamics-{}", accelerate.as_str());
         bodies.push(("step", id, step_body(SCENE, 10, accelerate)));

@@ -3,7 +3,8 @@
 use crate::case::Body;
 use crate::{scene, time_steps, warmed};
 use std::time::{Duration, Instant};
-use timestep_integrators::{Acceleration, Integrator, ProjectiveDynamics};
+use timestep_integrators::{Acceleration, ConstraintOrder, Integrator, ProjectiveDynamics, Xpbd};
+use timestep_kernels::Tethers;
 
 /// One frame at 60 frames per second (s).
 pub const FRAME: f64 = 1.0 / 60.0;
@@ -54,5 +55,66 @@ pub fn setup_body(scene_name: &str) -> Body {
             std::hint::black_box(&state);
         }
         total
+    })
+}
+
+/// Time single XPBD substeps (1/600 s, one pass) in `order`, with or without tethers of slack
+/// 1, inside a rayon pool of `threads` threads, from the state 2 steps in.
+pub fn xpbd_body(
+    scene_name: &str,
+    order: ConstraintOrder,
+    tethers: Option<f64>,
+    threads: usize,
+) -> Body {
+    let sc = scene(scene_name);
+    let method = Xpbd {
+        order,
+        tethers,
+        ..Xpbd::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool");
+    let (mut stepper, start) = pool.install(|| warmed(&sc, &method, FRAME / 10.0, 2));
+    let (mut state, mut taken) = (start.clone(), 0);
+    Box::new(move |iters| {
+        pool.install(|| {
+            time_steps(
+                stepper.as_mut(),
+                &sc.system,
+                &start,
+                &mut state,
+                &mut taken,
+                FRAME / 10.0,
+                iters,
+            )
+        })
+    })
+}
+
+/// Time the tether pass alone (slack 1) on `scene_name` inside a pool of `threads` threads,
+/// each pass from the state after 60 plain XPBD substeps (1/600 s; restored untimed).
+pub fn tether_pass_body(scene_name: &str, threads: usize) -> Body {
+    let sc = scene(scene_name);
+    let (_, stretched) = warmed(&sc, &Xpbd::default(), FRAME / 10.0, 60);
+    let tethers = Tethers::new(&sc.initial.x, sc.system.particles().inverse_masses(), 1.0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool");
+    let mut x = stretched.x.clone();
+    Box::new(move |iters| {
+        pool.install(|| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                x.copy_from_slice(&stretched.x);
+                let t0 = Instant::now();
+                tethers.project(&mut x);
+                total += t0.elapsed();
+                std::hint::black_box(&x);
+            }
+            total
+        })
     })
 }

@@ -1,10 +1,12 @@
 //! The flags of `timestep run`, and the one place where the method flags map into the
 //! methods' settings.
-use super::flags::{AccelerateArg, Check, Checked, Every, LinearSolverArg, Tangent};
+use super::flags::{AccelerateArg, Check, Checked, Every, LinearSolverArg, OrderArg, Tangent};
 use crate::output::OutFormat;
 use clap::Args;
 use std::path::PathBuf;
-use timestep_integrators::{Acceleration, LinearSolverChoice, MethodSettings, TangentMode};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, LinearSolverChoice, MethodSettings, TangentMode,
+};
 
 /// Arguments of `timestep run`.
 #[derive(Args, Debug)]
@@ -79,8 +81,9 @@ pub struct RunArgs {
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
     /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
-    /// the large supernodes; default 1). The results are the same bits for any count; see
-    /// docs/newton.md, "Threads".
+    /// the large supernodes; default 1), and of xpbd's passes (large colours and tether slots
+    /// split across them; default 2, see docs/methods.md, "XPBD"). The results are the same
+    /// bits for any count; see docs/newton.md, "Threads".
     #[arg(long)]
     pub(crate) threads: Option<usize>,
     /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and
@@ -91,6 +94,16 @@ pub struct RunArgs {
     /// see docs/methods.md, "Projective dynamics".
     #[arg(long, value_enum)]
     pub(crate) accelerate: Option<AccelerateArg>,
+    /// xpbd only: tethers (long-range attachments) of this slack, a finite number >= 1: each
+    /// free particle kept within SLACK times its initial distance to its nearest (up to 4)
+    /// pinned particles; needs a pinned particle. See docs/methods.md, "XPBD", "Tethers".
+    #[arg(long, value_name = "SLACK", allow_hyphen_values = true,
+        value_parser = Checked(Check::TetherSlack))]
+    pub(crate) tethers: Option<f64>,
+    /// xpbd only: the order of the constraints in a pass: scene or coloured (default scene);
+    /// see docs/methods.md, "XPBD", "Coloured order".
+    #[arg(long, value_enum)]
+    pub(crate) order: Option<OrderArg>,
 }
 
 impl RunArgs {
@@ -137,6 +150,8 @@ impl RunArgs {
             threads: self.threads,
             iterations: self.iterations,
             accelerate: self.accelerate.map(Acceleration::from),
+            tethers: self.tethers,
+            order: self.order.map(ConstraintOrder::from),
         }
     }
 }

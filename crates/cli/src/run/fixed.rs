@@ -43,18 +43,46 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         Some(path) => Some(frame_writer(path, args, scene)?),
         None => None,
     };
-    let mut result = execute(
-        scene,
-        integrator.as_ref(),
-        dt,
-        t_end,
-        writer.as_mut().map(|w| (w, args.every())),
-        true,
-        args.work.max_steps,
-    )?;
+    let threads = xpbd_threads(integrator.as_ref());
+    let (method, frames) = (integrator.as_ref(), writer.as_mut());
+    let run = move || {
+        execute(
+            scene,
+            method,
+            dt,
+            t_end,
+            frames.map(|w| (w, args.every())),
+            true,
+            args.work.max_steps,
+        )
+    };
+    let mut result = match threads {
+        // xpbd's kernels split large colours across the pool they run in: N threads.
+        Some(threads) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .context("--threads: the thread pool")?;
+            let mut result = pool.install(run)?;
+            result.threads = Some(threads);
+            result
+        }
+        None => run()?,
+    };
     result.out = writer.map(FrameWriter::finish).transpose()?;
     result.print(args.json)?;
     Ok(Outcome::of(&result, args.allow_divergence))
+}
+
+/// Threads of xpbd's run when it runs without `--threads` (docs/methods.md, "XPBD").
+pub const XPBD_DEFAULT_THREADS: usize = 2;
+
+/// The threads of the pool an xpbd run gets (`--threads`, else [`XPBD_DEFAULT_THREADS`]);
+/// `None` for every other method.
+fn xpbd_threads(integrator: &dyn Integrator) -> Option<usize> {
+    integrator
+        .constraint_order()
+        .map(|_| integrator.threads().unwrap_or(XPBD_DEFAULT_THREADS))
 }
 
 /// Run `scene` with `method` and return the JSON result (and write `out` if given); with

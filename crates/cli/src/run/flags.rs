@@ -3,7 +3,9 @@
 //! naming its flag; and the choices that map into the methods' settings.
 use clap::builder::TypedValueParser;
 use clap::error::ErrorKind;
-use timestep_integrators::{Acceleration, LinearSolverChoice, TangentMode, Tolerances};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, IntegratorError, LinearSolverChoice, TangentMode, Tolerances,
+};
 
 /// Check a positive finite number given on the command line.
 pub fn positive(flag: &str, value: f64) -> anyhow::Result<f64> {
@@ -32,6 +34,8 @@ pub enum Check {
     Rtol,
     /// An absolute tolerance (`--atol`).
     Atol,
+    /// XPBD's tether slack (`--tethers`: finite, >= 1).
+    TetherSlack,
 }
 
 impl Check {
@@ -49,6 +53,11 @@ impl Check {
             Check::Atol => Tolerances::new(1.0, value)
                 .map(|_| value)
                 .map_err(|e| format!("--atol: {e}")),
+            Check::TetherSlack if value.is_finite() && value >= 1.0 => Ok(value),
+            Check::TetherSlack => Err(format!(
+                "--tethers: {}",
+                IntegratorError::BadTetherSlack { slack: value }
+            )),
         }
     }
 }
@@ -169,6 +178,24 @@ impl From<AccelerateArg> for Acceleration {
             AccelerateArg::None => Acceleration::None,
             AccelerateArg::Chebyshev => Acceleration::Chebyshev,
             AccelerateArg::Lbfgs => Acceleration::Lbfgs,
+        }
+    }
+}
+
+/// The `--order` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum OrderArg {
+    /// The scene's order.
+    Scene,
+    /// Greedy colours, each in scene order.
+    Coloured,
+}
+
+impl From<OrderArg> for ConstraintOrder {
+    fn from(o: OrderArg) -> Self {
+        match o {
+            OrderArg::Scene => ConstraintOrder::Scene,
+            OrderArg::Coloured => ConstraintOrder::Coloured,
         }
     }
 }

@@ -6,8 +6,8 @@ use crate::output::Written;
 use anyhow::Result;
 use serde::Serialize;
 use timestep_integrators::{
-    Acceleration, EnergyLedger, Integrator, LinearSolverChoice, ScheduledSummary, TangentMode,
-    Tolerances,
+    Acceleration, ConstraintOrder, EnergyLedger, Integrator, LinearSolverChoice, ScheduledSummary,
+    TangentMode, Tolerances,
 };
 use timestep_precision::SceneRun;
 use timestep_scenes::Scene;
@@ -29,6 +29,10 @@ pub struct RunJson {
     /// Projective dynamics' acceleration (`none`, `chebyshev`, `lbfgs`; absent otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accelerate: Option<&'static str>,
+    /// XPBD's tether slack, null when tethers are off (and for every other method).
+    pub tethers: Option<f64>,
+    /// XPBD's constraint order (`scene`, `coloured`), null for every other method.
+    pub order: Option<&'static str>,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -144,6 +148,8 @@ impl RunJson {
             threads: integrator.threads(),
             iterations: integrator.iterations(),
             accelerate: integrator.acceleration().map(Acceleration::as_str),
+            tethers: integrator.tethers(),
+            order: integrator.constraint_order().map(ConstraintOrder::as_str),
             dt: 0.0,
             steps: run.summary.steps(),
             t_end,

@@ -9,6 +9,7 @@ mod determinism_timed;
 mod errors;
 mod export;
 mod issue_022_command_line;
+mod issue_027_tethers_and_order;
 mod methods;
 mod position_based;
 mod render;
