@@ -114,38 +114,35 @@ impl Tethers {
         let x = SharedPositions::new(x);
         let per_slot = self.free.len();
         for k in 0..self.slots {
-            self.project_slot(k * per_slot..(k + 1) * per_slot, x);
+            self.project_slot(k * per_slot, 0..per_slot, x);
         }
     }
 
-    /// One slot's tethers `range`, in two halves on two threads when it is large enough.
-    fn project_slot(&self, range: Range<usize>, x: SharedPositions) {
+    /// The tethers `base + f` for the free particles `f` of `range`, one slot's, in two
+    /// halves on two threads when there are enough.
+    fn project_slot(&self, base: usize, range: Range<usize>, x: SharedPositions) {
         #[cfg(feature = "parallel")]
         if crate::shared::worth_splitting(range.len(), TETHER_SPLIT_MIN_PARTICLES) {
             let mid = range.start + (range.len() / 2).next_multiple_of(LANES);
             rayon::join(
-                || self.project_independent(range.start..mid, x),
-                || self.project_independent(mid..range.end, x),
+                || self.project_independent(base, range.start..mid, x),
+                || self.project_independent(base, mid..range.end, x),
             );
             return;
         }
-        self.project_independent(range, x);
+        self.project_independent(base, range, x);
     }
 
-    /// Tethers `range` of one slot (distinct free particles), `LANES` at a time.
-    fn project_independent(&self, range: Range<usize>, x: SharedPositions) {
-        let free_count = self.free.len();
+    /// The tethers `base + f`, `f` in `range` (distinct free particles), `LANES` at a time.
+    fn project_independent(&self, base: usize, range: Range<usize>, x: SharedPositions) {
         let mut start = range.start;
         while start < range.end {
             let m = LANES.min(range.end - start);
             let mut d = [[0.0; 3]; LANES];
             let mut xp = [[0.0; 3]; LANES];
             for t in 0..m {
-                let s = start + t;
-                let (a, p) = (
-                    3 * self.free[s % free_count] as usize,
-                    3 * self.pin[s] as usize,
-                );
+                let (f, s) = (start + t, base + start + t);
+                let (a, p) = (3 * self.free[f] as usize, 3 * self.pin[s] as usize);
                 for k in 0..3 {
                     // SAFETY: every index is below `self.particles` (asserted against
                     // `x.len()` in `project`); a slot holds each free particle once and
@@ -159,12 +156,12 @@ impl Tethers {
             let mut scale = [0.0; LANES];
             for t in 0..m {
                 l[t] = (d[t][0] * d[t][0] + d[t][1] * d[t][1] + d[t][2] * d[t][2]).sqrt();
-                scale[t] = self.rest_length[start + t] / l[t];
+                scale[t] = self.rest_length[base + start + t] / l[t];
             }
             for t in 0..m {
-                let s = start + t;
+                let (f, s) = (start + t, base + start + t);
                 if l[t] > self.rest_length[s] {
-                    let a = 3 * self.free[s % free_count] as usize;
+                    let a = 3 * self.free[f] as usize;
                     for k in 0..3 {
                         // SAFETY: as above.
                         unsafe { x.set(a + k, xp[t][k] + scale[t] * d[t][k]) };

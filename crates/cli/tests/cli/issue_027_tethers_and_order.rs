@@ -111,5 +111,7 @@ fn bad_tethers_and_orders_are_refused_before_any_work() {
         "--tethers",
         "1",
     ];
-    timestep_in(&dir, &args).fails_with(&["tethers need a pinned particle: the system has none"]);
+    timestep_in(&dir, &args).fails_with(&[
+        "setting up xpbd for free: tethers need a pinned particle: the system has none",
+    ]);
 }
