@@ -2,7 +2,8 @@
 //! line charts with edge-flagged points, line charts on linear axes, and two-panel region
 //! figures. Every legend sits in a column of its own beside the plot areas; each SVG records
 //! both boxes ([`Layout::read`]). Plotters' SVG backend draws them; the crates above turn their data into these
-//! chart inputs and know nothing of plotters.
+//! chart inputs and know nothing of plotters. [`number_format`] is the one form of every
+//! number a person reads in timestep's text outputs.
 #![warn(missing_docs)]
 
 mod error;
@@ -10,6 +11,7 @@ mod layout;
 mod legend;
 mod lines;
 mod log_log;
+pub mod number_format;
 mod regions;
 mod style;
 mod ticks;
