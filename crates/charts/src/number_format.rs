@@ -136,7 +136,7 @@ mod tests {
 
     #[test]
     fn shortest_forms_read_back_to_the_same_bits_and_stay_short() {
-        let mut x = 1.234_567_890_123_456_7e-310_f64;
+        let mut x = 1.234_567_890_123_46e-310_f64;
         while x.is_finite() {
             for v in [x, -x, x / 3.0] {
                 let text = shortest_f64(v);
