@@ -1,5 +1,5 @@
 //! Scene sizes printed in docs/benchmarks.md come from the scene and match the counts
-//! `shared/scenes.md` gives for cloth-N: 2N(N-1) structural + 2(N-1)^2 shear + 2N(N-2) bend
+//! docs/scenes.md gives for cloth-N: 2N(N-1) structural + 2(N-1)^2 shear + 2N(N-2) bend
 //! springs, 3 (N^2 - 2) free unknowns (two pinned corners).
 use proptest::prelude::*;
 use timestep_benches::scene_size::{grouped, SceneSize};

@@ -1,6 +1,6 @@
 //! Integration tests of timestep-scenes, one binary; each module says what it covers.
 
-/// Builtin scene definitions and counts (docs/scenes.md, shared/scenes.md).
+/// Builtin scene definitions and counts (docs/scenes.md).
 mod definitions;
 /// Bad inputs: each gives its error variant naming the field.
 mod errors;
