@@ -23,6 +23,13 @@ pub const RUN_TIME: f64 = 2.0;
 /// Reference steps per frame: RK4 at 1/30720 s.
 pub const REFERENCE_STEPS_PER_FRAME: usize = 512;
 
+/// Frames of the probe run each candidate takes before its full run.
+pub const PROBE_FRAMES: usize = 6;
+
+/// A candidate whose probe costs more than this many times the largest budget per frame stops
+/// there: it fits no budget, and its full run would only cost time (its error stays unknown).
+pub const STOP_FACTOR: f64 = 64.0;
+
 /// CPU budgets (ms per frame) of the standard table.
 pub const BUDGETS_MS: [f64; 3] = [1.0, 4.0, 16.0];
 
@@ -49,9 +56,15 @@ pub struct BudgetEntry {
     pub iterations: Option<usize>,
     /// Projective dynamics' acceleration.
     pub accelerate: Option<String>,
-    /// CPU time of stepping per frame (ms), mean over the frames run (thread CPU time where
-    /// the platform gives it, else wall time).
+    /// CPU time of stepping per frame (ms), mean over the frames run: the process's CPU time
+    /// (every thread the run uses) where the platform gives it, else wall time.
     pub ms_per_frame: f64,
+    /// Wall time of stepping per frame (ms), mean over the frames run, at [`threads`](Self::threads).
+    #[serde(default)]
+    pub wall_ms_per_frame: f64,
+    /// Threads of the rayon pool the run stepped in (kernels split their work across it).
+    #[serde(default = "one_thread")]
+    pub threads: usize,
     /// Set-up (`init`) wall time (ms).
     pub setup_ms: f64,
     /// Max particle distance to the reference at [`ERROR_TIME`] (m); `None` if diverged first.
@@ -62,6 +75,11 @@ pub struct BudgetEntry {
     pub kinetic_energy_ratio: Option<f64>,
     /// True when the run met the divergence rule of `timestep run`.
     pub diverged: bool,
+    /// True when the candidate stopped after its [`PROBE_FRAMES`]-frame probe, at over
+    /// [`STOP_FACTOR`] times the largest budget: its times and strain are the probe's, its
+    /// error and KE ratio unknown.
+    #[serde(default)]
+    pub stopped_early: bool,
 }
 
 /// The best a method does within one budget.
@@ -156,8 +174,13 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
     list
 }
 
-/// CPU time of this thread (s): `CLOCK_THREAD_CPUTIME_ID` on Unix, else wall time.
-fn thread_cpu_seconds(wall: &std::time::Instant) -> f64 {
+fn one_thread() -> usize {
+    1
+}
+
+/// CPU time of the process (s), every thread's: `CLOCK_PROCESS_CPUTIME_ID` on Unix, else wall
+/// time. The table's runs are the process's only work while they are timed.
+fn cpu_seconds(wall: &std::time::Instant) -> f64 {
     #[cfg(unix)]
     {
         let mut ts = libc::timespec {
@@ -165,11 +188,23 @@ fn thread_cpu_seconds(wall: &std::time::Instant) -> f64 {
             tv_nsec: 0,
         };
         // SAFETY: `ts` is a valid timespec to write; the clock id is a constant.
-        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0 {
             return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
         }
     }
     wall.elapsed().as_secs_f64()
+}
+
+/// Threads of the rayon pool this runs in (1 without the `parallel` feature).
+fn pool_threads() -> usize {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        1
+    }
 }
 
 /// Largest `| |d| - L | / L` over the springs with a rest length.
@@ -194,6 +229,7 @@ struct FrameMeasures {
     kinetic_sum: f64,
     kinetic_frames: usize,
     stepping_seconds: f64,
+    stepping_wall_seconds: f64,
     frames: usize,
 }
 
@@ -202,6 +238,7 @@ fn measure(
     scene: &Scene,
     method: &dyn Integrator,
     steps_per_frame: usize,
+    run_time: f64,
 ) -> Result<(FrameMeasures, f64, bool), PrecisionError> {
     let frame = 1.0 / FRAME_RATE;
     let dt = frame / steps_per_frame as f64;
@@ -218,28 +255,31 @@ fn measure(
         kinetic_sum: 0.0,
         kinetic_frames: 0,
         stepping_seconds: 0.0,
+        stepping_wall_seconds: 0.0,
         frames: 0,
     };
     let wall = std::time::Instant::now();
-    let mut last = 0.0;
+    let (mut last, mut last_wall) = (0.0, 0.0);
     let run = run_scene(
         scene,
         method,
         Schedule::Fixed { dt },
-        RUN_TIME,
+        run_time,
         DEFAULT_MAX_STEPS,
         &mut |observation, s, _| {
             let Observation::Step(k) = observation else {
                 return;
             };
             if k == 0 {
-                last = thread_cpu_seconds(&wall);
+                last = cpu_seconds(&wall);
+                last_wall = wall.elapsed().as_secs_f64();
                 return;
             }
             if k % steps_per_frame != 0 {
                 return;
             }
-            seen.stepping_seconds += thread_cpu_seconds(&wall) - last;
+            seen.stepping_seconds += cpu_seconds(&wall) - last;
+            seen.stepping_wall_seconds += wall.elapsed().as_secs_f64() - last_wall;
             seen.frames += 1;
             seen.max_strain = seen.max_strain.max(max_strain(&scene.springs, &s.x));
             if k == error_step {
@@ -249,7 +289,8 @@ fn measure(
                 seen.kinetic_sum += scene.system.kinetic_energy(s);
                 seen.kinetic_frames += 1;
             }
-            last = thread_cpu_seconds(&wall);
+            last = cpu_seconds(&wall);
+            last_wall = wall.elapsed().as_secs_f64();
         },
     )
     .map_err(fail)?;
@@ -282,11 +323,14 @@ fn entry(
         iterations: method.iterations(),
         accelerate: method.acceleration().map(|a| a.as_str().to_string()),
         ms_per_frame: 1e3 * seen.stepping_seconds / seen.frames.max(1) as f64,
+        wall_ms_per_frame: 1e3 * seen.stepping_wall_seconds / seen.frames.max(1) as f64,
+        threads: pool_threads(),
         setup_ms: 1e3 * setup,
         error: error.filter(|_| !diverged || seen.positions_at_error_time.is_some()),
         max_strain: seen.max_strain,
         kinetic_energy_ratio: ratio,
         diverged,
+        stopped_early: false,
     }
 }
 
@@ -300,7 +344,7 @@ pub fn frame_budget(
 ) -> Result<FrameBudget, PrecisionError> {
     let rk4 = configured(crate::REFERENCE_METHOD, MethodSettings::default());
     let (reference_seen, setup, diverged) =
-        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME)?;
+        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME, RUN_TIME)?;
     let label = format!("reference: rk4 x{REFERENCE_STEPS_PER_FRAME}");
     let reference = entry(
         label,
@@ -323,18 +367,34 @@ pub fn frame_budget(
             allowed: 0.0,
         })?;
     let k_ref = reference_seen.kinetic_sum / reference_seen.kinetic_frames.max(1) as f64;
+    let stop_ms = STOP_FACTOR * budgets_ms.iter().copied().fold(0.0, f64::max);
+    let probe_time = PROBE_FRAMES as f64 / FRAME_RATE;
     let mut entries = Vec::new();
     for c in candidates {
-        let (seen, setup, diverged) = measure(scene, c.method.as_ref(), c.steps_per_frame)?;
-        let e = entry(
-            c.label.clone(),
-            c.method.as_ref(),
-            c.steps_per_frame,
-            &seen,
-            setup,
-            diverged,
-            Some((&x_ref, k_ref)),
-        );
+        let (method, spf) = (c.method.as_ref(), c.steps_per_frame);
+        let (probe, setup, diverged) = measure(scene, method, spf, probe_time)?;
+        let probe_ms = 1e3 * probe.stepping_seconds / probe.frames.max(1) as f64;
+        let e = if probe_ms > stop_ms && !diverged {
+            let e = entry(c.label.clone(), method, spf, &probe, setup, false, None);
+            BudgetEntry {
+                error: None,
+                kinetic_energy_ratio: None,
+                stopped_early: true,
+                ..e
+            }
+        } else {
+            let (seen, setup, diverged) = measure(scene, method, spf, RUN_TIME)?;
+            let reference = Some((x_ref.as_slice(), k_ref));
+            entry(
+                c.label.clone(),
+                method,
+                spf,
+                &seen,
+                setup,
+                diverged,
+                reference,
+            )
+        };
         progress(&e);
         entries.push(e);
     }
@@ -419,18 +479,26 @@ pub fn frame_budget_markdown(table: &FrameBudget) -> String {
         }
         out.push('\n');
     }
-    out.push_str("\n| candidate | ms/frame | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|\n");
+    out.push_str("\n| candidate | ms/frame | wall ms/frame | threads | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|---|---|\n");
     for e in std::iter::once(&table.reference).chain(&table.entries) {
         out.push_str(&format!(
-            "| {} | {:.3} | {:.1} | {} | {:.3} | {} | {} |\n",
+            "| {} | {:.3} | {:.3} | {} | {:.1} | {} | {:.3} | {} | {} |\n",
             e.label,
             e.ms_per_frame,
+            e.wall_ms_per_frame,
+            e.threads,
             e.setup_ms,
             e.error.map_or("-".to_string(), |v| format!("{v:.2e}")),
             e.max_strain,
             e.kinetic_energy_ratio
                 .map_or("-".to_string(), |v| format!("{v:.2}")),
-            if e.diverged { "yes" } else { "no" }
+            if e.stopped_early {
+                "stopped after its probe"
+            } else if e.diverged {
+                "yes"
+            } else {
+                "no"
+            }
         ));
     }
     out

@@ -23,8 +23,8 @@ pub use cheapest::{cheapest, cheapest_markdown, level_cost, Cheapest, LevelCost,
 pub use error::{PrecisionError, RunFailure};
 pub use frame_budget::{
     frame_budget, frame_budget_markdown, standard_candidates, BudgetBest, BudgetCandidate,
-    BudgetEntry, BudgetVerdict, FrameBudget, BUDGETS_MS, ERROR_TIME, FRAME_RATE,
-    REFERENCE_STEPS_PER_FRAME, RUN_TIME,
+    BudgetEntry, BudgetVerdict, FrameBudget, BUDGETS_MS, ERROR_TIME, FRAME_RATE, PROBE_FRAMES,
+    REFERENCE_STEPS_PER_FRAME, RUN_TIME, STOP_FACTOR,
 };
 pub use points::{write_outputs, write_outputs_from, PointsFile, ReferenceSummary, OUTPUT_FILES};
 pub use reference::{

@@ -1,7 +1,9 @@
 //! Work bounds: the most steps a sweep (or a command made of runs) may take, part by part,
 //! counted before the first run, so an absurd request is refused instead of run.
 use crate::error::PrecisionError;
-use crate::frame_budget::{BudgetCandidate, FRAME_RATE, REFERENCE_STEPS_PER_FRAME, RUN_TIME};
+use crate::frame_budget::{
+    BudgetCandidate, FRAME_RATE, PROBE_FRAMES, REFERENCE_STEPS_PER_FRAME, RUN_TIME,
+};
 use crate::sweep::{start_dt, SweepOptions, ITERATING_START_DT, ITERATION_SWEEP};
 use timestep_integrators::{readable_number, steps_to_cover, Integrator};
 use timestep_scenes::Scene;
@@ -184,8 +186,11 @@ pub fn frame_budget_bound(scene: &Scene, candidates: &[BudgetCandidate]) -> Work
         format!("the rk4 reference x{REFERENCE_STEPS_PER_FRAME}"),
         steps(REFERENCE_STEPS_PER_FRAME),
     );
+    // Each candidate's probe (PROBE_FRAMES frames) and its full run.
+    let probe = |per_frame: usize| per_frame as f64 * PROBE_FRAMES as f64;
     for c in candidates {
-        bound.add(c.label.clone(), steps(c.steps_per_frame));
+        let per_frame = c.steps_per_frame;
+        bound.add(c.label.clone(), steps(per_frame) + probe(per_frame));
     }
     bound
 }

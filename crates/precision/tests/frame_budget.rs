@@ -59,3 +59,22 @@ fn the_table_measures_against_the_reference_and_names_the_lowest_error_within_ea
     assert_eq!(table.budgets[0].winner, None, "nothing fits 1e-9 ms");
     assert_eq!(table.budgets[2].winner.as_deref(), Some("se x40"));
 }
+
+#[test]
+fn a_candidate_far_over_every_budget_stops_after_its_probe() {
+    let scene = builtin("chain-4").unwrap();
+    let candidates = vec![candidate("se x20", "symplectic-euler", 20)];
+    // Every run costs more than STOP_FACTOR x 1e-9 ms a frame: the probe is all it gets.
+    let tiny = frame_budget(&scene, &candidates, &[1e-9], &mut |_| {}).unwrap();
+    let e = &tiny.entries[0];
+    assert!(e.stopped_early, "{e:?}");
+    assert_eq!((e.error, e.kinetic_energy_ratio), (None, None));
+    assert!(e.ms_per_frame > 0.0 && e.wall_ms_per_frame > 0.0, "{e:?}");
+    // Within reach of the budget, the candidate runs in full and is scored.
+    let roomy = frame_budget(&scene, &candidates, &[1e9], &mut |_| {}).unwrap();
+    let e = &roomy.entries[0];
+    assert!(
+        !e.stopped_early && e.error.is_some() && e.kinetic_energy_ratio.is_some(),
+        "{e:?}"
+    );
+}
