@@ -63,9 +63,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
                 .num_threads(threads)
                 .build()
                 .context("--threads: the thread pool")?;
-            let mut result = pool.install(run)?;
-            result.threads = Some(threads);
-            result
+            pool.install(run)?
         }
         None => run()?,
     };

@@ -18,7 +18,7 @@ fn tethers_and_order_are_in_the_json() {
     let plain = xpbd(&[]);
     assert!(plain["tethers"].is_null(), "{plain}");
     assert_eq!(plain["order"], "scene");
-    assert_eq!(plain["threads"], 2, "xpbd's default pool");
+    assert!(plain["threads"].is_null(), "the default pool: {plain}");
     let tethered = xpbd(&["--tethers", "1.05", "--order", "coloured", "--threads", "1"]);
     assert_eq!(tethered["tethers"], 1.05);
     assert_eq!(tethered["order"], "coloured");
