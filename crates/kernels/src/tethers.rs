@@ -138,8 +138,9 @@ impl Tethers {
         let mut start = range.start;
         while start < range.end {
             let m = LANES.min(range.end - start);
-            let mut d = [[0.0; 3]; LANES];
-            let mut xp = [[0.0; 3]; LANES];
+            // Lanes in structure-of-arrays order, so the length and scale loop vectorises.
+            let mut d = [[0.0; LANES]; 3];
+            let mut xp = [[0.0; LANES]; 3];
             for t in 0..m {
                 let (f, s) = (start + t, base + start + t);
                 let (a, p) = (3 * self.free[f] as usize, 3 * self.pin[s] as usize);
@@ -148,23 +149,23 @@ impl Tethers {
                     // `x.len()` in `project`); a slot holds each free particle once and
                     // pinned particles are only read, so no other thread writes `a` or `p`.
                     let (xi, xpk) = unsafe { (x.get(a + k), x.get(p + k)) };
-                    xp[t][k] = xpk;
-                    d[t][k] = xi - xpk;
+                    xp[k][t] = xpk;
+                    d[k][t] = xi - xpk;
                 }
             }
+            let rest = &self.rest_length[base + start..base + start + m];
             let mut l = [0.0; LANES];
             let mut scale = [0.0; LANES];
             for t in 0..m {
-                l[t] = (d[t][0] * d[t][0] + d[t][1] * d[t][1] + d[t][2] * d[t][2]).sqrt();
-                scale[t] = self.rest_length[base + start + t] / l[t];
+                l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
+                scale[t] = rest[t] / l[t];
             }
             for t in 0..m {
-                let (f, s) = (start + t, base + start + t);
-                if l[t] > self.rest_length[s] {
-                    let a = 3 * self.free[f] as usize;
+                if l[t] > rest[t] {
+                    let a = 3 * self.free[start + t] as usize;
                     for k in 0..3 {
                         // SAFETY: as above.
-                        unsafe { x.set(a + k, xp[t][k] + scale[t] * d[t][k]) };
+                        unsafe { x.set(a + k, xp[k][t] + scale[t] * d[k][t]) };
                     }
                 }
             }

@@ -208,8 +208,10 @@ impl XpbdConstraints {
         let mut start = range.start;
         for lambda in lambda.chunks_mut(LANES) {
             let m = lambda.len();
-            let mut d = [[0.0; 3]; LANES];
-            let mut r = [[0.0; 3]; LANES];
+            let end = start + m;
+            // Lanes in structure-of-arrays order, so the solve loop vectorises.
+            let mut d = [[0.0; LANES]; 3];
+            let mut r = [[0.0; LANES]; 3];
             for t in 0..m {
                 let (a, b) = (
                     3 * self.i[start + t] as usize,
@@ -219,32 +221,48 @@ impl XpbdConstraints {
                     // SAFETY: `check_lengths` bounds every index; a colour's constraints
                     // share no particle, so no other thread touches a or b.
                     let (xa, xb) = unsafe { (x.get(a + k), x.get(b + k)) };
-                    d[t][k] = xa - xb;
-                    r[t][k] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
+                    d[k][t] = xa - xb;
+                    r[k][t] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
                 }
             }
-            let mut solved = [(0.0, [0.0; 3], 0.0); LANES];
+            let (rest, inv_k) = (&self.rest_length[start..end], &self.inv_k[start..end]);
+            let (c_over_k, w_sum) = (&self.c_over_k[start..end], &self.w_sum[start..end]);
+            let mut l = [0.0; LANES];
+            let mut n = [[0.0; LANES]; 3];
+            let mut dlambda = [0.0; LANES];
             for t in 0..m {
-                solved[t] = self.solve_one(start + t, d[t], r[t], lambda[t], step);
+                // The operations of `solve_one`, in its order.
+                l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
+                let inv_l = 1.0 / l[t];
+                for (nk, dk) in n.iter_mut().zip(&d) {
+                    nk[t] = dk[t] * inv_l;
+                }
+                let mut motion = 0.0;
+                for (nk, rk) in n.iter().zip(&r) {
+                    motion += nk[t] * rk[t];
+                }
+                let alpha = inv_k[t] * step.inv_h2;
+                let gamma = c_over_k[t] * step.inv_h;
+                dlambda[t] = -(l[t] - rest[t] + alpha * lambda[t] + gamma * motion)
+                    / ((1.0 + gamma) * w_sum[t] + alpha);
             }
             for t in 0..m {
                 let s = start + t;
-                let (l, n, dlambda) = solved[t];
-                if skipped(l, self.rest_length[s]) {
+                if skipped(l[t], rest[t]) {
                     continue;
                 }
-                lambda[t] += dlambda;
+                lambda[t] += dlambda[t];
                 let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
-                let (si, sj) = (self.w_i[s] * dlambda, self.w_j[s] * dlambda);
-                for (k, nk) in n.iter().enumerate() {
+                let (si, sj) = (self.w_i[s] * dlambda[t], self.w_j[s] * dlambda[t]);
+                for k in 0..3 {
                     // SAFETY: as above.
                     unsafe {
-                        x.set(a + k, x.get(a + k) + si * nk);
-                        x.set(b + k, x.get(b + k) - sj * nk);
+                        x.set(a + k, x.get(a + k) + si * n[k][t]);
+                        x.set(b + k, x.get(b + k) - sj * n[k][t]);
                     }
                 }
             }
-            start += m;
+            start = end;
         }
     }
 
