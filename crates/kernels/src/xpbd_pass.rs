@@ -254,11 +254,11 @@ impl XpbdConstraints {
                 lambda[t] += dlambda[t];
                 let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
                 let (si, sj) = (self.w_i[s] * dlambda[t], self.w_j[s] * dlambda[t]);
-                for k in 0..3 {
+                for (k, nk) in n.iter().enumerate() {
                     // SAFETY: as above.
                     unsafe {
-                        x.set(a + k, x.get(a + k) + si * n[k][t]);
-                        x.set(b + k, x.get(b + k) - sj * n[k][t]);
+                        x.set(a + k, x.get(a + k) + si * nk[t]);
+                        x.set(b + k, x.get(b + k) - sj * nk[t]);
                     }
                 }
             }
