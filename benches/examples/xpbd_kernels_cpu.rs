@@ -5,7 +5,8 @@
 //!     cargo run --release -p timestep-benches --example xpbd_kernels_cpu -- [SCENE] [STEPS]
 use timestep_benches::{scene, warmed};
 use timestep_integrators::{ConstraintOrder, Xpbd};
-use timestep_kernels::Tethers;
+use timestep_kernels::{Colouring, Tethers};
+use timestep_model::ForceKind;
 
 /// Nanoseconds this thread has run on a CPU.
 fn thread_cpu_ns() -> u64 {
@@ -22,6 +23,20 @@ fn main() {
     let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let sc = scene(name);
     let dt = 1.0 / 600.0;
+    let (mut i, mut j) = (Vec::new(), Vec::new());
+    for force in sc.system.force_list() {
+        if let ForceKind::Springs(list) | ForceKind::DampedSprings { springs: list, .. } =
+            force.kind()
+        {
+            i.extend(list.iter().map(|s| s.i as u32));
+            j.extend(list.iter().map(|s| s.j as u32));
+        }
+    }
+    let colouring = Colouring::greedy(&i, &j);
+    let sizes: Vec<usize> = (0..colouring.colours())
+        .map(|c| colouring.range(c).len())
+        .collect();
+    println!("{name}: {} springs in {} colours of {sizes:?}", i.len(), sizes.len());
     for round in 0..3 {
         for (label, order, tethers) in [
             ("scene", ConstraintOrder::Scene, None),
