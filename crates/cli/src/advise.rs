@@ -50,7 +50,7 @@ fn budget_command(
     if (args.frame - DEFAULT_FRAME).abs() > 1e-15 || args.tolerance.is_some() {
         bail!("--budget-ms measures at 60 frames per second with its own measures: it takes neither --frame nor --tolerance");
     }
-    let candidates = timestep_precision::standard_candidates();
+    let candidates = timestep_precision::scene_candidates(scene);
     let work = format!("frame budget of {}", scene.name);
     timestep_precision::frame_budget_bound(scene, &candidates)
         .check(&work, args.work.max_steps)

@@ -5,8 +5,8 @@ use crate::error::{PrecisionError, RunFailure};
 use crate::run::run_scene;
 use serde::{Deserialize, Serialize};
 use timestep_integrators::{
-    by_name_configured, Acceleration, Integrator, MethodSettings, Observation, Schedule,
-    DEFAULT_MAX_STEPS,
+    by_name_configured, Acceleration, ConstraintOrder, Integrator, MethodSettings, Observation,
+    Schedule, DEFAULT_MAX_STEPS,
 };
 use timestep_model::Spring;
 use timestep_scenes::Scene;
@@ -56,6 +56,12 @@ pub struct BudgetEntry {
     pub iterations: Option<usize>,
     /// Projective dynamics' acceleration.
     pub accelerate: Option<String>,
+    /// XPBD's tether slack; `None` without tethers and for other methods.
+    #[serde(default)]
+    pub tethers: Option<f64>,
+    /// XPBD's constraint order (`scene` or `coloured`); `None` for other methods.
+    #[serde(default)]
+    pub order: Option<String>,
     /// CPU time of stepping per frame (ms), mean over the frames run: the process's CPU time
     /// (every thread the run uses) where the platform gives it, else wall time.
     pub ms_per_frame: f64,
@@ -121,10 +127,25 @@ fn configured(name: &str, settings: MethodSettings) -> Box<dyn Integrator> {
     by_name_configured(name, &settings).expect("a registry method with valid settings")
 }
 
-/// The standard candidates: symplectic Euler at 20-320 steps per frame, XPBD at 1-40
-/// substeps (and at 5-20 with 2 or 4 passes), backward Euler and linearized backward Euler at one step, projective dynamics
-/// at one step with 5-50 iterations under every acceleration.
-pub fn standard_candidates() -> Vec<BudgetCandidate> {
+/// XPBD substeps per frame of the standard candidates, in both constraint orders.
+pub const XPBD_SUBSTEPS: [usize; 8] = [1, 2, 5, 10, 20, 40, 80, 160];
+
+/// From this many particles on (cloth-64), XPBD also runs at 240 substeps a frame.
+pub const XPBD_240_FROM_PARTICLES: usize = 4096;
+
+/// Tether slacks of the standard candidates (XPBD with long-range attachments).
+pub const TETHER_SLACKS: [f64; 2] = [1.0, 1.05];
+
+/// Substeps per frame of the tethered XPBD candidates.
+pub const TETHER_SUBSTEPS: [usize; 6] = [2, 4, 6, 8, 10, 20];
+
+/// The standard candidates for a scene of `particles` particles, `pinned` of them pinned:
+/// symplectic Euler at 20-320 steps per frame; XPBD at 1-160 substeps (and 240 from
+/// [`XPBD_240_FROM_PARTICLES`] particles on) in each constraint order, at 5-20 with 2 or 4
+/// passes, and with tethers of slack 1 and 1.05 at 2-20 substeps when a particle is pinned;
+/// backward Euler and linearized backward Euler at one step; projective dynamics at one step
+/// with 5-50 iterations under every acceleration.
+pub fn candidates_for(particles: usize, pinned: usize) -> Vec<BudgetCandidate> {
     let mut list = Vec::new();
     let mut push = |label: String, method: Box<dyn Integrator>, steps_per_frame| {
         list.push(BudgetCandidate {
@@ -137,9 +158,17 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         let m = configured("symplectic-euler", MethodSettings::default());
         push(format!("symplectic-euler x{n}"), m, n);
     }
-    for n in [1, 2, 5, 10, 20, 40] {
-        let m = configured("xpbd", MethodSettings::default());
-        push(format!("xpbd x{n}"), m, n);
+    let big = particles >= XPBD_240_FROM_PARTICLES;
+    let substeps = XPBD_SUBSTEPS.into_iter().chain(big.then_some(240));
+    for n in substeps {
+        for order in ConstraintOrder::ALL {
+            let settings = MethodSettings {
+                order: Some(order),
+                ..MethodSettings::default()
+            };
+            let m = configured("xpbd", settings);
+            push(format!("xpbd x{n} {}", order.as_str()), m, n);
+        }
     }
     // More Gauss-Seidel passes per substep: less stretch left for the same substeps.
     for (n, iterations) in [(5, 4), (10, 2), (10, 4), (20, 2)] {
@@ -149,6 +178,17 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         };
         let m = configured("xpbd", settings);
         push(format!("xpbd x{n} {iterations} it"), m, n);
+    }
+    // Long-range attachments (Kim, Chentanez, Muller 2012): only where a particle is pinned.
+    for slack in TETHER_SLACKS.into_iter().filter(|_| pinned > 0) {
+        for n in TETHER_SUBSTEPS {
+            let settings = MethodSettings {
+                tethers: Some(slack),
+                ..MethodSettings::default()
+            };
+            let m = configured("xpbd", settings);
+            push(format!("xpbd x{n} tethers {slack}"), m, n);
+        }
     }
     for name in ["backward-euler", "linearized-backward-euler"] {
         push(
@@ -172,6 +212,18 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         }
     }
     list
+}
+
+/// The standard candidates of [`candidates_for`] on `scene`.
+pub fn scene_candidates(scene: &Scene) -> Vec<BudgetCandidate> {
+    let particles = scene.system.particles();
+    candidates_for(particles.len(), particles.pinned().len())
+}
+
+/// The standard candidates of [`candidates_for`] for a scene under
+/// [`XPBD_240_FROM_PARTICLES`] particles with a pinned particle (cloth-16, cloth-32).
+pub fn standard_candidates() -> Vec<BudgetCandidate> {
+    candidates_for(1, 1)
 }
 
 fn one_thread() -> usize {
@@ -322,6 +374,8 @@ fn entry(
         steps_per_frame,
         iterations: method.iterations(),
         accelerate: method.acceleration().map(|a| a.as_str().to_string()),
+        tethers: method.tethers(),
+        order: method.constraint_order().map(|o| o.as_str().to_string()),
         ms_per_frame: 1e3 * seen.stepping_seconds / seen.frames.max(1) as f64,
         wall_ms_per_frame: 1e3 * seen.stepping_wall_seconds / seen.frames.max(1) as f64,
         threads: pool_threads(),

@@ -78,3 +78,39 @@ fn a_candidate_far_over_every_budget_stops_after_its_probe() {
         "{e:?}"
     );
 }
+
+#[test]
+fn the_standard_candidates_add_both_orders_x240_on_cloth_64_and_tethers_only_with_pins() {
+    use timestep_precision::{candidates_for, scene_candidates, TETHER_SLACKS, TETHER_SUBSTEPS};
+    let labels = |list: &[BudgetCandidate]| -> Vec<String> {
+        list.iter().map(|c| c.label.clone()).collect()
+    };
+    let small = candidates_for(1024, 2);
+    let big = scene_candidates(&builtin("cloth-64").unwrap());
+    let unpinned = candidates_for(1024, 0);
+    for order in ["scene", "coloured"] {
+        for n in [1, 2, 5, 10, 20, 40, 80, 160] {
+            let label = format!("xpbd x{n} {order}");
+            let c = small.iter().find(|c| c.label == label).expect(&label);
+            assert_eq!(c.steps_per_frame, n);
+            assert_eq!(c.method.constraint_order().unwrap().as_str(), order);
+        }
+        let x240 = format!("xpbd x240 {order}");
+        assert!(labels(&big).contains(&x240) && !labels(&small).contains(&x240));
+    }
+    let tethered: Vec<&BudgetCandidate> = small
+        .iter()
+        .filter(|c| c.method.tethers().is_some())
+        .collect();
+    assert_eq!(tethered.len(), TETHER_SLACKS.len() * TETHER_SUBSTEPS.len());
+    for c in &tethered {
+        let slack = c.method.tethers().unwrap();
+        assert_eq!(
+            c.label,
+            format!("xpbd x{} tethers {slack}", c.steps_per_frame)
+        );
+    }
+    assert!(unpinned.iter().all(|c| c.method.tethers().is_none()));
+    assert_eq!(unpinned.len() + tethered.len(), small.len());
+    assert_eq!(big.len(), small.len() + 2);
+}
