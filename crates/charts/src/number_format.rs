@@ -5,8 +5,8 @@
 //! diverged run's 1e150 prints as `1e150`, never as 150 digits.
 //!
 //! Numbers a program reads back (OBJ vertex coordinates, trajectory files) take the shortest
-//! form that parses back to the same bits: [`shortest_f64`], [`shortest_f32`] (Rust's `{:?}`,
-//! which switches to scientific notation for very large and small magnitudes, so no such
+//! digits that parse back to the same bits: [`shortest_f64`], [`shortest_f32`] (Rust's
+//! shortest round-trip digits, plain from 1e-5 up to 1e16 and scientific outside, so no such
 //! number is longer than 24 characters). JSON keeps full precision through serde.
 
 /// Most significant digits [`readable`] prints.
@@ -51,15 +51,24 @@ pub fn readable_signed(x: f64) -> String {
     }
 }
 
-/// The shortest decimal that parses back to the same `f64` (`0.1`, `1.0`, `1e300`,
-/// `-2.5e-7`).
+/// The shortest decimal that parses back to the same `f64`: plain for 1e-5 <= |x| < 1e16
+/// (`0.1`, `1`, `0.00001`) as Rust's `{}` prints it, scientific outside (`1e300`, `-2.5e-7`).
 pub fn shortest_f64(x: f64) -> String {
-    format!("{x:?}")
+    if x == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
-/// The shortest decimal that parses back to the same `f32`.
+/// The shortest decimal that parses back to the same `f32`, in the notation of
+/// [`shortest_f64`].
 pub fn shortest_f32(x: f32) -> String {
-    format!("{x:?}")
+    if x == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// `text` without the trailing zeros of its decimals (and without a bare trailing `.`).
@@ -158,6 +167,8 @@ mod tests {
             x *= 13.7;
         }
         assert_eq!(shortest_f64(0.1), "0.1");
+        assert_eq!(shortest_f64(1.0), "1");
+        assert_eq!(shortest_f64(3.3e-29), "3.3e-29");
         assert_eq!(shortest_f64(1e300), "1e300");
     }
 }

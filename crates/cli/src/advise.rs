@@ -7,6 +7,7 @@ use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
 use timestep_advice::{advise, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME};
+use timestep_charts::number_format::readable;
 use timestep_precision::PrecisionError;
 
 /// Arguments of `timestep advise`.
@@ -178,19 +179,26 @@ fn to_json(a: &Advice) -> AdviceJson {
 
 fn print_table(a: &Advice) {
     println!(
-        "scene {}: fastest mode w = {:.6e} rad/s, zeta = {:.4}; limiting springs {:?}",
-        a.scene, a.analysis.omega_max, a.analysis.zeta, a.limiting_springs
+        "scene {}: fastest mode w = {} rad/s, zeta = {}; limiting springs {:?}",
+        a.scene,
+        readable(a.analysis.omega_max),
+        readable(a.analysis.zeta),
+        a.limiting_springs
     );
-    print!("frame {} s, safety {}", a.frame, a.safety);
+    print!(
+        "frame {} s, safety {}",
+        readable(a.frame),
+        readable(a.safety)
+    );
     match &a.accuracy {
         Some(check) => println!(
-            ", tolerance {:e} m at t = {} s\nreference: {}\nwithin the tolerance: error + \
-             reference check ({:.3e} m) <= {:e} m",
-            check.tolerance,
-            check.t_end,
+            ", tolerance {} m at t = {} s\nreference: {}\nwithin the tolerance: error + \
+             reference check ({} m) <= {} m",
+            readable(check.tolerance),
+            readable(check.t_end),
             check.reference.description,
-            check.reference.check_difference,
-            check.tolerance
+            readable(check.reference.check_difference),
+            readable(check.tolerance)
         ),
         None => println!(", no tolerance (stability and cost decide)"),
     }
@@ -203,17 +211,17 @@ fn print_table(a: &Advice) {
         print!(" {:>10}", "error m");
     }
     println!("  verdict: why");
-    let num = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.3e}"));
+    let num = |x: Option<f64>| x.map_or("-".into(), readable);
     for c in &a.candidates {
         let measured = c.measured_dt.map_or("-".into(), |l| {
             limit_text(l).trim_end_matches(" s").to_string()
         });
         print!(
-            "{:>4} {:<26} {:>8} {:>11.3e} {:>11} {:>11} {:>11} {:>11}",
+            "{:>4} {:<26} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11}",
             c.rank,
             c.method,
             c.substeps,
-            c.dt,
+            readable(c.dt),
             limit_text(c.stable_dt).trim_end_matches(" s"),
             measured,
             num(c.step_seconds),

@@ -4,6 +4,7 @@ use crate::run::{execute, load_scene, Check, Checked, Every};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
+use timestep_charts::number_format::readable;
 use timestep_scenes::Scene;
 
 /// Arguments of `timestep convergence`.
@@ -226,20 +227,23 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
 fn print_table(result: &ConvergenceJson) {
     println!(
         "{} on {} to t = {} s, error against {}",
-        result.method, result.scene, result.t_end, result.reference
+        result.method,
+        result.scene,
+        readable(result.t_end),
+        result.reference
     );
     println!("{:>12}  {:>14}  {:>8}", "dt (s)", "error (m)", "order");
     for (i, dt) in result.dts.iter().enumerate() {
-        let e = result.errors[i].map_or("diverged".into(), |e| format!("{e:.6e}"));
+        let e = result.errors[i].map_or("diverged".into(), readable);
         let o = if i == 0 {
             String::new()
         } else {
-            result.orders[i - 1].map_or("-".into(), |o| format!("{o:.3}"))
+            result.orders[i - 1].map_or("-".into(), readable)
         };
-        println!("{dt:>12}  {e:>14}  {o:>8}");
+        println!("{:>12}  {e:>14}  {o:>8}", readable(*dt));
     }
     match result.observed_order {
-        Some(p) => println!("observed order (least-squares slope): {p:.3}"),
+        Some(p) => println!("observed order (least-squares slope): {}", readable(p)),
         None => println!("observed order: not enough stable runs"),
     }
     if !result.asymptotic {

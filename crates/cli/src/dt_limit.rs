@@ -6,6 +6,7 @@ use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
 use std::io::IsTerminal;
+use timestep_charts::number_format::readable;
 use timestep_stability::{
     dt_limits, DtLimitReport, Limit, MeasureOptions, RunCheck, StabilityError,
 };
@@ -69,7 +70,7 @@ fn to_json(r: &DtLimitReport) -> Vec<DtLimitJson> {
 fn cell(l: Limit) -> String {
     match l {
         Limit::Finite(0.0) => "0".into(),
-        Limit::Finite(v) => format!("{v:.4e}"),
+        Limit::Finite(v) => readable(v),
         Limit::Infinite => "inf".into(),
         Limit::NotApplicable => "n/a".into(),
     }
@@ -78,8 +79,12 @@ fn cell(l: Limit) -> String {
 fn print_table(r: &DtLimitReport) {
     let a = &r.analysis;
     println!(
-        "scene {}: fastest mode w = {:.6e} rad/s, zeta = {:.4} ({} free dof); classification horizon {:.4} s",
-        r.scene, a.omega_max, a.zeta, a.dim, r.horizon
+        "scene {}: fastest mode w = {} rad/s, zeta = {} ({} free dof); classification horizon {} s",
+        r.scene,
+        readable(a.omega_max),
+        readable(a.zeta),
+        a.dim,
+        readable(r.horizon)
     );
     let shares = |v: &[timestep_stability::Share]| {
         v.iter()
@@ -92,11 +97,11 @@ fn print_table(r: &DtLimitReport) {
     println!("limiting particles: {}", shares(&a.particles));
     if let Some((idx, w)) = a.stiffest_spring {
         println!(
-            "Gershgorin bound w <= {:.6e} rad/s (particle {}); stiffest spring {} alone: w = {:.6e} rad/s",
-            a.gershgorin_omega,
+            "Gershgorin bound w <= {} rad/s (particle {}); stiffest spring {} alone: w = {} rad/s",
+            readable(a.gershgorin_omega),
             a.gershgorin_particle.map_or("-".into(), |p| p.to_string()),
             idx,
-            w
+            readable(w)
         );
     }
     println!(
@@ -110,7 +115,7 @@ fn print_table(r: &DtLimitReport) {
             cell(m.dt_predicted),
             cell(m.dt_measured),
             cell(m.gershgorin_dt),
-            m.ratio.map_or("-".into(), |x| format!("{x:.3}"))
+            m.ratio.map_or("-".into(), readable)
         );
     }
     println!("(seconds; inf: no limit, 0: unstable at every dt; see docs/stability.md)");

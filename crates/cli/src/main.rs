@@ -3,6 +3,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use timestep_charts::number_format::readable;
 
 mod advise;
 mod convergence;
@@ -89,7 +90,7 @@ fn restore_sigpipe() {
 fn exit_on_divergence(outcome: run::Outcome) {
     if let run::Outcome::Diverged { step, time } = outcome {
         let at = match (step, time) {
-            (Some(k), Some(t)) => format!(" at step {k} (t = {t} s)"),
+            (Some(k), Some(t)) => format!(" at step {k} (t = {} s)", readable(t)),
             _ => String::new(),
         };
         eprintln!(

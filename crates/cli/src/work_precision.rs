@@ -4,6 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use timestep_charts::number_format::readable;
 use timestep_integrators::{by_name, embedded_pair, pair_names, registry, Integrator};
 use timestep_precision::{
     cheapest_markdown, sweep_with_progress, write_outputs, Progress, ReferenceOptions,
@@ -93,7 +94,7 @@ fn writable(dir: &Path) -> Result<()> {
 }
 
 fn print_tables(wp: &WorkPrecision) {
-    println!("scene {}, t_end = {} s", wp.scene, wp.t_end);
+    println!("scene {}, t_end = {} s", wp.scene, readable(wp.t_end));
     println!("reference: {}", wp.reference.description);
     if wp.reference.from_cache {
         println!("(reference loaded from the cache in --out)");
@@ -104,10 +105,10 @@ fn print_tables(wp: &WorkPrecision) {
     );
     for s in &wp.starts {
         println!(
-            "{:<26} {:>12} {:>12.4e} {:>6}{}",
+            "{:<26} {:>12} {:>12} {:>6}{}",
             s.method,
             s.stable_dt,
-            s.start_dt,
+            readable(s.start_dt),
             s.points,
             if s.stopped_early {
                 "  stopped early (budget)"
@@ -120,7 +121,7 @@ fn print_tables(wp: &WorkPrecision) {
         "\n{:<26} {:>11} {:>9} {:>11} {:>11} {:>10}",
         "method", "dt (s)", "steps", "error (m)", "energy err", "time (s)"
     );
-    let num = |v: Option<f64>| v.map_or("-".to_string(), |e| format!("{e:.3e}"));
+    let num = |v: Option<f64>| v.map_or("-".to_string(), readable);
     for p in &wp.points {
         let note = match (p.diverged, p.resolved) {
             (true, _) => "  diverged",
@@ -128,16 +129,16 @@ fn print_tables(wp: &WorkPrecision) {
             _ => "",
         };
         let tol = p.rtol.map_or(String::new(), |t| {
-            format!("  rtol = atol = {t:e}, dt is the mean step")
+            format!("  rtol = atol = {}, dt is the mean step", readable(t))
         });
         println!(
-            "{:<26} {:>11.4e} {:>9} {:>11} {:>11} {:>10.4e}{note}{tol}",
+            "{:<26} {:>11} {:>9} {:>11} {:>11} {:>10}{note}{tol}",
             p.method,
-            p.dt,
+            readable(p.dt),
             p.steps,
             num(p.error),
             num(p.energy_error),
-            p.seconds
+            readable(p.seconds)
         );
     }
     println!("\n{}", cheapest_markdown(&wp.points_file()));

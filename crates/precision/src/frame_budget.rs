@@ -4,6 +4,7 @@
 use crate::error::{PrecisionError, RunFailure};
 use crate::run::run_scene;
 use serde::{Deserialize, Serialize};
+use timestep_charts::number_format::readable;
 use timestep_integrators::{
     by_name_configured, Acceleration, Integrator, MethodSettings, Observation, Schedule,
     DEFAULT_MAX_STEPS,
@@ -382,21 +383,25 @@ fn verdict(entries: &[BudgetEntry], budget_ms: f64) -> BudgetVerdict {
     }
 }
 
-/// The table as Markdown: one row per budget (the best of each method: error at 0.5 s, max
+/// The table as Markdown, every number [`readable`] (a diverged entry's strain is `1e150`,
+/// not 150 digits): one row per budget (the best of each method: error at 0.5 s, max
 /// strain, kinetic-energy ratio), then every entry.
 pub fn frame_budget_markdown(table: &FrameBudget) -> String {
     let cell = |e: &BudgetEntry| {
         format!(
-            "{}: {:.2e} m, strain {:.3}, KE {:.2}",
+            "{}: {} m, strain {}, KE {}",
             e.label,
-            e.error.unwrap_or(f64::NAN),
-            e.max_strain,
-            e.kinetic_energy_ratio.unwrap_or(f64::NAN)
+            readable(e.error.unwrap_or(f64::NAN)),
+            readable(e.max_strain),
+            readable(e.kinetic_energy_ratio.unwrap_or(f64::NAN))
         )
     };
     let mut out = format!(
-        "### {} at {} frames per second\n\nReference: {}, strain {:.3}.\n\n| budget (ms/frame) | winner |",
-        table.scene, FRAME_RATE, table.reference.label, table.reference.max_strain
+        "### {} at {} frames per second\n\nReference: {}, strain {}.\n\n| budget (ms/frame) | winner |",
+        table.scene,
+        FRAME_RATE,
+        table.reference.label,
+        readable(table.reference.max_strain)
     );
     let methods: Vec<&str> = table.budgets.first().map_or(Vec::new(), |b| {
         b.best.iter().map(|m| m.method.as_str()).collect()
@@ -408,7 +413,7 @@ pub fn frame_budget_markdown(table: &FrameBudget) -> String {
     for b in &table.budgets {
         out.push_str(&format!(
             "| {} | {} |",
-            b.budget_ms,
+            readable(b.budget_ms),
             b.winner.as_deref().unwrap_or("none fits")
         ));
         for m in &b.best {
@@ -422,14 +427,13 @@ pub fn frame_budget_markdown(table: &FrameBudget) -> String {
     out.push_str("\n| candidate | ms/frame | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|\n");
     for e in std::iter::once(&table.reference).chain(&table.entries) {
         out.push_str(&format!(
-            "| {} | {:.3} | {:.1} | {} | {:.3} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
             e.label,
-            e.ms_per_frame,
-            e.setup_ms,
-            e.error.map_or("-".to_string(), |v| format!("{v:.2e}")),
-            e.max_strain,
-            e.kinetic_energy_ratio
-                .map_or("-".to_string(), |v| format!("{v:.2}")),
+            readable(e.ms_per_frame),
+            readable(e.setup_ms),
+            e.error.map_or("-".to_string(), readable),
+            readable(e.max_strain),
+            e.kinetic_energy_ratio.map_or("-".to_string(), readable),
             if e.diverged { "yes" } else { "no" }
         ));
     }

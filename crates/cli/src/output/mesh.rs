@@ -1,6 +1,7 @@
 //! What an OBJ file draws of a scene: its vertices (the particles), its faces and, where it has
 //! no faces or when asked, its springs as line elements.
 use std::fmt::Write as _;
+use timestep_charts::number_format::shortest_f64;
 use timestep_scenes::Scene;
 
 /// The scene's surface as an OBJ file gives it: faces and line elements, 0-based here.
@@ -30,14 +31,16 @@ impl Mesh {
     }
 
     /// Replace `text` with the OBJ file of positions `x` (m, flat 3n): the comment line,
-    /// `o NAME`, one `v` per particle, one `f` per face, one `l` per line (1-based indices).
+    /// `o NAME`, one `v` per particle (coordinates in the shortest form that reads back to the
+    /// same f64, [`shortest_f64`]), one `f` per face, one `l` per line (1-based indices).
     pub fn write_obj(&self, text: &mut String, comment: &str, x: &[f64]) {
         text.clear();
         // Writing into a String cannot fail.
         let _ = writeln!(text, "# timestep: {} {comment}", self.object);
         let _ = writeln!(text, "o {}", self.object);
         for p in x.chunks_exact(3) {
-            let _ = writeln!(text, "v {} {} {}", p[0], p[1], p[2]);
+            let (x, y, z) = (shortest_f64(p[0]), shortest_f64(p[1]), shortest_f64(p[2]));
+            let _ = writeln!(text, "v {x} {y} {z}");
         }
         for face in &self.faces {
             text.push('f');

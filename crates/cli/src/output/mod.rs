@@ -16,9 +16,35 @@ pub use obj::ObjSequence;
 pub use pc2::PointCache;
 pub use trajectory::{Format, TrajectoryWriter};
 
+/// Refuse, before any work, a file path `--out` cannot end up at: an existing directory (the
+/// rename at the end would fail), a missing parent directory.
+fn check_file_path(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        anyhow::bail!(
+            "--out {}: is a directory; name a file in it (e.g. {})",
+            path.display(),
+            path.join("out.csv").display()
+        );
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "--out {}: the directory {} does not exist",
+            path.display(),
+            parent.display()
+        );
+    }
+    Ok(())
+}
+
 /// Create `<path>.tmp`, where a writer writes until its run ends and renames it to `path`
-/// (so a failed run never leaves a half-written file under the name asked for).
+/// (so a failed run never leaves a half-written file under the name asked for); `path` is
+/// checked first ([`check_file_path`]).
 fn create_temp(path: &Path) -> Result<(PathBuf, std::fs::File)> {
+    check_file_path(path)?;
     let mut temp = path.as_os_str().to_owned();
     temp.push(".tmp");
     let temp_path = PathBuf::from(temp);

@@ -4,14 +4,21 @@ use super::{Mesh, Written};
 use anyhow::{Context, Result};
 use std::fs::File;
 use std::path::PathBuf;
+use timestep_charts::number_format::readable;
 use timestep_model::State;
 
 /// Writes each state as its own OBJ file ([`Mesh::write_obj`]), named by the `--out`
 /// pattern ([`FramePattern`]); frame 1 is the initial state. Frames of the same pattern left
 /// by an earlier run are removed before the first step. Each file is written under a temporary
-/// name, then renamed.
+/// name, then renamed. A sequence dropped unfinished, or finished with an error, removes the
+/// frames it wrote (and the directory it made, when empty): a failed run leaves no part of
+/// a sequence.
 pub struct ObjSequence {
     pattern: FramePattern,
+    /// The directory did not exist and `create` made it.
+    made_dir: bool,
+    /// `finish` succeeded: the frames stay.
+    kept: bool,
     mesh: Mesh,
     frames: usize,
     text: String,
@@ -25,6 +32,7 @@ impl ObjSequence {
     pub fn create(path: &std::path::Path, mesh: Mesh) -> Result<Self> {
         let pattern = FramePattern::parse(path)?;
         let dir = &pattern.dir;
+        let made_dir = !dir.exists();
         std::fs::create_dir_all(dir).with_context(|| {
             format!("--out {}: cannot create {}", path.display(), dir.display())
         })?;
@@ -40,6 +48,8 @@ impl ObjSequence {
         let removed = pattern.remove_earlier_frames()?;
         Ok(Self {
             pattern,
+            made_dir,
+            kept: false,
             mesh,
             frames: 0,
             text: String::new(),
@@ -63,7 +73,7 @@ impl ObjSequence {
             return;
         }
         self.frames += 1;
-        let comment = format!("step {step} t = {t} s energy = {energy} J");
+        let comment = frame_comment(step, t, energy);
         self.mesh.write_obj(&mut self.text, &comment, &state.x);
         let path = self.frame_path(self.frames);
         match write_renamed(&path, self.text.as_bytes()) {
@@ -72,13 +82,42 @@ impl ObjSequence {
         }
     }
 
-    /// Report the first error, if any, else what was written.
-    pub fn finish(self) -> Result<Written> {
-        match self.error {
+    /// Report the first error, if any (the frames written are removed), else what was
+    /// written.
+    pub fn finish(mut self) -> Result<Written> {
+        match self.error.take() {
             Some(e) => Err(e),
-            None => Ok(self.written),
+            None => {
+                self.kept = true;
+                Ok(std::mem::take(&mut self.written))
+            }
         }
     }
+}
+
+impl Drop for ObjSequence {
+    fn drop(&mut self) {
+        if self.kept {
+            return;
+        }
+        for path in &self.written.files {
+            let _ = std::fs::remove_file(path);
+        }
+        if self.made_dir {
+            // Only when empty: `remove_dir` refuses a directory with files in it.
+            let _ = std::fs::remove_dir(&self.pattern.dir);
+        }
+    }
+}
+
+/// The comment line of a frame's OBJ file: its step, time and energy as a person reads them
+/// ([`readable`]).
+pub(super) fn frame_comment(step: usize, t: f64, energy: f64) -> String {
+    format!(
+        "step {step} t = {} s energy = {} J",
+        readable(t),
+        readable(energy)
+    )
 }
 
 /// Write `bytes` to `<path>.tmp`, then rename it to `path`.

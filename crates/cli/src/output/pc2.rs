@@ -20,7 +20,8 @@ const SAMPLES_OFFSET: u64 = 28;
 
 /// Writes every written state into one `.pc2` file, and the first one as an OBJ beside it
 /// (same stem, `.obj`) with the scene's faces: import the OBJ, then point a Mesh Cache
-/// modifier at the `.pc2`. The cache is written under a temporary name and renamed by `finish`.
+/// modifier at the `.pc2`. The cache is written under a temporary name and renamed by `finish`,
+/// which also writes the OBJ (held in memory until then): a run that fails leaves neither.
 pub struct PointCache {
     path: PathBuf,
     temp_path: PathBuf,
@@ -28,6 +29,8 @@ pub struct PointCache {
     mesh: Mesh,
     points: usize,
     samples: u32,
+    /// The OBJ of the first frame, written beside the cache by `finish`.
+    first_obj: String,
     bytes: Vec<u8>,
     out: Option<BufWriter<File>>,
     error: Option<anyhow::Error>,
@@ -44,6 +47,7 @@ impl PointCache {
                 path.display()
             );
         }
+        super::check_file_path(&obj_path)?;
         let (temp_path, file) = super::create_temp(path)?;
         let count = i32::try_from(points).with_context(|| {
             format!(
@@ -65,6 +69,7 @@ impl PointCache {
             mesh,
             points,
             samples: 0,
+            first_obj: String::new(),
             bytes: Vec::with_capacity(12 * points),
             out: Some(out),
             error: None,
@@ -78,16 +83,12 @@ impl PointCache {
             return;
         }
         if self.samples == 0 {
-            let mut text = String::new();
             let comment = format!(
-                "step {step} t = {t} s energy = {energy} J; positions of every frame in {}",
+                "{}; positions of every frame in {}",
+                super::obj::frame_comment(step, t, energy),
                 self.path.display()
             );
-            self.mesh.write_obj(&mut text, &comment, &state.x);
-            if let Err(e) = write_renamed(&self.obj_path, text.as_bytes()) {
-                self.error = Some(e);
-                return;
-            }
+            self.mesh.write_obj(&mut self.first_obj, &comment, &state.x);
         }
         debug_assert_eq!(state.x.len(), 3 * self.points);
         self.bytes.clear();
@@ -105,11 +106,22 @@ impl PointCache {
         }
     }
 
-    /// Patch the sample count into the header, flush and rename the cache into place.
+    /// Patch the sample count into the header, flush and rename the cache into place, then
+    /// write the OBJ of the first frame; on any error the temporary file is removed (and
+    /// dropping an unfinished cache removes it too).
     pub fn finish(mut self) -> Result<Written> {
+        let result = self.complete();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.temp_path);
+        }
+        self.out = None;
+        result
+    }
+
+    /// The steps of [`PointCache::finish`].
+    fn complete(&mut self) -> Result<Written> {
         let out = self.out.take().expect("finish called once");
         if let Some(e) = self.error.take() {
-            let _ = std::fs::remove_file(&self.temp_path);
             return Err(e);
         }
         let temp = self.temp_path.display().to_string();
@@ -121,6 +133,13 @@ impl PointCache {
         file.sync_all().ok();
         std::fs::rename(&self.temp_path, &self.path)
             .with_context(|| format!("renaming {temp} to {}", self.path.display()))?;
+        if self.samples > 0 {
+            if let Err(e) = write_renamed(&self.obj_path, self.first_obj.as_bytes()) {
+                // A cache without its OBJ is no export: take it back.
+                let _ = std::fs::remove_file(&self.path);
+                return Err(e);
+            }
+        }
         let mut files = vec![self.path.clone()];
         if self.samples > 0 {
             files.push(self.obj_path.clone());

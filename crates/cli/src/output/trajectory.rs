@@ -6,6 +6,7 @@ use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use timestep_charts::number_format::shortest_f64;
 use timestep_model::State;
 
 /// The format of a trajectory file, chosen by its extension.
@@ -91,10 +92,10 @@ impl TrajectoryWriter {
         let Some(out) = self.out.as_mut() else { return };
         let result = match self.format {
             Format::Csv => {
-                let mut line = format!("{step},{t},{energy}");
-                for a in state.x.iter().chain(&state.v) {
+                let mut line = format!("{step},{},{}", shortest_f64(t), shortest_f64(energy));
+                for &a in state.x.iter().chain(&state.v) {
                     line.push(',');
-                    line.push_str(&a.to_string());
+                    line.push_str(&shortest_f64(a));
                 }
                 writeln!(out, "{line}")
             }
@@ -139,13 +140,16 @@ impl TrajectoryWriter {
         }
         let file = out.into_inner().map_err(|e| e.into_error())?;
         file.sync_all().ok();
-        std::fs::rename(&self.temp_path, &self.final_path).with_context(|| {
-            format!(
-                "renaming {} to {}",
-                self.temp_path.display(),
-                self.final_path.display()
-            )
-        })?;
+        if let Err(e) = std::fs::rename(&self.temp_path, &self.final_path) {
+            let _ = std::fs::remove_file(&self.temp_path);
+            return Err(e).with_context(|| {
+                format!(
+                    "renaming {} to {}",
+                    self.temp_path.display(),
+                    self.final_path.display()
+                )
+            });
+        }
         Ok(Written {
             files: vec![self.final_path.clone()],
             removed: Vec::new(),

@@ -111,6 +111,12 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     line.finish();
     let seconds = run.seconds - ledger_seconds;
     let (k, failure) = (run.summary.steps(), run.summary.failure().cloned());
+    if let (0, Some(failure), false) = (k, &failure, args.json) {
+        // Nothing was accepted: the failure is the whole story, and `--out` gets nothing
+        // (the writer, dropped unfinished, removes what it began).
+        drop(writer);
+        bail!("{failure}");
+    }
     let mut out = None;
     if let Some(mut w) = writer {
         // The last state when it was not written (no frame grid, or the run stopped early).
@@ -118,10 +124,6 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
             w.write(k, run.state.t, &run.state, run.summary.energy_final());
         }
         out = Some(w.finish()?);
-    }
-    if let (0, Some(failure), false) = (k, &failure, args.json) {
-        // Nothing was accepted: the failure is the whole story.
-        bail!("{failure}");
     }
     let stepped = Stepped::Adaptive(tol, stiffness(&run.summary, scene, &rk));
     let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);

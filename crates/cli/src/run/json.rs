@@ -1,14 +1,13 @@
 //! The result of `timestep run`, filled from a scene run in one place for either schedule,
 //! and printed from one place: as JSON, or as the human-readable summary.
+use super::method_options::MethodOptions;
 use super::step_clock::StepClock;
 use crate::joules::{joules, signed_joules};
 use crate::output::Written;
 use anyhow::Result;
 use serde::Serialize;
-use timestep_integrators::{
-    Acceleration, EnergyLedger, Integrator, LinearSolverChoice, ScheduledSummary, TangentMode,
-    Tolerances,
-};
+use timestep_charts::number_format::readable;
+use timestep_integrators::{EnergyLedger, Integrator, ScheduledSummary, Tolerances};
 use timestep_precision::SceneRun;
 use timestep_scenes::Scene;
 
@@ -17,18 +16,10 @@ use timestep_scenes::Scene;
 pub struct RunJson {
     pub scene: String,
     pub method: String,
-    /// The tangent of an implicit method (`exact`, `symmetric`, `definite`), else null.
-    pub tangent: Option<&'static str>,
-    /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
-    pub linear_solver: Option<&'static str>,
-    /// Threads of an implicit method's factorizations, else null.
-    pub threads: Option<usize>,
-    /// Iterations per step of xpbd and projective-dynamics (absent for other methods).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub iterations: Option<usize>,
-    /// Projective dynamics' acceleration (`none`, `chebyshev`, `lbfgs`; absent otherwise).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub accelerate: Option<&'static str>,
+    /// The method's options (`tangent`, `linear_solver`, `threads`, `iterations`,
+    /// `accelerate`), flattened into this object.
+    #[serde(flatten)]
+    pub options: MethodOptions,
     pub dt: f64,
     pub steps: usize,
     pub t_end: f64,
@@ -130,20 +121,7 @@ impl RunJson {
         let mut json = RunJson {
             scene: scene.name.clone(),
             method: integrator.info().name.to_string(),
-            tangent: integrator.tangent().map(|t| match t {
-                TangentMode::Exact => "exact",
-                TangentMode::Symmetric => "symmetric",
-                TangentMode::Definite => "definite",
-            }),
-            linear_solver: integrator.linear_solver().map(|l| match l {
-                LinearSolverChoice::FullNewton => "full-newton",
-                LinearSolverChoice::Direct => "direct",
-                LinearSolverChoice::Mixed => "mixed",
-                LinearSolverChoice::Lagged => "lagged",
-            }),
-            threads: integrator.threads(),
-            iterations: integrator.iterations(),
-            accelerate: integrator.acceleration().map(Acceleration::as_str),
+            options: MethodOptions::of(integrator),
             dt: 0.0,
             steps: run.summary.steps(),
             t_end,
@@ -245,9 +223,15 @@ impl RunJson {
 pub fn print_summary(r: &RunJson) {
     println!(
         "scene {}  method {}  dt {} s  t_end {} s",
-        r.scene, r.method, r.dt, r.t_end
+        r.scene,
+        r.method,
+        readable(r.dt),
+        readable(r.t_end)
     );
-    println!("steps {}  wall time {:.3} s", r.steps, r.seconds);
+    if let Some(options) = r.options.summary() {
+        println!("options: {options}");
+    }
+    println!("steps {}  wall time {} s", r.steps, readable(r.seconds));
     let scale = r.energy_scale;
     println!(
         "energy: initial {}  final {}  max {}",
@@ -262,8 +246,14 @@ pub fn print_summary(r: &RunJson) {
     );
     if let (Some(rtol), Some(atol)) = (r.rtol, r.atol) {
         println!(
-            "error control rtol {rtol:e} atol {atol:e}: accepted {} rejected {}  dt {:.4e} ... {:.4e} s  force evaluations {}",
-            r.accepted_steps, r.rejected_steps, r.dt_min, r.dt_max, r.force_evals
+            "error control rtol {} atol {}: accepted {} rejected {}  dt {} ... {} s  force evaluations {}",
+            readable(rtol),
+            readable(atol),
+            r.accepted_steps,
+            r.rejected_steps,
+            readable(r.dt_min),
+            readable(r.dt_max),
+            r.force_evals
         );
         if let Some(msg) = &r.stiffness {
             println!("{msg}");
@@ -292,7 +282,7 @@ pub fn print_summary(r: &RunJson) {
             } else {
                 "energy rose by more than 10x the scene's energy scale".into()
             };
-            println!("DIVERGED at step {k} (t = {t} s): {why}");
+            println!("DIVERGED at step {k} (t = {} s): {why}", readable(t));
         }
         _ => println!("stable: no divergence"),
     }

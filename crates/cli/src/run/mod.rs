@@ -8,6 +8,7 @@ mod fixed;
 mod flags;
 mod inputs;
 mod json;
+mod method_options;
 mod progress;
 mod step_clock;
 

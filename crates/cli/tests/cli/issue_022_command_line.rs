@@ -294,11 +294,11 @@ fn energies_in_the_summary_read_as_numbers() {
     ))
     .ok();
     assert!(
-        oscillator.contains("energy: initial 0.5 J  final 0.4890742 J  max 0.5 J")
-            && oscillator.contains("damping took 0 J, the integrator changed -0.0109258 J"),
+        oscillator.contains("energy: initial 0.5 J  final 0.4891 J  max 0.5 J")
+            && oscillator.contains("damping took 0 J, the integrator changed -0.01093 J"),
         "{oscillator}"
     );
-    // cloth-8 starts at rest: its initial energy is round-off (1.463707e-27 J against 13.4 J).
+    // cloth-8 starts at rest: its initial energy is round-off (1.464e-27 J against 13.4 J).
     let cloth = timestep(&run_args("cloth-8", "backward-euler", "0.01", "0.1", &[])).ok();
     assert!(cloth.contains("energy: initial 0 J  final -"), "{cloth}");
     for text in [&oscillator, &cloth] {
