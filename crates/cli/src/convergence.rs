@@ -1,6 +1,7 @@
 //! `timestep convergence`: observed order from runs at dt = dt-max / 2^i (default 2^-4 ... 2^-8
 //! s), and whether those points are in the asymptotic range.
-use crate::run::{execute, load_scene, Check, Checked, Every};
+use crate::run::{execute, load_scene, Check, Checked};
+use crate::whole_number::WholeNumber;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
@@ -21,7 +22,7 @@ pub struct ConvergenceArgs {
         value_parser = Checked(Check::Seconds("--dt-max")))]
     dt_max: f64,
     /// Halvings of --dt-max: the sweep runs at dt-max / 2^i for i = 0 ... halvings (at least 1).
-    #[arg(long, default_value_t = DTS.len() - 1, value_parser = Every("--halvings"))]
+    #[arg(long, default_value_t = DTS.len() - 1, allow_hyphen_values = true, value_parser = WholeNumber("--halvings"))]
     halvings: usize,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -98,13 +99,24 @@ fn sweep_dts(dt_max: f64, halvings: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Every run's steps counted before the first, refused over `max_steps`.
-fn check_work(scene: &Scene, dts: &[f64], reference_dts: &[f64], max_steps: usize) -> Result<()> {
+/// Every run's steps counted before the first (the method's times its `iterations` per
+/// step, for xpbd and projective dynamics), refused over `max_steps`.
+fn check_work(
+    scene: &Scene,
+    dts: &[f64],
+    reference_dts: &[f64],
+    iterations: Option<usize>,
+    max_steps: usize,
+) -> Result<()> {
     let t_end = scene.t_end;
     let mut total = 0usize;
-    for dt in reference_dts.iter().chain(dts) {
-        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, max_steps)?;
+    for dt in reference_dts {
+        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, None, max_steps)?;
         total = total.saturating_add(steps);
+    }
+    for dt in dts {
+        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, iterations, max_steps)?;
+        total = total.saturating_add(steps.saturating_mul(iterations.unwrap_or(1)));
     }
     if total > max_steps {
         bail!(
@@ -187,7 +199,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         Some(_) => vec![],
         None => vec![reference_dt, 2.0 * reference_dt],
     };
-    check_work(&scene, &dts, &reference_dts, max_steps)?;
+    check_work(&scene, &dts, &reference_dts, method.iterations(), max_steps)?;
     let (reference, label, check) = reference(&scene, reference_dt, max_steps)?;
     let mut errors = Vec::new();
     for &dt in &dts {

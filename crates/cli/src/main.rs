@@ -14,8 +14,10 @@ mod methods;
 mod output;
 mod report;
 mod run;
+mod scene_name;
 mod seconds;
 mod stability;
+mod whole_number;
 mod work;
 mod work_precision;
 
@@ -88,13 +90,13 @@ fn restore_sigpipe() {
 /// A diverged run, its result already printed and written, exits with status 3 (a note on
 /// stderr says so); any other run goes on to exit 0.
 fn exit_on_divergence(outcome: run::Outcome) {
-    if let run::Outcome::Diverged { step, time } = outcome {
+    if let run::Outcome::Diverged { step, time, hint } = outcome {
         let at = match (step, time) {
             (Some(k), Some(t)) => format!(" at step {k} (t = {} s)", readable(t)),
             _ => String::new(),
         };
         eprintln!(
-            "note: the run diverged{at}: exit status {} (--allow-divergence exits 0)",
+            "note: the run diverged{at}: exit status {} (--allow-divergence exits 0); {hint}",
             run::Outcome::DIVERGED_STATUS
         );
         std::process::exit(run::Outcome::DIVERGED_STATUS);

@@ -11,7 +11,7 @@ fn known_names() -> Vec<&'static str> {
 }
 
 /// `text` lower-cased with `_` read as `-`.
-fn normalise(text: &str) -> String {
+pub(crate) fn normalise(text: &str) -> String {
     text.trim().to_lowercase().replace('_', "-")
 }
 
@@ -35,7 +35,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The known name `typed` (normalised) was most likely meant to be: the nearest within two
 /// edits, else one that contains it or that it contains (at least 3 characters).
-fn nearest<'a>(typed: &str, names: &[&'a str]) -> Option<&'a str> {
+pub(crate) fn nearest<'a>(typed: &str, names: &[&'a str]) -> Option<&'a str> {
     let close = names
         .iter()
         .map(|n| (edit_distance(typed, n), *n))

@@ -106,6 +106,15 @@ fn write_files(dir: &Path, methods: &[Box<dyn Integrator>], list: &[Intercepts])
     Ok(())
 }
 
+/// Why the table leaves out the embedded pairs, naming them (`timestep stability` prints it
+/// under the table).
+pub fn pairs_left_out() -> String {
+    format!(
+        "The embedded pairs ({}) are left out: they choose each step by error control (`run --rtol/--atol`), so no fixed-step region describes their runs; see docs/stability.md.",
+        timestep_integrators::pair_names().join(", ")
+    )
+}
+
 /// `timestep stability`.
 pub fn stability(args: &StabilityArgs) -> Result<()> {
     let methods = select_methods(&args.method)?;
@@ -120,6 +129,9 @@ pub fn stability(args: &StabilityArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&to_json(&list))?);
     } else {
         print!("{}", markdown(&list));
+        if args.method == "all" {
+            println!("\n{}", pairs_left_out());
+        }
         if let Some(dir) = &args.out {
             println!("\nwrote region plots and tables to {}", dir.display());
         }

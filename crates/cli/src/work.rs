@@ -10,27 +10,33 @@ use timestep_precision::PrecisionError;
 pub struct MaxSteps {
     /// Most steps the command may take (a run; a sweep, an advice or a report in all; a
     /// dt-limit search at most), checked before any work. A whole number, e.g. 1e10.
-    #[arg(long = "max-steps", default_value_t = DEFAULT_MAX_STEPS, value_parser = parse_max_steps)]
+    #[arg(long = "max-steps", default_value_t = DEFAULT_MAX_STEPS, allow_hyphen_values = true,
+        value_parser = crate::whole_number::WholeNumber("--max-steps"))]
     pub max_steps: usize,
 }
 
-/// A step limit: a whole number >= 1, in plain or scientific notation (`1e10`).
-fn parse_max_steps(s: &str) -> std::result::Result<usize, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("must be a whole number >= 1, got {s}"))?;
-    if v.is_finite() && v >= 1.0 && v.fract() == 0.0 && v <= usize::MAX as f64 {
-        Ok(v as usize)
-    } else {
-        Err(format!("must be a whole number >= 1, got {s}"))
-    }
-}
-
-/// The steps of one run from `t_start` to `t_end` with step `dt`, or the error naming the
-/// flag to change: `--dt` when dt cannot advance time, `--max-steps` when the run is longer.
-pub fn run_steps(t_start: f64, t_end: f64, dt: f64, max_steps: usize) -> Result<usize> {
+/// The steps of one run from `t_start` to `t_end` with step `dt`, each of `iterations`
+/// inner iterations (`--iterations` of xpbd and projective dynamics; `None`: one pass), or
+/// the error naming the flag to change: `--dt` when dt cannot advance time, `--max-steps`
+/// when the run is longer, or when its steps times its iterations, the product named, are
+/// more than `--max-steps`.
+pub fn run_steps(
+    t_start: f64,
+    t_end: f64,
+    dt: f64,
+    iterations: Option<usize>,
+    max_steps: usize,
+) -> Result<usize> {
     match planned_steps(t_start, t_end, dt, max_steps) {
-        Ok(n) => Ok(n),
+        Ok(n) => match iterations {
+            Some(k) if (n as f64) * (k as f64) > max_steps as f64 => bail!(
+                "the run needs {n} steps x {k} iterations per step = {} step-iterations (dt = {} s to t_end = {} s), more than --max-steps {max_steps}; lower --iterations, use a larger --dt or raise --max-steps",
+                readable_number(n as f64 * k as f64),
+                readable_number(dt),
+                readable_number(t_end)
+            ),
+            _ => Ok(n),
+        },
         Err(e @ StepError::InvalidDt { .. }) => bail!("--dt: {e}"),
         Err(StepError::TooManySteps { steps, limit, .. }) => bail!(
             "the run needs {} steps (dt = {} s to t_end = {} s), more than --max-steps {limit}; raise --max-steps or use a larger --dt",

@@ -40,7 +40,8 @@ pub struct WorkPrecisionArgs {
     #[arg(long = "reference-halvings", default_value_t = ReferenceOptions::default().max_halvings)]
     reference_halvings: usize,
     /// Timed runs per point (median; 1 for runs over 1 s).
-    #[arg(long, default_value_t = SweepOptions::default().repeats)]
+    #[arg(long, default_value_t = SweepOptions::default().repeats, allow_hyphen_values = true,
+        value_parser = crate::whole_number::WholeNumber("--repeats"))]
     repeats: usize,
     /// Print points.json to stdout instead of the tables.
     #[arg(long)]

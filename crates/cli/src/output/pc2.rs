@@ -47,7 +47,13 @@ impl PointCache {
                 path.display()
             );
         }
-        super::check_file_path(&obj_path)?;
+        if obj_path.is_dir() {
+            bail!(
+                "--out {}: the OBJ of the first frame goes to {}, which is a directory",
+                path.display(),
+                obj_path.display()
+            );
+        }
         let (temp_path, file) = super::create_temp(path)?;
         let count = i32::try_from(points).with_context(|| {
             format!(

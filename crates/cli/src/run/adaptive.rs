@@ -2,7 +2,7 @@
 //! exact times by dense output, the stiffness message with a suggestion.
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
-use super::json::{Outcome, RunJson, Stepped};
+use super::json::{stable_dt_hint, Outcome, RunJson, Stepped};
 use super::progress::ProgressLine;
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
@@ -129,5 +129,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
     result.out = out;
     result.print(args.json)?;
-    Ok(Outcome::of(&result, args.allow_divergence))
+    Ok(Outcome::of(&result, args.allow_divergence, || {
+        stable_dt_hint(&args.scene, scene, &rk)
+    }))
 }

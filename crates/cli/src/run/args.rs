@@ -1,7 +1,8 @@
 //! The flags of `timestep run`, and the one place where the method flags map into the
 //! methods' settings.
-use super::flags::{AccelerateArg, Check, Checked, Every, LinearSolverArg, Tangent};
+use super::flags::{AccelerateArg, Check, Checked, LinearSolverArg, Tangent};
 use crate::output::OutFormat;
+use crate::whole_number::WholeNumber;
 use clap::Args;
 use std::path::PathBuf;
 use timestep_integrators::{Acceleration, LinearSolverChoice, MethodSettings, TangentMode};
@@ -39,7 +40,7 @@ pub struct RunArgs {
         value_parser = Checked(Check::Rate("--fps")))]
     pub(crate) fps: Option<f64>,
     /// Steps per frame N with --fps (default 1).
-    #[arg(long, value_parser = Every("--substeps"))]
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--substeps"))]
     pub(crate) substeps: Option<usize>,
     /// OBJ output (obj, pc2): write the springs as `l` elements beside the scene's faces
     /// (without faces, as for a chain, the springs are always written as lines).
@@ -48,7 +49,7 @@ pub struct RunArgs {
     /// Write every K-th step to --out (the first and last are always written). With an
     /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
     /// output instead.
-    #[arg(long, default_value_t = 1, value_parser = Every("--every"))]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = WholeNumber("--every"))]
     pub(crate) every: usize,
     /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
     #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Rtol))]
@@ -81,11 +82,12 @@ pub struct RunArgs {
     /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
     /// the large supernodes; default 1). The results are the same bits for any count; see
     /// docs/newton.md, "Threads".
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--threads"))]
     pub(crate) threads: Option<usize>,
     /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and
-    /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1.
-    #[arg(long)]
+    /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1, e.g.
+    /// 100 or 1e3. They multiply the run's steps in its work bound (`--max-steps`).
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--iterations"))]
     pub(crate) iterations: Option<usize>,
     /// Acceleration of projective-dynamics' iterations: none, chebyshev or lbfgs (default);
     /// see docs/methods.md, "Projective dynamics".

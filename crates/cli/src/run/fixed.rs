@@ -2,7 +2,7 @@
 //! bar and the frames it writes.
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
-use super::json::{Outcome, RunJson, Stepped};
+use super::json::{stable_dt_hint, Outcome, RunJson, Stepped};
 use super::progress::ProgressLine;
 use super::step_clock::StepClock;
 use crate::output::FrameWriter;
@@ -36,9 +36,15 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         )
     })?;
     let t_end = t_end(args, scene)?;
-    crate::work::run_steps(scene.initial.t, t_end, dt, args.work.max_steps)?;
     let integrator =
         by_name_configured(&args.method, &args.method_settings()).context("--method")?;
+    crate::work::run_steps(
+        scene.initial.t,
+        t_end,
+        dt,
+        integrator.iterations(),
+        args.work.max_steps,
+    )?;
     let mut writer = match &args.out {
         Some(path) => Some(frame_writer(path, args, scene)?),
         None => None,
@@ -54,7 +60,9 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
     )?;
     result.out = writer.map(FrameWriter::finish).transpose()?;
     result.print(args.json)?;
-    Ok(Outcome::of(&result, args.allow_divergence))
+    Ok(Outcome::of(&result, args.allow_divergence, || {
+        stable_dt_hint(&args.scene, scene, integrator.as_ref())
+    }))
 }
 
 /// Run `scene` with `method` and return the JSON result (and write `out` if given); with

@@ -83,30 +83,6 @@ impl TypedValueParser for Checked {
     }
 }
 
-/// A whole number >= 1 for the flag `.0` (`--every`, `--substeps`; clap's message for text
-/// that is no whole number).
-#[derive(Clone, Copy, Debug)]
-pub struct Every(pub &'static str);
-
-impl TypedValueParser for Every {
-    type Value = usize;
-
-    fn parse_ref(
-        &self,
-        cmd: &clap::Command,
-        arg: Option<&clap::Arg>,
-        value: &std::ffi::OsStr,
-    ) -> Result<usize, clap::Error> {
-        let parse: fn(&str) -> Result<usize, std::num::ParseIntError> = str::parse;
-        let k = parse.parse_ref(cmd, arg, value)?;
-        if k == 0 {
-            let m = format!("{} must be a whole number >= 1, got 0", self.0);
-            return Err(clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd));
-        }
-        Ok(k)
-    }
-}
-
 /// The `--linear-solver` choices.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum LinearSolverArg {

@@ -5,7 +5,7 @@ use super::flags::positive;
 use crate::output::{
     Format, FrameWriter, Mesh, ObjSequence, OutFormat, PointCache, TrajectoryWriter,
 };
-use anyhow::{Context, Result};
+use anyhow::Result;
 use timestep_integrators::Integrator;
 use timestep_precision::RunFailure;
 use timestep_scenes::Scene;
@@ -24,10 +24,7 @@ pub fn t_end(args: &RunArgs, scene: &Scene) -> Result<f64> {
     Ok(flag_or_scene("--t-end", args.t_end, Some(scene.t_end))?.unwrap_or(scene.t_end))
 }
 
-/// Load a scene by name or path, with context naming the flag.
-pub fn load_scene(name: &str) -> Result<Scene> {
-    timestep_scenes::load(name).with_context(|| format!("--scene {name}"))
-}
+pub use crate::scene_name::load_scene;
 
 /// The error of a run that could not start, with the context naming what failed.
 pub fn run_error(e: RunFailure, integrator: &dyn Integrator, scene: &Scene) -> anyhow::Error {

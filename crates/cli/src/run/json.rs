@@ -69,27 +69,54 @@ pub struct RunJson {
 
 /// How `timestep run` ends once its result is printed and written (docs/errors.md, "Exit
 /// status"): 0 for a run that did not diverge, 3 for one that did unless `--allow-divergence`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
     /// Exit status 0.
     Completed,
-    /// Exit status [`Outcome::DIVERGED_STATUS`], the step and time (s) it diverged at.
+    /// Exit status [`Outcome::DIVERGED_STATUS`], the step and time (s) it diverged at, and
+    /// the stable dt to try with the command that measures it ([`stable_dt_hint`]).
     Diverged {
         step: Option<usize>,
         time: Option<f64>,
+        hint: String,
     },
+}
+
+/// Where a diverged run's stable step lies: the dt `timestep-stability` predicts for
+/// `integrator` on `scene` (typed as `scene_arg`), and the command that measures it.
+pub fn stable_dt_hint(scene_arg: &str, scene: &Scene, integrator: &dyn Integrator) -> String {
+    let method = integrator.info().name;
+    let command = format!("`timestep dt-limit --scene {scene_arg} --method {method}` measures it");
+    let predicted = timestep_stability::analyse(scene).ok().and_then(|a| {
+        timestep_stability::predicted_dt(integrator, a.omega_max, a.zeta)
+            .ok()?
+            .value()
+    });
+    match predicted {
+        Some(dt) => format!(
+            "{method} is predicted stable below dt = {} s on {} ({command})",
+            readable(dt),
+            scene.name
+        ),
+        None => format!(
+            "no stable-dt prediction for {method} on {}; {command}",
+            scene.name
+        ),
+    }
 }
 
 impl Outcome {
     /// The exit status of a diverged run.
     pub const DIVERGED_STATUS: i32 = 3;
 
-    /// The outcome of `result`: diverged only when it did and divergence is not allowed.
-    pub fn of(result: &RunJson, allow_divergence: bool) -> Self {
+    /// The outcome of `result`: diverged only when it did and divergence is not allowed;
+    /// `hint` says where the stable dt lies ([`stable_dt_hint`], computed only then).
+    pub fn of(result: &RunJson, allow_divergence: bool, hint: impl FnOnce() -> String) -> Self {
         if result.diverged && !allow_divergence {
             Outcome::Diverged {
                 step: result.diverged_step,
                 time: result.diverged_time,
+                hint: hint(),
             }
         } else {
             Outcome::Completed

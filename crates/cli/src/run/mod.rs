@@ -16,7 +16,7 @@ use anyhow::Result;
 pub use args::RunArgs;
 pub use fixed::execute;
 pub use flags::positive;
-pub use flags::{Check, Checked, Every};
+pub use flags::{Check, Checked};
 pub use inputs::load_scene;
 pub use json::Outcome;
 use timestep_integrators::embedded_pair;

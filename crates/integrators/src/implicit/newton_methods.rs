@@ -65,7 +65,7 @@ implicit_method!(
         name: "backward-euler",
         order: 1,
         kind: MethodKind::Implicit,
-        description: "full Newton on M (v' - v) = dt F(x + dt v', v'): order 1, L-stable, damps",
+        description: "modified Newton (one factorization per step; --linear-solver full-newton for full Newton) on M (v' - v) = dt F(x + dt v', v'): order 1, L-stable, damps",
         first_order_form: false,
     },
     ImplicitOptions::default()
