@@ -59,7 +59,7 @@ fn budget_command(
     let verbose = !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
     let table = timestep_precision::frame_budget(scene, &candidates, budgets, &mut |e| {
         if verbose {
-            eprintln!("  {}: {:.3} ms/frame", e.label, e.ms_per_frame);
+            eprintln!("  {}: {} ms/frame", e.label, readable(e.ms_per_frame));
         }
     })
     .with_context(|| format!("frame budget of {}", scene.name))?;

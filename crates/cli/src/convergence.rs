@@ -168,7 +168,9 @@ fn asymptotic_notes(orders: &[Option<f64>], errors: &[Option<f64>], check: f64) 
         });
     if finite.len() >= 2 && hi - lo > ORDER_SPREAD {
         notes.push(format!(
-            "the pairwise orders spread from {lo:.3} to {hi:.3}, more than {ORDER_SPREAD} (a smaller --dt-max starts nearer the range)"
+            "the pairwise orders spread from {} to {}, more than {ORDER_SPREAD} (a smaller --dt-max starts nearer the range)",
+            readable(lo),
+            readable(hi)
         ));
     }
     if finite.len() < 2 {
@@ -180,7 +182,9 @@ fn asymptotic_notes(orders: &[Option<f64>], errors: &[Option<f64>], check: f64) 
     if let Some(Some(finest)) = errors.last() {
         if *finest < CHECK_MARGIN * check {
             notes.push(format!(
-                "the finest error {finest:.3e} m is within {CHECK_MARGIN}x of the reference's own check {check:.3e} m (fewer --halvings stop above it)"
+                "the finest error {} m is within {CHECK_MARGIN}x of the reference's own check {} m (fewer --halvings stop above it)",
+                readable(finest),
+                readable(check)
             ));
         }
     }

@@ -146,8 +146,8 @@ pub fn dt_limit(args: &DtLimitArgs) -> Result<()> {
         if let Some(b) = &bar {
             b.inc(1);
             b.set_message(format!(
-                "{method}: dt {:.4e} s {}",
-                c.dt,
+                "{method}: dt {} s {}",
+                readable(c.dt),
                 if c.stable() { "stable" } else { "unstable" }
             ));
         }

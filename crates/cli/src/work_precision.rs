@@ -216,7 +216,7 @@ pub fn work_precision(args: &WorkPrecisionArgs) -> Result<()> {
                 Progress::Reference => b.set_message("reference (rk4, dt vs dt/2)"),
                 Progress::Point(p) => {
                     b.inc(1);
-                    b.set_message(format!("{} at dt {:.3e} s", p.method, p.dt));
+                    b.set_message(format!("{} at dt {} s", p.method, readable(p.dt)));
                 }
             }
         }

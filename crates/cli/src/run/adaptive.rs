@@ -6,6 +6,7 @@ use super::json::{stable_dt_hint, Outcome, RunJson, Stepped};
 use super::progress::ProgressLine;
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
+use timestep_charts::number_format::readable;
 use timestep_integrators::{
     by_name_configured, AdaptiveSchedule, EnergyLedger, ExplicitRk, Integrator, Observation,
     Schedule, ScheduledSummary, StiffnessReport, Tolerances,
@@ -33,8 +34,12 @@ fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) ->
     });
     let limit = match predicted {
         Some((dt, w)) => format!(
-            "timestep-stability predicts {} stable below dt = {dt:.3e} s on this scene (fastest mode {w:.4e} rad/s; `timestep dt-limit --scene {} --method {}`)",
-            rk.tableau.name, scene.name, rk.tableau.name
+            "timestep-stability predicts {} stable below dt = {} s on this scene (fastest mode {} rad/s; `timestep dt-limit --scene {} --method {}`)",
+            rk.tableau.name,
+            readable(dt),
+            readable(w),
+            scene.name,
+            rk.tableau.name
         ),
         None => "no stable-dt prediction for this scene".to_string(),
     };
