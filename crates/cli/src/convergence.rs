@@ -183,7 +183,7 @@ fn asymptotic_notes(orders: &[Option<f64>], errors: &[Option<f64>], check: f64) 
         if *finest < CHECK_MARGIN * check {
             notes.push(format!(
                 "the finest error {} m is within {CHECK_MARGIN}x of the reference's own check {} m (fewer --halvings stop above it)",
-                readable(finest),
+                readable(*finest),
                 readable(check)
             ));
         }
