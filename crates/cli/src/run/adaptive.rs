@@ -6,7 +6,6 @@ use super::json::{stable_dt_hint, Outcome, RunJson, Stepped};
 use super::progress::ProgressLine;
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
-use timestep_charts::number_format::readable;
 use timestep_integrators::{
     by_name_configured, AdaptiveSchedule, EnergyLedger, ExplicitRk, Integrator, Observation,
     Schedule, ScheduledSummary, StiffnessReport, Tolerances,
@@ -25,7 +24,8 @@ pub fn tolerances(rtol: Option<f64>, atol: Option<f64>) -> Result<Tolerances> {
     Ok(Tolerances::new(rtol, atol)?)
 }
 
-/// The stiffness message and its suggestion: the fixed-step stable dt that
+/// The stiffness message and its suggestion (its numbers as `run --json`'s `stiffness` field
+/// has recorded them since issue 19, in the integrators' own notation, left as they are): the fixed-step stable dt that
 /// `timestep-stability` predicts for the pair on this scene, and an implicit method.
 fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) -> String {
     let predicted = timestep_stability::analyse(scene).ok().and_then(|a| {
@@ -34,12 +34,8 @@ fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) ->
     });
     let limit = match predicted {
         Some((dt, w)) => format!(
-            "timestep-stability predicts {} stable below dt = {} s on this scene (fastest mode {} rad/s; `timestep dt-limit --scene {} --method {}`)",
-            rk.tableau.name,
-            readable(dt),
-            readable(w),
-            scene.name,
-            rk.tableau.name
+            "timestep-stability predicts {} stable below dt = {dt:.3e} s on this scene (fastest mode {w:.4e} rad/s; `timestep dt-limit --scene {} --method {}`)",
+            rk.tableau.name, scene.name, rk.tableau.name
         ),
         None => "no stable-dt prediction for this scene".to_string(),
     };

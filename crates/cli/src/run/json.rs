@@ -93,6 +93,10 @@ pub fn stable_dt_hint(scene_arg: &str, scene: &Scene, integrator: &dyn Integrato
             .value()
     });
     match predicted {
+        Some(dt) if dt == 0.0 => format!(
+            "{method} is predicted unstable at every dt on {} ({command})",
+            scene.name
+        ),
         Some(dt) => format!(
             "{method} is predicted stable below dt = {} s on {} ({command})",
             readable(dt),

@@ -199,7 +199,7 @@ fn bad_flags() {
         "--out",
         "/nonexistent-dir/x.csv",
     ])
-    .fails_with(&["--out /nonexistent-dir/x.csv: cannot write /nonexistent-dir/x.csv.tmp"]);
+    .fails_with(&["--out /nonexistent-dir/x.csv: the directory /nonexistent-dir does not exist"]);
     timestep(&[
         "run",
         "--scene",
@@ -292,7 +292,10 @@ fn parse_errors_from_clap_are_one_line_too() {
         "0.1",
     ];
     for (extra, needles) in [
-        (&["--every", "x"][..], &["--every", "invalid digit"][..]),
+        (
+            &["--every", "x"][..],
+            &["--every must be a whole number >= 1, got x"][..],
+        ),
         (&["--every=-3"][..], &["--every"][..]),
         (
             &["--tangent", "soft"][..],
@@ -360,14 +363,16 @@ fn work_over_max_steps_is_refused_at_once_naming_count_and_flag() {
         .json();
         assert_eq!(j["steps"], 1000);
     }
-    // A bad limit is refused by clap (its usual three-line message), naming the flag.
+    // A bad limit is refused by the one whole-number parser (crate whole_number), naming the flag.
     for bad in ["0", "1.5", "1e400", "lots"] {
         let r = timestep_within(
             WORK_BOUND_LIMIT,
             &[&run[..], &["--dt", "0.01", "--max-steps", bad]].concat(),
         );
         assert_eq!(r.output.status.code(), Some(2), "{bad}");
-        r.fails_with(&[&format!("invalid value '{bad}' for '--max-steps <MAX_STEPS>': must be a whole number >= 1, got {bad}")]);
+        r.fails_with(&[&format!(
+            "error: --max-steps must be a whole number >= 1, got {bad}\n"
+        )]);
     }
     // A sweep counts all its runs: 160 + 320 + 640 + 1280 + 2560 = 4960 steps on oscillator.
     refused_at_once(

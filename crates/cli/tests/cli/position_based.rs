@@ -82,9 +82,9 @@ fn misplaced_and_zero_iterations_are_refused() {
         timestep(&args)
     };
     run(&["--method", "xpbd", "--iterations", "0"])
-        .fails_with(&["--method: method 'xpbd': iterations must be at least 1, not 0"]);
+        .fails_with(&["error: --iterations must be a whole number >= 1, got 0\n"]);
     run(&["--method", "projective-dynamics", "--iterations", "0"])
-        .fails_with(&["iterations must be at least 1, not 0"]);
+        .fails_with(&["error: --iterations must be a whole number >= 1, got 0\n"]);
     run(&["--method", "rk4", "--iterations", "3"])
         .fails_with(&["method 'rk4' iterates no fixed number of times: --iterations applies to xpbd and projective-dynamics"]);
     run(&["--method", "xpbd", "--accelerate", "lbfgs"]).fails_with(&[

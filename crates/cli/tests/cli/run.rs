@@ -530,5 +530,6 @@ fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
         "--threads applies to",
     ]);
     run("tsit5", "2").fails_with(&["--method", "solves no linear system"]);
-    run("backward-euler", "0").fails_with(&["--method", "threads must be at least 1, not 0"]);
+    run("backward-euler", "0")
+        .fails_with(&["error: --threads must be a whole number >= 1, got 0\n"]);
 }
