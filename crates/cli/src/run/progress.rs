@@ -5,6 +5,7 @@
 //! see it.
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
+use timestep_charts::number_format::readable;
 
 /// Wall time after which a run shows its progress line.
 pub const AFTER: Duration = Duration::from_secs(1);
@@ -72,9 +73,12 @@ impl ProgressLine {
         let mut err = std::io::stderr().lock();
         let _ = write!(
             err,
-            "\r\x1b[Ktimestep run: t = {t:.4} s of {} s ({:.0}%), step {k}, {seconds:.1} s, about {left:.0} s left",
-            self.t_end,
-            100.0 * done
+            "\r\x1b[Ktimestep run: t = {} s of {} s ({:.0}%), step {k}, {} s, about {} s left",
+            readable(t),
+            readable(self.t_end),
+            100.0 * done,
+            readable(seconds),
+            readable(left)
         );
         let _ = err.flush();
     }

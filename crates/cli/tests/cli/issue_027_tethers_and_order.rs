@@ -1,5 +1,5 @@
 //! Issue 27, parts 1 and 2: `run --method xpbd --tethers SLACK --order scene|coloured`, their
-//! JSON fields, `--threads` for xpbd, and the refusals (docs/errors.md, rows 56-59).
+//! JSON fields, `--threads` for xpbd, and the refusals (docs/errors.md, rows 59-62).
 use crate::util::{temp_dir, timestep, timestep_in};
 
 const SUBSTEP: &str = "0.0016666666666666668";
