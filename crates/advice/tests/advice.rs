@@ -3,12 +3,11 @@ use timestep_advice::{
     advise, advise_with, substeps_for, AdviceError, AdviceOptions, LimitSource, Verdict,
 };
 use timestep_integrators::{by_name, embedded_pairs, registry, Integrator, MethodKind};
-use timestep_precision::run_once;
 use timestep_scenes::builtin;
 use timestep_stability::{analyse, check_run, horizon, predicted_dt, Limit};
 
 mod common;
-use common::{stiff_spring, stiff_spring_cloth};
+use common::{damping_power, stiff_spring, stiff_spring_cloth};
 
 #[test]
 fn the_stiff_spring_cloth_at_a_sixtieth_of_a_second_gets_an_implicit_method() {
@@ -19,10 +18,14 @@ fn the_stiff_spring_cloth_at_a_sixtieth_of_a_second_gets_an_implicit_method() {
     assert_eq!(advice.frame, 1.0 / 60.0);
     let best = advice.recommendation().expect("a recommendation");
     assert_eq!(best.kind, MethodKind::Implicit, "{:#?}", advice.candidates);
-    // One step per frame, or XPBD (kind implicit) at the substeps of its measured limit
-    // (1.9e-3 s on cloth-16 though linear theory says "inf"; issue 22).
+    // One step per frame, or XPBD (kind implicit, the only one with a finite measured limit:
+    // 1.9e-3 s on cloth-16 though linear theory says "inf"; issue 22) at the substeps of that
+    // limit. Any other implicit method at more than one step per frame fails.
     let limit = best.limit_used().value().unwrap_or(f64::INFINITY);
-    assert!(best.substeps == 1 || best.dt <= 0.9 * limit, "{best:?}");
+    if best.substeps > 1 {
+        assert_eq!(best.method, "xpbd", "{best:?}");
+        assert!(best.dt <= 0.9 * limit, "{best:?}");
+    }
     assert_eq!(advice.limiting_springs[0], stiff_spring(&scene));
     let se = advice
         .candidates
@@ -189,7 +192,20 @@ fn with_a_tolerance_every_usable_candidate_has_a_measured_error_within_it() {
     };
     let advice = advise(&scene, &options).unwrap();
     let check = advice.accuracy.as_ref().unwrap();
-    for c in advice.candidates.iter().filter(|c| c.verdict.usable()) {
+    let usable: Vec<_> = advice
+        .candidates
+        .iter()
+        .filter(|c| c.verdict.usable())
+        .collect();
+    // Not vacuous: some method meets 0.01 m on cloth-16 (the recommendation among them).
+    assert!(
+        advice
+            .recommendation()
+            .is_some_and(|r| usable.iter().any(|c| c.method == r.method)),
+        "no usable candidate: {:#?}",
+        advice.candidates
+    );
+    for c in usable {
         let a = c
             .accuracy
             .unwrap_or_else(|| panic!("no accuracy run: {c:?}"));
@@ -224,15 +240,33 @@ fn the_recommendation_states_its_numerical_energy_change_against_the_damping() {
     let c = advice.recommendation().expect("a recommendation");
     let e = c.energy.expect("the energy ledger of the recommendation");
     assert!((e.t_end - scene.t_end).abs() < 1e-12, "{e:?}");
-    // The ledger balances against the same run's energies: numerical - damping = E(T) - E(0).
-    let lbe = by_name("linearized-backward-euler").unwrap();
-    let run = run_once(&scene, lbe.as_ref(), c.dt, e.t_end).unwrap();
-    let system = &scene.system;
-    let change = system.total_energy(&run.state) - system.total_energy(&scene.initial);
-    let imbalance = e.numerical_j - e.damping_j - change;
+    // Each term against its own quantity, from an own loop of the same run: the damping's
+    // share against the trapezoid integral of the damping power (docs/scenes.md's dampers)
+    // over the run's states, and numerical = E(T) - E(0) + damping from its first and last
+    // energies (`numerical - damping = change` holds by construction and proves nothing).
+    let mut stepper = by_name("linearized-backward-euler")
+        .unwrap()
+        .init(&scene.system)
+        .unwrap();
+    let mut state = scene.initial.clone();
+    let mut power = damping_power(&scene, &state);
+    let mut work = 0.0;
+    let steps = (e.t_end / c.dt).round() as usize;
+    for _ in 0..steps {
+        stepper.step(&scene.system, &mut state, c.dt).unwrap();
+        let next = damping_power(&scene, &state);
+        work += 0.5 * c.dt * (power + next);
+        power = next;
+    }
     assert!(
-        imbalance.abs() <= 1e-9 * change.abs().max(1.0),
-        "{e:?}, change {change}"
+        (e.damping_j + work).abs() <= 1e-6 * work.abs(),
+        "{e:?}, damping work {work} J"
+    );
+    let system = &scene.system;
+    let change = system.total_energy(&state) - system.total_energy(&scene.initial);
+    assert!(
+        (e.numerical_j - (change - work)).abs() <= 1e-6 * e.numerical_j.abs(),
+        "{e:?}, change {change} J, damping work {work} J"
     );
     // Over-damped: the integrator takes more than ten times what the damping takes.
     assert!(

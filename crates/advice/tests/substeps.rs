@@ -3,6 +3,8 @@ use proptest::prelude::*;
 use timestep_advice::substeps_for;
 use timestep_stability::Limit;
 
+mod common;
+
 proptest! {
     /// `k = ceil(frame / (safety x limit))` is the fewest equal substeps whose dt stays within
     /// `safety x limit` (to the 1e-9 relative slack that keeps an exact ratio from rounding up).
@@ -31,4 +33,46 @@ fn no_limit_is_one_step_and_a_zero_limit_is_no_candidate() {
         substeps_for(1.0 / 60.0, Limit::Finite(1.0 / 108.0), 0.9),
         Some(2.0)
     );
+}
+
+/// docs/advice.md, "How the advice is made": a candidate needing more than `max_substeps`
+/// (1000 by default) is too-many-substeps at once, without a cost; at the limit it is costed.
+#[test]
+fn more_substeps_than_max_substeps_is_too_many_at_once_without_a_cost() {
+    use timestep_advice::{advise_with, AdviceOptions, Verdict};
+    use timestep_integrators::by_name;
+    let se = || vec![by_name("symplectic-euler").unwrap()];
+    // The stiff-spring cloth at k' = 5e7: symplectic Euler needs 155 sqrt(100), about 1550,
+    // substeps a frame (155 at 5e5, docs/advice.md).
+    let scene = common::stiff_spring_cloth(5e7);
+    let advice = advise_with(&scene, &se(), &AdviceOptions::default()).unwrap();
+    let c = &advice.candidates[0];
+    assert!(c.substeps > 1000, "{c:?}");
+    assert_eq!(c.verdict, Verdict::TooManySubsteps, "{c:?}");
+    assert_eq!(c.cost_per_simulated_second, None, "{c:?}");
+    assert!(c.why.ends_with("more than the 1000 allowed"), "{c:?}");
+    // With the limit at exactly its substeps, the same candidate is run and costed.
+    let options = AdviceOptions {
+        max_substeps: c.substeps,
+        ..AdviceOptions::default()
+    };
+    let advice = advise_with(&scene, &se(), &options).unwrap();
+    let costed = &advice.candidates[0];
+    assert_eq!(costed.substeps, c.substeps);
+    assert!(costed.cost_per_simulated_second.is_some(), "{costed:?}");
+}
+
+/// docs/advice.md: on cloth-16 XPBD's limit is measured (linear theory says none), 1.86e-3 s
+/// stable, which gives it 10 substeps a 1/60 s frame.
+#[test]
+fn xpbd_on_cloth_16_gets_ten_substeps_from_its_measured_limit() {
+    use timestep_advice::{advise_with, AdviceOptions, LimitSource};
+    let scene = timestep_scenes::builtin("cloth-16").unwrap();
+    let xpbd = vec![timestep_integrators::by_name("xpbd").unwrap()];
+    let advice = advise_with(&scene, &xpbd, &AdviceOptions::default()).unwrap();
+    let c = &advice.candidates[0];
+    assert_eq!(c.limit_source(), LimitSource::Measured, "{c:?}");
+    let limit = c.limit_used().value().unwrap();
+    assert!((limit / 1.86e-3 - 1.0).abs() < 0.01, "{c:?}");
+    assert_eq!(c.substeps, 10, "{c:?}");
 }

@@ -365,8 +365,9 @@ fn mixed_precision_stays_stable_on_cloth_64() {
     assert!(diff < 1e-8, "positions differ by {diff:e} m");
 }
 
-/// Only with threads compiled in (the `parallel` feature, which the benches crate turns on for
-/// `cargo test --workspace`); without it both runs would be sequential and the test vacuous.
+/// Only with threads compiled in (the `parallel` feature, which the crate's own dev-dependency
+/// turns on for `cargo test -p timestep-integrators` and the benches crate for `cargo test
+/// --workspace`); without it both runs would be sequential and the test vacuous.
 /// Whole trajectories: every state of a 30-step run (0.5 s) from the initial state, compared
 /// step by step.
 #[cfg(feature = "parallel")]

@@ -326,9 +326,21 @@ fn shortened_last_step(cloth: &Scene) {
         .unwrap();
         assert_eq!((summary.steps, last_k), (21, 21), "{}", info.name);
         assert_eq!(last_t, 20.5 * dt, "{}", info.name);
+        // `simulate` sets t = t_end after its last step whatever that step's length, so the
+        // step itself is checked: an independent loop of 20 full steps and one to t_end gives
+        // the same bits.
+        let mut by_hand = cloth.initial.clone();
+        let mut own = method.init(&cloth.system).unwrap();
+        for _ in 0..20 {
+            own.step(&cloth.system, &mut by_hand, dt).unwrap();
+        }
+        let rest = 20.5 * dt - by_hand.t;
+        assert!((rest / dt - 0.5).abs() < 1e-9, "{}: {rest}", info.name);
+        own.step(&cloth.system, &mut by_hand, rest).unwrap();
         assert!(
-            (21.0 * dt - 20.5 * dt) > 0.4 * dt,
-            "the last step is not shortened"
+            by_hand.x == state.x && by_hand.v == state.v,
+            "{}: the last step is not the shortened one",
+            info.name
         );
         assert_eq!(
             last - first,

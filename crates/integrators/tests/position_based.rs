@@ -69,6 +69,25 @@ fn projective_dynamics_on_a_linear_spring_is_backward_eulers_map_in_one_iteratio
     }
 }
 
+/// docs/methods.md, Chebyshev: the radius is measured from 20 plain iterations and is 0 when
+/// they have converged, as on a linear spring (`L = 0`), where one iteration is exact. With
+/// `rho = 0` every weight is 1 and the semi-iteration stays on backward Euler's map; a radius
+/// above 0 would overshoot at its second iteration (`w_2 = 2 / (2 - rho^2) > 1`) and still be
+/// ~1e-9 away after 10, and a non-finite one (0/0 from the converged updates) would give NaN.
+#[test]
+fn chebyshev_on_a_linear_spring_measures_radius_zero_and_stays_on_backward_eulers_map() {
+    let pd = ProjectiveDynamics {
+        iterations: 10,
+        accelerate: Acceleration::Chebyshev,
+    };
+    for (k, m, h, x, v) in [(1.0, 1.0, 0.1, 1.0, 0.0), (50.0, 0.25, 0.02, -0.7, 3.0)] {
+        let (x1, v1) = step_oscillator(&pd, k, m, h, x, v);
+        let (xe, ve) = backward_euler_map(k, m, h, x, v);
+        assert!((x1 - xe).abs() <= 1e-13, "x {x1} vs {xe}");
+        assert!((v1 - ve).abs() <= 1e-11, "v {v1} vs {ve}");
+    }
+}
+
 /// One Newton backward Euler step, converged far below the tolerances compared here.
 fn newton_step(system: &System, state: &State, h: f64) -> State {
     let defaults = ImplicitOptions::default();

@@ -2,7 +2,7 @@
 //! budget's verdict recomputed from the entries.
 use timestep_integrators::{by_name, Xpbd};
 use timestep_precision::{frame_budget, BudgetCandidate, BudgetEntry};
-use timestep_scenes::builtin;
+use timestep_scenes::{builtin, Scene};
 
 fn candidate(label: &str, name: &str, steps_per_frame: usize) -> BudgetCandidate {
     BudgetCandidate {
@@ -27,7 +27,11 @@ fn the_table_measures_against_the_reference_and_names_the_lowest_error_within_ea
     ];
     let budgets = [1e-9, 0.05, 1e9];
     let table = frame_budget(&scene, &candidates, &budgets, &mut |_| {}).unwrap();
-    assert_eq!(table.reference.error, Some(0.0));
+    check_measures_by_hand(&scene, &table.reference, "rk4", 512, None);
+    for (label, name) in [("se x20", "symplectic-euler"), ("be", "backward-euler")] {
+        let e = table.entries.iter().find(|e| e.label == label).unwrap();
+        check_measures_by_hand(&scene, e, name, e.steps_per_frame, Some(&table.reference));
+    }
     assert_eq!(table.entries.len(), 4);
     let by_label = |l: &str| table.entries.iter().find(|e| e.label == l).unwrap().clone();
     let (se20, se40, be) = (by_label("se x20"), by_label("se x40"), by_label("be"));
@@ -58,4 +62,77 @@ fn the_table_measures_against_the_reference_and_names_the_lowest_error_within_ea
     }
     assert_eq!(table.budgets[0].winner, None, "nothing fits 1e-9 ms");
     assert_eq!(table.budgets[2].winner.as_deref(), Some("se x40"));
+}
+
+/// What the table's measures are by docs/benchmarks.md ("Frame budget"), computed by an own
+/// loop of `name` at `steps_per_frame` steps per 1/60 s frame for 2 s: the largest particle
+/// distance to the reference at 0.5 s (frame 30), the largest spring strain over the 120 frames,
+/// and the kinetic energy averaged over the frames of the second second (61-120).
+fn by_hand(scene: &Scene, name: &str, steps_per_frame: usize) -> (Vec<f64>, f64, f64) {
+    let method = by_name(name).unwrap();
+    let mut stepper = method.init(&scene.system).unwrap();
+    let mut s = scene.initial.clone();
+    let dt = 1.0 / (60.0 * steps_per_frame as f64);
+    let (mut at_half_second, mut strain, mut kinetic) = (Vec::new(), 0.0f64, 0.0);
+    for frame in 1..=120 {
+        for _ in 0..steps_per_frame {
+            stepper.step(&scene.system, &mut s, dt).unwrap();
+        }
+        if frame == 30 {
+            at_half_second = s.x.clone();
+        }
+        for sp in &scene.springs {
+            let d = (0..3)
+                .map(|c| (s.x[3 * sp.i + c] - s.x[3 * sp.j + c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            strain = strain.max((d - sp.rest_length).abs() / sp.rest_length);
+        }
+        if frame > 60 {
+            kinetic += scene.system.kinetic_energy(&s) / 60.0;
+        }
+    }
+    (at_half_second, strain, kinetic)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * b.abs().max(1e-300)
+}
+
+/// `entry`'s error, strain and kinetic-energy ratio against [`by_hand`]'s (the error and the
+/// ratio against the reference's own loop; the reference itself has only strain and energy).
+fn check_measures_by_hand(
+    scene: &Scene,
+    entry: &BudgetEntry,
+    name: &str,
+    steps_per_frame: usize,
+    reference: Option<&BudgetEntry>,
+) {
+    let (x, strain, kinetic) = by_hand(scene, name, steps_per_frame);
+    assert!(
+        close(entry.max_strain, strain),
+        "{entry:?}: strain {strain}"
+    );
+    let Some(reference) = reference else {
+        return;
+    };
+    let (x_ref, _, kinetic_ref) = by_hand(scene, "rk4", 512);
+    let error = (0..x.len() / 3)
+        .map(|p| {
+            (0..3)
+                .map(|c| (x[3 * p + c] - x_ref[3 * p + c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        close(entry.error.unwrap(), error),
+        "{entry:?}: error {error}"
+    );
+    let ratio = kinetic / kinetic_ref;
+    assert!(
+        close(entry.kinetic_energy_ratio.unwrap(), ratio),
+        "{entry:?}: kinetic energy ratio {ratio}"
+    );
+    assert_eq!(reference.steps_per_frame, 512, "RK4 at 1/30720 s");
 }

@@ -149,8 +149,13 @@ fn theory_limit(method: &str, zeta: f64) -> Limit {
 
 #[test]
 fn oscillator_limits_match_closed_forms_and_amplification_matrices() {
-    // 1.9025 at zeta = 0.05 for symplectic Euler (issue 11).
-    assert!((2.0 * ((1.0f64 + 0.0025).sqrt() - 0.05) - 1.902_498_4).abs() < 1e-7);
+    // Issue 11's figure: 1.9025 at zeta = 0.05 for symplectic Euler, probed through its step.
+    let se = by_name("symplectic-euler").unwrap();
+    let probed = oscillator_limit(se.as_ref(), 0.05).unwrap();
+    assert!(
+        matches!(probed, Limit::Finite(p) if (p - 1.9025).abs() < 5e-5),
+        "{probed:?}"
+    );
     for zeta in [0.0, 0.05, 0.178, 0.5] {
         for m in registry() {
             let name = m.info().name;
