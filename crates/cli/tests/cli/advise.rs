@@ -116,7 +116,11 @@ fn advise_json_gives_every_candidate_with_its_fields() {
             assert_eq!(c["limit_source"], "measured", "{c}");
         }
     }
-    assert!(out.get("tie").is_some(), "{out}");
+    // `tie`: null, or the tied names with the recommendation first.
+    match out["tie"].as_array() {
+        Some(tie) => assert_eq!(tie[0], out["recommendation"], "{out}"),
+        None => assert!(out.get("tie").is_some_and(Value::is_null), "{out}"),
+    }
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod determinism_timed;
 mod errors;
 mod export;
 mod issue_022_command_line;
+mod issue_030_promises;
 mod methods;
 mod position_based;
 mod render;

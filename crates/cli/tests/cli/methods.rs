@@ -40,35 +40,24 @@ fn every_method_is_listed_with_order_and_kind() {
 
 #[test]
 fn a_closed_stdout_ends_the_run_quietly_not_with_a_panic() {
-    // `timestep methods --json | head -c 1`: the reader is gone before timestep writes.
-    use std::io::Read;
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_timestep"))
-        .args(["methods", "--json"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn timestep");
-    drop(child.stdout.take());
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    assert_ne!(status.code(), Some(101), "{stderr}");
-    // Killed by SIGPIPE, or (rarely) a clean exit when a child forked by a parallel test held
-    // the pipe open for an instant and the write went through.
+    // `timestep methods --json | head -c 1` with the reader surely gone first: a shell
+    // ignores SIGPIPE and writes until its own write fails (then no process holds the read
+    // end: the pipe is the shell's, not this test process's, so no sibling test's fork can
+    // keep it open), then runs timestep, which restores SIGPIPE's default action and must be
+    // killed by it: status 141 in the shell (docs/errors.md, row 46), no panic, nothing on
+    // stderr but the status line.
     #[cfg(unix)]
     {
-        use std::os::unix::process::ExitStatusExt;
-        const SIGPIPE: i32 = 13;
-        assert!(
-            status.signal() == Some(SIGPIPE) || status.success(),
-            "{status:?} {stderr}"
-        );
+        let out = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(concat!(
+                r#"trap "" PIPE; { while printf x 2>/dev/null; do :; done; "$0" methods --json; "#,
+                r#"echo "status $?" >&2; } | head -c 1 >/dev/null"#
+            ))
+            .arg(env!("CARGO_BIN_EXE_timestep"))
+            .output()
+            .expect("run sh");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr, "status 141\n", "{out:?}");
     }
 }

@@ -153,3 +153,126 @@ fn every_option_gives_the_same_bits_run_after_run() {
         ]));
     }
 }
+
+/// The candidates docs/advice.md ("The frame-budget table") lists, in order.
+fn documented_budget_candidates() -> Vec<String> {
+    let mut labels: Vec<String> = [20, 40, 80, 160, 320]
+        .iter()
+        .map(|n| format!("symplectic-euler x{n}"))
+        .collect();
+    labels.extend([1, 2, 5, 10, 20, 40].iter().map(|n| format!("xpbd x{n}")));
+    labels.extend(
+        [(5, 4), (10, 2), (10, 4), (20, 2)]
+            .iter()
+            .map(|(n, it)| format!("xpbd x{n} {it} it")),
+    );
+    labels.extend(["backward-euler".into(), "linearized-backward-euler".into()]);
+    for a in ["none", "chebyshev", "lbfgs"] {
+        labels.extend(
+            [5, 10, 20, 50]
+                .iter()
+                .map(|it| format!("projective-dynamics {a} {it} it")),
+        );
+    }
+    labels
+}
+
+/// `advise --budget-ms` succeeding (docs/advice.md): the JSON's reference is RK4 at 1/30720 s,
+/// its candidates the standard list with their steps and set-up times, each budget's winner the
+/// lowest error among the entries that fit it; the text has the verdict table (a column per
+/// method) and one row per run.
+#[test]
+fn budget_ms_measures_the_standard_candidates_against_rk4_at_a_30720th_of_a_second() {
+    let j = timestep(&[
+        "advise",
+        "--scene",
+        "chain-4",
+        "--budget-ms",
+        "1,4,16",
+        "--json",
+    ])
+    .json();
+    assert_eq!(j["scene"], "chain-4");
+    assert_eq!(j["frame"].as_f64(), Some(1.0 / 60.0));
+    let r = &j["reference"];
+    assert_eq!(
+        (&r["method"], r["steps_per_frame"].as_u64(), &r["label"]),
+        (
+            &"rk4".into(),
+            Some(30720 / 60),
+            &"reference: rk4 x512".into()
+        ),
+        "{r}"
+    );
+    let entries = j["entries"].as_array().unwrap();
+    let labels: Vec<&str> = entries
+        .iter()
+        .map(|e| e["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, documented_budget_candidates(), "{j}");
+    for e in entries {
+        let label = e["label"].as_str().unwrap();
+        let steps = label
+            .split_whitespace()
+            .find_map(|w| w.strip_prefix('x').and_then(|n| n.parse().ok()))
+            .unwrap_or(1);
+        assert_eq!(e["steps_per_frame"].as_u64(), Some(steps), "{e}");
+        assert!(label.starts_with(e["method"].as_str().unwrap()), "{e}");
+        let it = label.strip_suffix(" it").and_then(|l| l.rsplit(' ').next());
+        match it {
+            Some(n) => assert_eq!(e["iterations"].as_u64(), n.parse().ok(), "{e}"),
+            None if e["method"] == "xpbd" => assert_eq!(e["iterations"], 1, "{e}"),
+            None => {}
+        }
+        assert!(e["setup_ms"].as_f64().is_some_and(|t| t >= 0.0), "{e}");
+        assert!(e["ms_per_frame"].as_f64().is_some_and(|t| t > 0.0), "{e}");
+    }
+    let budgets = j["budgets"].as_array().unwrap();
+    let listed: Vec<f64> = budgets
+        .iter()
+        .map(|b| b["budget_ms"].as_f64().unwrap())
+        .collect();
+    assert_eq!(listed, [1.0, 4.0, 16.0]);
+    for b in budgets {
+        let lowest = entries
+            .iter()
+            .filter(|e| e["diverged"] == false && e["error"].is_number())
+            .filter(|e| e["ms_per_frame"].as_f64() <= b["budget_ms"].as_f64())
+            .min_by(|a, c| {
+                a["error"]
+                    .as_f64()
+                    .unwrap()
+                    .total_cmp(&c["error"].as_f64().unwrap())
+            })
+            .map(|e| e["label"].clone())
+            .unwrap_or(serde_json::Value::Null);
+        assert_eq!(b["winner"], lowest, "{b}");
+    }
+    let text = timestep(&["advise", "--scene", "chain-4", "--budget-ms", "1,4,16"]).ok();
+    assert!(
+        text.starts_with("### chain-4 at 60 frames per second\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nReference: reference: rk4 x512, strain "),
+        "{text}"
+    );
+    assert!(
+        text.contains(
+            "| budget (ms/frame) | winner | symplectic-euler | xpbd | backward-euler | \
+             linearized-backward-euler | projective-dynamics |"
+        ),
+        "{text}"
+    );
+    for label in
+        std::iter::once("reference: rk4 x512".to_string()).chain(documented_budget_candidates())
+    {
+        assert_eq!(
+            text.lines()
+                .filter(|l| l.starts_with(&format!("| {label} | ")))
+                .count(),
+            1,
+            "{label}: {text}"
+        );
+    }
+}

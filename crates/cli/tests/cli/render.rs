@@ -173,6 +173,9 @@ fn out_into_a_folder_of_an_earlier_runs_frames_removes_them_and_a_rerun_works() 
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     std::fs::write(dir.join("frame_final.obj"), "not a frame").unwrap();
     std::fs::write(dir.join("frame_0042.obj"), "a frame, wider").unwrap();
+    // Stale temporary files of frames (an interrupted run's): removed too (docs/report.md).
+    std::fs::write(dir.join("frame_003.obj.tmp"), "half a frame").unwrap();
+    std::fs::write(dir.join("frame_0007.obj.tmp"), "half a wider frame").unwrap();
     let short = cloth4("0.003", "3", &pattern, &["--json"]).json();
     let kept = [
         "frame_001.obj",
@@ -198,9 +201,11 @@ fn out_into_a_folder_of_an_earlier_runs_frames_removes_them_and_a_rerun_works() 
     assert_eq!(
         listed("removed"),
         [
+            "frame_0007.obj.tmp",
             "frame_001.obj",
             "frame_002.obj",
             "frame_003.obj",
+            "frame_003.obj.tmp",
             "frame_004.obj",
             "frame_0042.obj"
         ]

@@ -321,16 +321,16 @@ fn unwritable_out_is_an_error_before_any_work() {
     let dir = temp_dir("report-unwritable");
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
-    let start = std::time::Instant::now();
-    timestep(&["report", "--quick", "--out", file.to_str().unwrap()]).fails_with(&[
+    // The refusal is the --out check's own message, which `report` gives before building
+    // anything; an error from the work would say "building the report". No wall-time
+    // assertion: tests never time (docs/advice.md).
+    let err = timestep(&["report", "--quick", "--out", file.to_str().unwrap()]).fails_with(&[
         "--out",
         "a-file",
         "not a directory",
     ]);
-    timestep(&["report", "--quick", "--out", "/proc/nonexistent/report"])
+    assert!(!err.contains("building the report"), "{err}");
+    let err = timestep(&["report", "--quick", "--out", "/proc/nonexistent/report"])
         .fails_with(&["--out /proc/nonexistent/report", "cannot create"]);
-    assert!(
-        start.elapsed().as_secs_f64() < 2.0,
-        "work started before the check"
-    );
+    assert!(!err.contains("building the report"), "{err}");
 }

@@ -127,3 +127,30 @@ fn dt_limit_table_names_what_limits_the_step() {
     assert!(table.contains("velocity-verlet"), "{table}");
     assert!(table.contains("Gershgorin"), "{table}");
 }
+
+/// docs/stability.md quotes the intercept table that `.ci/charts-identical` holds equal to
+/// `timestep stability --out docs/stability`, and its plot grid shows every method's SVG there.
+#[test]
+fn the_stability_page_shows_the_committed_table_and_every_plot() {
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+    let page = std::fs::read_to_string(docs.join("stability.md")).unwrap();
+    let table = std::fs::read_to_string(docs.join("stability/intercepts.md")).unwrap();
+    assert!(
+        page.contains(&format!("{}\n", table.trim_end())),
+        "docs/stability.md does not quote docs/stability/intercepts.md:\n{table}"
+    );
+    let rows = table.lines().skip(2).count();
+    let mut svgs = 0;
+    for entry in std::fs::read_dir(docs.join("stability")).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if let Some(method) = name.strip_suffix(".svg") {
+            svgs += 1;
+            assert!(
+                page.contains(&format!("(stability/{name})")),
+                "docs/stability.md shows no {method} plot"
+            );
+        }
+    }
+    // One plot per method of the table, and the overlay.
+    assert_eq!(svgs, rows + 1);
+}
