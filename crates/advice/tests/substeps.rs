@@ -42,8 +42,8 @@ fn more_substeps_than_max_substeps_is_too_many_at_once_without_a_cost() {
     use timestep_advice::{advise_with, AdviceOptions, Verdict};
     use timestep_integrators::by_name;
     let se = || vec![by_name("symplectic-euler").unwrap()];
-    // The stiff-spring cloth at k' = 5e7: symplectic Euler needs 155 sqrt(100), about 1550,
-    // substeps a frame (155 at 5e5, docs/advice.md).
+    // The stiff-spring cloth at k' = 5e7: symplectic Euler needs well over 1000 substeps a
+    // frame (155 at 5e5, docs/advice.md; more as the stiff spring's mode speeds up).
     let scene = common::stiff_spring_cloth(5e7);
     let advice = advise_with(&scene, &se(), &AdviceOptions::default()).unwrap();
     let c = &advice.candidates[0];

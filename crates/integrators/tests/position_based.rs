@@ -70,10 +70,11 @@ fn projective_dynamics_on_a_linear_spring_is_backward_eulers_map_in_one_iteratio
 }
 
 /// docs/methods.md, Chebyshev: the radius is measured from 20 plain iterations and is 0 when
-/// they have converged, as on a linear spring (`L = 0`), where one iteration is exact. With
-/// `rho = 0` every weight is 1 and the semi-iteration stays on backward Euler's map; a radius
-/// above 0 would overshoot at its second iteration (`w_2 = 2 / (2 - rho^2) > 1`) and still be
-/// ~1e-9 away after 10, and a non-finite one (0/0 from the converged updates) would give NaN.
+/// they have converged, as on a linear spring (`L = 0`), where one iteration is exact and the
+/// measured ratio is 0/0. With `rho = 0` every weight is 1 and the semi-iteration stays on
+/// backward Euler's map; a radius above 0 would overshoot at its second iteration
+/// (`w_2 = 2 / (2 - rho^2) > 1`) and still be ~1e-9 away after 10, and a NaN one would give
+/// NaN. (The clamp's upper end, 0.999, is not reached by any scene measured here.)
 #[test]
 fn chebyshev_on_a_linear_spring_measures_radius_zero_and_stays_on_backward_eulers_map() {
     let pd = ProjectiveDynamics {
