@@ -136,3 +136,22 @@ fn check_measures_by_hand(
     );
     assert_eq!(reference.steps_per_frame, 512, "RK4 at 1/30720 s");
 }
+
+#[test]
+fn a_candidate_far_over_every_budget_stops_after_its_probe() {
+    let scene = builtin("chain-4").unwrap();
+    let candidates = vec![candidate("se x20", "symplectic-euler", 20)];
+    // Every run costs more than STOP_FACTOR x 1e-9 ms a frame: the probe is all it gets.
+    let tiny = frame_budget(&scene, &candidates, &[1e-9], &mut |_| {}).unwrap();
+    let e = &tiny.entries[0];
+    assert!(e.stopped_early, "{e:?}");
+    assert_eq!((e.error, e.kinetic_energy_ratio), (None, None));
+    assert!(e.ms_per_frame > 0.0 && e.wall_ms_per_frame > 0.0, "{e:?}");
+    // Within reach of the budget, the candidate runs in full and is scored.
+    let roomy = frame_budget(&scene, &candidates, &[1e9], &mut |_| {}).unwrap();
+    let e = &roomy.entries[0];
+    assert!(
+        !e.stopped_early && e.error.is_some() && e.kinetic_energy_ratio.is_some(),
+        "{e:?}"
+    );
+}
