@@ -3,7 +3,9 @@
 //! naming its flag; and the choices that map into the methods' settings.
 use clap::builder::TypedValueParser;
 use clap::error::ErrorKind;
-use timestep_integrators::{Acceleration, LinearSolverChoice, TangentMode, Tolerances};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, IntegratorError, LinearSolverChoice, TangentMode, Tolerances,
+};
 
 /// Check a positive finite number given on the command line.
 pub fn positive(flag: &str, value: f64) -> anyhow::Result<f64> {
@@ -32,6 +34,8 @@ pub enum Check {
     Rtol,
     /// An absolute tolerance (`--atol`).
     Atol,
+    /// XPBD's tether slack (`--tethers`: finite, >= 1).
+    TetherSlack,
 }
 
 impl Check {
@@ -49,6 +53,11 @@ impl Check {
             Check::Atol => Tolerances::new(1.0, value)
                 .map(|_| value)
                 .map_err(|e| format!("--atol: {e}")),
+            Check::TetherSlack if value.is_finite() && value >= 1.0 => Ok(value),
+            Check::TetherSlack => Err(format!(
+                "--tethers: {}",
+                IntegratorError::BadTetherSlack { slack: value }
+            )),
         }
     }
 }
@@ -80,30 +89,6 @@ impl TypedValueParser for Checked {
         self.0
             .check(number)
             .map_err(|m| clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd))
-    }
-}
-
-/// A whole number >= 1 for the flag `.0` (`--every`, `--substeps`; clap's message for text
-/// that is no whole number).
-#[derive(Clone, Copy, Debug)]
-pub struct Every(pub &'static str);
-
-impl TypedValueParser for Every {
-    type Value = usize;
-
-    fn parse_ref(
-        &self,
-        cmd: &clap::Command,
-        arg: Option<&clap::Arg>,
-        value: &std::ffi::OsStr,
-    ) -> Result<usize, clap::Error> {
-        let parse: fn(&str) -> Result<usize, std::num::ParseIntError> = str::parse;
-        let k = parse.parse_ref(cmd, arg, value)?;
-        if k == 0 {
-            let m = format!("{} must be a whole number >= 1, got 0", self.0);
-            return Err(clap::Error::raw(ErrorKind::ValueValidation, m).with_cmd(cmd));
-        }
-        Ok(k)
     }
 }
 
@@ -169,6 +154,24 @@ impl From<AccelerateArg> for Acceleration {
             AccelerateArg::None => Acceleration::None,
             AccelerateArg::Chebyshev => Acceleration::Chebyshev,
             AccelerateArg::Lbfgs => Acceleration::Lbfgs,
+        }
+    }
+}
+
+/// The `--order` choices.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum OrderArg {
+    /// The scene's order.
+    Scene,
+    /// Greedy colours, each in scene order.
+    Coloured,
+}
+
+impl From<OrderArg> for ConstraintOrder {
+    fn from(o: OrderArg) -> Self {
+        match o {
+            OrderArg::Scene => ConstraintOrder::Scene,
+            OrderArg::Coloured => ConstraintOrder::Coloured,
         }
     }
 }
