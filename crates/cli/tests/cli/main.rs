@@ -11,6 +11,7 @@ mod export;
 mod issue_022_command_line;
 mod issue_027_tethers_and_order;
 mod issue_028_bounds_outputs_conventions;
+mod issue_030_promises;
 mod methods;
 mod position_based;
 mod render;
