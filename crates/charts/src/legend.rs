@@ -1,6 +1,7 @@
 //! The legend of every chart: a framed box in a column of its own beside the plot areas, so
 //! it never covers data; curves that hide one another say so in it.
 use crate::layout::PixelBox;
+use crate::look::{draw_line, draw_marker, Look};
 use crate::style::{DASH, LEGEND_FONT, NOTE_FONT};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -9,11 +10,9 @@ use plotters::prelude::*;
 /// How an entry's sample is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Swatch {
-    /// A solid line, 2 px.
-    Line,
-    /// A solid line with a dot (a marked series).
-    LineAndDot,
-    /// A dashed line, 2 px (a reference).
+    /// A method's line: its colour, dash and marker.
+    Method(Look),
+    /// A dashed line, 2 px, in the entry's colour (a reference).
     Dashed,
 }
 
@@ -33,7 +32,7 @@ pub(crate) struct LegendEntry {
 const ROW: i32 = 22;
 const NOTE_ROW: i32 = 19;
 const PAD: i32 = 8;
-const SAMPLE: i32 = 24;
+const SAMPLE: i32 = 36;
 
 /// An estimate of a text's width in pixels at plotters' font `size` (drawn at size / 1.24):
 /// 0.55 em per character, above the mean advance of sans-serif lower case with hyphens.
@@ -84,11 +83,10 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
     for e in entries {
         let style = e.color.stroke_width(2);
         let line = vec![(x, row), (x + SAMPLE, row)];
-        match e.swatch {
-            Swatch::Line => area.draw(&PathElement::new(line, style))?,
-            Swatch::LineAndDot => {
-                area.draw(&PathElement::new(line, style))?;
-                area.draw(&Circle::new((x + SAMPLE / 2, row), 3, e.color.filled()))?;
+        match &e.swatch {
+            Swatch::Method(look) => {
+                draw_line(area, look, &line, 2)?;
+                draw_marker(area, look, (x + SAMPLE / 2, row), 4)?;
             }
             Swatch::Dashed => area.draw(&DashedPathElement::new(line, DASH.0, DASH.1, style))?,
         }

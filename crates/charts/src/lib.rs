@@ -10,6 +10,8 @@ mod layout;
 mod legend;
 mod lines;
 mod log_log;
+mod look;
+mod marks;
 mod regions;
 mod style;
 mod ticks;
@@ -18,6 +20,7 @@ pub use error::ChartError;
 pub use layout::{Layout, PixelBox};
 pub use lines::{plot_lines, ChartLine, LineChart};
 pub use log_log::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use look::{Dash, Family, Look, Marker};
 pub use regions::{plot_regions, Cell, RegionFigure, RegionLayer, RegionPanel, RegionSide};
 pub use style::{PALETTE, REFERENCE};
 

@@ -3,6 +3,8 @@
 use crate::error::ChartError;
 use crate::layout::{Layout, PixelBox};
 use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::look::{draw_line, draw_marker, Look};
+use crate::marks::spread;
 use crate::style::{palette, CAPTION, DASH, LABEL, MARGIN, REFERENCE_COLOR};
 use crate::ticks::tick_label;
 use plotters::prelude::*;
@@ -13,8 +15,8 @@ use std::path::Path;
 pub struct ChartLine {
     /// Legend entry.
     pub name: String,
-    /// Index into the palette (the same method keeps the same colour across charts).
-    pub color: usize,
+    /// Its colour, marker and dash (the same method keeps the same look across charts).
+    pub look: Look,
     /// Points joined in order; non-finite points and points outside the window break the line.
     pub points: Vec<(f64, f64)>,
     /// Dashed in the reference colour ([`crate::REFERENCE`]), for references such as an
@@ -73,11 +75,14 @@ fn segments(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64
     out
 }
 
-/// The legend entries: one per line; a line that a later line covers (identical within 0.1%
-/// of each axis, less than a pixel) says which one hides it.
-fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64)) -> Vec<LegendEntry> {
+/// The legend entries: one per line; a line that a later line covers (identical within 2 px
+/// on each axis of a plot `px` pixels large) says which one hides it.
+fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64), px: (f64, f64)) -> Vec<LegendEntry> {
     let curves: Vec<Vec<(f64, f64)>> = chart.lines.iter().map(|l| l.points.clone()).collect();
-    let tol = (1e-3 * (x.1 - x.0).abs(), 1e-3 * (y.1 - y.0).abs());
+    let tol = (
+        2.0 * (x.1 - x.0).abs() / px.0,
+        2.0 * (y.1 - y.0).abs() / px.1,
+    );
     let hidden = hidden_under(&curves, tol);
     chart
         .lines
@@ -89,7 +94,7 @@ fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64)) -> Vec<LegendEntry> 
             swatch: if line.reference {
                 Swatch::Dashed
             } else {
-                Swatch::Line
+                Swatch::Method(line.look)
             },
             note: under.map(|j| format!("hidden under {}", chart.lines[j].name)),
         })
@@ -100,7 +105,7 @@ fn line_color(line: &ChartLine) -> RGBColor {
     if line.reference {
         REFERENCE_COLOR
     } else {
-        palette(line.color)
+        palette(line.look.color)
     }
 }
 
@@ -120,7 +125,12 @@ fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
     let y = chart
         .y_range
         .unwrap_or_else(|| data_range(all().map(|p| p.1), 0.05));
-    let legend = entries(chart, x, y);
+    let no_notes = entries(chart, x, y, (f64::INFINITY, f64::INFINITY));
+    let px = (
+        chart.size.0 as f64 - legend_width(&no_notes) as f64 - 76.0 - 2.0 * MARGIN as f64,
+        chart.size.1 as f64 - 48.0 - 2.0 * MARGIN as f64 - 30.0,
+    );
+    let legend = entries(chart, x, y, px);
     let root = SVGBackend::new(path, chart.size).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
     let (plot, column) =
@@ -143,7 +153,8 @@ fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
         .light_line_style(WHITE)
         .draw()
         .map_err(|x| err(&x))?;
-    for line in &chart.lines {
+    let mut marks = Vec::new();
+    for (k, line) in chart.lines.iter().enumerate() {
         let color = line_color(line);
         let style = color.stroke_width(2);
         for seg in segments(&line.points, x, y) {
@@ -151,13 +162,27 @@ fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
                 c.draw_series(DashedLineSeries::new(seg, DASH.0, DASH.1, style))
                     .map_err(|x| err(&x))?;
             } else {
-                c.draw_series(LineSeries::new(seg, style))
-                    .map_err(|x| err(&x))?;
+                let pixels: Vec<(i32, i32)> = seg.iter().map(|p| c.backend_coord(p)).collect();
+                draw_line(&root, &line.look, &pixels, 2).map_err(|x| err(&x))?;
+                for at in marker_points(&seg, (k, chart.lines.len())) {
+                    draw_marker(&root, &line.look, c.backend_coord(&at), 4).map_err(|x| err(&x))?;
+                }
             }
         }
         if let Some((mx, my)) = line.mark {
-            let (mx, my) = (mx.clamp(x.0, x.1), my.clamp(y.0, y.1));
-            c.draw_series([Cross::new((mx, my), 6, color.stroke_width(2))])
+            let at = c.backend_coord(&(mx.clamp(x.0, x.1), my.clamp(y.0, y.1)));
+            marks.push((at, color));
+        }
+    }
+    // Crosses that would cover one another move down (or up, in the lower half) a row.
+    let mid = c.backend_coord(&(x.0, 0.5 * (y.0 + y.1))).1;
+    for upper in [true, false] {
+        let group: Vec<&((i32, i32), RGBColor)> =
+            marks.iter().filter(|m| (m.0 .1 <= mid) == upper).collect();
+        let at: Vec<(i32, i32)> = group.iter().map(|m| m.0).collect();
+        let step = if upper { 13 } else { -13 };
+        for (m, p) in group.iter().zip(spread(&at, 13, step)) {
+            root.draw(&Cross::new(p, 6, m.1.stroke_width(2)))
                 .map_err(|x| err(&x))?;
         }
     }
@@ -168,6 +193,16 @@ fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
         plots: vec![area],
         legend,
     })
+}
+
+/// Where line `k` of `n` carries its markers: eight points evenly spaced along it by index,
+/// staggered by line so that curves on top of one another each show their markers.
+fn marker_points(seg: &[(f64, f64)], (k, n): (usize, usize)) -> Vec<(f64, f64)> {
+    let len = seg.len() as f64;
+    (0..8)
+        .map(|j| (len * (j as f64 + (k as f64 + 0.5) / n.max(1) as f64) / 8.0) as usize)
+        .filter_map(|i| seg.get(i).copied())
+        .collect()
 }
 
 #[cfg(test)]

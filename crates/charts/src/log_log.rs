@@ -2,8 +2,11 @@
 //! the legend in a panel of its own.
 use crate::error::ChartError;
 use crate::layout::{Layout, PixelBox};
-use crate::legend::{draw_legend, legend_width, LegendEntry, Swatch};
+use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::look::{draw_line, draw_marker, Look};
+use crate::marks::spread;
 use crate::style::{palette, CAPTION, DASH, GREY, LABEL, MARGIN, NOTE_FONT};
+use crate::ticks::LogLabels;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -14,6 +17,8 @@ pub struct LogLogSeries {
     pub name: String,
     /// `(x, y)` points, both > 0 and finite (others are skipped).
     pub points: Vec<(f64, f64)>,
+    /// Its colour, marker and dash.
+    pub look: Look,
 }
 
 /// Which edge of the plot a [`FlaggedPoint`] sits on.
@@ -70,14 +75,38 @@ fn log_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     }
 }
 
-/// The legend entries: one line and marker per series, then the floor.
-fn entries(chart: &LogLogChart) -> Vec<LegendEntry> {
-    let series = chart.series.iter().enumerate().map(|(k, s)| LegendEntry {
-        name: s.name.clone(),
-        color: palette(k),
-        swatch: Swatch::LineAndDot,
-        note: None,
-    });
+/// The plot's size in pixels (inside the axes), about: the axes' width less the label areas.
+const PLOT_PX: (f64, f64) = (
+    820.0 - 2.0 * MARGIN as f64 - 72.0,
+    604.0 - 2.0 * MARGIN as f64 - 48.0 - 30.0,
+);
+
+/// The legend entries: one line and marker per series (a series another covers says which:
+/// within 2 px on both axes), then the floor.
+fn entries(chart: &LogLogChart, x: (f64, f64), y: (f64, f64)) -> Vec<LegendEntry> {
+    let curves: Vec<Vec<(f64, f64)>> = chart
+        .series
+        .iter()
+        .map(|s| {
+            let p = s.points.iter().filter(|p| positive(p));
+            p.map(|p| (p.0.log10(), p.1.log10())).collect()
+        })
+        .collect();
+    let tol = (
+        2.0 * (x.1 / x.0).log10() / PLOT_PX.0,
+        2.0 * (y.1 / y.0).log10() / PLOT_PX.1,
+    );
+    let hidden = hidden_under(&curves, tol);
+    let series = chart
+        .series
+        .iter()
+        .zip(hidden)
+        .map(|(s, under)| LegendEntry {
+            name: s.name.clone(),
+            color: palette(s.look.color),
+            swatch: Swatch::Method(s.look),
+            note: under.map(|j| format!("hidden under {}", chart.series[j].name)),
+        });
     let floor = chart.floor.iter().map(|(_, label)| LegendEntry {
         name: label.clone(),
         color: GREY,
@@ -117,7 +146,7 @@ fn windows(chart: &LogLogChart) -> ((f64, f64), (f64, f64)) {
 fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
     let err = |x: &dyn std::fmt::Display| x.to_string();
     let (x, y) = windows(chart);
-    let legend = entries(chart);
+    let legend = entries(chart, x, y);
     let column = legend_width(&legend).max(240);
     let root = SVGBackend::new(path, (820 + column, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| err(&x))?;
@@ -131,13 +160,20 @@ fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
         .y_label_area_size(72)
         .build_cartesian_2d((x.0..x.1).log_scale(), (y.0..y.1).log_scale())
         .map_err(|x| err(&x))?;
+    // Labels 0.6 em per character plus a gap along x, one line plus a gap along y.
+    let px = LABEL.1 as f64 / 1.24;
+    let chars = format!("{:.0e}", x.0)
+        .len()
+        .max(format!("{:.0e}", x.1).len()) as f64;
+    let x_labels = LogLabels::fit(x.0, x.1, PLOT_PX.0, 0.6 * px * chars + 10.0);
+    let y_labels = LogLabels::fit(y.0, y.1, PLOT_PX.1, px + 6.0);
     c.configure_mesh()
         .x_desc(chart.x_desc.as_str())
         .y_desc(chart.y_desc.as_str())
         .label_style(LABEL)
         .axis_desc_style(LABEL)
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| x_labels.label(*v))
+        .y_label_formatter(&|v| y_labels.label(*v))
         .light_line_style(WHITE)
         .draw()
         .map_err(|x| err(&x))?;
@@ -150,30 +186,22 @@ fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
         ))
         .map_err(|x| err(&x))?;
     }
-    for (k, s) in chart.series.iter().enumerate() {
-        let color = palette(k);
-        let points: Vec<(f64, f64)> = s.points.iter().copied().filter(positive).collect();
-        c.draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-            .map_err(|x| err(&x))?;
-        c.draw_series(
-            points
-                .into_iter()
-                .map(|p| Circle::new(p, 3, color.filled())),
-        )
-        .map_err(|x| err(&x))?;
-    }
-    for f in &chart.flagged {
-        let color = palette(f.series).stroke_width(2);
-        match f.edge {
-            Edge::Top => c
-                .draw_series([Cross::new((f.x, y.1 / 1.3), 5, color)])
-                .map(|_| ()),
-            Edge::Bottom => c
-                .draw_series([TriangleMarker::new((f.x, y.0 * 1.3), 5, color)])
-                .map(|_| ()),
+    for s in &chart.series {
+        let points: Vec<(i32, i32)> = s
+            .points
+            .iter()
+            .filter(|p| positive(p))
+            .map(|p| c.backend_coord(p))
+            .collect();
+        draw_line(&root, &s.look, &points, 2).map_err(|x| err(&x))?;
+        for p in points {
+            draw_marker(&root, &s.look, p, 4).map_err(|x| err(&x))?;
         }
-        .map_err(|x| err(&x))?;
     }
+    draw_flags(&root, chart, &c.backend_coord(&(x.0, y.1 / 1.3)).1, &|v| {
+        c.backend_coord(&(v, y.0 * 1.3))
+    })
+    .map_err(|x| err(&x))?;
     let area = PixelBox::of_area(c.plotting_area());
     let legend = draw_legend(&side, &legend, area.y0).map_err(|x| err(&x))?;
     foot.draw(&Text::new(
@@ -187,4 +215,33 @@ fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
         plots: vec![area],
         legend,
     })
+}
+
+/// The flagged points: crosses along the top edge (row `top`), triangles along the bottom
+/// (`bottom(x)` is the pixel of `x` on it), spread so that none covers another.
+fn draw_flags<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &LogLogChart,
+    top: &i32,
+    bottom: &dyn Fn(f64) -> (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (edge, step) in [(Edge::Top, 11), (Edge::Bottom, -11)] {
+        let flags: Vec<&FlaggedPoint> = chart.flagged.iter().filter(|f| f.edge == edge).collect();
+        let at: Vec<(i32, i32)> = flags
+            .iter()
+            .map(|f| {
+                let (px, py) = bottom(f.x);
+                (px, if edge == Edge::Top { *top } else { py })
+            })
+            .collect();
+        for (f, p) in flags.iter().zip(spread(&at, 11, step)) {
+            let look = chart.series.get(f.series).map_or(0, |s| s.look.color);
+            let color = palette(look).stroke_width(2);
+            match edge {
+                Edge::Top => root.draw(&Cross::new(p, 5, color))?,
+                Edge::Bottom => root.draw(&TriangleMarker::new(p, 5, color))?,
+            }
+        }
+    }
+    Ok(())
 }

@@ -4,6 +4,7 @@
 use crate::error::ChartError;
 use crate::layout::{Layout, PixelBox};
 use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::look::{draw_line, draw_marker, Look};
 use crate::style::{palette, CAPTION, GREY, LABEL, MARGIN};
 use crate::ticks::tick_label;
 use plotters::coord::Shift;
@@ -18,8 +19,8 @@ pub type Cell = [(f64, f64); 2];
 pub struct RegionLayer {
     /// Legend entry (drawn when the panel has a legend and the layer a boundary).
     pub name: String,
-    /// Index into the palette.
-    pub color: usize,
+    /// Its colour, marker and dash.
+    pub look: Look,
     /// Cells shaded in the layer's colour at 30% (none: outline only).
     pub cells: Option<Vec<Cell>>,
     /// Boundary polylines, drawn 2 px wide.
@@ -105,8 +106,8 @@ fn entries(figure: &RegionFigure) -> Vec<LegendEntry> {
                 None => {
                     out.push(LegendEntry {
                         name: layer.name.clone(),
-                        color: palette(layer.color),
-                        swatch: Swatch::Line,
+                        color: palette(layer.look.color),
+                        swatch: Swatch::Method(layer.look),
                         note: None,
                     });
                     notes.push(Vec::new());
@@ -160,7 +161,7 @@ fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<PixelBox, String> {
         .map_err(|x| e(&x))?;
     for layer in &panel.layers {
         if let Some(cells) = &layer.cells {
-            let style = palette(layer.color).mix(0.3).filled();
+            let style = palette(layer.look.color).mix(0.3).filled();
             chart
                 .draw_series(cells.iter().map(|r| Rectangle::new(*r, style)))
                 .map_err(|x| e(&x))?;
@@ -176,8 +177,11 @@ fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<PixelBox, String> {
             .draw_series(LineSeries::new([(x.0, 0.0), (x.1, 0.0)], GREY))
             .map_err(|x| e(&x))?;
     }
-    for layer in &panel.layers {
-        let color = palette(layer.color);
+    let root = area;
+    let origin = root.get_base_pixel();
+    let n = panel.layers.len();
+    for (k, layer) in panel.layers.iter().enumerate() {
+        let color = palette(layer.look.color);
         chart
             .draw_series(
                 layer
@@ -187,12 +191,41 @@ fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<PixelBox, String> {
             )
             .map_err(|x| e(&x))?;
         for line in &layer.boundary {
-            chart
-                .draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(2)))
-                .map_err(|x| e(&x))?;
+            let pixels: Vec<(i32, i32)> = line
+                .iter()
+                .map(|p| {
+                    let (px, py) = chart.backend_coord(p);
+                    (px - origin.0, py - origin.1)
+                })
+                .collect();
+            draw_line(root, &layer.look, &pixels, 2).map_err(|x| e(&x))?;
+            for at in along(&pixels, (k, n)) {
+                draw_marker(root, &layer.look, at, 4).map_err(|x| e(&x))?;
+            }
         }
     }
     Ok(PixelBox::of_area(chart.plotting_area()))
+}
+
+/// Where layer `k` of `n` puts markers on a boundary (pixels): every 160 px of its length,
+/// the first one staggered by layer so that boundaries on top of one another show each one.
+fn along(line: &[(i32, i32)], (k, n): (usize, usize)) -> Vec<(i32, i32)> {
+    const SPACING: f64 = 160.0;
+    let mut next = SPACING * (k as f64 + 0.5) / n.max(1) as f64;
+    let (mut walked, mut out) = (0.0, Vec::new());
+    for w in line.windows(2) {
+        let len = ((w[1].0 - w[0].0) as f64).hypot((w[1].1 - w[0].1) as f64);
+        while len > 0.0 && walked + len >= next {
+            let t = (next - walked) / len;
+            out.push((
+                w[0].0 + (t * (w[1].0 - w[0].0) as f64).round() as i32,
+                w[0].1 + (t * (w[1].1 - w[0].1) as f64).round() as i32,
+            ));
+            next += SPACING;
+        }
+        walked += len;
+    }
+    out
 }
 
 /// Draw one half; returns its plot area's box, if it is a panel.

@@ -1,24 +1,30 @@
 //! The one style of every chart: palette, fonts, margins, mesh and legend box.
 use plotters::prelude::*;
 
-/// Matplotlib's ten colours, then three more so that all thirteen methods of a chart
-/// (ten fixed-step, three embedded pairs) differ; as `(red, green, blue)`.
-pub const PALETTE: [(u8, u8, u8); 15] = [
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (127, 127, 127),
-    (188, 189, 34),
-    (23, 190, 207),
-    (0, 0, 0),
-    (230, 171, 2),
-    (0, 109, 91),
-    (153, 51, 102),
-    (86, 180, 233),
+/// Kelly's colours of maximum contrast (K. L. Kelly, "Twenty-two colors of maximum contrast",
+/// Color Engineering 3, 1965) without white, black, olive green and yellowish brown (too near
+/// the page and the [`REFERENCE`] grey); as `(red, green, blue)`. Ordered so that the methods
+/// of one family (one marker) get colours far apart (CIEDE2000 >= 30, tested over the
+/// registry); the last three are spares for new method variants.
+pub const PALETTE: [(u8, u8, u8); 18] = [
+    (135, 86, 146),  // #875692 purple
+    (132, 132, 130), // #848482 gray
+    (136, 45, 23),   // #882D17 reddish-brown
+    (249, 147, 121), // #F99379 yellowish-pink
+    (243, 195, 0),   // #F3C300 yellow
+    (190, 0, 50),    // #BE0032 red
+    (243, 132, 0),   // #F38400 orange
+    (230, 143, 172), // #E68FAC purplish-pink
+    (141, 182, 0),   // #8DB600 yellow-green
+    (96, 78, 151),   // #604E97 violet
+    (0, 136, 86),    // #008856 green
+    (226, 88, 34),   // #E25822 reddish-orange
+    (246, 166, 0),   // #F6A600 orange-yellow
+    (0, 103, 165),   // #0067A5 blue
+    (179, 68, 108),  // #B3446C purplish-red
+    (161, 202, 241), // #A1CAF1 light-blue
+    (194, 178, 128), // #C2B280 buff
+    (220, 211, 0),   // #DCD300 greenish-yellow
 ];
 
 /// Colour `index` of the palette (it wraps around).

@@ -4,8 +4,8 @@
 //! style, `TIMESTEP_BLESS=1 cargo test -p timestep-charts --test golden` rewrites the files.
 use std::path::PathBuf;
 use timestep_charts::{
-    plot_lines, plot_log_log, plot_regions, ChartLine, Edge, FlaggedPoint, LineChart, LogLogChart,
-    LogLogSeries, RegionFigure, RegionLayer, RegionPanel, RegionSide,
+    plot_lines, plot_log_log, plot_regions, ChartLine, Edge, Family, FlaggedPoint, LineChart,
+    LogLogChart, LogLogSeries, Look, RegionFigure, RegionLayer, RegionPanel, RegionSide,
 };
 
 fn check(name: &str, draw: impl Fn(&std::path::Path)) {
@@ -36,14 +36,14 @@ fn a_line_chart_with_a_reference_a_mark_and_a_break_is_unchanged() {
         lines: vec![
             ChartLine {
                 name: "exact".into(),
-                color: 0,
+                look: Look::new(0, Family::Explicit),
                 points: wave(0.0).collect(),
                 reference: true,
                 mark: None,
             },
             ChartLine {
                 name: "broken".into(),
-                color: 3,
+                look: Look::new(3, Family::Explicit),
                 points: broken,
                 reference: false,
                 mark: Some((5.0, 2.0)),
@@ -65,12 +65,14 @@ fn a_log_log_chart_with_flags_and_a_floor_is_unchanged() {
         series: vec![
             LogLogSeries {
                 name: "first order".into(),
+                look: Look::new(0, Family::Explicit),
                 points: (0..6)
                     .map(|k| (0.1 / 2f64.powi(k), 0.1 / 2f64.powi(k)))
                     .collect(),
             },
             LogLogSeries {
                 name: "fourth order".into(),
+                look: Look::new(0, Family::Explicit),
                 points: (0..6)
                     .map(|k| (0.1 / 2f64.powi(k), 0.1 / 16f64.powi(k)))
                     .collect(),
@@ -110,7 +112,7 @@ fn a_region_figure_with_a_shaded_panel_and_a_message_is_unchanged() {
         y: (-2.0, 2.0),
         layers: vec![RegionLayer {
             name: "forward-euler".into(),
-            color: 0,
+            look: Look::new(0, Family::Explicit),
             cells: Some(vec![[(-2.0, -0.5), (0.0, 0.5)], [(-1.5, 0.5), (-0.5, 0.9)]]),
             boundary: vec![circle],
             stable_ticks: vec![[(-1.0, 1.0), (-1.0, 0.8)], [(0.0, 0.0), (-0.2, 0.0)]],

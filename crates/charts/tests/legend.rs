@@ -2,8 +2,8 @@
 //! which hides which; a reference line is dashed in its own colour.
 use std::path::PathBuf;
 use timestep_charts::{
-    plot_lines, plot_log_log, plot_regions, ChartLine, Layout, LineChart, LogLogChart,
-    LogLogSeries, RegionFigure, RegionLayer, RegionPanel, RegionSide, REFERENCE,
+    plot_lines, plot_log_log, plot_regions, ChartLine, Family, Layout, LineChart, LogLogChart,
+    LogLogSeries, Look, RegionFigure, RegionLayer, RegionPanel, RegionSide, REFERENCE,
 };
 
 fn path(name: &str) -> PathBuf {
@@ -24,7 +24,7 @@ fn circle(r: f64) -> Vec<(f64, f64)> {
 fn line(name: &str, color: usize, points: Vec<(f64, f64)>, reference: bool) -> ChartLine {
     ChartLine {
         name: name.into(),
-        color,
+        look: Look::new(color, Family::Explicit),
         points,
         reference,
         mark: None,
@@ -74,6 +74,7 @@ fn every_chart_kind_keeps_its_legend_off_the_plot() {
         y_desc: "error (m)".into(),
         series: vec![LogLogSeries {
             name: "first order".into(),
+            look: Look::new(0, Family::Explicit),
             points: (1..6).map(|k| (1.0 / k as f64, 1.0 / k as f64)).collect(),
         }],
         flagged: Vec::new(),
@@ -92,7 +93,7 @@ fn every_chart_kind_keeps_its_legend_off_the_plot() {
         y: (-2.0, 2.0),
         layers: vec![RegionLayer {
             name: "forward-euler".into(),
-            color: 0,
+            look: Look::new(0, Family::Explicit),
             cells: None,
             boundary: vec![circle(1.0)],
             stable_ticks: Vec::new(),

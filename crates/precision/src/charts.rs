@@ -4,7 +4,7 @@ use crate::points::PointsFile;
 use crate::sweep::Point;
 use std::path::Path;
 use timestep_charts::{plot_log_log, ChartError, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
-use timestep_stability::StabilityError;
+use timestep_stability::{method_look, StabilityError};
 
 /// What the edge markers mean, under every chart.
 const NOTE: &str = "x on the top edge: diverged run (no error); triangle on the bottom edge: \
@@ -30,6 +30,7 @@ fn error_chart(wp: &PointsFile, title: String, x_desc: &str, x: fn(&Point) -> f6
         series.push(LogLogSeries {
             name: method.to_string(),
             points: line,
+            look: method_look(method),
         });
     }
     LogLogChart {
@@ -86,21 +87,4 @@ pub fn write_work_precision_svg(path: &Path, wp: &PointsFile) -> Result<(), Prec
 /// Write [`error_vs_dt_chart`] as an SVG to `path`.
 pub fn write_error_vs_dt_svg(path: &Path, wp: &PointsFile) -> Result<(), PrecisionError> {
     plot_log_log(path, &error_vs_dt_chart(wp)).map_err(plot_error)
-}
-
-#[cfg(test)]
-mod tests {
-    use timestep_charts::PALETTE;
-
-    #[test]
-    fn every_method_of_a_chart_gets_its_own_colour() {
-        let methods =
-            timestep_integrators::registry().len() + timestep_integrators::pair_names().len();
-        assert!(methods <= PALETTE.len(), "{methods} methods");
-        for (i, a) in PALETTE.iter().enumerate() {
-            for b in &PALETTE[..i] {
-                assert_ne!(a, b);
-            }
-        }
-    }
 }

@@ -4,9 +4,62 @@ use crate::plot::{MethodRegions, PlotWindow};
 use crate::region::RegionGrid;
 use crate::StabilityError;
 use std::path::Path;
+use std::sync::OnceLock;
 use timestep_charts::{
-    plot_regions, Cell, LineChart, LogLogChart, RegionFigure, RegionLayer, RegionPanel, RegionSide,
+    plot_regions, Cell, Family, LineChart, LogLogChart, Look, RegionFigure, RegionLayer,
+    RegionPanel, RegionSide, PALETTE,
 };
+use timestep_integrators::MethodKind;
+
+/// The position-based methods (their own family in the charts; `MethodKind::Implicit` in the
+/// registry).
+const POSITION_BASED: [&str; 2] = ["xpbd", "projective-dynamics"];
+
+/// Every method the charts know, in look order: the registry's fixed-step methods, then the
+/// embedded pairs; each with its family.
+pub fn chart_methods() -> &'static [(&'static str, Family)] {
+    static METHODS: OnceLock<Vec<(&'static str, Family)>> = OnceLock::new();
+    METHODS.get_or_init(|| {
+        let fixed = timestep_integrators::registry().into_iter().map(|m| {
+            let info = m.info();
+            let family = match info.kind {
+                _ if POSITION_BASED.contains(&info.name) => Family::PositionBased,
+                MethodKind::Explicit => Family::Explicit,
+                MethodKind::Symplectic => Family::Symplectic,
+                MethodKind::Implicit => Family::Implicit,
+            };
+            (info.name, family)
+        });
+        let pairs = timestep_integrators::pair_names()
+            .into_iter()
+            .map(|name| (name, Family::ErrorControlled));
+        fixed.chain(pairs).collect()
+    })
+}
+
+/// How every chart draws the method (or variant) called `name`: colour `k` of the palette for
+/// the `k`-th of [`chart_methods`] with its family's marker and dash. A variant (`xpbd x6`,
+/// `projective-dynamics by iterations`: a method's name, a space, more) keeps its method's
+/// family and takes a spare colour (after the methods', chosen by its name); any other name
+/// gets the last colour as an explicit method.
+pub fn method_look(name: &str) -> Look {
+    let methods = chart_methods();
+    if let Some(k) = methods.iter().position(|(m, _)| *m == name) {
+        return Look::new(k, methods[k].1);
+    }
+    let spares = PALETTE.len().saturating_sub(methods.len()).max(1);
+    let spare = name
+        .bytes()
+        .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize));
+    let color = methods.len() + spare % spares;
+    match name
+        .split_once(' ')
+        .and_then(|(base, _)| methods.iter().find(|(m, _)| *m == base))
+    {
+        Some((_, family)) => Look::new(color, *family),
+        None => Look::new(PALETTE.len() - 1, Family::Explicit),
+    }
+}
 
 /// Horizontal runs of stable grid points as cells (compact SVG).
 fn stable_runs(grid: &RegionGrid) -> Vec<Cell> {
@@ -96,10 +149,10 @@ fn stable_ticks(grid: &RegionGrid) -> Vec<[(f64, f64); 2]> {
 
 /// A method's grid as a layer: its stable cells shaded (`fill`), its boundary and ticks on
 /// the boundary's stable side.
-fn layer(name: &str, grid: &RegionGrid, color: usize, fill: bool) -> RegionLayer {
+fn layer(name: &str, grid: &RegionGrid, fill: bool) -> RegionLayer {
     RegionLayer {
         name: name.to_string(),
-        color,
+        look: method_look(name),
         cells: fill.then(|| stable_runs(grid)),
         boundary: grid.boundary(),
         stable_ticks: stable_ticks(grid),
@@ -153,7 +206,7 @@ pub fn plot_method(
     let left = match &regions.complex {
         Some(grid) => RegionSide::Panel(complex_panel(
             format!("{name}: |R(z)| <= 1, z = lambda dt"),
-            vec![layer(name, grid, 0, true)],
+            vec![layer(name, grid, true)],
             window,
             false,
         )),
@@ -161,7 +214,7 @@ pub fn plot_method(
     };
     let right = RegionSide::Panel(oscillator_panel(
         format!("{name}: damped oscillator, rho <= 1"),
-        vec![layer(name, &regions.oscillator, 0, true)],
+        vec![layer(name, &regions.oscillator, true)],
         window,
         false,
     ));
@@ -181,17 +234,11 @@ pub fn plot_overlay(
 ) -> Result<(), StabilityError> {
     let complex = methods
         .iter()
-        .enumerate()
-        .filter_map(|(k, m)| {
-            m.complex
-                .as_ref()
-                .map(|grid| layer(&m.name, grid, k, false))
-        })
+        .filter_map(|m| m.complex.as_ref().map(|grid| layer(&m.name, grid, false)))
         .collect();
     let oscillator = methods
         .iter()
-        .enumerate()
-        .map(|(k, m)| layer(&m.name, &m.oscillator, k, false))
+        .map(|m| layer(&m.name, &m.oscillator, false))
         .collect();
     let figure = RegionFigure {
         size: (1400, 600),
@@ -227,6 +274,148 @@ pub fn plot_lines(path: &Path, chart: &LineChart) -> Result<(), StabilityError> 
 mod tests {
     use super::*;
     use crate::region::complex_region;
+
+    /// CIELAB (D65) of an sRGB colour.
+    fn lab((r, g, b): (u8, u8, u8)) -> [f64; 3] {
+        let lin = |c: u8| {
+            let c = c as f64 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let (r, g, b) = (lin(r), lin(g), lin(b));
+        let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
+        let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+        let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+        let f = |t: f64| {
+            if t > 216.0 / 24389.0 {
+                t.cbrt()
+            } else {
+                (24389.0 / 27.0 * t + 16.0) / 116.0
+            }
+        };
+        [
+            116.0 * f(y) - 16.0,
+            500.0 * (f(x) - f(y)),
+            200.0 * (f(y) - f(z)),
+        ]
+    }
+
+    /// The CIEDE2000 colour difference (Sharma, Wu and Dalal, Color Res. Appl. 30, 2005).
+    fn ciede2000(p: [f64; 3], q: [f64; 3]) -> f64 {
+        let (deg, rad) = (f64::to_degrees, f64::to_radians);
+        let c7 = |c: f64| (c.powi(7) / (c.powi(7) + 25f64.powi(7))).sqrt();
+        let cbar = 0.5 * (p[1].hypot(p[2]) + q[1].hypot(q[2]));
+        let g = 0.5 * (1.0 - c7(cbar));
+        let (a1, a2) = ((1.0 + g) * p[1], (1.0 + g) * q[1]);
+        let (c1, c2) = (a1.hypot(p[2]), a2.hypot(q[2]));
+        let hue = |a: f64, b: f64| {
+            if a == 0.0 && b == 0.0 {
+                0.0
+            } else {
+                deg(b.atan2(a)).rem_euclid(360.0)
+            }
+        };
+        let (h1, h2) = (hue(a1, p[2]), hue(a2, q[2]));
+        let mut dh = h2 - h1;
+        if c1 * c2 == 0.0 {
+            dh = 0.0;
+        } else if dh > 180.0 {
+            dh -= 360.0;
+        } else if dh < -180.0 {
+            dh += 360.0;
+        }
+        let big_dh = 2.0 * (c1 * c2).sqrt() * rad(dh / 2.0).sin();
+        let (lbar, cbarp) = (0.5 * (p[0] + q[0]), 0.5 * (c1 + c2));
+        let hbar = if c1 * c2 == 0.0 {
+            h1 + h2
+        } else if (h1 - h2).abs() <= 180.0 {
+            0.5 * (h1 + h2)
+        } else if h1 + h2 < 360.0 {
+            0.5 * (h1 + h2 + 360.0)
+        } else {
+            0.5 * (h1 + h2 - 360.0)
+        };
+        let t = 1.0 - 0.17 * rad(hbar - 30.0).cos()
+            + 0.24 * rad(2.0 * hbar).cos()
+            + 0.32 * rad(3.0 * hbar + 6.0).cos()
+            - 0.20 * rad(4.0 * hbar - 63.0).cos();
+        let dtheta = 30.0 * (-((hbar - 275.0) / 25.0).powi(2)).exp();
+        let rt = -(rad(2.0 * dtheta)).sin() * 2.0 * c7(cbarp);
+        let sl = 1.0 + 0.015 * (lbar - 50.0).powi(2) / (20.0 + (lbar - 50.0).powi(2)).sqrt();
+        let (sc, sh) = (1.0 + 0.045 * cbarp, 1.0 + 0.015 * cbarp * t);
+        let (l, c, h) = ((q[0] - p[0]) / sl, (c2 - c1) / sc, big_dh / sh);
+        (l * l + c * c + h * h + rt * c * h).sqrt()
+    }
+
+    #[test]
+    fn ciede2000_matches_sharmas_test_pairs() {
+        // Pairs 1, 7, 17 and 25 of Sharma, Wu and Dalal's table.
+        for (p, q, want) in [
+            ([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485], 2.0425),
+            ([50.0, 0.0, 0.0], [50.0, -1.0, 2.0], 2.3669),
+            ([50.0, 2.5, 0.0], [73.0, 25.0, -18.0], 27.1492),
+            (
+                [60.2574, -34.0099, 36.2677],
+                [60.4626, -34.1751, 39.4387],
+                1.2644,
+            ),
+        ] {
+            let d = ciede2000(p, q);
+            assert!((d - want).abs() < 1e-4, "{p:?} {q:?}: {d}, want {want}");
+        }
+    }
+
+    /// Colours nearer than this (CIEDE2000) count as near: they never share a marker.
+    const NEAR: f64 = 20.0;
+
+    #[test]
+    fn every_method_of_the_registry_and_the_pairs_has_a_look_of_its_own() {
+        let methods = chart_methods();
+        let registry = timestep_integrators::registry();
+        assert_eq!(methods.len(), registry.len() + 3, "{methods:?}");
+        for pair in ["bs3", "dopri5", "tsit5"] {
+            let look = method_look(pair);
+            assert_eq!(look.marker, Family::ErrorControlled.marker(), "{pair}");
+        }
+        for name in POSITION_BASED {
+            assert!(methods.contains(&(name, Family::PositionBased)), "{name}");
+        }
+        // Room for new variants: spare colours after the methods', at least 16 in all.
+        assert!(PALETTE.len() >= 16 && PALETTE.len() > methods.len());
+        let white = lab((255, 255, 255));
+        let reference = lab(timestep_charts::REFERENCE);
+        for (i, c) in PALETTE.iter().enumerate() {
+            let (w, r) = (ciede2000(lab(*c), white), ciede2000(lab(*c), reference));
+            assert!(
+                w >= 20.0 && r >= 25.0,
+                "colour {i} {c:?}: {w:.1} from white, {r:.1} from the reference"
+            );
+            for (j, d) in PALETTE[..i].iter().enumerate() {
+                let e = ciede2000(lab(*c), lab(*d));
+                assert!(e >= 10.0, "colours {j} and {i}: CIEDE2000 {e:.1}");
+            }
+        }
+        let looks: Vec<(&str, Look)> = methods.iter().map(|(m, _)| (*m, method_look(m))).collect();
+        for (i, (a, la)) in looks.iter().enumerate() {
+            assert_eq!(la.marker, methods[i].1.marker(), "{a}");
+            assert_eq!(la.dash, methods[i].1.dash(), "{a}");
+            for (b, lb) in &looks[..i] {
+                assert_ne!(la, lb, "{a} and {b} share a look");
+                let e = ciede2000(lab(la.rgb()), lab(lb.rgb()));
+                assert!(
+                    e >= NEAR || la.marker != lb.marker,
+                    "{a} and {b}: near colours (CIEDE2000 {e:.1}) with one marker"
+                );
+            }
+        }
+        // A variant keeps its method's family and takes a spare colour.
+        let variant = method_look("projective-dynamics by iterations");
+        assert_eq!(variant.marker, Family::PositionBased.marker());
+        assert!(variant.color >= methods.len());
+    }
 
     /// Ticks of `method`'s complex-plane region, and `|R(z)|` at each tick's end.
     fn tick_ends(method: &str, radius: impl Fn(f64, f64) -> f64) -> Vec<f64> {

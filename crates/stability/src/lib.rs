@@ -25,7 +25,7 @@ mod probe;
 mod region;
 
 #[cfg(feature = "charts")]
-pub use charts::{plot_lines, plot_log_log, plot_method, plot_overlay};
+pub use charts::{chart_methods, method_look, plot_lines, plot_log_log, plot_method, plot_overlay};
 pub use error::StabilityError;
 pub use limits::{
     axis_limit, intercepts, oscillator_limit, AxisSource, Intercepts, Limit, ScanOptions,

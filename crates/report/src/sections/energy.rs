@@ -121,7 +121,7 @@ pub fn energy_lines(
             };
             ChartLine {
                 name,
-                color: ctx.color(t.method),
+                look: ctx.look(t.method),
                 points: t.series(v),
                 reference: false,
                 mark,
@@ -196,7 +196,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
         );
         lines.push(ChartLine {
             name: t.method.to_string(),
-            color: ctx.color(t.method),
+            look: ctx.look(t.method),
             points,
             reference: false,
             mark: None,
@@ -210,7 +210,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
         .collect();
     lines.push(ChartLine {
         name: "exact: x = cos t, v = -sin t".into(),
-        color: 0,
+        look: ctx.look("exact"),
         points: circle,
         reference: true,
         mark: None,

@@ -45,19 +45,16 @@ pub struct Context<'a> {
     pub out: &'a Path,
     /// Scenes and settings.
     pub plan: &'a Plan,
-    /// Every method, in registry order (the palette index of a method is its position here).
+    /// Every method, in registry order.
     pub methods: &'a [Box<dyn Integrator>],
     /// Progress bars.
     pub progress: Progress,
 }
 
 impl Context<'_> {
-    /// Palette index of a method.
-    pub fn color(&self, method: &str) -> usize {
-        self.methods
-            .iter()
-            .position(|m| m.info().name == method)
-            .unwrap_or(0)
+    /// How every chart draws a method (`timestep_stability::method_look`, as the CLI's charts).
+    pub fn look(&self, method: &str) -> timestep_charts::Look {
+        timestep_stability::method_look(method)
     }
 
     /// Path of a file in the report directory.
