@@ -5,7 +5,7 @@ use crate::layout::{Layout, PixelBox};
 use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
 use crate::look::{draw_line, draw_marker, Look};
 use crate::marks::spread;
-use crate::style::{palette, CAPTION, DASH, LABEL, MARGIN, REFERENCE_COLOR};
+use crate::style::{captioned, palette, DASH, LABEL, MARGIN, REFERENCE_COLOR};
 use crate::ticks::tick_label;
 use plotters::prelude::*;
 use std::path::Path;
@@ -135,8 +135,8 @@ fn draw(path: &Path, chart: &LineChart) -> Result<Layout, String> {
     root.fill(&WHITE).map_err(|x| err(&x))?;
     let (plot, column) =
         root.split_horizontally(chart.size.0.saturating_sub(legend_width(&legend)));
-    let mut c = ChartBuilder::on(&plot)
-        .caption(&chart.title, CAPTION)
+    let below = captioned(&plot, &chart.title).map_err(|x| err(&x))?;
+    let mut c = ChartBuilder::on(&below)
         .margin(MARGIN)
         .x_label_area_size(48)
         .y_label_area_size(76)

@@ -5,7 +5,7 @@ use crate::layout::{Layout, PixelBox};
 use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
 use crate::look::{draw_line, draw_marker, Look};
 use crate::marks::spread;
-use crate::style::{palette, CAPTION, DASH, GREY, LABEL, MARGIN, NOTE_FONT};
+use crate::style::{captioned, palette, DASH, GREY, LABEL, MARGIN, NOTE_FONT};
 use crate::ticks::LogLabels;
 use plotters::prelude::*;
 use std::path::Path;
@@ -153,8 +153,8 @@ fn draw(path: &Path, chart: &LogLogChart) -> Result<Layout, String> {
     let (upper, foot) = root.split_vertically(604);
     // The legend gets its own column on the right: it never hides a line.
     let (plot, side) = upper.split_horizontally(820);
-    let mut c = ChartBuilder::on(&plot)
-        .caption(&chart.title, CAPTION)
+    let below = captioned(&plot, &chart.title).map_err(|x| err(&x))?;
+    let mut c = ChartBuilder::on(&below)
         .margin(MARGIN)
         .x_label_area_size(48)
         .y_label_area_size(72)

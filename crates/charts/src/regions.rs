@@ -5,7 +5,7 @@ use crate::error::ChartError;
 use crate::layout::{Layout, PixelBox};
 use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
 use crate::look::{draw_line, draw_marker, Look};
-use crate::style::{palette, CAPTION, GREY, LABEL, MARGIN};
+use crate::style::{captioned, palette, CAPTION, GREY, LABEL, MARGIN};
 use crate::ticks::tick_label;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -140,8 +140,8 @@ fn entries(figure: &RegionFigure) -> Vec<LegendEntry> {
 fn draw_panel(area: &Area, panel: &RegionPanel) -> Result<PixelBox, String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let (x, y) = (panel.x, panel.y);
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, CAPTION)
+    let below = captioned(area, &panel.title).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&below)
         .margin(MARGIN)
         .x_label_area_size(46)
         .y_label_area_size(60)
@@ -232,14 +232,21 @@ fn along(line: &[(i32, i32)], (k, n): (usize, usize)) -> Vec<(i32, i32)> {
 fn draw_side(area: &Area, side: &RegionSide, height: u32) -> Result<Option<PixelBox>, String> {
     match side {
         RegionSide::Panel(panel) => draw_panel(area, panel).map(Some),
-        RegionSide::Message(text) => area
-            .draw(&Text::new(
-                text.as_str(),
-                (40, height as i32 / 2 - 10),
-                CAPTION,
-            ))
-            .map(|_| None)
-            .map_err(|x| x.to_string()),
+        RegionSide::Message(text) => {
+            // One line per part after a ": ", so that a long message stays in its half.
+            let parts: Vec<&str> = text.splitn(2, ": ").collect();
+            for (k, part) in parts.iter().enumerate() {
+                let at = (40, height as i32 / 2 - 10 + 26 * k as i32);
+                let line = if k + 1 < parts.len() {
+                    format!("{part}:")
+                } else {
+                    part.to_string()
+                };
+                area.draw(&Text::new(line, at, CAPTION))
+                    .map_err(|x| x.to_string())?;
+            }
+            Ok(None)
+        }
     }
 }
 

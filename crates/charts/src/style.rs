@@ -1,5 +1,7 @@
 //! The one style of every chart: palette, fonts, margins, mesh and legend box.
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Kelly's colours of maximum contrast (K. L. Kelly, "Twenty-two colors of maximum contrast",
 /// Color Engineering 3, 1965) without white, black, olive green and yellowish brown (too near
@@ -63,3 +65,39 @@ pub(crate) const MARGIN: u32 = 12;
 
 /// Dash and gap (pixels) of dashed lines.
 pub(crate) const DASH: (u32, u32) = (10, 6);
+
+/// Pixels between a caption's last line and the plot (the top tick label reaches into it).
+const CAPTION_GAP: i32 = 14;
+
+/// The lines of caption `title` in an area `width` pixels wide: one line when it fits (0.6 em
+/// per character), else split after its first `": "`.
+fn caption_lines(title: &str, width: i32) -> Vec<&str> {
+    let px = CAPTION.1 as f64 / 1.24;
+    let fits = 0.6 * px * title.chars().count() as f64 <= (width - 2 * MARGIN as i32) as f64;
+    match title.split_once(": ") {
+        Some((head, tail)) if !fits => vec![head, tail],
+        _ => vec![title],
+    }
+}
+
+/// Draw `title` centred at the top of `area` (on two lines when it is too wide) and return
+/// the area below it, a gap left so that no tick label reaches the caption.
+pub(crate) fn captioned<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let (w, _) = area.dim_in_pixel();
+    let lines = caption_lines(title, w as i32);
+    let row = (CAPTION.1 as f64 / 1.24 * 1.25).ceil() as i32;
+    let style = TextStyle::from(CAPTION.into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+    for (k, line) in lines.iter().enumerate() {
+        let y = MARGIN as i32 + k as i32 * row;
+        area.draw(&Text::new(
+            line.to_string(),
+            (w as i32 / 2, y),
+            style.clone(),
+        ))?;
+    }
+    let band = MARGIN as i32 + lines.len() as i32 * row + CAPTION_GAP - MARGIN as i32;
+    Ok(area.split_vertically(band.max(0) as u32).1)
+}

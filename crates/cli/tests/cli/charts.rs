@@ -15,7 +15,11 @@ fn text_boxes(doc: &roxmltree::Document) -> Vec<(String, [f64; 4])> {
             continue;
         }
         let num = |k: &str| t.attribute(k).and_then(|v| v.parse::<f64>().ok());
-        let (x, y, size) = (num("x").unwrap(), num("y").unwrap(), num("font-size").unwrap());
+        let (x, y, size) = (
+            num("x").unwrap(),
+            num("y").unwrap(),
+            num("font-size").unwrap(),
+        );
         let w = 0.6 * size * label.chars().count() as f64;
         let (u0, u1) = match t.attribute("text-anchor") {
             Some("middle") => (-w / 2.0, w / 2.0),
@@ -28,7 +32,9 @@ fn text_boxes(doc: &roxmltree::Document) -> Vec<(String, [f64; 4])> {
             Some("-0.5ex") => (-size, 0.0),
             _ => (-0.8 * size, 0.2 * size),
         };
-        let turned = t.attribute("transform").is_some_and(|r| r.starts_with("rotate(270"));
+        let turned = t
+            .attribute("transform")
+            .is_some_and(|r| r.starts_with("rotate(270"));
         let b = if turned {
             [x + v0, y - u1, x + v1, y - u0]
         } else {
@@ -49,7 +55,10 @@ pub fn overlapping_texts(svg: &str) -> Vec<String> {
     let mut out = Vec::new();
     for (i, (a, p)) in boxes.iter().enumerate() {
         for (b, q) in &boxes[..i] {
-            let (dx, dy) = (p[2].min(q[2]) - p[0].max(q[0]), p[3].min(q[3]) - p[1].max(q[1]));
+            let (dx, dy) = (
+                p[2].min(q[2]) - p[0].max(q[0]),
+                p[3].min(q[3]) - p[1].max(q[1]),
+            );
             if dx > 1.0 && dy > 1.0 {
                 out.push(format!("{b:?} and {a:?}"));
             }
@@ -61,7 +70,10 @@ pub fn overlapping_texts(svg: &str) -> Vec<String> {
 /// The first point of a drawn element (`points`, or a circle's centre).
 fn first_point(n: &roxmltree::Node) -> Option<(f64, f64)> {
     if n.has_tag_name("circle") {
-        return Some((n.attribute("cx")?.parse().ok()?, n.attribute("cy")?.parse().ok()?));
+        return Some((
+            n.attribute("cx")?.parse().ok()?,
+            n.attribute("cy")?.parse().ok()?,
+        ));
     }
     let first = n.attribute("points")?.split_whitespace().next()?;
     let (x, y) = first.split_once(',')?;
@@ -82,14 +94,23 @@ pub fn series_without_legend(svg: &str) -> Vec<String> {
             .collect()
     };
     let (plots, legends) = (rect("plot-area"), rect("legend"));
-    let inside = |b: &[f64; 4], (x, y): (f64, f64)| x >= b[0] && x <= b[2] && y >= b[1] && y <= b[3];
+    let inside =
+        |b: &[f64; 4], (x, y): (f64, f64)| x >= b[0] && x <= b[2] && y >= b[1] && y <= b[3];
     let neutral = ["#000000", "#FFFFFF", "#A0A0A0"];
     let colours = |boxes: &[[f64; 4]]| -> Vec<String> {
         let mut c: Vec<String> = doc
             .descendants()
-            .filter(|n| ["polyline", "polygon", "circle"].iter().any(|t| n.has_tag_name(*t)))
+            .filter(|n| {
+                ["polyline", "polygon", "circle"]
+                    .iter()
+                    .any(|t| n.has_tag_name(*t))
+            })
             .filter(|n| first_point(n).is_some_and(|p| boxes.iter().any(|b| inside(b, p))))
-            .filter_map(|n| n.attribute("stroke").or(n.attribute("fill")).map(str::to_uppercase))
+            .filter_map(|n| {
+                n.attribute("stroke")
+                    .or(n.attribute("fill"))
+                    .map(str::to_uppercase)
+            })
             .filter(|c| !neutral.contains(&c.as_str()))
             .collect();
         c.sort();
@@ -100,7 +121,10 @@ pub fn series_without_legend(svg: &str) -> Vec<String> {
         return Vec::new();
     }
     let listed = colours(&legends);
-    colours(&plots).into_iter().filter(|c| !listed.contains(c)).collect()
+    colours(&plots)
+        .into_iter()
+        .filter(|c| !listed.contains(c))
+        .collect()
 }
 
 fn svgs_in(dir: &Path) -> Vec<PathBuf> {
@@ -122,10 +146,18 @@ pub fn charts_read_cleanly(files: &[PathBuf]) {
             bad.push(format!("{}: texts overlap: {o}", f.display()));
         }
         for c in series_without_legend(&svg) {
-            bad.push(format!("{}: a series in {c} has no legend entry", f.display()));
+            bad.push(format!(
+                "{}: a series in {c} has no legend entry",
+                f.display()
+            ));
         }
     }
-    assert!(bad.is_empty(), "{} problems:\n{}", bad.len(), bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "{} problems:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -135,6 +167,9 @@ fn the_cli_charts_committed_and_redrawn_read_cleanly() {
     let dir = temp_dir("charts-read");
     for entry in std::fs::read_dir(docs.join("work-precision")).unwrap() {
         let committed = entry.unwrap().path();
+        if !committed.join("points.json").exists() {
+            continue;
+        }
         files.extend(svgs_in(&committed));
         // Redrawn from its points.json, as `timestep work-precision` draws it.
         let out = dir.join(committed.file_name().unwrap());

@@ -3,6 +3,7 @@ mod util;
 
 mod adaptive;
 mod advise;
+mod charts;
 mod convergence;
 mod determinism;
 mod determinism_timed;
