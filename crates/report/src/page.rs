@@ -11,7 +11,7 @@ const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;padding:0 1em;c
 table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}\
 th{background:#f0f0f0}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}\
 figcaption{font-size:0.85em;color:#555}p.cmd{font-size:0.85em;color:#555}p.cut{font-size:0.9em;color:#8a4b00;margin-top:-0.6em}code{background:#f6f6f6;padding:0 3px}\
-.pair{display:flex;gap:1em;flex-wrap:wrap}.pair canvas{border:1px solid #ccc;background:#fff}nav a{margin-right:1em}";
+.pair{display:flex;gap:1em;flex-wrap:wrap}.pair canvas{border:1px solid #ccc;background:#fff}nav a{margin-right:1em}#summary{background:#f7f9fc;border:1px solid #d8e0ea;padding:0.2em 1em}details{margin:0.6em 0}summary{cursor:pointer;color:#345}";
 
 /// The whole page.
 pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
@@ -47,6 +47,7 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
         "<p class=\"cmd\">Where the time went: {}.</p>\n",
         phases.join("; ")
     ));
+    h.push_str(&crate::answer::render(summary));
     h.push_str("<nav>");
     for s in sections {
         h.push_str(&format!("<a href=\"#{}\">{}</a>", s.id, escape(&s.title)));

@@ -16,6 +16,9 @@ pub struct Plan {
     pub chain: &'static str,
     /// The cloth scene (`cloth-16`; `cloth-6` when quick).
     pub cloth: &'static str,
+    /// The cloth of the frame-budget table (`cloth-32`, where the methods differ; `cloth-6`
+    /// when quick).
+    pub budget_cloth: &'static str,
     /// Step (s) of the energy charts on `oscillator` (and of the phase portrait).
     pub oscillator_dt: f64,
     /// Step (s) of the energy chart on `pendulum`.
@@ -38,6 +41,7 @@ impl Plan {
             cost_steps: 21,
             chain: "chain-16",
             cloth: "cloth-16",
+            budget_cloth: "cloth-32",
             oscillator_dt: 0.1,
             pendulum_dt: 0.005,
             frame_dt: 1.0 / 60.0,
@@ -55,6 +59,7 @@ impl Plan {
             cost_steps: 5,
             chain: "chain-8",
             cloth: "cloth-6",
+            budget_cloth: "cloth-6",
             measure: MeasureOptions {
                 periods: 50.0,
                 ..MeasureOptions::default()

@@ -51,11 +51,11 @@ pub fn report_bound(
             bound.extend(&format!("work-precision of {name}"), part);
         }
     }
-    let cloth = scene(plan.cloth)?;
     bound.extend(
-        &format!("frame budget of {}", plan.cloth),
-        frame_budget_bound(&cloth, &standard_candidates()),
+        &format!("frame budget of {}", plan.budget_cloth),
+        frame_budget_bound(&scene(plan.budget_cloth)?, &standard_candidates()),
     );
+    let cloth = scene(plan.cloth)?;
     for (name, dt) in [
         ("oscillator", plan.oscillator_dt),
         ("pendulum", plan.pendulum_dt),

@@ -1,4 +1,5 @@
-//! The frame-budget table on the report's cloth: what each method does within 1, 4 and 16 ms
+//! The frame-budget table on the plan's budget cloth (cloth-32; cloth-16 is won by symplectic
+//! Euler at every budget): what each method does within 1, 4 and 16 ms
 //! of CPU per 60 fps frame (docs/benchmarks.md, "Frame budget").
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
@@ -107,9 +108,9 @@ fn entries_table(rows: &[BudgetRow]) -> String {
     table(&header, &cells)
 }
 
-/// Measure the frame-budget table on the plan's cloth.
+/// Measure the frame-budget table on the plan's budget cloth.
 pub fn build(ctx: &Context) -> Result<(BudgetSummary, Section), ReportError> {
-    let sc = scene(ctx.plan.cloth)?;
+    let sc = scene(ctx.plan.budget_cloth)?;
     let candidates = standard_candidates();
     let t = frame_budget(&sc, &candidates, &BUDGETS_MS, &mut |_| {})?;
     let summary = BudgetSummary {
@@ -129,7 +130,11 @@ pub fn build(ctx: &Context) -> Result<(BudgetSummary, Section), ReportError> {
         escape(&t.scene)
     );
     html.push_str(&verdict_table(&t));
-    html.push_str(&entries_table(&summary.rows));
+    html.push_str(&format!(
+        "<details><summary>Every candidate's measures ({} rows)</summary>\n{}</details>\n",
+        summary.rows.len(),
+        entries_table(&summary.rows)
+    ));
     html.push_str(&command(&format!(
         "timestep advise --scene {} --budget-ms 1,4,16",
         t.scene
