@@ -63,6 +63,8 @@ fn quick_report_has_every_section_chart_and_number() {
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg:?}: {e}"));
         chart_is_readable(svg, &doc);
     }
+    // No two texts of a chart overlap; every series a chart draws has its legend entry.
+    crate::charts::charts_read_cleanly(&charts);
     // Heun and midpoint share R(z) = 1 + z + z^2/2, backward Euler and its linearized form
     // R(z) = 1/(1 - z): the overlay's legend says which curve hides which.
     let overlay = std::fs::read_to_string(dir.join("stability-overlay.svg")).unwrap();
