@@ -3,7 +3,7 @@
 //! cross marks its last point). Writes the SVG and prints where its plot area and legend sit.
 //!
 //! `cargo run -p timestep-charts --example oscillator_lines -- [OUT.svg]`
-use timestep_charts::{plot_lines, ChartLine, Layout, LineChart};
+use timestep_charts::{plot_lines, ChartLine, Family, Layout, LineChart, Look};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
@@ -25,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         lines: vec![
             ChartLine {
                 name: "exact: cos t".into(),
-                color: 0,
+                look: Look::new(0, Family::Explicit),
                 points: (0..=100)
                     .map(|k| (k as f64 * dt, (k as f64 * dt).cos()))
                     .collect(),
@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             },
             ChartLine {
                 name: "forward Euler, dt = 0.1 s".into(),
-                color: 1,
+                look: Look::new(1, Family::Explicit),
                 points: euler,
                 reference: false,
                 mark: Some(last),
