@@ -160,12 +160,26 @@ fn documented_budget_candidates() -> Vec<String> {
         .iter()
         .map(|n| format!("symplectic-euler x{n}"))
         .collect();
-    labels.extend([1, 2, 5, 10, 20, 40].iter().map(|n| format!("xpbd x{n}")));
+    for n in [1, 2, 5, 10, 20, 40, 80, 160] {
+        labels.extend(
+            ["scene", "coloured"]
+                .iter()
+                .map(|o| format!("xpbd x{n} {o}")),
+        );
+    }
     labels.extend(
         [(5, 4), (10, 2), (10, 4), (20, 2)]
             .iter()
             .map(|(n, it)| format!("xpbd x{n} {it} it")),
     );
+    // chain-4 pins a particle: tethers of slack 1 and 1.05 at 2-20 substeps.
+    for slack in ["1", "1.05"] {
+        labels.extend(
+            [2, 4, 6, 8, 10, 20]
+                .iter()
+                .map(|n| format!("xpbd x{n} tethers {slack}")),
+        );
+    }
     labels.extend(["backward-euler".into(), "linearized-backward-euler".into()]);
     for a in ["none", "chebyshev", "lbfgs"] {
         labels.extend(
