@@ -93,7 +93,7 @@ pub fn stable_dt_hint(scene_arg: &str, scene: &Scene, integrator: &dyn Integrato
             .value()
     });
     match predicted {
-        Some(dt) if dt == 0.0 => format!(
+        Some(0.0) => format!(
             "{method} is predicted unstable at every dt on {} ({command})",
             scene.name
         ),
