@@ -20,6 +20,10 @@ pub struct MethodOptions {
     /// Projective dynamics' acceleration (`none`, `chebyshev`, `lbfgs`; absent otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accelerate: Option<&'static str>,
+    /// XPBD's tether slack, null when tethers are off (and for every other method).
+    pub tethers: Option<f64>,
+    /// XPBD's constraint order (`scene`, `coloured`), null for every other method.
+    pub order: Option<&'static str>,
 }
 
 impl MethodOptions {
@@ -40,6 +44,8 @@ impl MethodOptions {
             threads: integrator.threads(),
             iterations: integrator.iterations(),
             accelerate: integrator.acceleration().map(Acceleration::as_str),
+            tethers: integrator.tethers(),
+            order: integrator.constraint_order().map(ConstraintOrder::as_str),
         }
     }
 
