@@ -1,9 +1,11 @@
 //! The method options in effect for a run, as the integrator reports them: one struct that
 //! the JSON flattens into its top level (the fields `tangent`, `linear_solver`, `threads`,
-//! `iterations`, `accelerate`) and the summary prints generically, so an option added here
+//! `iterations`, `accelerate`, `tethers`, `order`) and the summary prints generically, so an option added here
 //! shows in both.
 use serde::Serialize;
-use timestep_integrators::{Acceleration, Integrator, LinearSolverChoice, TangentMode};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, Integrator, LinearSolverChoice, TangentMode,
+};
 
 /// The options of the method that ran (each `None`, or absent, where it has no such option).
 #[derive(Serialize, Debug, Clone, PartialEq)]
