@@ -1,6 +1,6 @@
 //! The method options in effect for a run, as the integrator reports them: one struct that
 //! the JSON flattens into its top level (the fields `tangent`, `linear_solver`, `threads`,
-//! `iterations`, `accelerate`) and the summary prints generically, so an option added here
+//! `iterations`, `accelerate`, `tethers`, `order`) and the summary prints generically, so an option added here
 //! shows in both.
 use serde::Serialize;
 use timestep_integrators::{
