@@ -36,7 +36,11 @@ fn main() {
     let sizes: Vec<usize> = (0..colouring.colours())
         .map(|c| colouring.range(c).len())
         .collect();
-    println!("{name}: {} springs in {} colours of {sizes:?}", i.len(), sizes.len());
+    println!(
+        "{name}: {} springs in {} colours of {sizes:?}",
+        i.len(),
+        sizes.len()
+    );
     for round in 0..3 {
         for (label, order, tethers) in [
             ("scene", ConstraintOrder::Scene, None),

@@ -1,6 +1,6 @@
 //! The flags of `timestep run`, and the one place where the method flags map into the
 //! methods' settings.
-use super::flags::{AccelerateArg, Check, Checked, Every, LinearSolverArg, OrderArg, Tangent};
+use super::flags::{AccelerateArg, Check, Checked, LinearSolverArg, OrderArg, Tangent};
 use crate::output::OutFormat;
 use crate::whole_number::WholeNumber;
 use clap::Args;

@@ -3,7 +3,9 @@
 //! `iterations`, `accelerate`) and the summary prints generically, so an option added here
 //! shows in both.
 use serde::Serialize;
-use timestep_integrators::{Acceleration, Integrator, LinearSolverChoice, TangentMode};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, Integrator, LinearSolverChoice, TangentMode,
+};
 
 /// The options of the method that ran (each `None`, or absent, where it has no such option).
 #[derive(Serialize, Debug, Clone, PartialEq)]
