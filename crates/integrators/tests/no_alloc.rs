@@ -220,6 +220,10 @@ fn xpbd_split_across_two_threads() {
         n, 0,
         "xpbd coloured with tethers on two threads: {n} allocations in 10 steps"
     );
+    // The pool's threads free their own state as they exit, after `drop` returns: wait for
+    // them, or the next case counts their allocations.
+    drop(pool);
+    wait_until_quiet();
 }
 
 /// Every implicit method under every tangent mode. `Exact` with spring damping (cloth) has an
