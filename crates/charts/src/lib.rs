@@ -11,6 +11,8 @@ mod layout;
 mod legend;
 mod lines;
 mod log_log;
+mod look;
+mod marks;
 pub mod number_format;
 mod regions;
 mod style;
@@ -20,6 +22,7 @@ pub use error::ChartError;
 pub use layout::{Layout, PixelBox};
 pub use lines::{plot_lines, ChartLine, LineChart};
 pub use log_log::{plot_log_log, Edge, FlaggedPoint, LogLogChart, LogLogSeries};
+pub use look::{Dash, Family, Look, Marker};
 pub use regions::{plot_regions, Cell, RegionFigure, RegionLayer, RegionPanel, RegionSide};
 pub use style::{PALETTE, REFERENCE};
 

@@ -3,6 +3,7 @@ mod util;
 
 mod adaptive;
 mod advise;
+mod charts;
 mod convergence;
 mod determinism;
 mod determinism_timed;
@@ -11,6 +12,7 @@ mod export;
 mod issue_022_command_line;
 mod issue_027_tethers_and_order;
 mod issue_028_bounds_outputs_conventions;
+mod issue_030_promises;
 mod methods;
 mod position_based;
 mod render;
