@@ -13,5 +13,10 @@
 struct ReadmeDoctests;
 
 mod arrays;
+mod damped_force;
 
 pub use arrays::SpringArrays;
+pub use damped_force::{
+    damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringIncidence, COINCIDENT,
+    PARALLEL_MIN_SPRINGS,
+};

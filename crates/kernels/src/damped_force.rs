@@ -1,0 +1,319 @@
+//! The damped spring force over [`SpringArrays`]: each spring's force on its first end, its
+//! energy and its damping power computed per spring into a buffer, then gathered per
+//! particle over its incident springs in scene order.
+//!
+//! The gather adds a particle's contributions in the order a plain scatter loop over the
+//! springs (`f_i += f_s; f_j += -f_s`, spring after spring) adds them, so the forces have that
+//! loop's bits; the energy and the power are summed over the springs in scene order, as that
+//! loop sums them. Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and
+//! with more than one thread in the current rayon pool, the per-spring pass splits into
+//! ranges of springs and the gather into ranges of particles: every value is computed by the
+//! same operations in the same order, so the bits do not depend on the thread count.
+use crate::SpringArrays;
+use std::sync::{Mutex, TryLockError};
+
+/// Below this fraction of the rest length a spring's ends count as coincident: no stiffness
+/// force (there is no direction).
+pub const COINCIDENT: f64 = 1e-12;
+
+/// Spring count from which the passes split across threads (`parallel` feature). Below it one
+/// thread is faster: a split costs a few microseconds of rayon overhead, about what 1,000
+/// springs cost (docs/benchmarks.md, "Kernels: spring forces").
+pub const PARALLEL_MIN_SPRINGS: usize = 4096;
+
+/// Springs per task of the per-spring pass and particles per task of the gather.
+#[cfg(feature = "parallel")]
+const CHUNK: usize = 1024;
+
+/// The force on the first end, as `f_i = s d` for separation `d = x_i - x_j` and relative
+/// velocity `vr = v_i - v_j`, of a spring of stiffness `k`, rest length `rest` and damping
+/// `c`: the factor `s`, the spring's energy (J; `k/2 |d|^2` for `rest = 0`, else
+/// `k/2 (|d| - rest)^2`) and the damping power `-c (vr . d^)^2` (W). One square root and one
+/// division; selects, no branches.
+#[inline(always)]
+pub fn damped_terms(d: [f64; 3], vr: [f64; 3], k: f64, rest: f64, c: f64) -> (f64, f64, f64) {
+    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let l = l2.sqrt();
+    // 0 when the ends coincide (no direction: no damping).
+    let inv = if l == 0.0 { 0.0 } else { 1.0 / l };
+    let e = l - rest;
+    let energy = 0.5 * k * if rest == 0.0 { l2 } else { e * e };
+    let stretched = -k * e * inv;
+    let stiff = if rest == 0.0 {
+        -k
+    } else if l <= COINCIDENT * rest {
+        0.0
+    } else {
+        stretched
+    };
+    let speed = (vr[0] * d[0] + vr[1] * d[1] + vr[2] * d[2]) * inv;
+    let cs = c * speed;
+    (stiff - cs * inv, energy, -(cs * speed))
+}
+
+/// Spring `s`'s force on its first end, its energy and its damping power at `x`, `v` (flat).
+#[inline(always)]
+fn spring_force(a: &SpringArrays, s: usize, x: &[f64], v: &[f64]) -> ([f64; 3], f64, f64) {
+    let (i, j) = (3 * a.i[s] as usize, 3 * a.j[s] as usize);
+    let (xi, xj, vi, vj) = (&x[i..i + 3], &x[j..j + 3], &v[i..i + 3], &v[j..j + 3]);
+    let d = [xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]];
+    let vr = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+    let (scale, e, p) = damped_terms(d, vr, a.k[s], a.rest_length[s], a.c[s]);
+    ([d[0] * scale, d[1] * scale, d[2] * scale], e, p)
+}
+
+/// Each particle's incident springs in scene order (compressed rows): entry `s << 1` for a
+/// spring whose first end it is, `s << 1 | 1` for its second end.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpringIncidence {
+    /// Particle `p`'s entries are `entries[start[p]..start[p + 1]]`.
+    start: Vec<u32>,
+    entries: Vec<u32>,
+}
+
+impl SpringIncidence {
+    /// The incidence of `springs` over `particles` particles.
+    ///
+    /// # Panics
+    /// If a spring's end is not below `particles`, or there are 2^31 springs or more.
+    pub fn new(springs: &SpringArrays, particles: usize) -> Self {
+        assert!(springs.len() < 1 << 31, "fewer than 2^31 springs");
+        let mut count = vec![0u32; particles + 1];
+        for (&i, &j) in springs.i.iter().zip(&springs.j) {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
+        }
+        for p in 0..particles {
+            count[p + 1] += count[p];
+        }
+        let start = count.clone();
+        let mut entries = vec![0u32; 2 * springs.len()];
+        for (s, (&i, &j)) in springs.i.iter().zip(&springs.j).enumerate() {
+            for (end, p) in [(0, i), (1, j)] {
+                let slot = &mut count[p as usize];
+                entries[*slot as usize] = (s as u32) << 1 | end;
+                *slot += 1;
+            }
+        }
+        Self { start, entries }
+    }
+
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Particle `p`'s entries, in scene order.
+    #[inline(always)]
+    fn of(&self, p: usize) -> &[u32] {
+        &self.entries[self.start[p] as usize..self.start[p + 1] as usize]
+    }
+}
+
+/// Add the per-spring forces `force` (3 per spring) to particles `first..` whose forces are
+/// `f` (flat), each over its incident springs in scene order (`-f_s` at a second end).
+#[inline(always)]
+fn gather(inc: &SpringIncidence, force: &[f64], first: usize, f: &mut [f64]) {
+    for (k, fp) in f.chunks_exact_mut(3).enumerate() {
+        let mut acc = [fp[0], fp[1], fp[2]];
+        for &e in inc.of(first + k) {
+            let s = 3 * (e >> 1) as usize;
+            // The sign bit flipped at a second end: `-f_s` as the scatter loop negates it.
+            let flip = u64::from(e & 1) << 63;
+            let fs = &force[s..s + 3];
+            for c in 0..3 {
+                acc[c] += f64::from_bits(fs[c].to_bits() ^ flip);
+            }
+        }
+        fp.copy_from_slice(&acc);
+    }
+}
+
+/// Per-spring buffers of [`DampedSpringKernel`], sized once.
+#[derive(Debug, Default)]
+struct Scratch {
+    /// Each spring's force on its first end, flat `3 n_springs`.
+    force: Vec<f64>,
+    /// Each spring's energy (J) and damping power (W), for the parallel pass.
+    #[cfg(feature = "parallel")]
+    energy: Vec<f64>,
+    #[cfg(feature = "parallel")]
+    power: Vec<f64>,
+}
+
+/// The damped spring force of a list of springs over a fixed number of particles: the
+/// springs, their incidence and the per-spring buffers (allocated once, at construction).
+#[derive(Debug)]
+pub struct DampedSpringKernel {
+    springs: SpringArrays,
+    incidence: SpringIncidence,
+    /// Taken per call with `try_lock`; a call that finds it taken (the same kernel evaluated
+    /// on two threads at once) runs [`scatter`] instead, which needs no buffer.
+    scratch: Mutex<Scratch>,
+}
+
+impl DampedSpringKernel {
+    /// The kernel of `springs` over `particles` particles.
+    ///
+    /// # Panics
+    /// If a spring's end is not below `particles`.
+    pub fn new(springs: SpringArrays, particles: usize) -> Self {
+        let n = springs.len();
+        let scratch = Scratch {
+            force: vec![0.0; 3 * n],
+            #[cfg(feature = "parallel")]
+            energy: vec![0.0; n],
+            #[cfg(feature = "parallel")]
+            power: vec![0.0; n],
+        };
+        Self {
+            incidence: SpringIncidence::new(&springs, particles),
+            springs,
+            scratch: Mutex::new(scratch),
+        }
+    }
+
+    /// The springs.
+    pub fn springs(&self) -> &SpringArrays {
+        &self.springs
+    }
+
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        self.incidence.particles()
+    }
+
+    /// Add the forces at positions `x` and velocities `v` (flat `3n`) to `f` (N, flat `3n`).
+    pub fn add_forces(&self, x: &[f64], v: &[f64], f: &mut [f64]) {
+        self.run::<false>(x, v, f);
+    }
+
+    /// [`add_forces`](Self::add_forces), returning the potential energy (J) and the damping
+    /// power (W), each summed over the springs in scene order.
+    pub fn add_forces_energy_and_power(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {
+        self.run::<true>(x, v, f)
+    }
+
+    #[inline(always)]
+    fn run<const LEDGER: bool>(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {
+        let n = 3 * self.particles();
+        let (x, v, f) = (&x[..n], &v[..n], &mut f[..n]);
+        let mut scratch = match self.scratch.try_lock() {
+            Ok(guard) => guard,
+            // The buffers are overwritten before they are read: a panic elsewhere left
+            // nothing to repair.
+            Err(TryLockError::Poisoned(poisoned)) => poisoned.into_inner(),
+            Err(TryLockError::WouldBlock) => return scatter(&self.springs, x, v, f),
+        };
+        #[cfg(feature = "parallel")]
+        if self.springs.len() >= PARALLEL_MIN_SPRINGS && rayon::current_num_threads() > 1 {
+            return self.run_parallel::<LEDGER>(&mut *scratch, x, v, f);
+        }
+        let (mut u, mut power) = (0.0, 0.0);
+        for (s, out) in scratch.force.chunks_exact_mut(3).enumerate() {
+            let (fs, e, p) = spring_force(&self.springs, s, x, v);
+            out.copy_from_slice(&fs);
+            if LEDGER {
+                u += e;
+                power += p;
+            }
+        }
+        gather(&self.incidence, &scratch.force, 0, f);
+        (u, power)
+    }
+
+    /// The parallel form of [`run`](Self::run): ranges of springs, then ranges of particles
+    /// beside the sums over the springs in scene order.
+    #[cfg(feature = "parallel")]
+    fn run_parallel<const LEDGER: bool>(
+        &self,
+        scratch: &mut Scratch,
+        x: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+    ) -> (f64, f64) {
+        use rayon::prelude::*;
+        let Scratch {
+            force,
+            energy,
+            power,
+        } = scratch;
+        let springs = &self.springs;
+        force
+            .par_chunks_mut(3 * CHUNK)
+            .zip(
+                energy
+                    .par_chunks_mut(CHUNK)
+                    .zip(power.par_chunks_mut(CHUNK)),
+            )
+            .enumerate()
+            .for_each(|(chunk, (out, (es, ps)))| {
+                for (k, fs) in out.chunks_exact_mut(3).enumerate() {
+                    let (value, e, p) = spring_force(springs, chunk * CHUNK + k, x, v);
+                    fs.copy_from_slice(&value);
+                    if LEDGER {
+                        (es[k], ps[k]) = (e, p);
+                    }
+                }
+            });
+        let force = &*force;
+        let sums = || {
+            if !LEDGER {
+                return (0.0, 0.0);
+            }
+            let (mut u, mut pw) = (0.0, 0.0);
+            for (e, p) in energy.iter().zip(power.iter()) {
+                u += e;
+                pw += p;
+            }
+            (u, pw)
+        };
+        let forces = || {
+            f.par_chunks_mut(3 * CHUNK)
+                .enumerate()
+                .for_each(|(chunk, fc)| gather(&self.incidence, force, chunk * CHUNK, fc));
+        };
+        rayon::join(sums, forces).0
+    }
+}
+
+/// The plain loop over the springs in scene order, adding each spring's force to both ends
+/// (`f_i += f_s`, `f_j += -f_s`) and summing the energy and the power: the bits every other
+/// form of the kernel reproduces. Needs no buffer.
+pub fn scatter(springs: &SpringArrays, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {
+    let (mut u, mut power) = (0.0, 0.0);
+    for s in 0..springs.len() {
+        let (fs, e, p) = spring_force(springs, s, x, v);
+        let (i, j) = (3 * springs.i[s] as usize, 3 * springs.j[s] as usize);
+        for c in 0..3 {
+            f[i + c] += fs[c];
+            f[j + c] += -fs[c];
+        }
+        u += e;
+        power += p;
+    }
+    (u, power)
+}
+
+/// The gather without a per-spring buffer: each particle recomputes each incident spring's
+/// force (two square roots and two divisions per spring in all). The forces' bits of
+/// [`scatter`]; no energy or power.
+pub fn gather_recomputing(
+    springs: &SpringArrays,
+    incidence: &SpringIncidence,
+    x: &[f64],
+    v: &[f64],
+    f: &mut [f64],
+) {
+    for (p, fp) in f.chunks_exact_mut(3).enumerate() {
+        let mut acc = [fp[0], fp[1], fp[2]];
+        for &e in incidence.of(p) {
+            let (fs, _, _) = spring_force(springs, (e >> 1) as usize, x, v);
+            let flip = u64::from(e & 1) << 63;
+            for c in 0..3 {
+                acc[c] += f64::from_bits(fs[c].to_bits() ^ flip);
+            }
+        }
+        fp.copy_from_slice(&acc);
+    }
+}
