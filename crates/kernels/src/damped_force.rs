@@ -207,7 +207,7 @@ impl DampedSpringKernel {
         };
         #[cfg(feature = "parallel")]
         if self.springs.len() >= PARALLEL_MIN_SPRINGS && rayon::current_num_threads() > 1 {
-            return self.run_parallel::<LEDGER>(&mut *scratch, x, v, f);
+            return self.run_parallel::<LEDGER>(&mut scratch, x, v, f);
         }
         let (mut u, mut power) = (0.0, 0.0);
         for (s, out) in scratch.force.chunks_exact_mut(3).enumerate() {

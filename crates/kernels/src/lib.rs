@@ -14,9 +14,11 @@ struct ReadmeDoctests;
 
 mod arrays;
 mod damped_force;
+mod pd_local;
 
 pub use arrays::SpringArrays;
 pub use damped_force::{
     damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringIncidence, COINCIDENT,
     PARALLEL_MIN_SPRINGS,
 };
+pub use pd_local::{PdSprings, PINNED};

@@ -5,7 +5,7 @@ use timestep_model::DampedSpring;
 use timestep_newton::{LinearSolver, MatrixKind, NewtonError, SparsePattern};
 
 /// Marks a pinned particle in `free_index`.
-pub(crate) const PINNED: usize = usize::MAX;
+pub(crate) const PINNED: usize = timestep_kernels::PINNED;
 
 /// The factorization of the global matrix (apart from the layout, so a solve and a read of
 /// the layout can be borrowed together).

@@ -3,8 +3,8 @@
 //! update skipped when `s . y <= 0`, history restarted every step.
 use super::global::{GlobalFactor, PINNED};
 use super::solve_error;
-use super::springs::SpringTerms;
 use crate::StepError;
+use timestep_kernels::PdSprings;
 
 /// Armijo's sufficient-decrease constant.
 const ARMIJO: f64 = 1e-4;
@@ -123,7 +123,7 @@ impl Lbfgs {
         xs: &[f64],
         x: &[f64],
         inertia: &Inertia,
-        springs: &SpringTerms,
+        springs: &PdSprings,
         grad: &mut [f64],
     ) -> f64 {
         inertia.energy_and_gradient(xs, grad) + springs.energy_and_gradient(xs, x, grad)
@@ -137,7 +137,7 @@ impl Lbfgs {
         xs: &mut [f64],
         x: &[f64],
         inertia: &Inertia,
-        springs: &SpringTerms,
+        springs: &PdSprings,
         global: &mut GlobalFactor,
     ) -> Result<u64, StepError> {
         self.clear();

@@ -13,7 +13,7 @@ use crate::{
 };
 use global::{GlobalMatrix, PINNED};
 use lbfgs::Lbfgs;
-use springs::SpringTerms;
+use timestep_kernels::PdSprings;
 use timestep_model::{ModelError, State, System};
 
 /// How projective dynamics accelerates its local/global iterations (`--accelerate`).
@@ -119,7 +119,7 @@ impl Integrator for ProjectiveDynamics {
         let split = SpringConstraints::new(system);
         let global = GlobalMatrix::new(system.particles().inverse_masses(), &split.springs)
             .map_err(|e| IntegratorError::Solver(e.to_string()))?;
-        let terms = SpringTerms::new(&split.springs, &global.free_index, global.nf);
+        let terms = springs::spring_terms(&split.springs, &global.free_index, global.nf);
         let m = 3 * global.nf;
         Ok(Box::new(PdStepper {
             iterations: self.iterations,
@@ -147,7 +147,7 @@ struct PdStepper {
     accelerate: Acceleration,
     split: SpringConstraints,
     global: GlobalMatrix,
-    terms: SpringTerms,
+    terms: PdSprings,
     /// Forces of everything but springs, spring damping and drag (N), flat `3n`.
     f: Vec<f64>,
     /// Inertial target `x + h v + h^2 a_other` of the free particles, column-major `3 nf`.

@@ -1,10 +1,12 @@
 use super::{add3, check_pair, check_param, vec3};
 use crate::{DampedPair, Force, ForceKind, JacobianSink, ModelError, Snapshot, Spring, Wrt};
 use nalgebra::{Matrix3, Vector3};
+use std::sync::OnceLock;
+use timestep_kernels::{damped_terms, DampedSpringKernel, SpringArrays};
 
-/// Below this fraction of the rest length, a spring's ends count as coincident (as in
-/// [`SpringForce`](crate::SpringForce)).
-const COINCIDENT: f64 = 1e-12;
+// Below this fraction of the rest length, a spring's ends count as coincident (as in
+// `SpringForce` and the kernel).
+use timestep_kernels::COINCIDENT;
 
 /// One Hookean spring with a damper of coefficient `c` (kg/s) on its own pair; `c = 0` for a
 /// spring without damper.
@@ -31,29 +33,8 @@ impl DampedSpring {
     /// computed once for stiffness and damping.
     #[inline(always)]
     fn terms(&self, d: &Vector3<f64>, vr: &Vector3<f64>) -> (f64, f64, f64) {
-        let Spring {
-            k,
-            rest_length: rest,
-            ..
-        } = self.spring;
-        let l2 = d.norm_squared();
-        let l = l2.sqrt();
-        // 0 when the ends coincide (no direction: no damping, as in `SpringDamping`).
-        let inv = if l == 0.0 { 0.0 } else { 1.0 / l };
-        let e = l - rest;
-        // Selects, not branches: `k/2 |d|^2` for L = 0, else `k/2 (|d| - L)^2`.
-        let energy = 0.5 * k * if rest == 0.0 { l2 } else { e * e };
-        let stretched = -k * e * inv;
-        let stiff = if rest == 0.0 {
-            -k
-        } else if l <= COINCIDENT * rest {
-            0.0
-        } else {
-            stretched
-        };
-        let speed = vr.dot(d) * inv;
-        let cs = self.c * speed;
-        (stiff - cs * inv, energy, -(cs * speed))
+        let Spring { k, rest_length, .. } = self.spring;
+        damped_terms([d.x, d.y, d.z], [vr.x, vr.y, vr.z], k, rest_length, self.c)
     }
 
     /// The exact blocks `d f_i / d x_i` (stiffness plus the damper's position block) and
@@ -140,16 +121,66 @@ fn damper_blocks(
 /// direction is computed once for the stiffness, the damping, the potential energy and the
 /// damping power. Same physics as a [`SpringForce`](crate::SpringForce) and a
 /// [`SpringDamping`](crate::SpringDamping) on the same pairs, to round-off.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// The forces, energy and power go through timestep-kernels' [`DampedSpringKernel`] (the
+/// springs in structure-of-arrays order, each particle's incident springs, per-spring
+/// buffers): built from `springs` at the force's first validation or evaluation
+/// (`System::add_force` validates) and kept from then on, with
+/// the bits of a plain loop over `springs` in order. A force inside a
+/// [`System`](crate::System) cannot change. A force you evaluate yourself: edit `springs`
+/// before its first evaluation, or evaluate a `clone()` (a clone builds its kernel afresh);
+/// an evaluation that finds a kernel of another spring or particle count runs the plain loop.
+#[derive(Debug)]
 pub struct DampedSpringForce {
     /// The damped springs.
     pub springs: Vec<DampedSpring>,
+    /// The kernel of `springs`, built at the first evaluation.
+    kernel: OnceLock<DampedSpringKernel>,
+}
+
+impl Clone for DampedSpringForce {
+    fn clone(&self) -> Self {
+        Self::new(self.springs.clone())
+    }
+}
+
+impl PartialEq for DampedSpringForce {
+    fn eq(&self, other: &Self) -> bool {
+        self.springs == other.springs
+    }
 }
 
 impl DampedSpringForce {
     /// A force made of these damped springs.
     pub fn new(springs: Vec<DampedSpring>) -> Self {
-        Self { springs }
+        Self {
+            springs,
+            kernel: OnceLock::new(),
+        }
+    }
+
+    /// The springs in structure-of-arrays order.
+    pub fn spring_arrays(&self) -> SpringArrays {
+        let mut arrays = SpringArrays::default();
+        for s in &self.springs {
+            let Spring {
+                i,
+                j,
+                k,
+                rest_length,
+            } = s.spring;
+            arrays.push(i, j, k, rest_length, s.c);
+        }
+        arrays
+    }
+
+    /// The kernel over `n` particles, built at the first call; `None` when the one built
+    /// earlier is of another spring or particle count (`springs` edited since).
+    fn kernel(&self, n: usize) -> Option<&DampedSpringKernel> {
+        let kernel = self
+            .kernel
+            .get_or_init(|| DampedSpringKernel::new(self.spring_arrays(), n));
+        (kernel.particles() == n && kernel.springs().len() == self.springs.len()).then_some(kernel)
     }
 
     /// `springs` with `dampers` fused, when every damper sits on the pair of its own spring
@@ -184,10 +215,22 @@ impl DampedSpringForce {
     }
 
     /// One pass over the pairs: adds the forces to `f` and returns the potential energy (J)
-    /// and the damping power (W). Inlined into each caller, so the sums a caller ignores cost
-    /// nothing.
+    /// and the damping power (W), through the kernel (the plain loop when `springs` changed
+    /// after the kernel was built).
     #[inline(always)]
-    fn pass(&self, st: &Snapshot, f: &mut [f64]) -> (f64, f64) {
+    fn pass<const LEDGER: bool>(&self, st: &Snapshot, f: &mut [f64]) -> (f64, f64) {
+        match self.kernel(st.mass.len()) {
+            Some(kernel) if LEDGER => kernel.add_forces_energy_and_power(st.x, st.v, f),
+            Some(kernel) => {
+                kernel.add_forces(st.x, st.v, f);
+                (0.0, 0.0)
+            }
+            None => self.plain_pass(st, f),
+        }
+    }
+
+    /// The plain loop over `springs` in order: each spring's force added to both ends.
+    fn plain_pass(&self, st: &Snapshot, f: &mut [f64]) -> (f64, f64) {
         let (mut u, mut power) = (0.0, 0.0);
         for s in &self.springs {
             let (i, j) = (s.spring.i, s.spring.j);
@@ -225,6 +268,8 @@ impl Force for DampedSpringForce {
         for (idx, s) in self.springs.iter().filter(|s| s.c != 0.0).enumerate() {
             check_param("damper", idx, "c (kg/s)", s.c)?;
         }
+        // Valid springs: build the kernel now (`System::add_force`), not in the first step.
+        self.kernel(n);
         Ok(())
     }
 
@@ -249,15 +294,15 @@ impl Force for DampedSpringForce {
     }
 
     fn add_forces(&self, st: &Snapshot, f: &mut [f64]) {
-        self.pass(st, f);
+        self.pass::<false>(st, f);
     }
 
     fn add_forces_and_potential(&self, st: &Snapshot, f: &mut [f64]) -> f64 {
-        self.pass(st, f).0
+        self.pass::<true>(st, f).0
     }
 
     fn add_forces_potential_and_power(&self, st: &Snapshot, f: &mut [f64]) -> (f64, Option<f64>) {
-        let (u, power) = self.pass(st, f);
+        let (u, power) = self.pass::<true>(st, f);
         (u, Some(power))
     }
 
