@@ -32,8 +32,9 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
-    /// A thread count was given for a method without a linear solve.
-    #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2")]
+    /// A thread count was given for a method that neither evaluates the spring kernels nor
+    /// solves a linear system (xpbd, projective dynamics).
+    #[error("method '{name}' has no threaded work: --threads applies to the explicit and symplectic methods and the pairs (spring kernels) and to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2 (kernels and factorizations)")]
     NoThreads {
         /// The method name.
         name: String,

@@ -146,8 +146,9 @@ pub fn by_name_with(
 /// The method with this CLI name, set as `settings` says (the registry's other function;
 /// every other `by_name*` is a wrapper kept for compatibility). A setting the method has no use
 /// for is an error: a tangent for an explicit method `NoTangent`, a linear solver for a method
-/// without Newton iterations `NoLinearSolver`, threads for a method without a linear solve
-/// `NoThreads`; zero threads is `ZeroThreads`.
+/// without Newton iterations `NoLinearSolver`, threads for xpbd or projective dynamics (their
+/// own spring passes, no force kernel or factorization) `NoThreads`; zero threads is
+/// `ZeroThreads`.
 pub fn by_name_configured(
     name: &str,
     settings: &MethodSettings,
@@ -187,7 +188,9 @@ pub fn by_name_configured(
     if settings.linear_solver.is_some() && method.linear_solver().is_none() {
         return Err(IntegratorError::NoLinearSolver { name: name.into() });
     }
-    if settings.threads.is_some() && method.threads().is_none() {
+    // Threads split the spring kernels of every method that evaluates the forces, and the
+    // factorizations of the implicit ones; xpbd and projective dynamics run their own passes.
+    if settings.threads.is_some() && method.threads().is_none() && method.iterations().is_some() {
         return Err(IntegratorError::NoThreads { name: name.into() });
     }
     Ok(method)

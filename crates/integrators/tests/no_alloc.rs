@@ -398,6 +398,28 @@ fn observed_ledger_run_allocates_only_at_set_up(cloth: &Scene) {
     }
 }
 
+/// The spring kernels split across two threads: symplectic Euler, velocity Verlet and rk4 on
+/// cloth-64 (above the kernels' parallel threshold) inside one rayon pool of 2 threads, as
+/// `timestep run --threads 2` runs them. Both workers count (`counted` fails if the other
+/// worker allocates).
+#[cfg(feature = "parallel")]
+fn spring_kernels_on_two_threads() {
+    let cloth = builtin("cloth-64").unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.broadcast(|_| ());
+    for name in ["symplectic-euler", "velocity-verlet", "rk4"] {
+        let mut stepper = by_name(name).unwrap().init(&cloth.system).unwrap();
+        let mut state = cloth.initial.clone();
+        let (n, _) = pool.install(|| {
+            warm_steps(stepper.as_mut(), &cloth.system, &mut state, 5e-5, 10)
+        });
+        assert_eq!(n, 0, "{name} on cloth-64, 2 threads: {n} allocations in 10 steps");
+    }
+}
+
 #[test]
 fn no_path_users_hit_allocates_after_set_up() {
     wait_until_quiet();
@@ -413,4 +435,6 @@ fn no_path_users_hit_allocates_after_set_up() {
     shortened_last_step(&cloth);
     simulate_allocates_only_at_set_up(&cloth);
     observed_ledger_run_allocates_only_at_set_up(&cloth);
+    #[cfg(feature = "parallel")]
+    spring_kernels_on_two_threads();
 }

@@ -62,6 +62,80 @@ fn spring_force(a: &SpringArrays, s: usize, x: &[f64], v: &[f64]) -> ([f64; 3], 
     ([d[0] * scale, d[1] * scale, d[2] * scale], e, p)
 }
 
+/// Springs `s` and `s + 1` at once, `damped_terms` in the two lanes of SSE2 registers (one
+/// packed square root and one packed division for both; the same IEEE operations as the
+/// scalar form, so the same bits): their forces on their first ends into `out` (6 values), and
+/// their energies and damping powers.
+#[inline(always)]
+fn spring_pair(
+    a: &SpringArrays,
+    s: usize,
+    x: &[f64],
+    v: &[f64],
+    out: &mut [f64],
+) -> ([f64; 2], [f64; 2]) {
+    use wide::{f64x2, CmpEq, CmpLe};
+    let (i0, j0) = (3 * a.i[s] as usize, 3 * a.j[s] as usize);
+    let (i1, j1) = (3 * a.i[s + 1] as usize, 3 * a.j[s + 1] as usize);
+    let (xi0, xj0, xi1, xj1) = (&x[i0..i0 + 3], &x[j0..j0 + 3], &x[i1..i1 + 3], &x[j1..j1 + 3]);
+    let (vi0, vj0, vi1, vj1) = (&v[i0..i0 + 3], &v[j0..j0 + 3], &v[i1..i1 + 3], &v[j1..j1 + 3]);
+    let d: [f64x2; 3] =
+        std::array::from_fn(|c| f64x2::new([xi0[c] - xj0[c], xi1[c] - xj1[c]]));
+    let vr: [f64x2; 3] =
+        std::array::from_fn(|c| f64x2::new([vi0[c] - vj0[c], vi1[c] - vj1[c]]));
+    let pair = |p: &[f64]| f64x2::new([p[s], p[s + 1]]);
+    let (k, rest, c) = (pair(&a.k), pair(&a.rest_length), pair(&a.c));
+    let zero = f64x2::ZERO;
+    // IEEE negation (the sign bit flipped): wide's `-x` is `0 - x`, which loses `-0`.
+    let neg = |x: f64x2| x ^ f64x2::splat(-0.0);
+    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let l = l2.sqrt();
+    let inv = l.cmp_eq(zero).blend(zero, f64x2::ONE / l);
+    let e = l - rest;
+    let linear = rest.cmp_eq(zero);
+    let energy = f64x2::splat(0.5) * k * linear.blend(l2, e * e);
+    let stretched = neg(k) * e * inv;
+    let coincident = l.cmp_le(f64x2::splat(COINCIDENT) * rest);
+    let stiff = linear.blend(neg(k), coincident.blend(zero, stretched));
+    let speed = (vr[0] * d[0] + vr[1] * d[1] + vr[2] * d[2]) * inv;
+    let cs = c * speed;
+    let scale = stiff - cs * inv;
+    let power = neg(cs * speed);
+    let f: [[f64; 2]; 3] = std::array::from_fn(|m| (d[m] * scale).to_array());
+    out.copy_from_slice(&[f[0][0], f[1][0], f[2][0], f[0][1], f[1][1], f[2][1]]);
+    (energy.to_array(), power.to_array())
+}
+
+/// The per-spring pass over springs `first..first + out.len() / 3`: forces into `out` (3 per
+/// spring), two springs at a time ([`spring_pair`]), energy and power summed in order.
+#[inline(always)]
+fn spring_pass<const LEDGER: bool>(
+    a: &SpringArrays,
+    first: usize,
+    x: &[f64],
+    v: &[f64],
+    out: &mut [f64],
+    mut each: impl FnMut(usize, f64, f64),
+) {
+    let mut pairs = out.chunks_exact_mut(6);
+    for (k, o) in pairs.by_ref().enumerate() {
+        let (e, p) = spring_pair(a, first + 2 * k, x, v, o);
+        if LEDGER {
+            each(2 * k, e[0], p[0]);
+            each(2 * k + 1, e[1], p[1]);
+        }
+    }
+    let rest = pairs.into_remainder();
+    if !rest.is_empty() {
+        let k = out.len() / 3 - 1;
+        let (fs, e, p) = spring_force(a, first + k, x, v);
+        out[3 * k..].copy_from_slice(&fs);
+        if LEDGER {
+            each(k, e, p);
+        }
+    }
+}
+
 /// Each particle's incident springs in scene order (compressed rows): entry `s << 1` for a
 /// spring whose first end it is, `s << 1 | 1` for its second end.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -210,14 +284,10 @@ impl DampedSpringKernel {
             return self.run_parallel::<LEDGER>(&mut scratch, x, v, f);
         }
         let (mut u, mut power) = (0.0, 0.0);
-        for (s, out) in scratch.force.chunks_exact_mut(3).enumerate() {
-            let (fs, e, p) = spring_force(&self.springs, s, x, v);
-            out.copy_from_slice(&fs);
-            if LEDGER {
-                u += e;
-                power += p;
-            }
-        }
+        spring_pass::<LEDGER>(&self.springs, 0, x, v, &mut scratch.force, |_, e, p| {
+            u += e;
+            power += p;
+        });
         gather(&self.incidence, &scratch.force, 0, f);
         (u, power)
     }
@@ -248,13 +318,9 @@ impl DampedSpringKernel {
             )
             .enumerate()
             .for_each(|(chunk, (out, (es, ps)))| {
-                for (k, fs) in out.chunks_exact_mut(3).enumerate() {
-                    let (value, e, p) = spring_force(springs, chunk * CHUNK + k, x, v);
-                    fs.copy_from_slice(&value);
-                    if LEDGER {
-                        (es[k], ps[k]) = (e, p);
-                    }
-                }
+                spring_pass::<LEDGER>(springs, chunk * CHUNK, x, v, out, |k, e, p| {
+                    (es[k], ps[k]) = (e, p);
+                });
             });
         let force = &*force;
         let sums = || {

@@ -54,8 +54,7 @@ fn stiffness(summary: &ScheduledSummary, scene: &Scene, rk: &ExplicitRk) -> Opti
 
 /// `timestep run --method <pair>`.
 pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome> {
-    // --tangent, --linear-solver and --threads do not apply: the registry says so in its own
-    // words.
+    // --tangent and --linear-solver do not apply: the registry says so in its own words.
     by_name_configured(&args.method, &args.method_settings()).context("--method")?;
     let tol = tolerances(args.rtol, args.atol)?;
     let t_end = t_end(args, scene)?;
@@ -126,6 +125,7 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     let stepped = Stepped::Adaptive(tol, stiffness(&run.summary, scene, &rk));
     let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
     result.out = out;
+    result.threads = result.threads.or(args.threads);
     result.print(args.json)?;
     Ok(Outcome::of(&result, args.allow_divergence))
 }

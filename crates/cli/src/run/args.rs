@@ -78,9 +78,12 @@ pub struct RunArgs {
     /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
-    /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
-    /// the large supernodes; default 1). The results are the same bits for any count; see
-    /// docs/newton.md, "Threads".
+    /// Threads of the run: a rayon pool of N threads, across which the spring kernels split
+    /// (from 4,096 springs on; default: rayon's global pool, one thread per core) and, for the
+    /// implicit methods, their Cholesky factorizations (faer's parallel kernels on the large
+    /// supernodes; default 1). Not for xpbd and projective-dynamics. The results are the same
+    /// bits for any count; see docs/newton.md, "Threads", and docs/benchmarks.md, "Kernels:
+    /// spring forces".
     #[arg(long)]
     pub(crate) threads: Option<usize>,
     /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and

@@ -53,6 +53,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         args.work.max_steps,
     )?;
     result.out = writer.map(FrameWriter::finish).transpose()?;
+    result.threads = result.threads.or(args.threads);
     result.print(args.json)?;
     Ok(Outcome::of(&result, args.allow_divergence))
 }

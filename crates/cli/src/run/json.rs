@@ -21,7 +21,8 @@ pub struct RunJson {
     pub tangent: Option<&'static str>,
     /// The linear solver of a Newton method (`full-newton`, `direct`, `mixed`, `lagged`), else null.
     pub linear_solver: Option<&'static str>,
-    /// Threads of an implicit method's factorizations, else null.
+    /// Threads of an implicit method's factorizations; for another method the run's
+    /// `--threads` (the rayon pool the spring kernels split across), null without it.
     pub threads: Option<usize>,
     /// Iterations per step of xpbd and projective-dynamics (absent for other methods).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -20,8 +20,23 @@ pub use inputs::load_scene;
 pub use json::Outcome;
 use timestep_integrators::embedded_pair;
 
-/// `timestep run`: the result is printed and written; the outcome says how to exit.
+/// `timestep run`: the result is printed and written; the outcome says how to exit. With
+/// `--threads N` the run happens in a rayon pool of N threads (the spring kernels split across
+/// it; the implicit methods' factorizations take N threads too); without it in rayon's global
+/// pool (one thread per core, or `RAYON_NUM_THREADS`). The bits are the same for every count.
 pub fn run(args: &RunArgs) -> Result<Outcome> {
+    match args.threads {
+        Some(n) if n > 0 => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| anyhow::anyhow!("--threads {n}: no pool of {n} threads: {e}"))?
+            .install(|| run_here(args)),
+        _ => run_here(args),
+    }
+}
+
+/// [`run`] in the current rayon pool.
+fn run_here(args: &RunArgs) -> Result<Outcome> {
     inputs::check_spring_lines(args)?;
     let scene = load_scene(&args.scene)?;
     if let Some(rk) = embedded_pair(&args.method) {

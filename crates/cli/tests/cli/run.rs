@@ -524,11 +524,20 @@ fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
     assert_eq!(default["threads"], 1);
     let explicit = timestep(&run_args("cloth-8", "rk4", "0.001", "0.1", &["--json"])).json();
     assert!(explicit["threads"].is_null(), "{explicit}");
-    run("rk4", "2").fails_with(&[
-        "--method",
-        "solves no linear system",
-        "--threads applies to",
-    ]);
-    run("tsit5", "2").fails_with(&["--method", "solves no linear system"]);
+    // The explicit methods and the pairs run their spring kernels in a pool of N threads.
+    let pooled = |method: &str| {
+        timestep(&run_args(
+            "cloth-8",
+            method,
+            "0.001",
+            "0.1",
+            &["--json", "--threads", "2"],
+        ))
+        .json()
+    };
+    assert_eq!(pooled("rk4")["threads"], 2);
+    assert_eq!(pooled("tsit5")["threads"], 2);
+    run("xpbd", "2").fails_with(&["--method", "has no threaded work", "--threads applies to"]);
+    run("projective-dynamics", "2").fails_with(&["--method", "has no threaded work"]);
     run("backward-euler", "0").fails_with(&["--method", "threads must be at least 1, not 0"]);
 }
