@@ -87,7 +87,7 @@ fn start(n: usize) -> Vec<f64> {
 #[test]
 fn kernel_equals_the_plain_loop_to_the_bit() {
     let n = 300;
-    let (a, x, v) = problem(n, 1500, 7);
+    let (a, x, v) = problem(n, 1501, 7);
     let mut expected = start(n);
     let (u, power) = plain_loop(&a, &x, &v, &mut expected);
     let kernel = DampedSpringKernel::new(a.clone(), n);
