@@ -413,10 +413,12 @@ fn spring_kernels_on_two_threads() {
     for name in ["symplectic-euler", "velocity-verlet", "rk4"] {
         let mut stepper = by_name(name).unwrap().init(&cloth.system).unwrap();
         let mut state = cloth.initial.clone();
-        let (n, _) = pool.install(|| {
-            warm_steps(stepper.as_mut(), &cloth.system, &mut state, 5e-5, 10)
-        });
-        assert_eq!(n, 0, "{name} on cloth-64, 2 threads: {n} allocations in 10 steps");
+        let (n, _) =
+            pool.install(|| warm_steps(stepper.as_mut(), &cloth.system, &mut state, 5e-5, 10));
+        assert_eq!(
+            n, 0,
+            "{name} on cloth-64, 2 threads: {n} allocations in 10 steps"
+        );
     }
 }
 

@@ -77,12 +77,20 @@ fn spring_pair(
     use wide::{f64x2, CmpEq, CmpLe};
     let (i0, j0) = (3 * a.i[s] as usize, 3 * a.j[s] as usize);
     let (i1, j1) = (3 * a.i[s + 1] as usize, 3 * a.j[s + 1] as usize);
-    let (xi0, xj0, xi1, xj1) = (&x[i0..i0 + 3], &x[j0..j0 + 3], &x[i1..i1 + 3], &x[j1..j1 + 3]);
-    let (vi0, vj0, vi1, vj1) = (&v[i0..i0 + 3], &v[j0..j0 + 3], &v[i1..i1 + 3], &v[j1..j1 + 3]);
-    let d: [f64x2; 3] =
-        std::array::from_fn(|c| f64x2::new([xi0[c] - xj0[c], xi1[c] - xj1[c]]));
-    let vr: [f64x2; 3] =
-        std::array::from_fn(|c| f64x2::new([vi0[c] - vj0[c], vi1[c] - vj1[c]]));
+    let (xi0, xj0, xi1, xj1) = (
+        &x[i0..i0 + 3],
+        &x[j0..j0 + 3],
+        &x[i1..i1 + 3],
+        &x[j1..j1 + 3],
+    );
+    let (vi0, vj0, vi1, vj1) = (
+        &v[i0..i0 + 3],
+        &v[j0..j0 + 3],
+        &v[i1..i1 + 3],
+        &v[j1..j1 + 3],
+    );
+    let d: [f64x2; 3] = std::array::from_fn(|c| f64x2::new([xi0[c] - xj0[c], xi1[c] - xj1[c]]));
+    let vr: [f64x2; 3] = std::array::from_fn(|c| f64x2::new([vi0[c] - vj0[c], vi1[c] - vj1[c]]));
     let pair = |p: &[f64]| f64x2::new([p[s], p[s + 1]]);
     let (k, rest, c) = (pair(&a.k), pair(&a.rest_length), pair(&a.c));
     let zero = f64x2::ZERO;
