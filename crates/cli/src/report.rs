@@ -56,7 +56,10 @@ pub fn report(args: &ReportArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         println!("report: {}", summary.index);
-        println!("total time {:.1} s", summary.seconds);
+        println!(
+            "total time {} s",
+            timestep_charts::number_format::readable(summary.seconds)
+        );
     }
     Ok(())
 }

@@ -32,9 +32,8 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
-    /// A thread count was given for a method that neither evaluates the spring kernels nor
-    /// solves a linear system (xpbd, projective dynamics).
-    #[error("method '{name}' has no threaded work: --threads applies to the explicit and symplectic methods and the pairs (spring kernels) and to backward-euler, linearized-backward-euler, implicit-midpoint and bdf2 (kernels and factorizations)")]
+    /// A thread count was given for a method with no threaded work (projective dynamics).
+    #[error("method '{name}' has no threaded work: --threads applies to the explicit and symplectic methods and the pairs (spring kernels), backward-euler, linearized-backward-euler, implicit-midpoint, bdf2 (kernels and factorizations) and xpbd")]
     NoThreads {
         /// The method name.
         name: String,
@@ -54,6 +53,27 @@ pub enum IntegratorError {
     /// An acceleration for a method without one.
     #[error("method '{name}' has no acceleration: --accelerate applies to projective-dynamics")]
     NoAcceleration {
+        /// The method given.
+        name: String,
+    },
+    /// Tethers for a method other than XPBD.
+    #[error("method '{name}' has no tethers: --tethers applies to xpbd")]
+    NoTethers {
+        /// The method given.
+        name: String,
+    },
+    /// A tether slack that is not a finite number >= 1.
+    #[error("tether slack must be a finite number >= 1, got {slack}")]
+    BadTetherSlack {
+        /// The slack given.
+        slack: f64,
+    },
+    /// Tethers on a system without a pinned particle to tie them to.
+    #[error("tethers need a pinned particle: the system has none")]
+    TethersWithoutPins,
+    /// A constraint order for a method other than XPBD.
+    #[error("method '{name}' has no constraint order: --order applies to xpbd")]
+    NoOrder {
         /// The method given.
         name: String,
     },

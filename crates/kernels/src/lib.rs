@@ -13,12 +13,19 @@
 struct ReadmeDoctests;
 
 mod arrays;
+mod colouring;
 mod damped_force;
 mod pd_local;
+mod shared;
+mod tethers;
+mod xpbd_pass;
 
 pub use arrays::SpringArrays;
+pub use colouring::Colouring;
 pub use damped_force::{
-    damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringIncidence, COINCIDENT,
+    damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringIncidence,
     PARALLEL_MIN_SPRINGS,
 };
 pub use pd_local::{PdSprings, PINNED};
+pub use tethers::{Tethers, MAX_TETHERS_PER_PARTICLE, TETHER_SPLIT_MIN_PARTICLES};
+pub use xpbd_pass::{XpbdConstraints, COINCIDENT, XPBD_SPLIT_MIN_CONSTRAINTS};

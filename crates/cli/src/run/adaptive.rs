@@ -2,7 +2,7 @@
 //! exact times by dense output, the stiffness message with a suggestion.
 use super::args::RunArgs;
 use super::inputs::{flag_or_scene, frame_writer, run_error, t_end};
-use super::json::{Outcome, RunJson, Stepped};
+use super::json::{stable_dt_hint, Outcome, RunJson, Stepped};
 use super::progress::ProgressLine;
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
@@ -24,7 +24,8 @@ pub fn tolerances(rtol: Option<f64>, atol: Option<f64>) -> Result<Tolerances> {
     Ok(Tolerances::new(rtol, atol)?)
 }
 
-/// The stiffness message and its suggestion: the fixed-step stable dt that
+/// The stiffness message and its suggestion (its numbers as `run --json`'s `stiffness` field
+/// has recorded them since issue 19, in the integrators' own notation, left as they are): the fixed-step stable dt that
 /// `timestep-stability` predicts for the pair on this scene, and an implicit method.
 fn stiffness_message(scene: &Scene, rk: &ExplicitRk, found: &StiffnessReport) -> String {
     let predicted = timestep_stability::analyse(scene).ok().and_then(|a| {
@@ -110,6 +111,12 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
     line.finish();
     let seconds = run.seconds - ledger_seconds;
     let (k, failure) = (run.summary.steps(), run.summary.failure().cloned());
+    if let (0, Some(failure), false) = (k, &failure, args.json) {
+        // Nothing was accepted: the failure is the whole story, and `--out` gets nothing
+        // (the writer, dropped unfinished, removes what it began).
+        drop(writer);
+        bail!("{failure}");
+    }
     let mut out = None;
     if let Some(mut w) = writer {
         // The last state when it was not written (no frame grid, or the run stopped early).
@@ -118,14 +125,12 @@ pub fn run_pair(args: &RunArgs, scene: &Scene, rk: ExplicitRk) -> Result<Outcome
         }
         out = Some(w.finish()?);
     }
-    if let (0, Some(failure), false) = (k, &failure, args.json) {
-        // Nothing was accepted: the failure is the whole story.
-        bail!("{failure}");
-    }
     let stepped = Stepped::Adaptive(tol, stiffness(&run.summary, scene, &rk));
     let mut result = RunJson::new(scene, &rk, run, &ledger, t_end, seconds, stepped);
     result.out = out;
-    result.threads = result.threads.or(args.threads);
+    result.options.threads = result.options.threads.or(args.threads);
     result.print(args.json)?;
-    Ok(Outcome::of(&result, args.allow_divergence))
+    Ok(Outcome::of(&result, args.allow_divergence, || {
+        stable_dt_hint(&args.scene, scene, &rk)
+    }))
 }

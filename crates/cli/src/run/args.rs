@@ -1,10 +1,13 @@
 //! The flags of `timestep run`, and the one place where the method flags map into the
 //! methods' settings.
-use super::flags::{AccelerateArg, Check, Checked, Every, LinearSolverArg, Tangent};
+use super::flags::{AccelerateArg, Check, Checked, LinearSolverArg, OrderArg, Tangent};
 use crate::output::OutFormat;
+use crate::whole_number::WholeNumber;
 use clap::Args;
 use std::path::PathBuf;
-use timestep_integrators::{Acceleration, LinearSolverChoice, MethodSettings, TangentMode};
+use timestep_integrators::{
+    Acceleration, ConstraintOrder, LinearSolverChoice, MethodSettings, TangentMode,
+};
 
 /// Arguments of `timestep run`.
 #[derive(Args, Debug)]
@@ -39,7 +42,7 @@ pub struct RunArgs {
         value_parser = Checked(Check::Rate("--fps")))]
     pub(crate) fps: Option<f64>,
     /// Steps per frame N with --fps (default 1).
-    #[arg(long, value_parser = Every("--substeps"))]
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--substeps"))]
     pub(crate) substeps: Option<usize>,
     /// OBJ output (obj, pc2): write the springs as `l` elements beside the scene's faces
     /// (without faces, as for a chain, the springs are always written as lines).
@@ -48,7 +51,7 @@ pub struct RunArgs {
     /// Write every K-th step to --out (the first and last are always written). With an
     /// embedded pair (bs3, dopri5, tsit5) and a dt, frames at the exact times j K dt by dense
     /// output instead.
-    #[arg(long, default_value_t = 1, value_parser = Every("--every"))]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = WholeNumber("--every"))]
     pub(crate) every: usize,
     /// Relative error tolerance of an embedded pair's error-controlled steps (default 1e-3).
     #[arg(long, allow_hyphen_values = true, value_parser = Checked(Check::Rtol))]
@@ -78,22 +81,31 @@ pub struct RunArgs {
     /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
-    /// Threads of the run: a rayon pool of N threads, across which the spring kernels split
-    /// (from 4,096 springs on; default: rayon's global pool, one thread per core) and, for the
-    /// implicit methods, their Cholesky factorizations (faer's parallel kernels on the large
-    /// supernodes; default 1). Not for xpbd and projective-dynamics. The results are the same
-    /// bits for any count; see docs/newton.md, "Threads", and docs/benchmarks.md, "Kernels:
-    /// spring forces".
-    #[arg(long)]
+    /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
+    /// the large supernodes; default 1), and of xpbd's passes (large colours and tether slots
+    /// split across them; default 2, see docs/methods.md, "XPBD"). The results are the same
+    /// bits for any count; see docs/newton.md, "Threads".
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--threads"))]
     pub(crate) threads: Option<usize>,
     /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and
-    /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1.
-    #[arg(long)]
+    /// projective-dynamics (local/global or L-BFGS iterations, default 10); at least 1, e.g.
+    /// 100 or 1e3. They multiply the run's steps in its work bound (`--max-steps`).
+    #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--iterations"))]
     pub(crate) iterations: Option<usize>,
     /// Acceleration of projective-dynamics' iterations: none, chebyshev or lbfgs (default);
     /// see docs/methods.md, "Projective dynamics".
     #[arg(long, value_enum)]
     pub(crate) accelerate: Option<AccelerateArg>,
+    /// xpbd only: tethers (long-range attachments) of this slack, a finite number >= 1: each
+    /// free particle kept within SLACK times its initial distance to its nearest (up to 4)
+    /// pinned particles; needs a pinned particle. See docs/methods.md, "XPBD", "Tethers".
+    #[arg(long, value_name = "SLACK", allow_hyphen_values = true,
+        value_parser = Checked(Check::TetherSlack))]
+    pub(crate) tethers: Option<f64>,
+    /// xpbd only: the order of the constraints in a pass: scene or coloured (default scene);
+    /// see docs/methods.md, "XPBD", "Coloured order".
+    #[arg(long, value_enum)]
+    pub(crate) order: Option<OrderArg>,
 }
 
 impl RunArgs {
@@ -140,6 +152,8 @@ impl RunArgs {
             threads: self.threads,
             iterations: self.iterations,
             accelerate: self.accelerate.map(Acceleration::from),
+            tethers: self.tethers,
+            order: self.order.map(ConstraintOrder::from),
         }
     }
 }

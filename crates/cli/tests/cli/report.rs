@@ -63,6 +63,8 @@ fn quick_report_has_every_section_chart_and_number() {
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg:?}: {e}"));
         chart_is_readable(svg, &doc);
     }
+    // No two texts of a chart overlap; every series a chart draws has its legend entry.
+    crate::charts::charts_read_cleanly(&charts);
     // Heun and midpoint share R(z) = 1 + z + z^2/2, backward Euler and its linearized form
     // R(z) = 1/(1 - z): the overlay's legend says which curve hides which.
     let overlay = std::fs::read_to_string(dir.join("stability-overlay.svg")).unwrap();
@@ -321,16 +323,16 @@ fn unwritable_out_is_an_error_before_any_work() {
     let dir = temp_dir("report-unwritable");
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
-    let start = std::time::Instant::now();
-    timestep(&["report", "--quick", "--out", file.to_str().unwrap()]).fails_with(&[
+    // The refusal is the --out check's own message, which `report` gives before building
+    // anything; an error from the work would say "building the report". No wall-time
+    // assertion: tests never time (docs/advice.md).
+    let err = timestep(&["report", "--quick", "--out", file.to_str().unwrap()]).fails_with(&[
         "--out",
         "a-file",
         "not a directory",
     ]);
-    timestep(&["report", "--quick", "--out", "/proc/nonexistent/report"])
+    assert!(!err.contains("building the report"), "{err}");
+    let err = timestep(&["report", "--quick", "--out", "/proc/nonexistent/report"])
         .fails_with(&["--out /proc/nonexistent/report", "cannot create"]);
-    assert!(
-        start.elapsed().as_secs_f64() < 2.0,
-        "work started before the check"
-    );
+    assert!(!err.contains("building the report"), "{err}");
 }

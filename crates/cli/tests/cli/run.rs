@@ -537,7 +537,11 @@ fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
     };
     assert_eq!(pooled("rk4")["threads"], 2);
     assert_eq!(pooled("tsit5")["threads"], 2);
-    run("xpbd", "2").fails_with(&["--method", "has no threaded work", "--threads applies to"]);
-    run("projective-dynamics", "2").fails_with(&["--method", "has no threaded work"]);
-    run("backward-euler", "0").fails_with(&["--method", "threads must be at least 1, not 0"]);
+    run("projective-dynamics", "2").fails_with(&[
+        "--method",
+        "has no threaded work",
+        "--threads applies to",
+    ]);
+    run("backward-euler", "0")
+        .fails_with(&["error: --threads must be a whole number >= 1, got 0\n"]);
 }
