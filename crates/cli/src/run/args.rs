@@ -81,10 +81,13 @@ pub struct RunArgs {
     /// auto (mixed from 1e8 factorization flops on). See docs/newton.md.
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
-    /// Threads of the implicit methods' Cholesky factorizations (faer's parallel kernels on
-    /// the large supernodes; default 1), and of xpbd's passes (large colours and tether slots
-    /// split across them; default 2, see docs/methods.md, "XPBD"). The results are the same
-    /// bits for any count; see docs/newton.md, "Threads".
+    /// Threads of the run: a rayon pool of N threads, across which the damped spring force
+    /// splits (from 4,096 springs on; default: rayon's global pool), the implicit methods'
+    /// Cholesky factorizations run (faer's parallel kernels on the large supernodes; default
+    /// 1), and xpbd's passes split (large colours and tether slots; default 2, see
+    /// docs/methods.md, "XPBD"). Not for projective-dynamics. The results are the same bits for
+    /// any count; see docs/newton.md, "Threads", and docs/benchmarks.md, "Kernels: spring
+    /// forces".
     #[arg(long, allow_hyphen_values = true, value_parser = WholeNumber("--threads"))]
     pub(crate) threads: Option<usize>,
     /// Iterations per step of xpbd (Gauss-Seidel passes, default 1) and
