@@ -32,8 +32,8 @@ pub enum IntegratorError {
         /// The method name.
         name: String,
     },
-    /// A thread count was given for a method without a linear solve.
-    #[error("method '{name}' solves no linear system: --threads applies to backward-euler, linearized-backward-euler, implicit-midpoint, bdf2 and xpbd")]
+    /// A thread count was given for a method with no threaded work (projective dynamics).
+    #[error("method '{name}' has no threaded work: --threads applies to the explicit and symplectic methods and the pairs (spring kernels), backward-euler, linearized-backward-euler, implicit-midpoint, bdf2 (kernels and factorizations) and xpbd")]
     NoThreads {
         /// The method name.
         name: String,
