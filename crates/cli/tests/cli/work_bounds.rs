@@ -55,11 +55,13 @@ fn advice_at_an_absurd_frame_is_refused_before_any_run() {
         // The message docs/errors.md (row 54) lists.
         &["error: advice for oscillator may take up to 2400019313078 steps, more than --max-steps 1000000000 (the most: the accuracy and energy runs of tsit5 (from dt = 9.999999999999999e-11 s to t = 10 s), up to 200000000002 steps); use a longer --frame, leave out --tolerance or raise --max-steps\n"],
     );
-    // The frame-budget table counts its runs too: 120 frames of the rk4 reference x512 and
-    // of every candidate.
+    // The frame-budget table counts its runs too: 120 frames of the rk4 reference x512
+    // (61440 steps) and of every candidate, plus each candidate's 6-frame probe: 126 frames
+    // of the standard candidates' 1415 steps a frame (symplectic Euler 620, xpbd 318 in each
+    // order, 45 with more passes, 100 with tethers, 14 for the one-step methods).
     refused(
         &["advise", "--scene", "cloth-6", "--budget-ms", "1", "--max-steps", "1000"],
-        &["error: frame budget of cloth-6 may take up to 152280 steps, more than --max-steps 1000 (the most: the rk4 reference x512, up to 61440 steps); raise --max-steps\n"],
+        &["error: frame budget of cloth-6 may take up to 239730 steps, more than --max-steps 1000 (the most: the rk4 reference x512, up to 61440 steps); raise --max-steps\n"],
     );
 }
 
@@ -77,7 +79,7 @@ fn a_report_over_max_steps_is_refused_before_its_directory_is_made() {
             out.to_str().unwrap(),
         ],
         // The message docs/errors.md (row 55) lists.
-        &["error: the quick report may take up to 54769750 steps, more than --max-steps 1000000 (the most: stable dt of chain-8, up to 17184417 steps); raise --max-steps\n"],
+        &["error: the quick report may take up to 54857200 steps, more than --max-steps 1000000 (the most: stable dt of chain-8, up to 17184417 steps); raise --max-steps\n"],
     );
     assert!(!out.exists(), "--out was created before the refusal");
 }
