@@ -1,7 +1,8 @@
 //! The advice: candidates from the spectrum, costs measured on the scene, finalists
 //! confirmed (stability, and accuracy when a tolerance is given) in order of cost.
-use crate::accuracy::{accuracy_t_end, energy_split, AccuracyCheck};
-use crate::candidate::{Accuracy, Candidate, Confirmation, EnergySplit, Verdict};
+use crate::accuracy::{accuracy_t_end, energy_split, ledger_run, AccuracyCheck};
+use crate::cache::{Calibration, SceneCache};
+use crate::candidate::{Accuracy, Candidate, Confirmation, EnergySplit, RunWork, Verdict};
 use crate::cost::{step_cost, CostFailure};
 use crate::limit::{measure, screen};
 use crate::rank::{
@@ -69,8 +70,8 @@ impl Advice {
                         let noise = ties.iter().map(|t| tie_noise(c, t)).fold(0.0, f64::max);
                         let others: Vec<&str> = ties.iter().map(|t| t.method).collect();
                         format!(
-                            "tie between {}{} and {} (within the measured cost noise of \
-                             {:.0}%): ",
+                            "tie between {}{} and {} (within {:.0}% of the calibrated \
+                             cost): ",
                             c.method,
                             others[..others.len() - 1]
                                 .iter()
@@ -175,12 +176,16 @@ pub fn advise_with(
     crate::advice_bound(scene, methods, &analysis, options)?
         .check(&format!("advice for {}", scene.name), options.max_steps)
         .map_err(AdviceError::Precision)?;
-    let (decided, screened) = screen(scene, methods, &analysis, options)?;
+    let cache = SceneCache::new(scene, options);
+    let (decided, screened) = screen(scene, methods, &analysis, options, &cache)?;
     // Untimed: the reference, before any timing.
     let accuracy = match options.tolerance {
         Some(tolerance) => {
             let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
-            Some(AccuracyCheck::new(scene, t_end, tolerance)?)
+            let dir = cache.reference_dir();
+            let check = AccuracyCheck::new(scene, t_end, tolerance, dir.as_deref())?;
+            check.resolves()?;
+            Some(check)
         }
         None => None,
     };
@@ -190,6 +195,7 @@ pub fn advise_with(
         options,
         analysis: &analysis,
         accuracy: accuracy.as_ref(),
+        cache: &cache,
         decided,
         pending: Vec::new(),
     };
@@ -245,6 +251,7 @@ struct Selection<'a> {
     options: &'a AdviceOptions,
     analysis: &'a ModeAnalysis,
     accuracy: Option<&'a AccuracyCheck>,
+    cache: &'a SceneCache,
     decided: Vec<Decided>,
     /// Costed candidates still in the running.
     pending: Vec<Pending>,
@@ -262,7 +269,8 @@ impl Selection<'_> {
     /// Measure the step cost of `p`: back in the running, or decided unstable when a step failed.
     fn cost_or_decide(&mut self, mut p: Pending) -> Result<(), AdviceError> {
         let method = self.methods[p.method].as_ref();
-        match measure_cost(self.scene, method, &mut p.candidate, self.options)? {
+        let (scene, options, cache) = (self.scene, self.options, self.cache);
+        match measure_cost(scene, method, &mut p.candidate, options, cache)? {
             Ok(()) => self.pending.push(p),
             Err(()) => self.decided.push((p.method, p.candidate)),
         }
@@ -315,12 +323,14 @@ impl Selection<'_> {
         }
         let method = self.methods[p.method].as_ref();
         let substeps = p.candidate.substeps;
+        let (scene, analysis, options) = (self.scene, self.analysis, self.options);
         let in_running = measure(
-            self.scene,
+            scene,
             method,
             &mut p.candidate,
-            self.analysis,
-            self.options,
+            analysis,
+            options,
+            self.cache,
         )?;
         if !in_running {
             let p = self.pending.swap_remove(i);
@@ -342,9 +352,10 @@ impl Selection<'_> {
         while i < self.pending.len() {
             let p = &mut self.pending[i];
             let method = self.methods[p.method].as_ref();
-            let (a, split) = check.check(self.scene, method, p.candidate.dt)?;
+            let (a, split, work) = check.check(self.scene, method, p.candidate.dt)?;
             p.candidate.accuracy = Some(a);
             p.candidate.energy = Some(split);
+            p.candidate.run = Some(work);
             if a.within {
                 i += 1;
             } else {
@@ -362,20 +373,18 @@ impl Selection<'_> {
         let (scene, analysis, options) = (self.scene, self.analysis, self.options);
         let method = self.methods[self.pending[i].method].as_ref();
         let accuracy = self.accuracy;
+        let newton = method.linear_solver().is_some();
         let (confirmation, checked) = {
             let c = &self.pending[i].candidate;
             both(
                 || confirm(scene, method, c, analysis, options),
-                || match accuracy {
-                    Some(check) => check.check(scene, method, c.dt).map(Some),
-                    None => Ok(None),
-                },
+                || run_at_dt(scene, method, c.dt, accuracy, newton, options),
             )
         };
         let confirmation = confirmation?;
-        let checked: Option<(Accuracy, EnergySplit)> = checked?;
-        let (checked, split) = (checked.map(|x| x.0), checked.map(|x| x.1));
+        let (checked, split, work) = checked?;
         let p = &mut self.pending[i];
+        p.candidate.run = work;
         let stable = confirmation.as_ref().map_or(true, |k| k.stable);
         p.candidate.confirmation = confirmation;
         if !stable {
@@ -433,27 +442,28 @@ impl Selection<'_> {
         Ok(())
     }
 
-    /// A check run far costlier per step than the sampled steps: take its cost instead (and
-    /// let the cheapest candidate win at its corrected cost); true when candidate `i` was
-    /// re-costed. Only Newton methods (those with a linear-solver choice): every other
-    /// method's step costs the same all run, and one unrepeated timed run would only add noise.
+    /// A whole run that counted far more Newton iterations per step than the calibrated
+    /// steps: scale the cost by the ratio (and let the cheapest candidate win at its
+    /// corrected cost); true when candidate `i` was re-costed. Counted, not timed, so a rerun
+    /// makes the same correction. Only Newton methods (those with a linear-solver choice):
+    /// every other method's step does the same work all run.
     fn recost(&mut self, i: usize) -> bool {
         let p = &mut self.pending[i];
-        let newton = self.methods[p.method].linear_solver().is_some();
-        let (Some(k), Some(step), true) =
-            (&p.candidate.confirmation, p.candidate.step_seconds, newton)
-        else {
+        let (Some(run), Some(step), Some(sampled)) = (
+            p.candidate.run,
+            p.candidate.step_seconds,
+            p.candidate.newton_per_step,
+        ) else {
             return false;
         };
-        if k.seconds_per_step > COST_RECHECK_FACTOR * step {
-            p.candidate.step_seconds = Some(k.seconds_per_step);
-            p.candidate.cost_per_simulated_second = Some(k.seconds_per_step / p.candidate.dt);
+        if sampled > 0.0 && run.newton_per_step > COST_RECHECK_FACTOR * sampled {
+            let ratio = run.newton_per_step / sampled;
+            p.candidate.step_seconds = Some(step * ratio);
+            p.candidate.cost_per_simulated_second = Some(step * ratio / p.candidate.dt);
             let text = format!(
-                "its {}-step check run took {:.3e} s per step, {:.1}x the sampled steps: \
-                 costed at the check run",
-                k.steps,
-                k.seconds_per_step,
-                k.seconds_per_step / step
+                "its run to {} s took {:.3} Newton iterations per step, {ratio:.2}x the \
+                 calibrated steps' {sampled:.3}: costed at the run's iterations",
+                run.t_end, run.newton_per_step
             );
             p.candidate.why = if p.candidate.why.is_empty() {
                 text
@@ -490,19 +500,57 @@ impl Selection<'_> {
     }
 }
 
-/// Measure the step cost of `c`; `Err(())` when a step failed (the candidate is then decided
-/// unstable, its reason written).
+/// The run beside a finalist's confirmation: the accuracy run with a tolerance, else for a
+/// Newton method an energy-ledger run (its counted iterations re-check the cost).
+#[allow(clippy::type_complexity)]
+fn run_at_dt(
+    scene: &Scene,
+    method: &dyn Integrator,
+    dt: f64,
+    accuracy: Option<&AccuracyCheck>,
+    newton: bool,
+    options: &AdviceOptions,
+) -> Result<(Option<Accuracy>, Option<EnergySplit>, Option<RunWork>), AdviceError> {
+    if let Some(check) = accuracy {
+        let (a, split, work) = check.check(scene, method, dt)?;
+        return Ok((Some(a), Some(split), Some(work)));
+    }
+    if newton && options.confirm {
+        let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
+        let (_, _, split, work) = ledger_run(scene, method, dt, t_end)?;
+        return Ok((None, Some(split), Some(work)));
+    }
+    Ok((None, None, None))
+}
+
+/// The calibrated step cost of `c`: from the cache, else measured (and kept); `Err(())` when
+/// a step failed (the candidate is then decided unstable, its reason written).
 fn measure_cost(
     scene: &Scene,
     method: &dyn Integrator,
     c: &mut Candidate,
     options: &AdviceOptions,
+    cache: &SceneCache,
 ) -> Result<Result<(), ()>, AdviceError> {
-    match step_cost(scene, method, c.dt, &options.cost)? {
+    let name = method.info().name;
+    let measured = match cache.cost(name, c.dt, &options.cost) {
+        Some(cached) => Ok(cached),
+        None => step_cost(scene, method, c.dt, &options.cost)?.map(|cost| {
+            let calibration = Calibration {
+                seconds: cost.seconds,
+                noise: cost.noise,
+                newton_per_step: cost.newton_per_step,
+            };
+            cache.put_cost(name, c.dt, &options.cost, &calibration);
+            calibration
+        }),
+    };
+    match measured {
         Ok(cost) => {
             let seconds = cost.seconds;
             c.step_seconds = Some(seconds);
             c.cost_noise = Some(cost.noise);
+            c.newton_per_step = Some(cost.newton_per_step);
             // substeps / frame steps per simulated second: step_seconds / dt.
             c.cost_per_simulated_second = Some(seconds / c.dt);
             Ok(Ok(()))

@@ -93,6 +93,18 @@ pub struct EnergySplit {
     pub damping_j: f64,
 }
 
+/// What a whole run at the candidate's dt did: its counted work and (information only) its
+/// wall time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunWork {
+    /// Length of the run (s of scene time).
+    pub t_end: f64,
+    /// Wall time (s) of the stepping: measured, so information only, never a ranking key.
+    pub seconds: f64,
+    /// Newton iterations per step over the run (0 without Newton).
+    pub newton_per_step: f64,
+}
+
 /// Which stable dt set a candidate's substeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LimitSource {
@@ -132,12 +144,19 @@ pub struct Candidate {
     pub measured_dt: Option<Limit>,
     /// Position of the method in the list advised over (the registry's order).
     pub registry_index: usize,
-    /// Median wall time (s) of one step at `dt`, measured on the scene (`None`: not measured).
+    /// Calibrated wall time (s) of one step at `dt` on the scene: the least over timed
+    /// batches, cached per machine and binary (`None`: not measured).
     pub step_seconds: Option<f64>,
     /// Predicted wall time per simulated second: `step_seconds * substeps / frame`.
     pub cost_per_simulated_second: Option<f64>,
-    /// Relative spread of the step-cost samples, `(max - min) / median` (0 for one sample).
+    /// Relative spread of the step-cost samples, `(max - min) / median` (0 for one sample):
+    /// information only, the tie rule does not use it.
     pub cost_noise: Option<f64>,
+    /// Newton iterations per step in the calibration's timed steps (0 without Newton).
+    pub newton_per_step: Option<f64>,
+    /// The accuracy (or energy-ledger) run at `dt`, when one was made: counted work and the
+    /// measured wall time.
+    pub run: Option<RunWork>,
     /// The energy ledger of a run at `dt` (the recommendation, its tie, and with a tolerance
     /// every candidate run against the reference).
     pub energy: Option<EnergySplit>,
@@ -169,6 +188,8 @@ impl Candidate {
             step_seconds: None,
             cost_per_simulated_second: None,
             cost_noise: None,
+            newton_per_step: None,
+            run: None,
             energy: None,
             confirmation: None,
             accuracy: None,
@@ -185,6 +206,8 @@ impl Candidate {
         self.step_seconds = None;
         self.cost_per_simulated_second = None;
         self.cost_noise = None;
+        self.newton_per_step = None;
+        self.run = None;
         self.accuracy = None;
         self.energy = None;
     }

@@ -15,8 +15,13 @@ pub enum CostFailure {
 /// A measured step cost and how much its samples spread.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepCost {
-    /// Median over the samples of the wall time per step (s).
+    /// Least wall time per step (s) over the samples: the calibrated cost. A load can only
+    /// add time to a batch, so the least-interrupted batch is the most repeatable figure.
     pub seconds: f64,
+    /// Median over the samples of the wall time per step (s).
+    pub median: f64,
+    /// Newton iterations per step over the timed samples (0 without Newton).
+    pub newton_per_step: f64,
     /// Spread of the samples' time per step over their median, the lowest and highest sample
     /// left out from 4 samples on (0 for one sample): the noise a comparison of two costs
     /// must clear.
@@ -36,11 +41,11 @@ pub struct CostSampling {
     pub budget_seconds: f64,
 }
 
-/// Wall time (s) per step of `method` at `dt` on `scene`, from its initial state: the median
+/// Wall time (s) per step of `method` at `dt` on `scene`, from its initial state: the least
 /// over samples, each a batch of steps lasting at least `min_sample_seconds` (set-up not
-/// timed). A batch, not a single step: on a loaded machine a 50 µs step is rarely
-/// interrupted while a 10 ms one is, so single steps would favour cheap steps over what a
-/// whole run costs; the median keeps one interrupted batch from moving it.
+/// timed), beside the median. A batch, not a single step: on a loaded machine a 50 µs step
+/// is rarely interrupted while a 10 ms one is, so single steps would favour cheap steps over
+/// what a whole run costs; the minimum keeps interrupted batches from moving it.
 pub fn step_cost(
     scene: &Scene,
     method: &dyn Integrator,
@@ -58,6 +63,7 @@ pub fn step_cost(
     }
     let mut per_step = Vec::with_capacity(sampling.samples.max(1));
     let mut total = 0.0;
+    let (newton_before, mut timed_steps) = (stepper.stats().newton_iterations, 0usize);
     while per_step.len() < sampling.samples.max(1) {
         let start = Instant::now();
         let mut steps = 0usize;
@@ -75,25 +81,34 @@ pub fn step_cost(
             return Ok(Err(CostFailure::NonFinite));
         }
         per_step.push(seconds / steps as f64);
+        timed_steps += steps;
         total += seconds;
         if total >= sampling.budget_seconds {
             break;
         }
     }
-    Ok(Ok(summarise(&mut per_step)))
+    let mut cost = summarise(&mut per_step);
+    let newton = stepper.stats().newton_iterations - newton_before;
+    cost.newton_per_step = newton as f64 / timed_steps.max(1) as f64;
+    Ok(Ok(cost))
 }
 
-/// The median of non-empty `samples` and their spread over it: second-highest minus
-/// second-lowest from 4 samples on (highest minus lowest below), so one interrupted batch
-/// does not widen it.
+/// The least of non-empty `samples`, their median and their spread over it: second-highest
+/// minus second-lowest from 4 samples on (highest minus lowest below), so one interrupted
+/// batch does not widen it.
 pub(crate) fn summarise(samples: &mut [f64]) -> StepCost {
-    let seconds = median(samples);
+    let middle = median(samples);
     // Sorted by `median`.
     let n = samples.len();
     let cut = usize::from(n >= 4);
     let spread = samples[n - 1 - cut] - samples[cut];
-    let noise = if seconds > 0.0 { spread / seconds } else { 0.0 };
-    StepCost { seconds, noise }
+    let noise = if middle > 0.0 { spread / middle } else { 0.0 };
+    StepCost {
+        seconds: samples[0],
+        median: middle,
+        newton_per_step: 0.0,
+        noise,
+    }
 }
 
 /// Median of a non-empty slice (mean of the middle two for even lengths).
@@ -120,11 +135,11 @@ mod tests {
     #[test]
     fn the_noise_is_the_spread_without_the_extreme_samples() {
         let cost = summarise(&mut [2.0, 100.0, 2.2, 1.8, 0.5]);
-        assert_eq!(cost.seconds, 2.0);
+        assert_eq!((cost.seconds, cost.median), (0.5, 2.0));
         assert!((cost.noise - 0.2).abs() < 1e-12, "{cost:?}");
         // Three samples: the whole range.
         let cost = summarise(&mut [1.0, 3.0, 2.0]);
-        assert_eq!((cost.seconds, cost.noise), (2.0, 1.0));
+        assert_eq!((cost.median, cost.noise), (2.0, 1.0));
         assert_eq!(summarise(&mut [4.0]).noise, 0.0);
     }
 }

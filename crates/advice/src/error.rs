@@ -29,6 +29,20 @@ pub enum AdviceError {
         /// The value given.
         value: f64,
     },
+    /// The reference cannot tell errors at the tolerance apart: its own check difference is
+    /// above `REFERENCE_SHARE` of the tolerance (its halvings ran out first).
+    #[error(
+        "tolerance {tolerance:e} m is finer than the reference resolves: {reference}; it \
+         resolves tolerances down to {resolution:.3e} m (10x its check difference)"
+    )]
+    ToleranceBelowResolution {
+        /// The tolerance asked for (m).
+        tolerance: f64,
+        /// The finest tolerance the reference resolves (m): its check / `REFERENCE_SHARE`.
+        resolution: f64,
+        /// The reference's description.
+        reference: String,
+    },
     /// The scene's initial state does not fit its system.
     #[error("initial state: {0}")]
     State(#[from] ModelError),

@@ -8,6 +8,7 @@
 
 mod accuracy;
 mod advise;
+mod cache;
 mod candidate;
 mod cost;
 mod error;
@@ -16,10 +17,14 @@ mod options;
 mod rank;
 mod work;
 
-pub use accuracy::{accuracy_t_end, energy_split, AccuracyCheck, REFERENCE_SHARE};
+pub use accuracy::{
+    accuracy_t_end, default_tolerance, energy_split, AccuracyCheck, DEFAULT_TOLERANCE_SHARE,
+    REFERENCE_SHARE,
+};
 pub use advise::{advise, advise_with, Advice, COST_RECHECK_FACTOR, NAMED_SPRINGS};
+pub use cache::Calibration;
 pub use candidate::{
-    substeps_for, Accuracy, Candidate, Confirmation, EnergySplit, LimitSource, Verdict,
+    substeps_for, Accuracy, Candidate, Confirmation, EnergySplit, LimitSource, RunWork, Verdict,
 };
 pub use cost::{median, step_cost, CostFailure, CostSampling, StepCost};
 pub use error::AdviceError;

@@ -1,6 +1,7 @@
 //! The stable dt a candidate's substeps follow: predicted from the scene's fastest mode, or
 //! measured on the scene by the search of `timestep dt-limit` (`measure_limit_up_to`).
 use crate::advise::{Decided, Pending};
+use crate::cache::SceneCache;
 use crate::candidate::{substeps_for, Candidate, LimitSource, Verdict};
 use crate::rank::limit_text;
 use crate::{AdviceError, AdviceOptions};
@@ -17,6 +18,7 @@ pub(crate) fn screen(
     methods: &[Box<dyn Integrator>],
     analysis: &ModeAnalysis,
     options: &AdviceOptions,
+    cache: &SceneCache,
 ) -> Result<(Vec<Decided>, Vec<Pending>), AdviceError> {
     let frame = options.frame;
     let mut decided = Vec::new();
@@ -27,7 +29,7 @@ pub(crate) fn screen(
         c.registry_index = index;
         let unbounded = matches!(limit, Limit::Infinite | Limit::NotApplicable);
         let in_running = if unbounded && options.confirm {
-            measure(scene, method.as_ref(), &mut c, analysis, options)?
+            measure(scene, method.as_ref(), &mut c, analysis, options, cache)?
         } else {
             set_substeps_from(&mut c, limit, analysis, options)
         };
@@ -87,15 +89,22 @@ fn set_substeps_from(
 }
 
 /// Measure the stable dt of `c` by the search of `timestep dt-limit`, no dt above
-/// `frame / safety` tried (a longer step is never used), and set its substeps from it; false
-/// when that decides it (see [`set_substeps_from`]).
+/// `frame / safety` tried (a longer step is never used), or read it from the cache (the
+/// search is deterministic: the same binary finds the same limit), and set its substeps
+/// from it; false when that decides it (see [`set_substeps_from`]).
 pub(crate) fn measure(
     scene: &Scene,
     method: &dyn Integrator,
     c: &mut Candidate,
     analysis: &ModeAnalysis,
     options: &AdviceOptions,
+    cache: &SceneCache,
 ) -> Result<bool, AdviceError> {
+    let name = method.info().name;
+    if let Some(limit) = cache.limit(name, options) {
+        c.measured_dt = Some(limit);
+        return Ok(set_substeps_from(c, limit, analysis, options));
+    }
     let k = |dt: f64| substeps_for(options.frame, Limit::Finite(dt), options.safety);
     let question = LimitQuestion {
         ceiling: options.frame / options.safety,
@@ -115,6 +124,7 @@ pub(crate) fn measure(
         (Limit::Finite(_), Some(lo)) => Limit::Finite(lo),
         (limit, _) => limit,
     };
+    cache.put_limit(name, options, limit);
     c.measured_dt = Some(limit);
     Ok(set_substeps_from(c, limit, analysis, options))
 }

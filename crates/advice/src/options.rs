@@ -1,5 +1,6 @@
 //! What the advice is asked for (frame, tolerance) and how hard it looks.
 use crate::{AdviceError, CostSampling};
+use std::path::PathBuf;
 use timestep_stability::MeasureOptions;
 
 /// The default frame time (s): 60 frames per second.
@@ -39,6 +40,12 @@ pub struct AdviceOptions {
     /// [`advice_bound`](crate::advice_bound) (default 1e9, `DEFAULT_MAX_STEPS`); more is
     /// `PrecisionError::TooManySteps`.
     pub max_steps: usize,
+    /// Where calibrated step costs, measured limits and references are kept between runs
+    /// (default `None`: nothing kept, every run measures afresh). With a folder, a rerun on
+    /// the same machine and binary reads the same costs and gives the same ranking.
+    pub cache_dir: Option<PathBuf>,
+    /// Measure the step costs again and replace the cached ones (default false).
+    pub recalibrate: bool,
 }
 
 impl Default for AdviceOptions {
@@ -59,6 +66,8 @@ impl Default for AdviceOptions {
             measure: MeasureOptions::default(),
             accuracy_t_end: None,
             max_steps: timestep_integrators::DEFAULT_MAX_STEPS,
+            cache_dir: None,
+            recalibrate: false,
         }
     }
 }

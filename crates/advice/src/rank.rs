@@ -38,17 +38,17 @@ pub fn rank(candidates: &mut [Candidate]) {
     }
 }
 
-/// Smallest relative cost difference two candidates must show to be told apart (10%): the
-/// medians of repeated advice runs on cloth-16 moved 1-9% between runs on a loaded machine
-/// (linearized backward Euler against symplectic Euler x 40, issue 22), more than the
-/// spread of one run's samples sometimes shows.
+/// Relative cost difference below which two candidates are a tie (10%): the calibrated
+/// costs are deterministic once cached, but a fresh calibration on another day or load can
+/// move a cost by a few percent (issue 22: 1-9% between runs on cloth-16), so candidates
+/// this close are named together rather than ranked by chance.
 pub const MIN_COST_NOISE: f64 = 0.1;
 
-/// The relative cost difference below which `a` and `b` are a tie: the larger of their
-/// measured sample spreads and [`MIN_COST_NOISE`].
-pub fn tie_noise(a: &Candidate, b: &Candidate) -> f64 {
-    let spread = |c: &Candidate| c.cost_noise.unwrap_or(0.0);
-    spread(a).max(spread(b)).max(MIN_COST_NOISE)
+/// The relative cost difference below which `a` and `b` are a tie: [`MIN_COST_NOISE`] of the
+/// cheaper one's calibrated cost. The samples' spread (`cost_noise`) no longer widens it:
+/// it moves with the load from run to run and made the tie move with it (issue 28).
+pub fn tie_noise(_a: &Candidate, _b: &Candidate) -> f64 {
+    MIN_COST_NOISE
 }
 
 /// True when `c` costs within the noise of the cheaper candidate `best`.
@@ -107,7 +107,7 @@ fn tie(candidates: &mut [Candidate]) {
             };
             format!(
                 "tie with {}: {mine:.4e} s per simulated second, {:.2}x the cheapest, within \
-                 the measured cost noise of {:.0}%; {role}",
+                 {:.0}% of its calibrated cost; {role}",
                 names(i),
                 mine / cheapest,
                 100.0 * noise
@@ -315,12 +315,12 @@ mod tests {
 
     #[test]
     fn every_candidate_within_the_noise_of_the_cheapest_ties_and_the_earliest_leads() {
-        // Issue 22 at load 9 on cloth-16: XPBD x 10 cheapest, velocity Verlet x 38 and
-        // symplectic Euler x 40 inside the noise in either order; rk4 x 23 beyond it.
-        for (vv_cost, se_cost) in [(1.2, 1.3), (1.3, 1.2)] {
+        // XPBD x 10 cheapest, velocity Verlet x 38 and symplectic Euler x 40 within 10% of
+        // it in either order; rk4 x 23 beyond.
+        for (vv_cost, se_cost) in [(1.05, 1.08), (1.08, 1.05)] {
             let list = ranked(vec![
                 costed("symplectic-euler", 1, 40, se_cost, 0.4),
-                costed("rk4", 4, 23, 2.0, 0.05),
+                costed("rk4", 4, 23, 1.11, 0.4),
                 costed("velocity-verlet", 5, 38, vv_cost, 0.4),
                 costed("xpbd", 10, 10, 1.0, 0.05),
             ]);
@@ -339,9 +339,9 @@ mod tests {
     }
 
     #[test]
-    fn a_difference_beyond_the_measured_noise_is_no_tie() {
-        // 1.09x apart: a tie under the 10% floor, not when the samples spread 5% and the
-        // costs are 1.3x apart; a wider measured spread (40%) makes 1.3x a tie again.
+    fn a_difference_beyond_ten_percent_is_no_tie_however_the_samples_spread() {
+        // 1.3x apart is no tie with a 5% sample spread, nor with 40% (issue 28: the spread
+        // moves with the load, and a tie widened by it moved with it).
         let apart = ranked(vec![
             costed("symplectic-euler", 1, 40, 1.3, 0.05),
             costed("linearized-backward-euler", 7, 1, 1.0, 0.05),
@@ -353,8 +353,8 @@ mod tests {
             costed("symplectic-euler", 1, 40, 1.3, 0.4),
             costed("linearized-backward-euler", 7, 1, 1.0, 0.05),
         ]);
-        assert_eq!(noisy[0].method, "symplectic-euler");
-        assert_eq!(noisy[1].verdict, Verdict::Tie);
+        assert_eq!(noisy[0].method, "linearized-backward-euler");
+        assert_eq!(noisy[1].verdict, Verdict::TooManySubsteps);
         // Just above the floor with no spread: told apart.
         let floor = ranked(vec![
             costed("symplectic-euler", 1, 40, 1.0 + MIN_COST_NOISE + 1e-6, 0.0),

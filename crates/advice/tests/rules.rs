@@ -1,11 +1,10 @@
 //! `advise`'s documented rules (docs/advice.md, "How the advice is made"), against the public
 //! API: the retries after an unstable check run (at most `retries`, default 2, then
-//! unstable), the cost re-check of Newton methods whose check run is far slower per step than
-//! the sampled steps (and not of other methods), `error + check <= tolerance`, and the
+//! unstable), the cost re-check of Newton methods whose run counts far more Newton iterations
+//! per step than the calibrated steps (and not of other methods), `error + check <= tolerance`, and the
 //! substeps a miss suggests, `ceil(k (error / tolerance)^(1/order))`.
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
 use timestep_advice::{advise_with, AdviceOptions, Verdict, COST_RECHECK_FACTOR};
 use timestep_integrators::{
     by_name, EvalStats, Integrator, IntegratorError, LinearSolverChoice, MethodInfo, StepError,
@@ -96,17 +95,20 @@ fn an_unstable_finalist_is_retried_at_most_retries_times_then_unstable() {
     }
 }
 
-/// Backward Euler whose check run is slow: the steppers of the scene that step below the
-/// search's ceiling, after the first (the cost sample), sleep 2 ms a step. `newton: false`
-/// hides its linear solver, so the advice takes it for a method whose steps cost the same all
-/// run.
-struct SlowCheckRun {
+/// Backward Euler whose later runs count more Newton iterations: the steppers of the scene
+/// that step below the search's ceiling, after the first (the cost sample), report
+/// [`EXTRA_ITERATIONS`] more per step. `newton: false` hides its linear solver, so the advice
+/// takes it for a method whose steps do the same work all run.
+struct MoreIterationsLater {
     inner: Box<dyn Integrator>,
     newton: bool,
     sampled_or_checked: Arc<AtomicUsize>,
 }
 
-impl Integrator for SlowCheckRun {
+/// Newton iterations per step a later run counts beyond backward Euler's own.
+const EXTRA_ITERATIONS: u64 = 3;
+
+impl Integrator for MoreIterationsLater {
     fn info(&self) -> MethodInfo {
         self.inner.info()
     }
@@ -117,22 +119,24 @@ impl Integrator for SlowCheckRun {
         self.inner.linear_solver().filter(|_| self.newton)
     }
     fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
-        Ok(Box::new(SlowStepper {
+        Ok(Box::new(CountingStepper {
             inner: self.inner.init(system)?,
             seen: Arc::clone(&self.sampled_or_checked),
-            slow: None,
+            later: None,
+            steps: 0,
         }))
     }
 }
 
-struct SlowStepper {
+struct CountingStepper {
     inner: Box<dyn Stepper>,
     seen: Arc<AtomicUsize>,
-    /// Decided at the first step: whether this stepper is slow.
-    slow: Option<bool>,
+    /// Decided at the first step: whether this stepper belongs to a later run.
+    later: Option<bool>,
+    steps: u64,
 }
 
-impl Stepper for SlowStepper {
+impl Stepper for CountingStepper {
     fn step(
         &mut self,
         system: &System,
@@ -140,24 +144,24 @@ impl Stepper for SlowStepper {
         dt: f64,
     ) -> Result<StepReport, StepError> {
         let seen = &self.seen;
-        let slow = *self.slow.get_or_insert_with(|| {
+        let later = *self.later.get_or_insert_with(|| {
             a_scene_step_below_the_ceiling(system, dt) && seen.fetch_add(1, Ordering::SeqCst) > 0
         });
-        if slow {
-            std::thread::sleep(Duration::from_millis(2));
-        }
+        self.steps += u64::from(later);
         self.inner.step(system, state, dt)
     }
     fn stats(&self) -> EvalStats {
-        self.inner.stats()
+        let mut stats = self.inner.stats();
+        stats.newton_iterations += EXTRA_ITERATIONS * self.steps;
+        stats
     }
 }
 
 #[test]
-fn a_newton_method_whose_check_run_is_slower_is_costed_at_the_check_run() {
+fn a_newton_method_whose_run_counts_more_iterations_is_costed_at_the_run() {
     let scene = builtin("chain-4").unwrap();
     for newton in [true, false] {
-        let method = SlowCheckRun {
+        let method = MoreIterationsLater {
             inner: by_name("backward-euler").unwrap(),
             newton,
             sampled_or_checked: Arc::new(AtomicUsize::new(0)),
@@ -170,21 +174,20 @@ fn a_newton_method_whose_check_run_is_slower_is_costed_at_the_check_run() {
         let advice = advise_with(&scene, &methods, &options).unwrap();
         let c = &advice.candidates[0];
         assert_eq!(c.verdict, Verdict::Recommended, "{c:?}");
-        let check = c
-            .confirmation
-            .as_ref()
-            .expect("a check run")
-            .seconds_per_step;
+        let sampled = c.newton_per_step.unwrap();
+        assert!(sampled > 0.0, "{c:?}");
         let step = c.step_seconds.unwrap();
+        assert_eq!(c.cost_per_simulated_second, Some(step / c.dt));
         if newton {
-            // Its cost became the check run's (>= 2 ms a step, far above 1.5x the sampled).
-            assert_eq!(step, check, "{c:?}");
-            assert_eq!(c.cost_per_simulated_second, Some(check / c.dt));
-            assert!(c.why.contains("costed at the check run"), "{c:?}");
+            // The energy-ledger run counted EXTRA_ITERATIONS more per step: above 1.5x.
+            let run = c.run.expect("a run beside the check run");
+            assert!(run.newton_per_step > COST_RECHECK_FACTOR * sampled, "{c:?}");
+            assert!((run.newton_per_step - sampled - EXTRA_ITERATIONS as f64).abs() < 1.0);
+            assert!(c.why.contains("costed at the run's iterations"), "{c:?}");
         } else {
-            // Not a Newton method: the sampled cost stays, however slow the check run.
-            assert!(check > COST_RECHECK_FACTOR * step, "{c:?}");
-            assert!(!c.why.contains("costed at the check run"), "{c:?}");
+            // Not a Newton method: no run is needed and the calibrated cost stays.
+            assert!(c.run.is_none(), "{c:?}");
+            assert!(!c.why.contains("costed at the run"), "{c:?}");
         }
     }
 }

@@ -6,7 +6,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
-use timestep_advice::{advise, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME};
+use timestep_advice::{
+    advise, default_tolerance, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME,
+};
 use timestep_precision::PrecisionError;
 
 /// Arguments of `timestep advise`.
@@ -20,9 +22,14 @@ pub struct AdviseArgs {
     frame: f64,
     /// Largest position error (m) at the scene's t_end against a converged reference; every
     /// candidate it ranks usable is checked with a run to that time, those that miss are
-    /// listed with their error.
+    /// listed with their error. Default: 1% of the diagonal of the scene's initial bounding
+    /// box.
     #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
+    /// Measure the step costs again and replace the cached ones (docs/advice.md, "What is
+    /// cached"; the cache folder is $TIMESTEP_CACHE_DIR, else ~/.cache/timestep).
+    #[arg(long)]
+    recalibrate: bool,
     /// Print every candidate as JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -87,8 +94,11 @@ struct CandidateJson {
     confirmed: Option<bool>,
     step_seconds: Option<f64>,
     cost_per_simulated_second: Option<f64>,
-    /// (max - min) / median of the step-cost samples.
+    /// Spread of the step-cost samples over their median (information: ties do not use it).
     cost_noise: Option<f64>,
+    /// Measured wall time of the candidate's accuracy run per simulated second
+    /// (information only, not the ranking key; `null` when no run was made).
+    measured_seconds_per_simulated_second: Option<f64>,
     verdict: &'static str,
     why: String,
     /// Position error (m) at `accuracy_t_end` against the reference (with a tolerance).
@@ -110,11 +120,15 @@ struct AdviceJson {
     scene: String,
     frame: f64,
     tolerance: Option<f64>,
+    /// "given" (--tolerance) or "default" (1% of the initial bounding-box diagonal).
+    tolerance_source: &'static str,
     safety: f64,
     omega_max: f64,
     zeta: f64,
     limiting_springs: Vec<usize>,
     reference: Option<String>,
+    /// The reference's check difference (m), added to each error before the comparison.
+    reference_check_difference: Option<f64>,
     /// End time (s) of the accuracy runs, with a tolerance.
     accuracy_t_end: Option<f64>,
     recommendation: Option<&'static str>,
@@ -125,17 +139,19 @@ struct AdviceJson {
     candidates: Vec<CandidateJson>,
 }
 
-fn to_json(a: &Advice) -> AdviceJson {
+fn to_json(a: &Advice, source: &'static str) -> AdviceJson {
     let checked = a.tolerance.is_some();
     AdviceJson {
         scene: a.scene.clone(),
         frame: a.frame,
         tolerance: a.tolerance,
+        tolerance_source: source,
         safety: a.safety,
         omega_max: a.analysis.omega_max,
         zeta: a.analysis.zeta,
         limiting_springs: a.limiting_springs.clone(),
         reference: a.accuracy.as_ref().map(|c| c.reference.description.clone()),
+        reference_check_difference: a.accuracy.as_ref().map(|c| c.reference.check_difference),
         accuracy_t_end: a.accuracy.as_ref().map(|c| c.t_end),
         recommendation: a.recommendation().map(|c| c.method),
         tie: a
@@ -163,6 +179,7 @@ fn to_json(a: &Advice) -> AdviceJson {
                 step_seconds: c.step_seconds,
                 cost_per_simulated_second: c.cost_per_simulated_second,
                 cost_noise: c.cost_noise,
+                measured_seconds_per_simulated_second: c.run.map(|r| r.seconds / r.t_end),
                 verdict: c.verdict.as_str(),
                 why: c.why.clone(),
                 measured_error: c.accuracy.map(|x| x.error),
@@ -176,7 +193,7 @@ fn to_json(a: &Advice) -> AdviceJson {
     }
 }
 
-fn print_table(a: &Advice) {
+fn print_table(a: &Advice, source: &str) {
     println!(
         "scene {}: fastest mode w = {:.6e} rad/s, zeta = {:.4}; limiting springs {:?}",
         a.scene, a.analysis.omega_max, a.analysis.zeta, a.limiting_springs
@@ -184,8 +201,8 @@ fn print_table(a: &Advice) {
     print!("frame {} s, safety {}", a.frame, a.safety);
     match &a.accuracy {
         Some(check) => println!(
-            ", tolerance {:e} m at t = {} s\nreference: {}\nwithin the tolerance: error + \
-             reference check ({:.3e} m) <= {:e} m",
+            ", tolerance {:e} m ({source}) at t = {} s\nreference: {}\nwithin the tolerance: \
+             error + reference check ({:.3e} m) <= {:e} m",
             check.tolerance,
             check.t_end,
             check.reference.description,
@@ -233,10 +250,19 @@ pub fn advise_command(args: &AdviseArgs) -> Result<()> {
     if let Some(budgets) = &args.budget_ms {
         return budget_command(&scene, args, budgets);
     }
+    if let Some(value) = args.tolerance.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        bail!("--tolerance must be a finite number > 0 m, got {value}");
+    }
+    let (tolerance, source) = match args.tolerance {
+        Some(t) => (t, "given"),
+        None => (default_tolerance(&scene), "default"),
+    };
     let options = AdviceOptions {
         frame: args.frame,
-        tolerance: args.tolerance,
+        tolerance: Some(tolerance),
         max_steps: args.work.max_steps,
+        cache_dir: cache_dir(),
+        recalibrate: args.recalibrate,
         ..AdviceOptions::default()
     };
     let advice = match advise(&scene, &options) {
@@ -246,19 +272,40 @@ pub fn advise_command(args: &AdviseArgs) -> Result<()> {
         Err(AdviceError::InvalidTolerance { value }) => {
             bail!("--tolerance must be a finite number > 0 m, got {value}")
         }
+        Err(e @ AdviceError::ToleranceBelowResolution { .. }) => {
+            bail!("{e}: give a --tolerance of at least that")
+        }
         Err(AdviceError::Precision(e @ PrecisionError::TooManySteps { .. })) => {
             return Err(crate::work::refuse_work(
                 e,
-                "use a longer --frame, leave out --tolerance or ",
+                "use a longer --frame, a larger --tolerance or ",
                 "",
             ))
         }
         r => r.with_context(|| format!("advice for {}", scene.name))?,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&advice))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&to_json(&advice, source))?
+        );
+    } else if args.tolerance.is_some() {
+        print_table(&advice, source);
     } else {
-        print_table(&advice);
+        print_table(&advice, "default: 1% of the initial bounding-box diagonal");
     }
     Ok(())
+}
+
+/// The advice's cache folder: `$TIMESTEP_CACHE_DIR`, else `$XDG_CACHE_HOME/timestep`, else
+/// `~/.cache/timestep`; none when neither is set (or `TIMESTEP_CACHE_DIR` is empty).
+fn cache_dir() -> Option<std::path::PathBuf> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    if let Some(dir) = std::env::var_os("TIMESTEP_CACHE_DIR") {
+        return (!dir.is_empty()).then(|| dir.into());
+    }
+    let home = var("XDG_CACHE_HOME")
+        .map(std::path::PathBuf::from)
+        .or_else(|| var("HOME").map(|h| std::path::Path::new(&h).join(".cache")));
+    home.map(|h| h.join("timestep"))
 }

@@ -27,8 +27,8 @@ fn without_wall_clock(value: &Value, derived: &[&str]) -> Value {
 }
 
 /// Run `timestep args` (each `{dir}` replaced by a fresh directory) with
-/// `RAYON_NUM_THREADS = threads`; stdout parsed as JSON.
-fn json_with_threads(args: &[&str], threads: &str, name: &str) -> Value {
+/// `RAYON_NUM_THREADS = threads` and its cache in `cache`; stdout parsed as JSON.
+fn json_with_threads(args: &[&str], threads: &str, name: &str, cache: &Path) -> Value {
     let dir = crate::util::temp_dir(&format!("determinism-timed-{name}-{threads}"));
     let args: Vec<String> = args
         .iter()
@@ -38,6 +38,7 @@ fn json_with_threads(args: &[&str], threads: &str, name: &str) -> Value {
         .args(&args)
         .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")))
         .env("RAYON_NUM_THREADS", threads)
+        .env("TIMESTEP_CACHE_DIR", cache)
         .output()
         .unwrap();
     assert!(
@@ -49,16 +50,19 @@ fn json_with_threads(args: &[&str], threads: &str, name: &str) -> Value {
 }
 
 /// The JSON of `args` at each thread count, wall clock and `derived` cut; each compared with
-/// the first with `compare`. Returns the first, cut.
+/// the first with `compare`. Returns the first, cut. The runs share one cache folder (one
+/// machine and binary): `advise` calibrates its step costs in the first run and the others
+/// read them (docs/advice.md, "What is cached").
 fn assert_same_numbers(
     name: &str,
     args: &[&str],
     derived: &[&str],
     compare: fn(&Value, &Value, &str),
 ) -> Value {
+    let cache = crate::util::temp_dir(&format!("determinism-timed-{name}-cache"));
     let runs: Vec<Value> = THREADS
         .iter()
-        .map(|t| without_wall_clock(&json_with_threads(args, t, name), derived))
+        .map(|t| without_wall_clock(&json_with_threads(args, t, name, &cache), derived))
         .collect();
     for (threads, run) in THREADS.iter().zip(&runs).skip(1) {
         compare(&runs[0], run, &format!("{name}: 1 and {threads} threads"));
@@ -96,57 +100,12 @@ fn work_precision_gives_the_same_points_at_every_thread_count() {
     assert!(points[0].get("error").is_some() && points[0].get("seconds").is_none());
 }
 
-/// Advise's candidates by method, compared where both runs computed a value: which candidates
-/// get a check run, a measured limit or an energy-ledger run (`confirmed`, `error`,
-/// `energy_change`, `measured_dt`, `measured_error`, `energy_*`) follows the ranking by
-/// measured cost.
-fn same_candidates(a: &Value, b: &Value, what: &str) {
-    let by_method = |v: &Value| -> Vec<Value> {
-        let mut c = v["candidates"].as_array().unwrap().clone();
-        c.sort_by_key(|c| c["method"].as_str().unwrap().to_string());
-        c
-    };
-    let (ca, cb) = (by_method(a), by_method(b));
-    assert_eq!(ca.len(), cb.len(), "{what}");
-    for (x, y) in ca.iter().zip(&cb) {
-        let (x, y) = (x.as_object().unwrap(), y.as_object().unwrap());
-        assert_eq!(
-            x.keys().collect::<Vec<_>>(),
-            y.keys().collect::<Vec<_>>(),
-            "{what}"
-        );
-        for (k, vx) in x {
-            let vy = &y[k];
-            let by_ranking = [
-                "confirmed",
-                "error",
-                "energy_change",
-                "measured_dt",
-                "measured_error",
-                "energy_numerical_j",
-                "energy_damping_j",
-                "energy_t_end",
-            ]
-            .contains(&k.as_str());
-            if by_ranking && (vx.is_null() || vy.is_null()) {
-                continue;
-            }
-            assert!(vx == vy, "{what}: {} {k}: {vx} against {vy}", x["method"]);
-        }
-    }
-    let rest = |v: &Value| {
-        let mut v = v.clone();
-        v.as_object_mut().unwrap().remove("candidates");
-        v
-    };
-    equal(&rest(a), &rest(b), what);
-}
-
 #[test]
 fn advise_gives_the_same_candidates_at_every_thread_count() {
-    // Ranks, verdicts, reasons and the recommendation follow measured costs; every other
-    // number (substeps, dt, predicted stable dt, the reference, the checked errors) must not
-    // depend on the thread count.
+    // Ranks, verdicts, reasons and the recommendation follow the calibrated costs, which the
+    // first run caches and the others read (issue 28): with them every number but the
+    // measured wall times (substeps, dt, limits, the reference, the checked errors, the
+    // ranking) must not depend on the thread count.
     let args = [
         "advise",
         "--scene",
@@ -157,20 +116,9 @@ fn advise_gives_the_same_candidates_at_every_thread_count() {
         "1e-3",
         "--json",
     ];
-    let derived = [
-        "rank",
-        "verdict",
-        "why",
-        "recommendation",
-        "recommendation_line",
-        "cost_per_simulated_second",
-        // The spread of the cost samples, the tie it decides, and whether a candidate's limit
-        // was measured (finalists are chosen by cost) or predicted.
-        "cost_noise",
-        "tie",
-        "limit_source",
-    ];
-    let first = assert_same_numbers("advise", &args, &derived, same_candidates);
+    // Measured wall time of the accuracy runs: information, not a ranking key.
+    let derived = ["measured_seconds_per_simulated_second"];
+    let first = assert_same_numbers("advise", &args, &derived, equal);
     let checked = first["candidates"]
         .as_array()
         .unwrap()

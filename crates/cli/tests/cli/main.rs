@@ -3,6 +3,7 @@ mod util;
 
 mod adaptive;
 mod advise;
+mod advise_repeatable;
 mod convergence;
 mod determinism;
 mod determinism_timed;

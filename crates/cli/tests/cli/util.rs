@@ -87,11 +87,25 @@ impl Run {
     }
 }
 
-/// Run `timestep` with `args` in `cwd` (default: a fresh temp dir).
+/// A fresh, empty cache folder (`TIMESTEP_CACHE_DIR`) for one run, so no test reads what
+/// another cached and the order of the tests cannot matter.
+pub fn fresh_cache_dir() -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    temp_dir(&format!("cache-{}-{n}", std::process::id()))
+}
+
+/// Run `timestep` with `args` in `cwd` (default: a fresh temp dir), with a fresh cache folder.
 pub fn timestep_in(cwd: &Path, args: &[&str]) -> Run {
+    timestep_cached(cwd, &fresh_cache_dir(), args)
+}
+
+/// Run `timestep` with `args` in `cwd`, its cache (`TIMESTEP_CACHE_DIR`) in `cache`.
+pub fn timestep_cached(cwd: &Path, cache: &Path, args: &[&str]) -> Run {
     let output = Command::new(env!("CARGO_BIN_EXE_timestep"))
         .args(args)
         .current_dir(cwd)
+        .env("TIMESTEP_CACHE_DIR", cache)
         .output()
         .expect("spawn timestep");
     Run {

@@ -53,7 +53,7 @@ fn advice_at_an_absurd_frame_is_refused_before_any_run() {
             "1e-3",
         ],
         // The message docs/errors.md (row 54) lists.
-        &["error: advice for oscillator may take up to 2400019313078 steps, more than --max-steps 1000000000 (the most: the accuracy and energy runs of tsit5 (from dt = 9.999999999999999e-11 s to t = 10 s), up to 200000000002 steps); use a longer --frame, leave out --tolerance or raise --max-steps\n"],
+        &["error: advice for oscillator may take up to 2400019313078 steps, more than --max-steps 1000000000 (the most: the accuracy and energy runs of tsit5 (from dt = 9.999999999999999e-11 s to t = 10 s), up to 200000000002 steps); use a longer --frame, a larger --tolerance or raise --max-steps\n"],
     );
     // The frame-budget table counts its runs too: 120 frames of the rk4 reference x512 and
     // of every candidate.
