@@ -1,21 +1,18 @@
 //! The advice: candidates from the spectrum, costs measured on the scene, finalists
 //! confirmed (stability, and accuracy when a tolerance is given) in order of cost.
-use crate::accuracy::{accuracy_t_end, energy_split, ledger_run, AccuracyCheck};
+use crate::accuracy::{accuracy_t_end, AccuracyCheck};
 use crate::cache::{Calibration, SceneCache};
-use crate::candidate::{Accuracy, Candidate, Confirmation, EnergySplit, RunWork, Verdict};
+use crate::candidate::{Accuracy, Candidate, EnergySplit, RunWork, Verdict};
 use crate::cost::{step_cost, CostFailure};
 use crate::limit::{measure, screen};
 use crate::rank::{
-    instability_text, limit_text, limit_used_text, lose_on_cost, miss, rank, tie_noise, win,
-    within_noise,
+    limit_text, limit_used_text, lose_on_cost, miss, rank, tie_noise, win, within_noise,
 };
+use crate::runs::{accuracy_run, confirm, ledger};
 use crate::{AdviceError, AdviceOptions};
-use std::time::Instant;
 use timestep_integrators::{embedded_pairs, registry, Integrator};
 use timestep_scenes::Scene;
-use timestep_stability::{
-    analyse, check_run, horizon, oscillator_radius, Limit, ModeAnalysis, StabilityError,
-};
+use timestep_stability::{analyse, oscillator_radius, ModeAnalysis};
 
 /// How many limiting springs the advice names.
 pub const NAMED_SPRINGS: usize = 5;
@@ -226,7 +223,7 @@ pub fn advise_with(
         let shown = matches!(c.verdict, Verdict::Recommended | Verdict::Tie);
         if shown && c.energy.is_none() {
             let method = methods[c.registry_index].as_ref();
-            c.energy = Some(energy_split(scene, method, c.dt, t_end)?.2);
+            c.energy = Some(ledger(&cache, scene, method, c.dt, t_end)?.0);
         }
     }
     Ok(Advice {
@@ -352,7 +349,8 @@ impl Selection<'_> {
         while i < self.pending.len() {
             let p = &mut self.pending[i];
             let method = self.methods[p.method].as_ref();
-            let (a, split, work) = check.check(self.scene, method, p.candidate.dt)?;
+            let (a, split, work) =
+                accuracy_run(self.cache, check, self.scene, method, p.candidate.dt)?;
             p.candidate.accuracy = Some(a);
             p.candidate.energy = Some(split);
             p.candidate.run = Some(work);
@@ -374,11 +372,12 @@ impl Selection<'_> {
         let method = self.methods[self.pending[i].method].as_ref();
         let accuracy = self.accuracy;
         let newton = method.linear_solver().is_some();
+        let cache = self.cache;
         let (confirmation, checked) = {
             let c = &self.pending[i].candidate;
             both(
-                || confirm(scene, method, c, analysis, options),
-                || run_at_dt(scene, method, c.dt, accuracy, newton, options),
+                || confirm(cache, scene, method, c, analysis, options),
+                || run_at_dt(cache, scene, method, c.dt, accuracy, newton, options),
             )
         };
         let confirmation = confirmation?;
@@ -504,6 +503,7 @@ impl Selection<'_> {
 /// Newton method an energy-ledger run (its counted iterations re-check the cost).
 #[allow(clippy::type_complexity)]
 fn run_at_dt(
+    cache: &SceneCache,
     scene: &Scene,
     method: &dyn Integrator,
     dt: f64,
@@ -512,12 +512,12 @@ fn run_at_dt(
     options: &AdviceOptions,
 ) -> Result<(Option<Accuracy>, Option<EnergySplit>, Option<RunWork>), AdviceError> {
     if let Some(check) = accuracy {
-        let (a, split, work) = check.check(scene, method, dt)?;
+        let (a, split, work) = accuracy_run(cache, check, scene, method, dt)?;
         return Ok((Some(a), Some(split), Some(work)));
     }
     if newton && options.confirm {
         let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
-        let (_, _, split, work) = ledger_run(scene, method, dt, t_end)?;
+        let (split, work) = ledger(cache, scene, method, dt, t_end)?;
         return Ok((None, Some(split), Some(work)));
     }
     Ok((None, None, None))
@@ -572,36 +572,6 @@ fn measure_cost(
             Ok(Err(()))
         }
     }
-}
-
-/// One classification run of `dt-limit` at the candidate's dt (`None` when confirmation is off).
-fn confirm(
-    scene: &Scene,
-    method: &dyn Integrator,
-    c: &Candidate,
-    analysis: &ModeAnalysis,
-    options: &AdviceOptions,
-) -> Result<Option<Confirmation>, StabilityError> {
-    if !options.confirm {
-        return Ok(None);
-    }
-    let m = &options.measure;
-    // As dt-limit judges: bounded energy swings are allowed far above E0 for a method with a
-    // finite linear limit, a rise over 10 energy scales is enough for the others.
-    let rise = match c.stable_dt {
-        Limit::Finite(_) => m.blowup,
-        Limit::Infinite | Limit::NotApplicable => m.bounded_rise,
-    };
-    let h = horizon(scene, analysis.omega_max, m);
-    let start = Instant::now();
-    let run = check_run(scene, method, c.dt, h, rise, m)?;
-    let seconds = start.elapsed().as_secs_f64();
-    Ok(Some(Confirmation {
-        stable: run.stable(),
-        steps: run.steps,
-        seconds_per_step: seconds / run.steps.max(1) as f64,
-        reason: run.instability.as_ref().map(instability_text),
-    }))
 }
 
 /// Why the candidate's confirmation run failed, in words (kept in `why` across retries).

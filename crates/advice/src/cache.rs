@@ -69,11 +69,12 @@ fn machine_key() -> String {
 }
 
 /// `v` as the hex digits of its bits (exact round trip).
-fn hex(v: f64) -> String {
+pub(crate) fn hex(v: f64) -> String {
     format!("{:016x}", v.to_bits())
 }
 
-fn unhex(s: &str) -> Option<f64> {
+/// The value of [`hex`]'s digits.
+pub(crate) fn unhex(s: &str) -> Option<f64> {
     u64::from_str_radix(s, 16).ok().map(f64::from_bits)
 }
 
@@ -143,6 +144,20 @@ impl AdviceCache {
     pub(crate) fn put_cost(&self, key: &str, c: &Calibration) {
         let fields = [hex(c.seconds), hex(c.noise), hex(c.newton_per_step)];
         self.append(&self.costs_file(), key, &fields);
+    }
+
+    fn runs_file(&self) -> PathBuf {
+        self.dir.join(format!("advice-runs-{}.txt", self.binary))
+    }
+
+    /// The fields of a deterministic run's result under `key` (per binary).
+    pub(crate) fn run(&self, key: &str) -> Option<Vec<String>> {
+        Self::lookup(&self.runs_file(), key)
+    }
+
+    /// Keep a deterministic run's result.
+    pub(crate) fn put_run(&self, key: &str, fields: &[String]) {
+        self.append(&self.runs_file(), key, fields);
     }
 
     /// The measured limit under `key` (scene, method, frame, safety, search options).
@@ -226,6 +241,24 @@ impl SceneCache {
     pub(crate) fn put_cost(&self, method: &str, dt: f64, sampling: &CostSampling, c: &Calibration) {
         if let Some(cache) = &self.cache {
             cache.put_cost(&self.cost_key(method, dt, sampling), c);
+        }
+    }
+
+    /// The cached result of a deterministic run (`what`, e.g. "accuracy", with the parts that
+    /// shape it besides the scene and the binary).
+    pub(crate) fn run(&self, what: &str, parts: &[&str]) -> Option<Vec<String>> {
+        let cache = self.cache.as_ref()?;
+        let mut all = vec![self.scene.as_str(), what];
+        all.extend_from_slice(parts);
+        cache.run(&key(&all))
+    }
+
+    /// Keep the result of a deterministic run.
+    pub(crate) fn put_run(&self, what: &str, parts: &[&str], fields: &[String]) {
+        if let Some(cache) = &self.cache {
+            let mut all = vec![self.scene.as_str(), what];
+            all.extend_from_slice(parts);
+            cache.put_run(&key(&all), fields);
         }
     }
 

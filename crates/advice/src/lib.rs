@@ -15,6 +15,7 @@ mod error;
 mod limit;
 mod options;
 mod rank;
+mod runs;
 mod work;
 
 pub use accuracy::{

@@ -182,7 +182,10 @@ fn a_newton_method_whose_run_counts_more_iterations_is_costed_at_the_run() {
             // The energy-ledger run counted EXTRA_ITERATIONS more per step: above 1.5x.
             let run = c.run.expect("a run beside the check run");
             assert!(run.newton_per_step > COST_RECHECK_FACTOR * sampled, "{c:?}");
-            assert!((run.newton_per_step - sampled - EXTRA_ITERATIONS as f64).abs() < 1.0);
+            // (The run's own iterations also differ: it starts from rest, the sample after
+            // two warm-up steps.)
+            let extra = run.newton_per_step - sampled;
+            assert!(extra >= EXTRA_ITERATIONS as f64 - 0.5, "{extra} {c:?}");
             assert!(c.why.contains("costed at the run's iterations"), "{c:?}");
         } else {
             // Not a Newton method: no run is needed and the calibrated cost stays.

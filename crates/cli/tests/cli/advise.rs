@@ -120,14 +120,21 @@ fn advise_json_gives_every_candidate_with_its_fields() {
 }
 
 #[test]
-fn advise_json_without_a_tolerance_has_no_error_field() {
+fn advise_json_without_a_tolerance_checks_the_default_one() {
+    // Issue 28: accuracy always. The damped oscillator's particles start at the origin and
+    // at (1, 0, 0): its bounding-box diagonal is 1 m, the default tolerance 1e-2 m.
     let out: Value = timestep(&["advise", "--scene", "damped-oscillator", "--json"]).json();
-    assert!(
-        out["tolerance"].is_null() && out["reference"].is_null(),
+    assert_eq!(
+        (&out["tolerance"], &out["tolerance_source"]),
+        (&Value::from(0.01), &Value::from("default")),
         "{out}"
     );
+    assert!(out["reference"].is_string(), "{out}");
     for c in out["candidates"].as_array().unwrap() {
-        assert!(c.get("error").is_none(), "{c}");
+        assert!(c.get("error").is_some(), "{c}");
+        if c["cost_per_simulated_second"].is_number() && c["verdict"] != "unstable" {
+            assert!(c["measured_error"].is_number(), "{c}");
+        }
     }
     assert_eq!(out["candidates"][0]["confirmed"], true);
     assert_eq!(out["recommendation"], out["candidates"][0]["method"]);
@@ -267,4 +274,23 @@ fn advise_bad_input_is_one_line_and_exit_2() {
     ])
     .fails_with(&["error: --dt must be a positive finite number of seconds, got -0.001"]);
     timestep(&["advise", "--scene", "no-such-scene"]).fails_with(&["error: --scene no-such-scene"]);
+}
+
+#[test]
+fn a_tolerance_finer_than_the_reference_resolves_is_refused_with_the_resolution() {
+    // Issue 28: the oscillator's rk4 reference ends its 8 halvings on round-off near 1e-14 m
+    // over 10 s, far above a tenth of 1e-13 m: refused, naming the finest tolerance it
+    // resolves, instead of ranking against a reference coarser than the tolerance.
+    let err = timestep(&["advise", "--scene", "oscillator", "--tolerance", "1e-13"]).fails_with(&[
+        "error: tolerance 1e-13 m is finer than the reference resolves: rk4 at dt",
+        "it resolves tolerances down to ",
+        "give a --tolerance of at least that",
+    ]);
+    let resolution: f64 = err
+        .split("down to ")
+        .nth(1)
+        .and_then(|r| r.split(" m").next())
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("no resolution in {err}"));
+    assert!(resolution > 1e-13 && resolution < 1e-3, "{err}");
 }
