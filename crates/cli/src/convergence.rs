@@ -1,9 +1,11 @@
 //! `timestep convergence`: observed order from runs at dt = dt-max / 2^i (default 2^-4 ... 2^-8
 //! s), and whether those points are in the asymptotic range.
-use crate::run::{execute, load_scene, Check, Checked, Every};
+use crate::run::{execute, load_scene, Check, Checked};
+use crate::whole_number::WholeNumber;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
+use timestep_charts::number_format::readable;
 use timestep_scenes::Scene;
 
 /// Arguments of `timestep convergence`.
@@ -20,7 +22,7 @@ pub struct ConvergenceArgs {
         value_parser = Checked(Check::Seconds("--dt-max")))]
     dt_max: f64,
     /// Halvings of --dt-max: the sweep runs at dt-max / 2^i for i = 0 ... halvings (at least 1).
-    #[arg(long, default_value_t = DTS.len() - 1, value_parser = Every("--halvings"))]
+    #[arg(long, default_value_t = DTS.len() - 1, allow_hyphen_values = true, value_parser = WholeNumber("--halvings"))]
     halvings: usize,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -97,13 +99,24 @@ fn sweep_dts(dt_max: f64, halvings: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Every run's steps counted before the first, refused over `max_steps`.
-fn check_work(scene: &Scene, dts: &[f64], reference_dts: &[f64], max_steps: usize) -> Result<()> {
+/// Every run's steps counted before the first (the method's times its `iterations` per
+/// step, for xpbd and projective dynamics), refused over `max_steps`.
+fn check_work(
+    scene: &Scene,
+    dts: &[f64],
+    reference_dts: &[f64],
+    iterations: Option<usize>,
+    max_steps: usize,
+) -> Result<()> {
     let t_end = scene.t_end;
     let mut total = 0usize;
-    for dt in reference_dts.iter().chain(dts) {
-        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, max_steps)?;
+    for dt in reference_dts {
+        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, None, max_steps)?;
         total = total.saturating_add(steps);
+    }
+    for dt in dts {
+        let steps = crate::work::run_steps(scene.initial.t, t_end, *dt, iterations, max_steps)?;
+        total = total.saturating_add(steps.saturating_mul(iterations.unwrap_or(1)));
     }
     if total > max_steps {
         bail!(
@@ -155,7 +168,9 @@ fn asymptotic_notes(orders: &[Option<f64>], errors: &[Option<f64>], check: f64) 
         });
     if finite.len() >= 2 && hi - lo > ORDER_SPREAD {
         notes.push(format!(
-            "the pairwise orders spread from {lo:.3} to {hi:.3}, more than {ORDER_SPREAD} (a smaller --dt-max starts nearer the range)"
+            "the pairwise orders spread from {} to {}, more than {ORDER_SPREAD} (a smaller --dt-max starts nearer the range)",
+            readable(lo),
+            readable(hi)
         ));
     }
     if finite.len() < 2 {
@@ -167,7 +182,9 @@ fn asymptotic_notes(orders: &[Option<f64>], errors: &[Option<f64>], check: f64) 
     if let Some(Some(finest)) = errors.last() {
         if *finest < CHECK_MARGIN * check {
             notes.push(format!(
-                "the finest error {finest:.3e} m is within {CHECK_MARGIN}x of the reference's own check {check:.3e} m (fewer --halvings stop above it)"
+                "the finest error {} m is within {CHECK_MARGIN}x of the reference's own check {} m (fewer --halvings stop above it)",
+                readable(*finest),
+                readable(check)
             ));
         }
     }
@@ -186,7 +203,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         Some(_) => vec![],
         None => vec![reference_dt, 2.0 * reference_dt],
     };
-    check_work(&scene, &dts, &reference_dts, max_steps)?;
+    check_work(&scene, &dts, &reference_dts, method.iterations(), max_steps)?;
     let (reference, label, check) = reference(&scene, reference_dt, max_steps)?;
     let mut errors = Vec::new();
     for &dt in &dts {
@@ -226,20 +243,23 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
 fn print_table(result: &ConvergenceJson) {
     println!(
         "{} on {} to t = {} s, error against {}",
-        result.method, result.scene, result.t_end, result.reference
+        result.method,
+        result.scene,
+        readable(result.t_end),
+        result.reference
     );
     println!("{:>12}  {:>14}  {:>8}", "dt (s)", "error (m)", "order");
     for (i, dt) in result.dts.iter().enumerate() {
-        let e = result.errors[i].map_or("diverged".into(), |e| format!("{e:.6e}"));
+        let e = result.errors[i].map_or("diverged".into(), readable);
         let o = if i == 0 {
             String::new()
         } else {
-            result.orders[i - 1].map_or("-".into(), |o| format!("{o:.3}"))
+            result.orders[i - 1].map_or("-".into(), readable)
         };
-        println!("{dt:>12}  {e:>14}  {o:>8}");
+        println!("{:>12}  {e:>14}  {o:>8}", readable(*dt));
     }
     match result.observed_order {
-        Some(p) => println!("observed order (least-squares slope): {p:.3}"),
+        Some(p) => println!("observed order (least-squares slope): {}", readable(p)),
         None => println!("observed order: not enough stable runs"),
     }
     if !result.asymptotic {

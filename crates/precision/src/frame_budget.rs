@@ -4,9 +4,10 @@
 use crate::error::{PrecisionError, RunFailure};
 use crate::run::run_scene;
 use serde::{Deserialize, Serialize};
+use timestep_charts::number_format::readable;
 use timestep_integrators::{
-    by_name_configured, Acceleration, Integrator, MethodSettings, Observation, Schedule,
-    DEFAULT_MAX_STEPS,
+    by_name_configured, Acceleration, ConstraintOrder, Integrator, MethodSettings, Observation,
+    Schedule, DEFAULT_MAX_STEPS,
 };
 use timestep_model::Spring;
 use timestep_scenes::Scene;
@@ -22,6 +23,13 @@ pub const RUN_TIME: f64 = 2.0;
 
 /// Reference steps per frame: RK4 at 1/30720 s.
 pub const REFERENCE_STEPS_PER_FRAME: usize = 512;
+
+/// Frames of the probe run each candidate takes before its full run.
+pub const PROBE_FRAMES: usize = 6;
+
+/// A candidate whose probe costs more than this many times the largest budget per frame stops
+/// there: it fits no budget, and its full run would only cost time (its error stays unknown).
+pub const STOP_FACTOR: f64 = 64.0;
 
 /// CPU budgets (ms per frame) of the standard table.
 pub const BUDGETS_MS: [f64; 3] = [1.0, 4.0, 16.0];
@@ -49,9 +57,21 @@ pub struct BudgetEntry {
     pub iterations: Option<usize>,
     /// Projective dynamics' acceleration.
     pub accelerate: Option<String>,
-    /// CPU time of stepping per frame (ms), mean over the frames run (thread CPU time where
-    /// the platform gives it, else wall time).
+    /// XPBD's tether slack; `None` without tethers and for other methods.
+    #[serde(default)]
+    pub tethers: Option<f64>,
+    /// XPBD's constraint order (`scene` or `coloured`); `None` for other methods.
+    #[serde(default)]
+    pub order: Option<String>,
+    /// CPU time of stepping per frame (ms), mean over the frames run: the process's CPU time
+    /// (every thread the run uses) where the platform gives it, else wall time.
     pub ms_per_frame: f64,
+    /// Wall time of stepping per frame (ms), mean over the frames run, at [`threads`](Self::threads).
+    #[serde(default)]
+    pub wall_ms_per_frame: f64,
+    /// Threads of the rayon pool the run stepped in (kernels split their work across it).
+    #[serde(default = "one_thread")]
+    pub threads: usize,
     /// Set-up (`init`) wall time (ms).
     pub setup_ms: f64,
     /// Max particle distance to the reference at [`ERROR_TIME`] (m); `None` if diverged first.
@@ -62,6 +82,11 @@ pub struct BudgetEntry {
     pub kinetic_energy_ratio: Option<f64>,
     /// True when the run met the divergence rule of `timestep run`.
     pub diverged: bool,
+    /// True when the candidate stopped after its [`PROBE_FRAMES`]-frame probe, at over
+    /// [`STOP_FACTOR`] times the largest budget: its times and strain are the probe's, its
+    /// error and KE ratio unknown.
+    #[serde(default)]
+    pub stopped_early: bool,
 }
 
 /// The best a method does within one budget.
@@ -103,10 +128,25 @@ fn configured(name: &str, settings: MethodSettings) -> Box<dyn Integrator> {
     by_name_configured(name, &settings).expect("a registry method with valid settings")
 }
 
-/// The standard candidates: symplectic Euler at 20-320 steps per frame, XPBD at 1-40
-/// substeps (and at 5-20 with 2 or 4 passes), backward Euler and linearized backward Euler at one step, projective dynamics
-/// at one step with 5-50 iterations under every acceleration.
-pub fn standard_candidates() -> Vec<BudgetCandidate> {
+/// XPBD substeps per frame of the standard candidates, in both constraint orders.
+pub const XPBD_SUBSTEPS: [usize; 8] = [1, 2, 5, 10, 20, 40, 80, 160];
+
+/// From this many particles on (cloth-64), XPBD also runs at 240 substeps a frame.
+pub const XPBD_240_FROM_PARTICLES: usize = 4096;
+
+/// Tether slacks of the standard candidates (XPBD with long-range attachments).
+pub const TETHER_SLACKS: [f64; 2] = [1.0, 1.05];
+
+/// Substeps per frame of the tethered XPBD candidates.
+pub const TETHER_SUBSTEPS: [usize; 6] = [2, 4, 6, 8, 10, 20];
+
+/// The standard candidates for a scene of `particles` particles, `pinned` of them pinned:
+/// symplectic Euler at 20-320 steps per frame; XPBD at 1-160 substeps (and 240 from
+/// [`XPBD_240_FROM_PARTICLES`] particles on) in each constraint order, at 5-20 with 2 or 4
+/// passes, and with tethers of slack 1 and 1.05 at 2-20 substeps when a particle is pinned;
+/// backward Euler and linearized backward Euler at one step; projective dynamics at one step
+/// with 5-50 iterations under every acceleration.
+pub fn candidates_for(particles: usize, pinned: usize) -> Vec<BudgetCandidate> {
     let mut list = Vec::new();
     let mut push = |label: String, method: Box<dyn Integrator>, steps_per_frame| {
         list.push(BudgetCandidate {
@@ -119,9 +159,17 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         let m = configured("symplectic-euler", MethodSettings::default());
         push(format!("symplectic-euler x{n}"), m, n);
     }
-    for n in [1, 2, 5, 10, 20, 40] {
-        let m = configured("xpbd", MethodSettings::default());
-        push(format!("xpbd x{n}"), m, n);
+    let big = particles >= XPBD_240_FROM_PARTICLES;
+    let substeps = XPBD_SUBSTEPS.into_iter().chain(big.then_some(240));
+    for n in substeps {
+        for order in ConstraintOrder::ALL {
+            let settings = MethodSettings {
+                order: Some(order),
+                ..MethodSettings::default()
+            };
+            let m = configured("xpbd", settings);
+            push(format!("xpbd x{n} {}", order.as_str()), m, n);
+        }
     }
     // More Gauss-Seidel passes per substep: less stretch left for the same substeps.
     for (n, iterations) in [(5, 4), (10, 2), (10, 4), (20, 2)] {
@@ -131,6 +179,17 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
         };
         let m = configured("xpbd", settings);
         push(format!("xpbd x{n} {iterations} it"), m, n);
+    }
+    // Long-range attachments (Kim, Chentanez, Muller 2012): only where a particle is pinned.
+    for slack in TETHER_SLACKS.into_iter().filter(|_| pinned > 0) {
+        for n in TETHER_SUBSTEPS {
+            let settings = MethodSettings {
+                tethers: Some(slack),
+                ..MethodSettings::default()
+            };
+            let m = configured("xpbd", settings);
+            push(format!("xpbd x{n} tethers {slack}"), m, n);
+        }
     }
     for name in ["backward-euler", "linearized-backward-euler"] {
         push(
@@ -156,8 +215,25 @@ pub fn standard_candidates() -> Vec<BudgetCandidate> {
     list
 }
 
-/// CPU time of this thread (s): `CLOCK_THREAD_CPUTIME_ID` on Unix, else wall time.
-fn thread_cpu_seconds(wall: &std::time::Instant) -> f64 {
+/// The standard candidates of [`candidates_for`] on `scene`.
+pub fn scene_candidates(scene: &Scene) -> Vec<BudgetCandidate> {
+    let particles = scene.system.particles();
+    candidates_for(particles.len(), particles.pinned().len())
+}
+
+/// The standard candidates of [`candidates_for`] for a scene under
+/// [`XPBD_240_FROM_PARTICLES`] particles with a pinned particle (cloth-16, cloth-32).
+pub fn standard_candidates() -> Vec<BudgetCandidate> {
+    candidates_for(1, 1)
+}
+
+fn one_thread() -> usize {
+    1
+}
+
+/// CPU time of the process (s), every thread's: `CLOCK_PROCESS_CPUTIME_ID` on Unix, else wall
+/// time. The table's runs are the process's only work while they are timed.
+fn cpu_seconds(wall: &std::time::Instant) -> f64 {
     #[cfg(unix)]
     {
         let mut ts = libc::timespec {
@@ -165,11 +241,23 @@ fn thread_cpu_seconds(wall: &std::time::Instant) -> f64 {
             tv_nsec: 0,
         };
         // SAFETY: `ts` is a valid timespec to write; the clock id is a constant.
-        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0 {
             return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
         }
     }
     wall.elapsed().as_secs_f64()
+}
+
+/// Threads of the rayon pool this runs in (1 without the `parallel` feature).
+fn pool_threads() -> usize {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        1
+    }
 }
 
 /// Largest `| |d| - L | / L` over the springs with a rest length.
@@ -194,6 +282,7 @@ struct FrameMeasures {
     kinetic_sum: f64,
     kinetic_frames: usize,
     stepping_seconds: f64,
+    stepping_wall_seconds: f64,
     frames: usize,
 }
 
@@ -202,6 +291,7 @@ fn measure(
     scene: &Scene,
     method: &dyn Integrator,
     steps_per_frame: usize,
+    run_time: f64,
 ) -> Result<(FrameMeasures, f64, bool), PrecisionError> {
     let frame = 1.0 / FRAME_RATE;
     let dt = frame / steps_per_frame as f64;
@@ -218,28 +308,31 @@ fn measure(
         kinetic_sum: 0.0,
         kinetic_frames: 0,
         stepping_seconds: 0.0,
+        stepping_wall_seconds: 0.0,
         frames: 0,
     };
     let wall = std::time::Instant::now();
-    let mut last = 0.0;
+    let (mut last, mut last_wall) = (0.0, 0.0);
     let run = run_scene(
         scene,
         method,
         Schedule::Fixed { dt },
-        RUN_TIME,
+        run_time,
         DEFAULT_MAX_STEPS,
         &mut |observation, s, _| {
             let Observation::Step(k) = observation else {
                 return;
             };
             if k == 0 {
-                last = thread_cpu_seconds(&wall);
+                last = cpu_seconds(&wall);
+                last_wall = wall.elapsed().as_secs_f64();
                 return;
             }
             if k % steps_per_frame != 0 {
                 return;
             }
-            seen.stepping_seconds += thread_cpu_seconds(&wall) - last;
+            seen.stepping_seconds += cpu_seconds(&wall) - last;
+            seen.stepping_wall_seconds += wall.elapsed().as_secs_f64() - last_wall;
             seen.frames += 1;
             seen.max_strain = seen.max_strain.max(max_strain(&scene.springs, &s.x));
             if k == error_step {
@@ -249,7 +342,8 @@ fn measure(
                 seen.kinetic_sum += scene.system.kinetic_energy(s);
                 seen.kinetic_frames += 1;
             }
-            last = thread_cpu_seconds(&wall);
+            last = cpu_seconds(&wall);
+            last_wall = wall.elapsed().as_secs_f64();
         },
     )
     .map_err(fail)?;
@@ -281,12 +375,17 @@ fn entry(
         steps_per_frame,
         iterations: method.iterations(),
         accelerate: method.acceleration().map(|a| a.as_str().to_string()),
+        tethers: method.tethers(),
+        order: method.constraint_order().map(|o| o.as_str().to_string()),
         ms_per_frame: 1e3 * seen.stepping_seconds / seen.frames.max(1) as f64,
+        wall_ms_per_frame: 1e3 * seen.stepping_wall_seconds / seen.frames.max(1) as f64,
+        threads: pool_threads(),
         setup_ms: 1e3 * setup,
         error: error.filter(|_| !diverged || seen.positions_at_error_time.is_some()),
         max_strain: seen.max_strain,
         kinetic_energy_ratio: ratio,
         diverged,
+        stopped_early: false,
     }
 }
 
@@ -300,7 +399,7 @@ pub fn frame_budget(
 ) -> Result<FrameBudget, PrecisionError> {
     let rk4 = configured(crate::REFERENCE_METHOD, MethodSettings::default());
     let (reference_seen, setup, diverged) =
-        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME)?;
+        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME, RUN_TIME)?;
     let label = format!("reference: rk4 x{REFERENCE_STEPS_PER_FRAME}");
     let reference = entry(
         label,
@@ -323,18 +422,34 @@ pub fn frame_budget(
             allowed: 0.0,
         })?;
     let k_ref = reference_seen.kinetic_sum / reference_seen.kinetic_frames.max(1) as f64;
+    let stop_ms = STOP_FACTOR * budgets_ms.iter().copied().fold(0.0, f64::max);
+    let probe_time = PROBE_FRAMES as f64 / FRAME_RATE;
     let mut entries = Vec::new();
     for c in candidates {
-        let (seen, setup, diverged) = measure(scene, c.method.as_ref(), c.steps_per_frame)?;
-        let e = entry(
-            c.label.clone(),
-            c.method.as_ref(),
-            c.steps_per_frame,
-            &seen,
-            setup,
-            diverged,
-            Some((&x_ref, k_ref)),
-        );
+        let (method, spf) = (c.method.as_ref(), c.steps_per_frame);
+        let (probe, setup, diverged) = measure(scene, method, spf, probe_time)?;
+        let probe_ms = 1e3 * probe.stepping_seconds / probe.frames.max(1) as f64;
+        let e = if probe_ms > stop_ms && !diverged {
+            let e = entry(c.label.clone(), method, spf, &probe, setup, false, None);
+            BudgetEntry {
+                error: None,
+                kinetic_energy_ratio: None,
+                stopped_early: true,
+                ..e
+            }
+        } else {
+            let (seen, setup, diverged) = measure(scene, method, spf, RUN_TIME)?;
+            let reference = Some((x_ref.as_slice(), k_ref));
+            entry(
+                c.label.clone(),
+                method,
+                spf,
+                &seen,
+                setup,
+                diverged,
+                reference,
+            )
+        };
         progress(&e);
         entries.push(e);
     }
@@ -382,21 +497,25 @@ fn verdict(entries: &[BudgetEntry], budget_ms: f64) -> BudgetVerdict {
     }
 }
 
-/// The table as Markdown: one row per budget (the best of each method: error at 0.5 s, max
+/// The table as Markdown, every number [`readable`] (a diverged entry's strain is `1e150`,
+/// not 150 digits): one row per budget (the best of each method: error at 0.5 s, max
 /// strain, kinetic-energy ratio), then every entry.
 pub fn frame_budget_markdown(table: &FrameBudget) -> String {
     let cell = |e: &BudgetEntry| {
         format!(
-            "{}: {:.2e} m, strain {:.3}, KE {:.2}",
+            "{}: {} m, strain {}, KE {}",
             e.label,
-            e.error.unwrap_or(f64::NAN),
-            e.max_strain,
-            e.kinetic_energy_ratio.unwrap_or(f64::NAN)
+            readable(e.error.unwrap_or(f64::NAN)),
+            readable(e.max_strain),
+            readable(e.kinetic_energy_ratio.unwrap_or(f64::NAN))
         )
     };
     let mut out = format!(
-        "### {} at {} frames per second\n\nReference: {}, strain {:.3}.\n\n| budget (ms/frame) | winner |",
-        table.scene, FRAME_RATE, table.reference.label, table.reference.max_strain
+        "### {} at {} frames per second\n\nReference: {}, strain {}.\n\n| budget (ms/frame) | winner |",
+        table.scene,
+        FRAME_RATE,
+        table.reference.label,
+        readable(table.reference.max_strain)
     );
     let methods: Vec<&str> = table.budgets.first().map_or(Vec::new(), |b| {
         b.best.iter().map(|m| m.method.as_str()).collect()
@@ -408,7 +527,7 @@ pub fn frame_budget_markdown(table: &FrameBudget) -> String {
     for b in &table.budgets {
         out.push_str(&format!(
             "| {} | {} |",
-            b.budget_ms,
+            readable(b.budget_ms),
             b.winner.as_deref().unwrap_or("none fits")
         ));
         for m in &b.best {
@@ -419,18 +538,25 @@ pub fn frame_budget_markdown(table: &FrameBudget) -> String {
         }
         out.push('\n');
     }
-    out.push_str("\n| candidate | ms/frame | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|\n");
+    out.push_str("\n| candidate | ms/frame | wall ms/frame | threads | set-up ms | error at 0.5 s (m) | max strain | KE ratio (1-2 s) | diverged |\n|---|---|---|---|---|---|---|---|---|\n");
     for e in std::iter::once(&table.reference).chain(&table.entries) {
         out.push_str(&format!(
-            "| {} | {:.3} | {:.1} | {} | {:.3} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             e.label,
-            e.ms_per_frame,
-            e.setup_ms,
-            e.error.map_or("-".to_string(), |v| format!("{v:.2e}")),
-            e.max_strain,
-            e.kinetic_energy_ratio
-                .map_or("-".to_string(), |v| format!("{v:.2}")),
-            if e.diverged { "yes" } else { "no" }
+            readable(e.ms_per_frame),
+            readable(e.wall_ms_per_frame),
+            e.threads,
+            readable(e.setup_ms),
+            e.error.map_or("-".to_string(), readable),
+            readable(e.max_strain),
+            e.kinetic_energy_ratio.map_or("-".to_string(), readable),
+            if e.stopped_early {
+                "stopped after its probe"
+            } else if e.diverged {
+                "yes"
+            } else {
+                "no"
+            }
         ));
     }
     out
