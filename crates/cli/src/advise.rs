@@ -6,14 +6,10 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
 use serde_json::Value;
-<<<<<<< HEAD
 use timestep_advice::{
     advise, default_tolerance, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME,
 };
-=======
-use timestep_advice::{advise, limit_text, Advice, AdviceError, AdviceOptions, DEFAULT_FRAME};
 use timestep_charts::number_format::readable;
->>>>>>> main
 use timestep_precision::PrecisionError;
 
 /// Arguments of `timestep advise`.
@@ -213,17 +209,10 @@ fn print_table(a: &Advice, source: &str) {
     );
     match &a.accuracy {
         Some(check) => println!(
-<<<<<<< HEAD
-            ", tolerance {:e} m ({source}) at t = {} s\nreference: {}\nwithin the tolerance: \
-             error + reference check ({:.3e} m) <= {:e} m",
-            check.tolerance,
-            check.t_end,
-=======
-            ", tolerance {} m at t = {} s\nreference: {}\nwithin the tolerance: error + \
-             reference check ({} m) <= {} m",
+            ", tolerance {} m ({source}) at t = {} s\nreference: {}\nwithin the tolerance: \
+             error + reference check ({} m) <= {} m",
             readable(check.tolerance),
             readable(check.t_end),
->>>>>>> main
             check.reference.description,
             readable(check.reference.check_difference),
             readable(check.tolerance)
