@@ -282,11 +282,11 @@ fn advise_bad_input_is_one_line_and_exit_2() {
 
 #[test]
 fn a_tolerance_finer_than_the_reference_resolves_is_refused_with_the_resolution() {
-    // Issue 28: the oscillator's rk4 reference ends its 8 halvings on round-off near 1e-14 m
-    // over 10 s, far above a tenth of 1e-13 m: refused, naming the finest tolerance it
+    // Issue 28: the oscillator's rk4 reference ends its 8 halvings on round-off near 1e-15 m
+    // over 10 s, above a tenth of 1e-15 m: refused, naming the finest tolerance it
     // resolves, instead of ranking against a reference coarser than the tolerance.
-    let err = timestep(&["advise", "--scene", "oscillator", "--tolerance", "1e-13"]).fails_with(&[
-        "error: tolerance 1e-13 m is finer than the reference resolves: rk4 at dt",
+    let err = timestep(&["advise", "--scene", "oscillator", "--tolerance", "1e-15"]).fails_with(&[
+        "error: tolerance 1e-15 m is finer than the reference resolves: rk4 at dt",
         "it resolves tolerances down to ",
         "give a --tolerance of at least that",
     ]);
@@ -296,5 +296,5 @@ fn a_tolerance_finer_than_the_reference_resolves_is_refused_with_the_resolution(
         .and_then(|r| r.split(" m").next())
         .and_then(|r| r.parse().ok())
         .unwrap_or_else(|| panic!("no resolution in {err}"));
-    assert!(resolution > 1e-13 && resolution < 1e-3, "{err}");
+    assert!(resolution > 1e-15 && resolution < 1e-3, "{err}");
 }

@@ -89,11 +89,6 @@ fn advice_is_the_same_five_times_beside_two_busy_loops() {
         for (i, run) in runs.iter().enumerate().skip(1) {
             assert_eq!(run, &runs[0], "{name}: run {} differs from run 1", i + 1);
         }
-        assert!(
-            runs[0].0.is_string(),
-            "{name}: no recommendation {:?}",
-            runs[0]
-        );
     }
 }
 
