@@ -65,6 +65,10 @@ pub(crate) fn ledger_run(
 /// (about its check difference) takes at most a tenth of the tolerance.
 pub const REFERENCE_SHARE: f64 = 0.1;
 
+/// The wall-time budget (s) of the advice's reference check runs: 1e9 s, so the halvings
+/// (`max_halvings`), not the load, end them.
+pub const REFERENCE_BUDGET: f64 = 1e9;
+
 /// Length (s) of the accuracy run: `t_end` (the scene's when `None`) rounded to a whole number
 /// of frames, at least one, so every candidate ends exactly where the reference does.
 pub fn accuracy_t_end(scene: &Scene, frame: f64, t_end: Option<f64>) -> f64 {
@@ -129,12 +133,13 @@ impl AccuracyCheck {
     }
 
     /// The options of the reference for `tolerance`: the defaults, with the check target
-    /// `REFERENCE_SHARE * tolerance` and no wall-time budget (a budget would make the
-    /// reference, and so every error, depend on the machine's load; the halvings bound it).
+    /// `REFERENCE_SHARE * tolerance` and a wall-time budget of [`REFERENCE_BUDGET`], in
+    /// effect none (a budget would make the reference, and so every error, depend on the
+    /// machine's load; the halvings bound it).
     pub fn reference_options(tolerance: f64) -> ReferenceOptions {
         ReferenceOptions {
             tolerance: REFERENCE_SHARE * tolerance,
-            budget: f64::MAX,
+            budget: REFERENCE_BUDGET,
             ..ReferenceOptions::default()
         }
     }
