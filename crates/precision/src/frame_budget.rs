@@ -215,6 +215,46 @@ pub fn candidates_for(particles: usize, pinned: usize) -> Vec<BudgetCandidate> {
     list
 }
 
+/// Labels of the report's candidates: one or a few of each kind of [`standard_candidates`],
+/// so the report's table stays within its time (the full table: `timestep advise --scene
+/// cloth-32 --budget-ms 1,4,16`).
+pub const REPORT_CANDIDATES: [&str; 21] = [
+    "symplectic-euler x20",
+    "symplectic-euler x40",
+    "symplectic-euler x80",
+    "symplectic-euler x160",
+    "symplectic-euler x320",
+    "xpbd x1 scene",
+    "xpbd x5 scene",
+    "xpbd x10 scene",
+    "xpbd x20 scene",
+    "xpbd x40 scene",
+    "xpbd x10 coloured",
+    "xpbd x20 coloured",
+    "xpbd x40 coloured",
+    "xpbd x4 tethers 1",
+    "xpbd x10 tethers 1",
+    "xpbd x20 tethers 1",
+    "backward-euler",
+    "linearized-backward-euler",
+    "projective-dynamics none 5 it",
+    "projective-dynamics lbfgs 10 it",
+    "projective-dynamics lbfgs 20 it",
+];
+
+/// The report's frame-budget candidates: [`REPORT_CANDIDATES`] of [`standard_candidates`], in
+/// that list's order.
+pub fn report_candidates() -> Vec<BudgetCandidate> {
+    let mut all = standard_candidates();
+    REPORT_CANDIDATES
+        .iter()
+        .filter_map(|label| {
+            let at = all.iter().position(|c| c.label == *label)?;
+            Some(all.swap_remove(at))
+        })
+        .collect()
+}
+
 /// The standard candidates of [`candidates_for`] on `scene`.
 pub fn scene_candidates(scene: &Scene) -> Vec<BudgetCandidate> {
     let particles = scene.system.particles();

@@ -22,10 +22,10 @@ pub use charts::{
 pub use cheapest::{cheapest, cheapest_markdown, level_cost, Cheapest, LevelCost, ERROR_LEVELS};
 pub use error::{PrecisionError, RunFailure};
 pub use frame_budget::{
-    candidates_for, frame_budget, frame_budget_markdown, scene_candidates, standard_candidates,
-    BudgetBest, BudgetCandidate, BudgetEntry, BudgetVerdict, FrameBudget, BUDGETS_MS, ERROR_TIME,
-    FRAME_RATE, PROBE_FRAMES, REFERENCE_STEPS_PER_FRAME, RUN_TIME, STOP_FACTOR, TETHER_SLACKS,
-    TETHER_SUBSTEPS, XPBD_240_FROM_PARTICLES, XPBD_SUBSTEPS,
+    candidates_for, frame_budget, frame_budget_markdown, report_candidates, scene_candidates,
+    standard_candidates, BudgetBest, BudgetCandidate, BudgetEntry, BudgetVerdict, FrameBudget,
+    BUDGETS_MS, ERROR_TIME, FRAME_RATE, PROBE_FRAMES, REFERENCE_STEPS_PER_FRAME, REPORT_CANDIDATES,
+    RUN_TIME, STOP_FACTOR, TETHER_SLACKS, TETHER_SUBSTEPS, XPBD_240_FROM_PARTICLES, XPBD_SUBSTEPS,
 };
 pub use points::{write_outputs, write_outputs_from, PointsFile, ReferenceSummary, OUTPUT_FILES};
 pub use reference::{

@@ -191,3 +191,27 @@ fn the_standard_candidates_add_both_orders_x240_on_cloth_64_and_tethers_only_wit
     assert_eq!(unpinned.len() + tethered.len(), small.len());
     assert_eq!(big.len(), small.len() + 2);
 }
+
+#[test]
+fn the_report_runs_each_of_its_listed_candidates_once_from_the_standard_list() {
+    use timestep_precision::{report_candidates, standard_candidates, REPORT_CANDIDATES};
+    let report = report_candidates();
+    let standard = standard_candidates();
+    let labels: Vec<&str> = report.iter().map(|c| c.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        REPORT_CANDIDATES.to_vec(),
+        "a listed label is not a standard candidate"
+    );
+    for c in &report {
+        let s = standard.iter().find(|s| s.label == c.label).unwrap();
+        assert_eq!(c.steps_per_frame, s.steps_per_frame, "{}", c.label);
+        assert_eq!(c.method.tethers(), s.method.tethers(), "{}", c.label);
+        assert_eq!(
+            c.method.constraint_order(),
+            s.method.constraint_order(),
+            "{}",
+            c.label
+        );
+    }
+}

@@ -4,8 +4,8 @@ use crate::{Plan, ReportError};
 use std::path::Path;
 use timestep_integrators::{by_name, Integrator};
 use timestep_precision::{
-    frame_budget_bound, halvings, lowest_start_dt, run_step_bound, standard_candidates,
-    sweep_bound, SweepOptions, WorkBound,
+    frame_budget_bound, halvings, lowest_start_dt, report_candidates, run_step_bound, sweep_bound,
+    SweepOptions, WorkBound,
 };
 use timestep_scenes::Scene;
 use timestep_stability::{analyse, predicted_dt, searches_step_bound, smallest_limit};
@@ -53,7 +53,7 @@ pub fn report_bound(
     }
     bound.extend(
         &format!("frame budget of {}", plan.budget_cloth),
-        frame_budget_bound(&scene(plan.budget_cloth)?, &standard_candidates()),
+        frame_budget_bound(&scene(plan.budget_cloth)?, &report_candidates()),
     );
     let cloth = scene(plan.cloth)?;
     for (name, dt) in [

@@ -7,7 +7,7 @@ use crate::numbers::format_number;
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
-    frame_budget, standard_candidates, BudgetEntry, FrameBudget, BUDGETS_MS, ERROR_TIME, RUN_TIME,
+    frame_budget, report_candidates, BudgetEntry, FrameBudget, BUDGETS_MS, ERROR_TIME, RUN_TIME,
 };
 
 /// One candidate's measures as the page shows them (4 digits).
@@ -111,7 +111,7 @@ fn entries_table(rows: &[BudgetRow]) -> String {
 /// Measure the frame-budget table on the plan's budget cloth.
 pub fn build(ctx: &Context) -> Result<(BudgetSummary, Section), ReportError> {
     let sc = scene(ctx.plan.budget_cloth)?;
-    let candidates = standard_candidates();
+    let candidates = report_candidates();
     let t = frame_budget(&sc, &candidates, &BUDGETS_MS, &mut |_| {})?;
     let summary = BudgetSummary {
         scene: t.scene.clone(),
