@@ -79,7 +79,7 @@ fn a_report_over_max_steps_is_refused_before_its_directory_is_made() {
             out.to_str().unwrap(),
         ],
         // The message docs/errors.md (row 55) lists.
-        &["error: the quick report may take up to 54857200 steps, more than --max-steps 1000000 (the most: stable dt of chain-8, up to 17184417 steps); raise --max-steps\n"],
+        &["error: the quick report may take up to 54780340 steps, more than --max-steps 1000000 (the most: stable dt of chain-8, up to 17184417 steps); raise --max-steps\n"],
     );
     assert!(!out.exists(), "--out was created before the refusal");
 }
