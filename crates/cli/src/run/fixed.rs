@@ -74,6 +74,7 @@ pub fn run_fixed(args: &RunArgs, scene: &Scene) -> Result<Outcome> {
         None => run()?,
     };
     result.out = writer.map(FrameWriter::finish).transpose()?;
+    result.options.threads = result.options.threads.or(args.threads);
     result.print(args.json)?;
     Ok(Outcome::of(&result, args.allow_divergence, || {
         stable_dt_hint(&args.scene, scene, integrator.as_ref())

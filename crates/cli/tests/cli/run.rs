@@ -524,12 +524,24 @@ fn threads_flag_is_reported_and_refused_where_nothing_is_factored() {
     assert_eq!(default["threads"], 1);
     let explicit = timestep(&run_args("cloth-8", "rk4", "0.001", "0.1", &["--json"])).json();
     assert!(explicit["threads"].is_null(), "{explicit}");
-    run("rk4", "2").fails_with(&[
+    // The explicit methods and the pairs run their spring kernels in a pool of N threads.
+    let pooled = |method: &str| {
+        timestep(&run_args(
+            "cloth-8",
+            method,
+            "0.001",
+            "0.1",
+            &["--json", "--threads", "2"],
+        ))
+        .json()
+    };
+    assert_eq!(pooled("rk4")["threads"], 2);
+    assert_eq!(pooled("tsit5")["threads"], 2);
+    run("projective-dynamics", "2").fails_with(&[
         "--method",
-        "solves no linear system",
+        "has no threaded work",
         "--threads applies to",
     ]);
-    run("tsit5", "2").fails_with(&["--method", "solves no linear system"]);
     run("backward-euler", "0")
         .fails_with(&["error: --threads must be a whole number >= 1, got 0\n"]);
 }
