@@ -6,7 +6,7 @@
 //! springs (`f_i += f_s; f_j += -f_s`, spring after spring) adds them, so the forces have that
 //! loop's bits; the energy and the power are summed over the springs in scene order, as that
 //! loop sums them. Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and
-//! with more than one thread in the current rayon pool, the per-spring pass splits into
+//! when called inside a rayon pool of more than one thread, the per-spring pass splits into
 //! ranges of springs and the gather into ranges of particles: every value is computed by the
 //! same operations in the same order, so the bits do not depend on the thread count.
 use crate::SpringArrays;
@@ -288,7 +288,12 @@ impl DampedSpringKernel {
             Err(TryLockError::WouldBlock) => return scatter(&self.springs, x, v, f),
         };
         #[cfg(feature = "parallel")]
-        if self.springs.len() >= PARALLEL_MIN_SPRINGS && rayon::current_num_threads() > 1 {
+        // Only inside a pool: a call from outside would inject its jobs into the global pool,
+        // whose queue allocates a block every few dozen jobs (a hot path allocates nothing).
+        if self.springs.len() >= PARALLEL_MIN_SPRINGS
+            && rayon::current_thread_index().is_some()
+            && rayon::current_num_threads() > 1
+        {
             return self.run_parallel::<LEDGER>(&mut scratch, x, v, f);
         }
         let (mut u, mut power) = (0.0, 0.0);

@@ -23,17 +23,17 @@ use timestep_integrators::embedded_pair;
 
 /// `timestep run`: the result is printed and written; the outcome says how to exit. With
 /// `--threads N` the run happens in a rayon pool of N threads (the spring kernels split across
-/// it; the implicit methods' factorizations take N threads too); without it in rayon's global
-/// pool (one thread per core, or `RAYON_NUM_THREADS`). The bits are the same for every count.
+/// it; the implicit methods' factorizations take N threads too); without it in a pool of
+/// rayon's default size (one thread per core, or `RAYON_NUM_THREADS`). The kernels split work
+/// only inside a pool. The bits are the same for every count.
 pub fn run(args: &RunArgs) -> Result<Outcome> {
-    match args.threads {
-        Some(n) if n > 0 => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| anyhow::anyhow!("--threads {n}: no pool of {n} threads: {e}"))?
-            .install(|| run_here(args)),
-        _ => run_here(args),
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads.filter(|&n| n > 0) {
+        pool = pool.num_threads(n);
     }
+    pool.build()
+        .map_err(|e| anyhow::anyhow!("--threads: no thread pool: {e}"))?
+        .install(|| run_here(args))
 }
 
 /// [`run`] in the current rayon pool.
