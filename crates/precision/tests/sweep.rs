@@ -93,12 +93,13 @@ fn points_json_round_trips_and_every_svg_parses() {
         let text = std::fs::read_to_string(dir.join(svg)).unwrap();
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{svg}: {e}"));
         assert_eq!(doc.root_element().tag_name().name(), "svg");
-        // One marker per point: 50 points, none flagged.
-        let circles = doc
+        // One marker per point: 60 points, none flagged; a family's marker is a circle
+        // (explicit) or a polygon (the others: squares, diamonds, triangles, stars).
+        let markers = doc
             .descendants()
-            .filter(|n| n.has_tag_name("circle"))
+            .filter(|n| n.has_tag_name("circle") || n.has_tag_name("polygon"))
             .count();
-        assert!(circles >= 50, "{svg}: {circles} circles");
+        assert!(markers >= 60, "{svg}: {markers} markers");
         assert!(
             text.contains("rk4") && text.contains("(m)"),
             "{svg}: legend or axis unit"
