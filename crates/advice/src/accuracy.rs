@@ -133,7 +133,7 @@ impl AccuracyCheck {
     }
 
     /// The options of the reference for `tolerance`: the defaults, with the check target
-    /// `REFERENCE_SHARE * tolerance` and a wall-time budget of [`REFERENCE_BUDGET`], in
+    /// `REFERENCE_SHARE * tolerance` and a wall-time budget of `REFERENCE_BUDGET`, in
     /// effect none (a budget would make the reference, and so every error, depend on the
     /// machine's load; the halvings bound it).
     pub fn reference_options(tolerance: f64) -> ReferenceOptions {
