@@ -17,6 +17,7 @@ mod colouring;
 mod damped_force;
 mod pd_local;
 mod shared;
+mod simd;
 mod tethers;
 mod xpbd_pass;
 

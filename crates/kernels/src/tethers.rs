@@ -133,43 +133,96 @@ impl Tethers {
         self.project_independent(base, range, x);
     }
 
-    /// The tethers `base + f`, `f` in `range` (distinct free particles), `LANES` at a time.
+    /// The tethers `base + f`, `f` in `range` (distinct free particles), `LANES` at a time
+    /// (the remainder one at a time, by the same operations).
     fn project_independent(&self, base: usize, range: Range<usize>, x: SharedPositions) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::has_avx2() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.project_lanes_avx2(base, range, x) };
+        }
+        self.project_lanes(base, range, x);
+    }
+
+    /// [`Tethers::project_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn project_lanes_avx2(&self, base: usize, range: Range<usize>, x: SharedPositions) {
+        self.project_lanes(base, range, x);
+    }
+
+    #[inline(always)]
+    fn project_lanes(&self, base: usize, range: Range<usize>, x: SharedPositions) {
         let mut start = range.start;
-        while start < range.end {
-            let m = LANES.min(range.end - start);
-            // Lanes in structure-of-arrays order, so the length and scale loop vectorises.
-            let mut d = [[0.0; LANES]; 3];
-            let mut xp = [[0.0; LANES]; 3];
-            for t in 0..m {
-                let (f, s) = (start + t, base + start + t);
-                let (a, p) = (3 * self.free[f] as usize, 3 * self.pin[s] as usize);
-                for k in 0..3 {
-                    // SAFETY: every index is below `self.particles` (asserted against
-                    // `x.len()` in `project`); a slot holds each free particle once and
-                    // pinned particles are only read, so no other thread writes `a` or `p`.
-                    let (xi, xpk) = unsafe { (x.get(a + k), x.get(p + k)) };
-                    xp[k][t] = xpk;
-                    d[k][t] = xi - xpk;
-                }
+        while start + LANES <= range.end {
+            self.project_chunk(base, start, x);
+            start += LANES;
+        }
+        for f in start..range.end {
+            self.project_one(base, f, x);
+        }
+    }
+
+    /// Tethers `base + start ..` of `LANES` distinct free particles: gathered into lanes in
+    /// structure-of-arrays order, length and scale for all lanes (one packed sqrt and one
+    /// packed division per register), then a store per lane of either the projected or the
+    /// unchanged position (a select, not a branch: about half the tethers are taut, at
+    /// random).
+    #[inline(always)]
+    fn project_chunk(&self, base: usize, start: usize, x: SharedPositions) {
+        let (mut d, mut xp, mut xi) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+        let free = &self.free[start..start + LANES];
+        let pin = &self.pin[base + start..base + start + LANES];
+        let rest = &self.rest_length[base + start..base + start + LANES];
+        for t in 0..LANES {
+            let (a, p) = (3 * free[t] as usize, 3 * pin[t] as usize);
+            for k in 0..3 {
+                // SAFETY: every index is below `self.particles` (asserted against `x.len()`
+                // in `project`); a slot holds each free particle once and pinned particles
+                // are only read, so no other thread writes `a` or `p`.
+                let (xik, xpk) = unsafe { (x.get(a + k), x.get(p + k)) };
+                (xi[k][t], xp[k][t]) = (xik, xpk);
+                d[k][t] = xik - xpk;
             }
-            let rest = &self.rest_length[base + start..base + start + m];
-            let mut l = [0.0; LANES];
-            let mut scale = [0.0; LANES];
-            for t in 0..m {
-                l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
-                scale[t] = rest[t] / l[t];
+        }
+        let mut out = [[0.0; LANES]; 3];
+        for t in 0..LANES {
+            let l = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
+            let scale = rest[t] / l;
+            let taut = l > rest[t];
+            for k in 0..3 {
+                out[k][t] = if taut {
+                    xp[k][t] + scale * d[k][t]
+                } else {
+                    xi[k][t]
+                };
             }
-            for t in 0..m {
-                if l[t] > rest[t] {
-                    let a = 3 * self.free[start + t] as usize;
-                    for k in 0..3 {
-                        // SAFETY: as above.
-                        unsafe { x.set(a + k, xp[k][t] + scale[t] * d[k][t]) };
-                    }
-                }
+        }
+        for t in 0..LANES {
+            let a = 3 * free[t] as usize;
+            for (k, o) in out.iter().enumerate() {
+                // SAFETY: as above.
+                unsafe { x.set(a + k, o[t]) };
             }
-            start += m;
+        }
+    }
+
+    /// Tether `base + f` alone: the operations of [`Tethers::project_chunk`] for one lane.
+    #[inline(always)]
+    fn project_one(&self, base: usize, f: usize, x: SharedPositions) {
+        let (a, p) = (3 * self.free[f] as usize, 3 * self.pin[base + f] as usize);
+        // SAFETY: as in `project_chunk`.
+        let xi: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(a + k) });
+        let xp: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(p + k) });
+        let d = [xi[0] - xp[0], xi[1] - xp[1], xi[2] - xp[2]];
+        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let rest = self.rest_length[base + f];
+        if l > rest {
+            let scale = rest / l;
+            for k in 0..3 {
+                // SAFETY: as above.
+                unsafe { x.set(a + k, xp[k] + scale * d[k]) };
+            }
         }
     }
 }
@@ -182,4 +235,45 @@ fn distance(x0: &[f64], i: usize, p: usize) -> f64 {
         x0[3 * i + 2] - x0[3 * p + 2],
     ];
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// 30 particles on a jittered line, 3 pinned, stretched to twice the pose: the tether
+    /// pass compiled for the baseline and for AVX2 gives the same bits (chunks and remainder).
+    #[test]
+    fn the_avx2_copy_gives_the_baseline_bits() {
+        if !crate::simd::has_avx2() {
+            return;
+        }
+        let n = 30;
+        let x0: Vec<f64> = (0..3 * n)
+            .map(|c| (c as f64 * 0.37).sin() + c as f64 * 0.01)
+            .collect();
+        let mut w = vec![1.0; n];
+        for p in [0, 7, 19] {
+            w[p] = 0.0;
+        }
+        let tethers = Tethers::new(&x0, &w, 1.0);
+        let stretched: Vec<f64> = x0.iter().map(|&p| 2.0 * p).collect();
+        let (mut baseline, mut avx2) = (stretched.clone(), stretched.clone());
+        let per_slot = tethers.free.len();
+        for k in 0..tethers.slots {
+            let range = 0..per_slot;
+            tethers.project_lanes(
+                k * per_slot,
+                range.clone(),
+                SharedPositions::new(&mut baseline),
+            );
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe {
+                tethers.project_lanes_avx2(k * per_slot, range, SharedPositions::new(&mut avx2))
+            };
+        }
+        assert_ne!(baseline, stretched, "the pass projected something");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&baseline), bits(&avx2));
+    }
 }

@@ -194,9 +194,9 @@ impl XpbdConstraints {
         self.project_independent(range, x, x_prev, lambda, step);
     }
 
-    /// Constraints `range`, which share no particle, `LANES` at a time: gather every
-    /// constraint's ends, solve them all, then scatter (the bits of one at a time, since no
-    /// constraint reads what another writes).
+    /// Constraints `range`, which share no particle, `LANES` at a time (the remainder one at
+    /// a time, by the same operations): gather every constraint's ends, solve them all, then
+    /// scatter (the bits of one at a time, since no constraint reads what another writes).
     fn project_independent(
         &self,
         range: Range<usize>,
@@ -205,64 +205,143 @@ impl XpbdConstraints {
         lambda: &mut [f64],
         step: StepCoefficients,
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::has_avx2() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.project_lanes_avx2(range, x, x_prev, lambda, step) };
+        }
+        self.project_lanes(range, x, x_prev, lambda, step);
+    }
+
+    /// [`XpbdConstraints::project_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn project_lanes_avx2(
+        &self,
+        range: Range<usize>,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        step: StepCoefficients,
+    ) {
+        self.project_lanes(range, x, x_prev, lambda, step);
+    }
+
+    #[inline(always)]
+    fn project_lanes(
+        &self,
+        range: Range<usize>,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        step: StepCoefficients,
+    ) {
         let mut start = range.start;
-        for lambda in lambda.chunks_mut(LANES) {
-            let m = lambda.len();
-            let end = start + m;
-            // Lanes in structure-of-arrays order, so the solve loop vectorises.
-            let mut d = [[0.0; LANES]; 3];
-            let mut r = [[0.0; LANES]; 3];
-            for t in 0..m {
-                let (a, b) = (
-                    3 * self.i[start + t] as usize,
-                    3 * self.j[start + t] as usize,
-                );
-                for k in 0..3 {
-                    // SAFETY: `check_lengths` bounds every index; a colour's constraints
-                    // share no particle, so no other thread touches a or b.
-                    let (xa, xb) = unsafe { (x.get(a + k), x.get(b + k)) };
-                    d[k][t] = xa - xb;
-                    r[k][t] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
+        let mut chunks = lambda.chunks_exact_mut(LANES);
+        for lambda in chunks.by_ref() {
+            let lambda: &mut [f64; LANES] = lambda.try_into().expect("LANES multipliers");
+            self.project_chunk(start, x, x_prev, lambda, step);
+            start += LANES;
+        }
+        for (t, lambda) in chunks.into_remainder().iter_mut().enumerate() {
+            self.project_one(start + t, x, x_prev, lambda, step);
+        }
+    }
+
+    /// Constraints `start..start + LANES` (sharing no particle): their ends gathered into
+    /// lanes in structure-of-arrays order, solved in one loop over the lanes (packed square
+    /// roots and divisions), then scattered.
+    #[inline(always)]
+    fn project_chunk(
+        &self,
+        start: usize,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64; LANES],
+        step: StepCoefficients,
+    ) {
+        let end = start + LANES;
+        let (ci, cj) = (&self.i[start..end], &self.j[start..end]);
+        let mut d = [[0.0; LANES]; 3];
+        let mut r = [[0.0; LANES]; 3];
+        for t in 0..LANES {
+            let (a, b) = (3 * ci[t] as usize, 3 * cj[t] as usize);
+            for k in 0..3 {
+                // SAFETY: `check_lengths` bounds every index; a colour's constraints share
+                // no particle, so no other thread touches a or b.
+                let (xa, xb) = unsafe { (x.get(a + k), x.get(b + k)) };
+                d[k][t] = xa - xb;
+                r[k][t] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
+            }
+        }
+        let (rest, inv_k) = (&self.rest_length[start..end], &self.inv_k[start..end]);
+        let (c_over_k, w_sum) = (&self.c_over_k[start..end], &self.w_sum[start..end]);
+        let mut l = [0.0; LANES];
+        let mut n = [[0.0; LANES]; 3];
+        let mut dlambda = [0.0; LANES];
+        for t in 0..LANES {
+            // The operations of `solve_one`, in its order.
+            l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
+            let inv_l = 1.0 / l[t];
+            for (nk, dk) in n.iter_mut().zip(&d) {
+                nk[t] = dk[t] * inv_l;
+            }
+            let mut motion = 0.0;
+            for (nk, rk) in n.iter().zip(&r) {
+                motion += nk[t] * rk[t];
+            }
+            let alpha = inv_k[t] * step.inv_h2;
+            let gamma = c_over_k[t] * step.inv_h;
+            dlambda[t] = -(l[t] - rest[t] + alpha * lambda[t] + gamma * motion)
+                / ((1.0 + gamma) * w_sum[t] + alpha);
+        }
+        let (w_i, w_j) = (&self.w_i[start..end], &self.w_j[start..end]);
+        for t in 0..LANES {
+            if skipped(l[t], rest[t]) {
+                continue;
+            }
+            lambda[t] += dlambda[t];
+            let (a, b) = (3 * ci[t] as usize, 3 * cj[t] as usize);
+            let (si, sj) = (w_i[t] * dlambda[t], w_j[t] * dlambda[t]);
+            for (k, nk) in n.iter().enumerate() {
+                // SAFETY: as above.
+                unsafe {
+                    x.set(a + k, x.get(a + k) + si * nk[t]);
+                    x.set(b + k, x.get(b + k) - sj * nk[t]);
                 }
             }
-            let (rest, inv_k) = (&self.rest_length[start..end], &self.inv_k[start..end]);
-            let (c_over_k, w_sum) = (&self.c_over_k[start..end], &self.w_sum[start..end]);
-            let mut l = [0.0; LANES];
-            let mut n = [[0.0; LANES]; 3];
-            let mut dlambda = [0.0; LANES];
-            for t in 0..m {
-                // The operations of `solve_one`, in its order.
-                l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
-                let inv_l = 1.0 / l[t];
-                for (nk, dk) in n.iter_mut().zip(&d) {
-                    nk[t] = dk[t] * inv_l;
-                }
-                let mut motion = 0.0;
-                for (nk, rk) in n.iter().zip(&r) {
-                    motion += nk[t] * rk[t];
-                }
-                let alpha = inv_k[t] * step.inv_h2;
-                let gamma = c_over_k[t] * step.inv_h;
-                dlambda[t] = -(l[t] - rest[t] + alpha * lambda[t] + gamma * motion)
-                    / ((1.0 + gamma) * w_sum[t] + alpha);
+        }
+    }
+
+    /// Constraint `s` alone, by the operations of [`XpbdConstraints::pass_in_order`].
+    #[inline(always)]
+    fn project_one(
+        &self,
+        s: usize,
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut f64,
+        step: StepCoefficients,
+    ) {
+        let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
+        // SAFETY: as in `project_chunk`.
+        let xa: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(a + k) });
+        let xb: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(b + k) });
+        let d = [xa[0] - xb[0], xa[1] - xb[1], xa[2] - xb[2]];
+        let r: [f64; 3] =
+            std::array::from_fn(|k| (xa[k] - x_prev[a + k]) - (xb[k] - x_prev[b + k]));
+        let (l, n, dlambda) = self.solve_one(s, d, r, *lambda, step);
+        if skipped(l, self.rest_length[s]) {
+            return;
+        }
+        *lambda += dlambda;
+        let (si, sj) = (self.w_i[s] * dlambda, self.w_j[s] * dlambda);
+        for k in 0..3 {
+            // SAFETY: as above.
+            unsafe {
+                x.set(a + k, xa[k] + si * n[k]);
+                x.set(b + k, xb[k] - sj * n[k]);
             }
-            for t in 0..m {
-                let s = start + t;
-                if skipped(l[t], rest[t]) {
-                    continue;
-                }
-                lambda[t] += dlambda[t];
-                let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
-                let (si, sj) = (self.w_i[s] * dlambda[t], self.w_j[s] * dlambda[t]);
-                for (k, nk) in n.iter().enumerate() {
-                    // SAFETY: as above.
-                    unsafe {
-                        x.set(a + k, x.get(a + k) + si * nk[t]);
-                        x.set(b + k, x.get(b + k) - sj * nk[t]);
-                    }
-                }
-            }
-            start = end;
         }
     }
 
@@ -312,5 +391,57 @@ impl StepCoefficients {
             inv_h: 1.0 / h,
             inv_h2: 1.0 / (h * h),
         }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// A chain of 21 springs (no two share a particle when every other one is taken, so each
+    /// parity is independent), stretched: the lane pass compiled for the baseline and for AVX2
+    /// gives the same bits (two full chunks and a remainder).
+    #[test]
+    fn the_avx2_copy_gives_the_baseline_bits() {
+        if !crate::simd::has_avx2() {
+            return;
+        }
+        let mut springs = SpringArrays::default();
+        for s in (0..42).step_by(2) {
+            springs.push(s, s + 1, 1000.0 + s as f64, 0.1, 0.3);
+        }
+        let w: Vec<f64> = (0..43)
+            .map(|p| if p == 0 { 0.0 } else { 1.0 + 0.1 * p as f64 })
+            .collect();
+        let c = XpbdConstraints::new(&springs, &w);
+        let x_prev: Vec<f64> = (0..3 * 43).map(|k| (k as f64 * 0.7).cos()).collect();
+        let x: Vec<f64> = x_prev
+            .iter()
+            .enumerate()
+            .map(|(k, p)| p + 0.01 * (k % 5) as f64)
+            .collect();
+        let step = StepCoefficients::new(1.0 / 600.0);
+        let (mut xb, mut xa) = (x.clone(), x.clone());
+        let (mut lb, mut la) = (vec![0.5; c.len()], vec![0.5; c.len()]);
+        c.project_lanes(
+            0..c.len(),
+            SharedPositions::new(&mut xb),
+            &x_prev,
+            &mut lb,
+            step,
+        );
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe {
+            c.project_lanes_avx2(
+                0..c.len(),
+                SharedPositions::new(&mut xa),
+                &x_prev,
+                &mut la,
+                step,
+            )
+        };
+        assert_ne!(xb, x, "the pass moved something");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!((bits(&xb), bits(&lb)), (bits(&xa), bits(&la)));
     }
 }
