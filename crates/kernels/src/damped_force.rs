@@ -34,8 +34,10 @@ const CHUNK: usize = 1024;
 pub fn damped_terms(d: [f64; 3], vr: [f64; 3], k: f64, rest: f64, c: f64) -> (f64, f64, f64) {
     let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     let l = l2.sqrt();
-    // 0 when the ends coincide (no direction: no damping).
-    let inv = if l == 0.0 { 0.0 } else { 1.0 / l };
+    // 0 when the ends coincide (no direction: no damping). The division runs either way, so
+    // the lane loops compute it packed and select.
+    let inv = 1.0 / l;
+    let inv = if l == 0.0 { 0.0 } else { inv };
     let e = l - rest;
     let energy = 0.5 * k * if rest == 0.0 { l2 } else { e * e };
     let stretched = -k * e * inv;
@@ -62,60 +64,51 @@ fn spring_force(a: &SpringArrays, s: usize, x: &[f64], v: &[f64]) -> ([f64; 3], 
     ([d[0] * scale, d[1] * scale, d[2] * scale], e, p)
 }
 
-/// Springs `s` and `s + 1` at once, `damped_terms` in the two lanes of SSE2 registers (one
-/// packed square root and one packed division for both; the same IEEE operations as the
-/// scalar form, so the same bits): their forces on their first ends into `out` (6 values), and
-/// their energies and damping powers.
+/// Springs solved together in the per-spring pass: gathered into lanes, `damped_terms` for all
+/// of them (packed square roots and divisions), then written out.
+const FORCE_LANES: usize = 4;
+
+/// Springs `s .. s + FORCE_LANES` at once: their forces on their first ends into `out` (3
+/// per spring), and their energies and damping powers. `damped_terms` per lane, its
+/// operations in its order, so the bits of one spring at a time.
 #[inline(always)]
-fn spring_pair(
+fn spring_lanes(
     a: &SpringArrays,
     s: usize,
     x: &[f64],
     v: &[f64],
     out: &mut [f64],
-) -> ([f64; 2], [f64; 2]) {
-    use wide::{f64x2, CmpEq, CmpLe};
-    let (i0, j0) = (3 * a.i[s] as usize, 3 * a.j[s] as usize);
-    let (i1, j1) = (3 * a.i[s + 1] as usize, 3 * a.j[s + 1] as usize);
-    let (xi0, xj0, xi1, xj1) = (
-        &x[i0..i0 + 3],
-        &x[j0..j0 + 3],
-        &x[i1..i1 + 3],
-        &x[j1..j1 + 3],
-    );
-    let (vi0, vj0, vi1, vj1) = (
-        &v[i0..i0 + 3],
-        &v[j0..j0 + 3],
-        &v[i1..i1 + 3],
-        &v[j1..j1 + 3],
-    );
-    let d: [f64x2; 3] = std::array::from_fn(|c| f64x2::new([xi0[c] - xj0[c], xi1[c] - xj1[c]]));
-    let vr: [f64x2; 3] = std::array::from_fn(|c| f64x2::new([vi0[c] - vj0[c], vi1[c] - vj1[c]]));
-    let pair = |p: &[f64]| f64x2::new([p[s], p[s + 1]]);
-    let (k, rest, c) = (pair(&a.k), pair(&a.rest_length), pair(&a.c));
-    let zero = f64x2::ZERO;
-    // IEEE negation (the sign bit flipped): wide's `-x` is `0 - x`, which loses `-0`.
-    let neg = |x: f64x2| x ^ f64x2::splat(-0.0);
-    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    let l = l2.sqrt();
-    let inv = l.cmp_eq(zero).blend(zero, f64x2::ONE / l);
-    let e = l - rest;
-    let linear = rest.cmp_eq(zero);
-    let energy = f64x2::splat(0.5) * k * linear.blend(l2, e * e);
-    let stretched = neg(k) * e * inv;
-    let coincident = l.cmp_le(f64x2::splat(COINCIDENT) * rest);
-    let stiff = linear.blend(neg(k), coincident.blend(zero, stretched));
-    let speed = (vr[0] * d[0] + vr[1] * d[1] + vr[2] * d[2]) * inv;
-    let cs = c * speed;
-    let scale = stiff - cs * inv;
-    let power = neg(cs * speed);
-    let f: [[f64; 2]; 3] = std::array::from_fn(|m| (d[m] * scale).to_array());
-    out.copy_from_slice(&[f[0][0], f[1][0], f[2][0], f[0][1], f[1][1], f[2][1]]);
-    (energy.to_array(), power.to_array())
+) -> ([f64; FORCE_LANES], [f64; FORCE_LANES]) {
+    const L: usize = FORCE_LANES;
+    let (si, sj) = (&a.i[s..s + L], &a.j[s..s + L]);
+    let (mut d, mut vr) = ([[0.0; L]; 3], [[0.0; L]; 3]);
+    for t in 0..L {
+        let (i, j) = (3 * si[t] as usize, 3 * sj[t] as usize);
+        let (xi, xj, vi, vj) = (&x[i..i + 3], &x[j..j + 3], &v[i..i + 3], &v[j..j + 3]);
+        for c in 0..3 {
+            d[c][t] = xi[c] - xj[c];
+            vr[c][t] = vi[c] - vj[c];
+        }
+    }
+    let (k, rest, c) = (&a.k[s..s + L], &a.rest_length[s..s + L], &a.c[s..s + L]);
+    let (mut scale, mut energy, mut power) = ([0.0; L], [0.0; L], [0.0; L]);
+    for t in 0..L {
+        let dt = [d[0][t], d[1][t], d[2][t]];
+        let vt = [vr[0][t], vr[1][t], vr[2][t]];
+        (scale[t], energy[t], power[t]) = damped_terms(dt, vt, k[t], rest[t], c[t]);
+    }
+    let out: &mut [f64; 3 * L] = out.try_into().expect("3 forces a spring");
+    for t in 0..L {
+        for m in 0..3 {
+            out[3 * t + m] = d[m][t] * scale[t];
+        }
+    }
+    (energy, power)
 }
 
 /// The per-spring pass over springs `first..first + out.len() / 3`: forces into `out` (3 per
-/// spring), two springs at a time ([`spring_pair`]), energy and power summed in order.
+/// spring), [`FORCE_LANES`] springs at a time ([`spring_lanes`]), energy and power handed to
+/// `each` in scene order. Compiled for AVX2 too, chosen at run time (`crate::simd`).
 #[inline(always)]
 fn spring_pass<const LEDGER: bool>(
     a: &SpringArrays,
@@ -123,23 +116,56 @@ fn spring_pass<const LEDGER: bool>(
     x: &[f64],
     v: &[f64],
     out: &mut [f64],
+    each: impl FnMut(usize, f64, f64),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx2() {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { spring_pass_avx2::<LEDGER>(a, first, x, v, out, each) };
+    }
+    spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
+}
+
+/// [`spring_pass_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn spring_pass_avx2<const LEDGER: bool>(
+    a: &SpringArrays,
+    first: usize,
+    x: &[f64],
+    v: &[f64],
+    out: &mut [f64],
+    each: impl FnMut(usize, f64, f64),
+) {
+    spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
+}
+
+#[inline(always)]
+fn spring_pass_lanes<const LEDGER: bool>(
+    a: &SpringArrays,
+    first: usize,
+    x: &[f64],
+    v: &[f64],
+    out: &mut [f64],
     mut each: impl FnMut(usize, f64, f64),
 ) {
-    let mut pairs = out.chunks_exact_mut(6);
-    for (k, o) in pairs.by_ref().enumerate() {
-        let (e, p) = spring_pair(a, first + 2 * k, x, v, o);
+    let springs = out.len() / 3;
+    let mut chunks = out.chunks_exact_mut(3 * FORCE_LANES);
+    for (q, o) in chunks.by_ref().enumerate() {
+        let (e, p) = spring_lanes(a, first + FORCE_LANES * q, x, v, o);
         if LEDGER {
-            each(2 * k, e[0], p[0]);
-            each(2 * k + 1, e[1], p[1]);
+            for t in 0..FORCE_LANES {
+                each(FORCE_LANES * q + t, e[t], p[t]);
+            }
         }
     }
-    let rest = pairs.into_remainder();
-    if !rest.is_empty() {
-        let k = out.len() / 3 - 1;
-        let (fs, e, p) = spring_force(a, first + k, x, v);
-        out[3 * k..].copy_from_slice(&fs);
+    let rest = chunks.into_remainder();
+    let done = springs - rest.len() / 3;
+    for (t, o) in rest.chunks_exact_mut(3).enumerate() {
+        let (fs, e, p) = spring_force(a, first + done + t, x, v);
+        o.copy_from_slice(&fs);
         if LEDGER {
-            each(k, e, p);
+            each(done + t, e, p);
         }
     }
 }
@@ -394,5 +420,50 @@ pub fn gather_recomputing(
             }
         }
         fp.copy_from_slice(&acc);
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// 23 springs (five full lanes and a remainder) with rest lengths 0 and positive, one
+    /// with coincident ends: the per-spring pass compiled for the baseline and for AVX2 gives
+    /// the same bits, forces, energies and powers.
+    #[test]
+    fn the_avx2_copy_gives_the_baseline_bits() {
+        if !crate::simd::has_avx2() {
+            return;
+        }
+        let mut a = SpringArrays::default();
+        for s in 0..23 {
+            let rest = if s % 3 == 0 { 0.0 } else { 0.05 * s as f64 };
+            a.push(
+                s,
+                (s * 7 + 3) % 24,
+                100.0 + s as f64,
+                rest,
+                0.1 * (s % 4) as f64,
+            );
+        }
+        a.push(5, 5, 10.0, 0.2, 1.0);
+        let x: Vec<f64> = (0..72).map(|k| (k as f64 * 0.61).sin()).collect();
+        let v: Vec<f64> = (0..72).map(|k| (k as f64 * 0.29).cos()).collect();
+        let run = |avx2: bool| {
+            let mut out = vec![0.0; 3 * a.len()];
+            let mut ledger = Vec::new();
+            let each = |s: usize, e: f64, p: f64| ledger.push((s, e.to_bits(), p.to_bits()));
+            if avx2 {
+                // SAFETY: the CPU has AVX2 (checked above).
+                unsafe { spring_pass_avx2::<true>(&a, 0, &x, &v, &mut out, each) };
+            } else {
+                spring_pass_lanes::<true>(&a, 0, &x, &v, &mut out, each);
+            }
+            let bits: Vec<u64> = out.iter().map(|f| f.to_bits()).collect();
+            (bits, ledger)
+        };
+        let baseline = run(false);
+        assert_eq!(baseline.1.len(), 24);
+        assert_eq!(baseline, run(true));
     }
 }
