@@ -12,7 +12,8 @@ pub const MAX_TETHERS_PER_PARTICLE: usize = 4;
 /// "Kernels: XPBD and tethers").
 pub const TETHER_SPLIT_MIN_PARTICLES: usize = 4096;
 
-/// Tethers solved together: gathered, solved lanes at a time, then scattered.
+/// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
+/// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
 const LANES: usize = 8;
 
 /// Every free particle's tethers, slot by slot: slot `k` holds each free particle's `k`-th
@@ -185,17 +186,17 @@ impl Tethers {
                 d[k][t] = xik - xpk;
             }
         }
-        let mut out = [[0.0; LANES]; 3];
+        // Length and scale of every lane first (packed sqrt and division), then the select.
+        let (mut l, mut scale) = ([0.0; LANES], [0.0; LANES]);
         for t in 0..LANES {
-            let l = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
-            let scale = rest[t] / l;
-            let taut = l > rest[t];
-            for k in 0..3 {
-                out[k][t] = if taut {
-                    xp[k][t] + scale * d[k][t]
-                } else {
-                    xi[k][t]
-                };
+            l[t] = (d[0][t] * d[0][t] + d[1][t] * d[1][t] + d[2][t] * d[2][t]).sqrt();
+            scale[t] = rest[t] / l[t];
+        }
+        let mut out = [[0.0; LANES]; 3];
+        for k in 0..3 {
+            for t in 0..LANES {
+                let projected = xp[k][t] + scale[t] * d[k][t];
+                out[k][t] = if l[t] > rest[t] { projected } else { xi[k][t] };
             }
         }
         for t in 0..LANES {

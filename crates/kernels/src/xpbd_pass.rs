@@ -14,7 +14,8 @@ pub const COINCIDENT: f64 = 1e-12;
 /// "Kernels: XPBD and tethers").
 pub const XPBD_SPLIT_MIN_CONSTRAINTS: usize = 1024;
 
-/// Constraints solved together: gathered, solved lanes at a time, then scattered.
+/// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
+/// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
 const LANES: usize = 8;
 
 /// XPBD's distance constraints in structure-of-arrays order: constraint `s` keeps particles
@@ -270,8 +271,11 @@ impl XpbdConstraints {
                 // SAFETY: `check_lengths` bounds every index; a colour's constraints share
                 // no particle, so no other thread touches a or b.
                 let (xa, xb) = unsafe { (x.get(a + k), x.get(b + k)) };
+                // SAFETY: `check_lengths` bounds `x_prev` as `x`.
+                let (pa, pb) =
+                    unsafe { (*x_prev.get_unchecked(a + k), *x_prev.get_unchecked(b + k)) };
                 d[k][t] = xa - xb;
-                r[k][t] = (xa - x_prev[a + k]) - (xb - x_prev[b + k]);
+                r[k][t] = (xa - pa) - (xb - pb);
             }
         }
         let (rest, inv_k) = (&self.rest_length[start..end], &self.inv_k[start..end]);
