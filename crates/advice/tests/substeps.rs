@@ -62,10 +62,10 @@ fn more_substeps_than_max_substeps_is_too_many_at_once_without_a_cost() {
     assert!(costed.cost_per_simulated_second.is_some(), "{costed:?}");
 }
 
-/// docs/advice.md: on cloth-16 XPBD's limit is measured (linear theory says none), 1.86e-3 s
-/// stable, which gives it 10 substeps a 1/60 s frame.
+/// docs/advice.md: on cloth-16 XPBD's limit (in its default, coloured order) is measured
+/// (linear theory says none), 1.534e-3 s stable, which gives it 13 substeps a 1/60 s frame.
 #[test]
-fn xpbd_on_cloth_16_gets_ten_substeps_from_its_measured_limit() {
+fn xpbd_on_cloth_16_gets_thirteen_substeps_from_its_measured_limit() {
     use timestep_advice::{advise_with, AdviceOptions, LimitSource};
     let scene = timestep_scenes::builtin("cloth-16").unwrap();
     let xpbd = vec![timestep_integrators::by_name("xpbd").unwrap()];
@@ -73,6 +73,6 @@ fn xpbd_on_cloth_16_gets_ten_substeps_from_its_measured_limit() {
     let c = &advice.candidates[0];
     assert_eq!(c.limit_source(), LimitSource::Measured, "{c:?}");
     let limit = c.limit_used().value().unwrap();
-    assert!((limit / 1.86e-3 - 1.0).abs() < 0.01, "{c:?}");
-    assert_eq!(c.substeps, 10, "{c:?}");
+    assert!((limit / 1.534e-3 - 1.0).abs() < 0.01, "{c:?}");
+    assert_eq!(c.substeps, 13, "{c:?}");
 }

@@ -31,10 +31,11 @@ pub struct Xpbd {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum ConstraintOrder {
     /// The scene's order (for `cloth-N`, the generator's).
-    #[default]
     Scene,
     /// Greedy colours (`docs/methods.md`, "XPBD", "Coloured order"): colour 0, 1, ..., each
-    /// colour in scene order; a colour's constraints are independent.
+    /// colour in scene order; a colour's constraints are independent. The default: the
+    /// better frame-budget entries at equal CPU on cloth-32 and cloth-64.
+    #[default]
     Coloured,
 }
 
@@ -52,7 +53,7 @@ impl ConstraintOrder {
 }
 
 /// XPBD's default constraint order: the one place to change it.
-pub const DEFAULT_XPBD_ORDER: ConstraintOrder = ConstraintOrder::Scene;
+pub const DEFAULT_XPBD_ORDER: ConstraintOrder = ConstraintOrder::Coloured;
 
 impl Default for Xpbd {
     fn default() -> Self {

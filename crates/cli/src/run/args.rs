@@ -105,7 +105,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "SLACK", allow_hyphen_values = true,
         value_parser = Checked(Check::TetherSlack))]
     pub(crate) tethers: Option<f64>,
-    /// xpbd only: the order of the constraints in a pass: scene or coloured (default scene);
+    /// xpbd only: the order of the constraints in a pass: scene or coloured (default coloured);
     /// see docs/methods.md, "XPBD", "Coloured order".
     #[arg(long, value_enum)]
     pub(crate) order: Option<OrderArg>,

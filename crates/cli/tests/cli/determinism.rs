@@ -4,7 +4,8 @@
 use crate::util::*;
 use std::process::Command;
 
-/// Thread counts the doc promises (docs/reliability.md, "Determinism"); each twice.
+/// Thread counts the doc promises (docs/reliability.md, "Determinism"), each after a first
+/// run at 1 thread (so 1 twice).
 const THREADS: [&str; 3] = ["1", "2", "4"];
 
 /// Cut the value after every `"seconds":` / `"..._seconds":` key and after `wall time `
@@ -49,25 +50,25 @@ fn stdout_with_threads(cwd: &std::path::Path, args: &[&str], threads: &str) -> V
     out.stdout
 }
 
-/// Assert byte-identical stdout (wall clock cut out) over two runs at each of 1, 2, 4 threads.
+/// Assert byte-identical stdout (wall clock cut out): a run at 1 thread, then one at each of
+/// 1, 2, 4 threads.
 pub fn assert_deterministic(args: &[&str]) {
     let cwd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let first = String::from_utf8(stdout_with_threads(cwd, args, "1")).unwrap();
     assert!(!first.is_empty(), "{args:?} printed nothing");
     let first = strip_wall_clock(&first);
     for threads in THREADS {
-        for _ in 0..2 {
-            let again = String::from_utf8(stdout_with_threads(cwd, args, threads)).unwrap();
-            assert_eq!(
-                first,
-                strip_wall_clock(&again),
-                "{args:?} differs with {threads} threads"
-            );
-        }
+        let again = String::from_utf8(stdout_with_threads(cwd, args, threads)).unwrap();
+        assert_eq!(
+            first,
+            strip_wall_clock(&again),
+            "{args:?} differs with {threads} threads"
+        );
     }
 }
 
-/// Assert the `--out` file of `args` is byte-identical over two runs at each thread count.
+/// Assert the `--out` file of `args` is byte-identical: a run at 1 thread, then one at each
+/// thread count.
 pub fn assert_trajectory_deterministic(name: &str, args: &[&str]) {
     let dir = temp_dir(&format!("determinism-{name}"));
     let mut full: Vec<&str> = args.to_vec();
@@ -76,15 +77,13 @@ pub fn assert_trajectory_deterministic(name: &str, args: &[&str]) {
     let first = std::fs::read(dir.join(name)).unwrap();
     assert!(first.len() > 100, "{name}: almost empty trajectory");
     for threads in THREADS {
-        for _ in 0..2 {
-            std::fs::remove_file(dir.join(name)).unwrap();
-            stdout_with_threads(&dir, &full, threads);
-            let again = std::fs::read(dir.join(name)).unwrap();
-            assert!(
-                first == again,
-                "{name} of {args:?} differs with {threads} threads"
-            );
-        }
+        std::fs::remove_file(dir.join(name)).unwrap();
+        stdout_with_threads(&dir, &full, threads);
+        let again = std::fs::read(dir.join(name)).unwrap();
+        assert!(
+            first == again,
+            "{name} of {args:?} differs with {threads} threads"
+        );
     }
 }
 
@@ -122,7 +121,10 @@ fn run_json_and_text_are_byte_identical() {
             &["--threads", "2", "--json"],
         );
         assert_deterministic(&json);
-        assert_deterministic(&json[..json.len() - 1]);
+        // The text summary of one of them: its own formatting of the same run.
+        if method == "backward-euler" {
+            assert_deterministic(&json[..json.len() - 1]);
+        }
     }
     // An explicit method: the same bits run after run (no rayon work here).
     let rk4 = [

@@ -17,8 +17,14 @@ fn xpbd(extra: &[&str]) -> serde_json::Value {
 fn tethers_and_order_are_in_the_json() {
     let plain = xpbd(&[]);
     assert!(plain["tethers"].is_null(), "{plain}");
-    assert_eq!(plain["order"], "scene");
+    assert_eq!(plain["order"], "coloured", "the default order");
     assert!(plain["threads"].is_null(), "the default pool: {plain}");
+    let scene = xpbd(&["--order", "scene"]);
+    assert_eq!(scene["order"], "scene");
+    assert_ne!(
+        scene["final_x"], plain["final_x"],
+        "scene order is another Gauss-Seidel order"
+    );
     let tethered = xpbd(&["--tethers", "1.05", "--order", "coloured", "--threads", "1"]);
     assert_eq!(tethered["tethers"], 1.05);
     assert_eq!(tethered["order"], "coloured");

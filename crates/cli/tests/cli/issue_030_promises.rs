@@ -34,8 +34,8 @@ fn xpbd_on_cloth_16_fails_the_energy_test_at_one_substep_a_frame() {
     let limit = dt_limit("xpbd");
     assert_eq!(limit["dt_predicted"], "inf", "{limit}");
     let measured = limit["dt_measured"].as_f64().unwrap();
-    assert!((measured / 1.88e-3 - 1.0).abs() < 0.005, "{limit}");
-    assert_eq!((1.0 / 60.0 / measured).ceil(), 9.0, "{limit}");
+    assert!((measured / 1.54e-3 - 1.0).abs() < 0.005, "{limit}");
+    assert_eq!((1.0 / 60.0 / measured).ceil(), 11.0, "{limit}");
 }
 
 /// docs/methods.md and docs/advice.md: projective dynamics has no dt limit on cloth-16, predicted

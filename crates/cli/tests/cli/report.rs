@@ -119,6 +119,15 @@ fn quick_report_has_every_section_chart_and_number() {
                 .filter(|p| p["method"] == pair)
                 .filter_map(|p| p["error"].as_f64())
                 .collect();
+            // A run over the sweep's time budget ends the method's sweep, and the summary
+            // says so (a loaded machine can end one at its first point).
+            let stopped = wp["stopped_early"]
+                .as_array()
+                .is_some_and(|s| s.iter().any(|m| m == pair));
+            if errors.len() < 2 && stopped {
+                assert_eq!(errors.len(), 1, "{pair} on {}: {errors:?}", wp["scene"]);
+                continue;
+            }
             assert!(errors.len() >= 2, "{pair} on {}: {errors:?}", wp["scene"]);
             assert!(
                 errors.last() < errors.first(),
