@@ -25,8 +25,10 @@ fn tethers_and_order_are_in_the_json() {
         scene["final_x"], plain["final_x"],
         "scene order is another Gauss-Seidel order"
     );
-    let tethered = xpbd(&["--tethers", "1.05", "--order", "coloured", "--threads", "1"]);
-    assert_eq!(tethered["tethers"], 1.05);
+    // Slack 1: taut in the initial pose, so the first stretch projects (at 1.05 the 0.1 s
+    // run never reaches the slack and the bits are plain xpbd's).
+    let tethered = xpbd(&["--tethers", "1", "--order", "coloured", "--threads", "1"]);
+    assert_eq!(tethered["tethers"], 1.0);
     assert_eq!(tethered["order"], "coloured");
     assert_eq!(tethered["threads"], 1);
     assert_ne!(
