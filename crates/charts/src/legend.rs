@@ -113,13 +113,20 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
 /// For each curve, the last later curve identical to it within `tol` per axis (drawn over
 /// it, so it hides it), or `None`. Empty curves hide nothing and are hidden by nothing.
 pub(crate) fn hidden_under(curves: &[Vec<(f64, f64)>], tol: (f64, f64)) -> Vec<Option<usize>> {
-    let same = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+    hidden_under_by(curves, |a, b| {
         !a.is_empty()
             && a.len() == b.len()
             && a.iter()
                 .zip(b)
                 .all(|(p, q)| (p.0 - q.0).abs() <= tol.0 && (p.1 - q.1).abs() <= tol.1)
-    };
+    })
+}
+
+/// [`hidden_under`] with its own test of "`b` covers `a`".
+pub(crate) fn hidden_under_by(
+    curves: &[Vec<(f64, f64)>],
+    same: impl Fn(&[(f64, f64)], &[(f64, f64)]) -> bool,
+) -> Vec<Option<usize>> {
     (0..curves.len())
         .map(|i| {
             (i + 1..curves.len())

@@ -2,7 +2,7 @@
 //! to the right of the plot.
 use crate::error::ChartError;
 use crate::layout::{Layout, PixelBox};
-use crate::legend::{draw_legend, hidden_under, legend_width, LegendEntry, Swatch};
+use crate::legend::{draw_legend, hidden_under_by, legend_width, LegendEntry, Swatch};
 use crate::look::{draw_line, draw_marker, Look};
 use crate::marks::spread;
 use crate::style::{captioned, palette, DASH, LABEL, MARGIN, REFERENCE_COLOR};
@@ -75,15 +75,30 @@ fn segments(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64
     out
 }
 
-/// The legend entries: one per line; a line that a later line covers (identical within 2 px
-/// on each axis of a plot `px` pixels large) says which one hides it.
+/// The legend entries: one per line; a line that a later line covers says which one hides it.
+/// Covered: the same number of drawn points (those inside the window), each within 2 px of
+/// the later line's segments next to the same point, on a plot `px` pixels large. Two runs
+/// that leave the window at the same step (both diverged) hide one another as drawn, whatever
+/// they do outside it.
 fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64), px: (f64, f64)) -> Vec<LegendEntry> {
-    let curves: Vec<Vec<(f64, f64)>> = chart.lines.iter().map(|l| l.points.clone()).collect();
-    let tol = (
-        2.0 * (x.1 - x.0).abs() / px.0,
-        2.0 * (y.1 - y.0).abs() / px.1,
-    );
-    let hidden = hidden_under(&curves, tol);
+    let to_px = |&(a, b): &(f64, f64)| {
+        (
+            (a - x.0) / (x.1 - x.0) * px.0,
+            (b - y.0) / (y.1 - y.0) * px.1,
+        )
+    };
+    let curves: Vec<Vec<(f64, f64)>> = chart
+        .lines
+        .iter()
+        .map(|l| {
+            segments(&l.points, x, y)
+                .concat()
+                .iter()
+                .map(to_px)
+                .collect()
+        })
+        .collect();
+    let hidden = hidden_under_by(&curves, |a, b| covered(a, b, 2.0));
     chart
         .lines
         .iter()
@@ -99,6 +114,26 @@ fn entries(chart: &LineChart, x: (f64, f64), y: (f64, f64), px: (f64, f64)) -> V
             note: under.map(|j| format!("hidden under {}", chart.lines[j].name)),
         })
         .collect()
+}
+
+/// Every point of `a` lies within `tol` of `b`'s segment before or after the same index
+/// (`a` and `b` of one length, not empty).
+fn covered(a: &[(f64, f64)], b: &[(f64, f64)], tol: f64) -> bool {
+    let near = |p: (f64, f64), q: (f64, f64), r: (f64, f64)| {
+        let (dx, dy) = (r.0 - q.0, r.1 - q.1);
+        let len2 = dx * dx + dy * dy;
+        let s = if len2 > 0.0 {
+            (((p.0 - q.0) * dx + (p.1 - q.1) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.0 - q.0 - s * dx).hypot(p.1 - q.1 - s * dy) <= tol
+    };
+    !a.is_empty()
+        && a.len() == b.len()
+        && a.iter().enumerate().all(|(k, &p)| {
+            near(p, b[k.saturating_sub(1)], b[k]) || near(p, b[k], b[(k + 1).min(b.len() - 1)])
+        })
 }
 
 fn line_color(line: &ChartLine) -> RGBColor {

@@ -126,6 +126,30 @@ fn a_curve_hidden_under_an_identical_one_says_so_in_the_legend() {
 }
 
 #[test]
+fn runs_that_leave_the_window_together_are_hidden_as_drawn() {
+    // Two runs on the same circle that blow up at the same step, to different values far
+    // outside the window (as heun and midpoint on the chain ledger): what is drawn is one
+    // line, so the first says it is under the second; a third leaves a step later and is seen.
+    let diverging = |after: f64, from: usize| -> Vec<(f64, f64)> {
+        let mut c = circle(1.0);
+        for (k, p) in c.iter_mut().enumerate().skip(from) {
+            p.1 = after * (k - from + 1) as f64;
+        }
+        c
+    };
+    let file = path("hidden-diverged.svg");
+    let chart = lines_chart(vec![
+        line("heun", 2, diverging(1e3, 150), false),
+        line("midpoint", 3, diverging(1e9, 150), false),
+        line("forward-euler", 0, diverging(1e3, 151), false),
+    ]);
+    plot_lines(&file, &chart).unwrap();
+    let svg = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(svg.matches("hidden under").count(), 1, "{svg}");
+    assert!(svg.contains("hidden under midpoint"), "{svg}");
+}
+
+#[test]
 fn a_reference_line_is_dashed_in_the_reference_colour() {
     let file = path("reference.svg");
     let chart = lines_chart(vec![
