@@ -94,3 +94,28 @@ fn the_ledger_charts_say_which_curve_hides_which() {
     let chart = format!("ledger-numerical-{}.svg", plan.cloth);
     assert_hidden_under(&chart, "backward-euler", "projective-dynamics");
 }
+
+/// The first sentence of a section's first paragraph.
+fn first_sentence(id: &str) -> String {
+    let html = section(id);
+    let p = &html[html.find("<p>").expect("a paragraph") + 3..];
+    p[..p.find(". ").or_else(|| p.find("</p>")).unwrap() + 1].to_string()
+}
+
+#[test]
+fn sections_without_the_pairs_say_so_first() {
+    let fixed = timestep_integrators::registry().len();
+    let pairs = timestep_integrators::pair_names();
+    assert!(fixed > 0 && !pairs.is_empty());
+    for id in ["energy", "failures", "ledger"] {
+        let first = first_sentence(id);
+        assert!(
+            first.starts_with(&format!("The {fixed} fixed-step methods; the pairs")),
+            "{id}: {first}"
+        );
+        assert!(first.contains("choose their own steps"), "{id}: {first}");
+        for p in &pairs {
+            assert!(first.contains(p), "{id}: {first} does not name {p}");
+        }
+    }
+}

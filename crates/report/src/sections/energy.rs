@@ -246,13 +246,14 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
 
 /// The energy section: each scene's chart and its table of energies per method.
 fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Section {
-    let mut html = String::from(
-        "<p>Total energy against time for every method at one common dt. Undamped scenes \
+    let mut html = format!(
+        "<p>{} Total energy against time for each of them at one common dt. Undamped scenes \
          keep their energy exactly, so every change is the integrator's: forward Euler \
          grows it (by <code>1 + (w dt)^2</code> per step on the oscillator), backward Euler \
          and BDF2 damp it, the symplectic methods (symplectic Euler, velocity Verlet) and \
          implicit midpoint keep it within a bounded oscillation. A cross marks the step \
          where a run met the divergence rule (energy above 10 energy scales, or non-finite).</p>\n",
+        ctx.fixed_step_methods()
     );
     for c in charts {
         html.push_str(&figure(

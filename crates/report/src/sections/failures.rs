@@ -171,10 +171,11 @@ fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
         .map(|r| r.method)
         .collect();
     let mut html = format!(
-        "<p>Every method on <code>{name}</code> at the animation step dt = 1/60 s = {} s, \
+        "<p>{} Each on <code>{name}</code> at the animation step dt = 1/60 s = {} s, \
          compared with the measured limits of the stable-dt table. Diverged: {}. Held: {}. \
          Diverged means the energy rose above 10 energy scales, the state became non-finite, \
          or an implicit step failed for good.</p>\n",
+        ctx.fixed_step_methods(),
         format_number(dt),
         if failed.is_empty() {
             "none".to_string()

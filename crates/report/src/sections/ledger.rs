@@ -142,14 +142,15 @@ fn ledger_html(ctx: &Context, ledger: &SceneLedger) -> String {
 
 /// The ledger of every method on the chain and the cloth.
 pub fn build(ctx: &Context, limits: &Limits) -> Result<(Vec<SceneLedger>, Section), ReportError> {
-    let mut html = String::from(
-        "<p>The change of total energy over each step, split in two: the work of the physical \
+    let mut html = format!(
+        "<p>{} For each, the change of total energy over each step, split in two: the work of the physical \
          damping forces (spring damping, drag; the integral of <code>F_damp . v</code> over the \
          step by a quadrature of the method's order: trapezoid for order &le; 2, endpoint \
          Hermite for RK4) and the rest, which the integrator removed (negative) or injected \
          (positive). <code>energy change = numerical change - physical loss</code>. \
          A good method for animation has a numerical part small beside the physical one. \
          Formulas: docs/report.md.</p>\n",
+        ctx.fixed_step_methods()
     );
     let mut summary = Vec::new();
     for name in [ctx.plan.chain, ctx.plan.cloth] {

@@ -57,6 +57,16 @@ impl Context<'_> {
         timestep_stability::method_look(method)
     }
 
+    /// The opening sentence of a section that runs the registry's methods only: how many,
+    /// and that the error-controlled pairs are left out (they choose their own steps).
+    pub fn fixed_step_methods(&self) -> String {
+        format!(
+            "The {} fixed-step methods; the pairs ({}) choose their own steps.",
+            self.methods.len(),
+            timestep_integrators::pair_names().join(", ")
+        )
+    }
+
     /// Path of a file in the report directory.
     pub fn file(&self, name: &str) -> std::path::PathBuf {
         self.out.join(name)
