@@ -11,7 +11,16 @@ pub fn escape(s: &str) -> String {
 
 /// A table with a header row; cells are HTML already (escape text with [`escape`]).
 pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
-    let mut h = String::from("<table>\n<thead><tr>");
+    captioned_table("", header, rows)
+}
+
+/// [`table`] with a caption (plain text; none when empty).
+pub fn captioned_table(caption: &str, header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut h = String::from("<table>\n");
+    if !caption.is_empty() {
+        let _ = writeln!(h, "<caption>{}</caption>", escape(caption));
+    }
+    h.push_str("<thead><tr>");
     for c in header {
         let _ = write!(h, "<th>{}</th>", escape(c));
     }

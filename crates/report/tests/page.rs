@@ -119,3 +119,129 @@ fn sections_without_the_pairs_say_so_first() {
         }
     }
 }
+
+/// The `<table>`s of an HTML text, each as (caption, body text without `<code>` cells).
+fn tables(html: &str) -> Vec<(String, String)> {
+    let between = |s: &str, open: &str, close: &str| -> Option<String> {
+        let a = s.find(open)? + open.len();
+        Some(s[a..a + s[a..].find(close)?].to_string())
+    };
+    html.split("<table>")
+        .skip(1)
+        .map(|t| {
+            let t = &t[..t.find("</table>").expect("table ends")];
+            let caption = between(t, "<caption>", "</caption>").unwrap_or_default();
+            let mut body = between(t, "<tbody>", "</tbody>").expect("a body");
+            while let Some(a) = body.find("<code>") {
+                let b = body[a..].find("</code>").expect("code ends") + a;
+                body.replace_range(a..b + 7, " ");
+            }
+            (caption, body)
+        })
+        .collect()
+}
+
+/// The numbers of a text: tokens of digits, `.`, `e` and a leading `-` that stand alone (not
+/// inside a name such as `rk4` or `cloth-6`).
+fn numbers(text: &str) -> Vec<String> {
+    let chars: Vec<char> = text.chars().collect();
+    let glued = |c: char| c.is_alphanumeric() || c == '_' || c == '.' || c == '-';
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < chars.len() {
+        let start_ok = k == 0 || !glued(chars[k - 1]);
+        let digit_at = |i: usize| chars.get(i).is_some_and(char::is_ascii_digit);
+        let begins = digit_at(k) || (chars[k] == '-' && digit_at(k + 1));
+        if !(start_ok && begins) {
+            k += 1;
+            continue;
+        }
+        let mut end = k + 1;
+        while end < chars.len()
+            && (chars[end].is_ascii_digit()
+                || chars[end] == '.'
+                || (chars[end] == 'e' && (digit_at(end + 1) || chars.get(end + 1) == Some(&'-')))
+                || (chars[end] == '-' && chars[end - 1] == 'e'))
+        {
+            end += 1;
+        }
+        if end == chars.len() || !chars[end].is_alphanumeric() {
+            out.push(chars[k..end].iter().collect());
+        }
+        k = end;
+    }
+    out
+}
+
+#[test]
+fn every_table_uses_one_number_format() {
+    let page = read("index.html");
+    let all = tables(&page);
+    assert!(all.len() >= 10, "{} tables", all.len());
+    for (caption, body) in &all {
+        let tokens = numbers(body);
+        let scientific: Vec<&String> = tokens.iter().filter(|t| t.contains('e')).collect();
+        let plain: Vec<&String> = tokens
+            .iter()
+            .filter(|t| t.contains('.') && !t.contains('e'))
+            .collect();
+        assert!(
+            scientific.is_empty() || plain.is_empty(),
+            "a table ({caption}) mixes {:?} with {:?}",
+            &scientific[..scientific.len().min(3)],
+            &plain[..plain.len().min(3)]
+        );
+        // Scientific only where plain would not do: magnitudes over 1e3 apart or out of
+        // plain range.
+        if !scientific.is_empty() {
+            let mags: Vec<f64> = tokens
+                .iter()
+                .map(|t| t.parse::<f64>().unwrap().abs())
+                .filter(|a| *a > 0.0)
+                .collect();
+            let (lo, hi) = mags
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(l, h), a| (l.min(*a), h.max(*a)));
+            assert!(
+                hi > 1e3 * lo || lo < 1e-3 || hi >= 1e4,
+                "a scientific table ({caption}) of numbers from {lo} to {hi}"
+            );
+        }
+    }
+}
+
+#[test]
+fn energies_within_round_off_of_zero_print_as_zero_and_say_the_bound() {
+    let plan = Plan::quick();
+    for (id, scenes) in [
+        ("energy", vec!["oscillator", "pendulum"]),
+        ("failures", vec![plan.cloth]),
+        ("ledger", vec![plan.chain, plan.cloth]),
+    ] {
+        let found = tables(&section(id));
+        assert_eq!(found.len(), scenes.len(), "{id}");
+        for ((caption, body), name) in found.iter().zip(scenes) {
+            let scale = timestep_scenes::builtin(name).unwrap().energy_scale();
+            let bound: f64 = caption
+                .split_once("within ")
+                .and_then(|(_, rest)| rest.split_once(" J of zero print as 0"))
+                .unwrap_or_else(|| panic!("{id}, {name}: caption {caption:?} states no bound"))
+                .0
+                .parse()
+                .unwrap();
+            // Round-off of the scene's energies: a few epsilons of its scale, far below it.
+            assert!(
+                bound >= f64::EPSILON * scale && bound <= 1e-12 * scale,
+                "{id}, {name}: {bound} J against a scale of {scale} J"
+            );
+            assert_eq!(caption.matches(" J of zero").count(), 1, "{caption}");
+            for t in numbers(body) {
+                let x: f64 = t.parse().unwrap();
+                assert!(
+                    x == 0.0 || x.abs() > bound,
+                    "{id}, {name}: {t} J is round-off"
+                );
+            }
+        }
+    }
+}

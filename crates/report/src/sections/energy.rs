@@ -1,7 +1,7 @@
 //! Energy against time on `oscillator` and `pendulum`, and the phase portrait of `oscillator`.
 use super::{scene, Context, Section};
-use crate::html::{command, dt_flag, escape, figure, run_command, table};
-use crate::numbers::format_number;
+use crate::html::{captioned_table, command, dt_flag, escape, figure, run_command, table};
+use crate::numbers::{format_number, RoundOff, TableFormat};
 use crate::runs::{trace, Trace};
 use crate::ReportError;
 use rayon::prelude::*;
@@ -175,7 +175,7 @@ fn energy_chart(
 pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section; 2]), ReportError> {
     let (osc, osc_traces) = energy_chart(ctx, "oscillator", ctx.plan.oscillator_dt)?;
     let (pen, _) = energy_chart(ctx, "pendulum", ctx.plan.pendulum_dt)?;
-    let energy = energy_section(ctx, [&osc, &pen]);
+    let energy = energy_section(ctx, [&osc, &pen])?;
     // Phase portrait: particle 1's (x, v_x) on the oscillator, beside the exact unit circle.
     let mut lines = Vec::new();
     let mut runs = Vec::new();
@@ -245,7 +245,7 @@ pub fn build(ctx: &Context) -> Result<(Vec<EnergyChart>, PhaseSummary, [Section;
 }
 
 /// The energy section: each scene's chart and its table of energies per method.
-fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Section {
+fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Result<Section, ReportError> {
     let mut html = format!(
         "<p>{} Total energy against time for each of them at one common dt. Undamped scenes \
          keep their energy exactly, so every change is the integrator's: forward Euler \
@@ -264,20 +264,30 @@ fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Section {
                 format_number(c.dt)
             ),
         ));
+        let round_off = RoundOff {
+            energy_scale: scene(c.scene)?.energy_scale(),
+        };
+        let energy = |x: f64| round_off.apply(x);
+        let f = TableFormat::of(
+            c.runs
+                .iter()
+                .flat_map(|r| [energy(r.energy_initial), energy(r.energy_final)]),
+        );
         let rows: Vec<Vec<String>> = c
             .runs
             .iter()
             .map(|r| {
                 vec![
                     escape(r.method),
-                    format_number(r.energy_initial),
-                    format_number(r.energy_final),
+                    f.text(energy(r.energy_initial)),
+                    f.text(energy(r.energy_final)),
                     r.diverged_step.map_or("-".into(), |k| k.to_string()),
                     run_command(c.scene, r.method, ctx.plan_dt(c.scene)),
                 ]
             })
             .collect();
-        html.push_str(&table(
+        html.push_str(&captioned_table(
+            &round_off.caption(),
             &[
                 "method",
                 "energy at t = 0 (J)",
@@ -288,11 +298,11 @@ fn energy_section(ctx: &Context, charts: [&EnergyChart; 2]) -> Section {
             &rows,
         ));
     }
-    Section {
+    Ok(Section {
         id: "energy",
         title: "Energy against time".into(),
         html,
-    }
+    })
 }
 
 /// The phase-portrait section: its chart at `dt` (s) and the final radius per method.
@@ -309,9 +319,10 @@ fn phase_section(ctx: &Context, dt: f64, chart_file: &str, runs: &[PhaseRun]) ->
         chart_file,
         "oscillator: velocity v (m/s) against position x (m)",
     ));
+    let f = TableFormat::of(runs.iter().map(|r| r.radius_final));
     let rows: Vec<Vec<String>> = runs
         .iter()
-        .map(|r| vec![escape(r.method), format_number(r.radius_final)])
+        .map(|r| vec![escape(r.method), f.text(r.radius_final)])
         .collect();
     html.push_str(&table(&["method", "radius at t = 10 s (m)"], &rows));
     html.push_str(&command(&format!(

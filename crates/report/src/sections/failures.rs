@@ -1,8 +1,8 @@
 //! Where methods fail: the cloth at dt = 1/60 s, and a stiff spring that sets the step.
 use super::energy::{all_methods, energy_lines, energy_window};
 use super::{scene, Context, Section};
-use crate::html::{command, escape, figure, run_command, table};
-use crate::numbers::{format_number, LimitValue};
+use crate::html::{captioned_table, command, escape, figure, run_command};
+use crate::numbers::{format_number, LimitValue, RoundOff, TableFormat};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_charts::{plot_lines, LineChart};
@@ -112,7 +112,10 @@ pub fn build(ctx: &Context) -> Result<(FailureSummary, Section), ReportError> {
     )?;
     let rows = failure_rows(&traces);
     let stiff = stiff_spring(name)?;
-    let mut html = failures_html(ctx, &rows, chart);
+    let round_off = RoundOff {
+        energy_scale: s.energy_scale(),
+    };
+    let mut html = failures_html(ctx, &rows, chart, round_off);
     html.push_str(&stiff_spring_html(name, &stiff));
     html.push_str(&command(&format!(
         "timestep report{} (this section); timestep dt-limit --scene FILE.toml on a scene file with that spring's k",
@@ -157,7 +160,7 @@ fn failure_rows(traces: &[crate::runs::Trace]) -> Vec<FailureRow> {
 }
 
 /// The section's text, energy chart and table of failures.
-fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
+fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str, round_off: RoundOff) -> String {
     let name = ctx.plan.cloth;
     let dt = ctx.plan.frame_dt;
     let failed: Vec<&str> = rows
@@ -192,6 +195,7 @@ fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
         chart,
         &format!("{name}: total energy (J) against time (s) at dt = 1/60 s"),
     ));
+    let f = TableFormat::of(rows.iter().map(|r| round_off.apply(r.energy_max)));
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -199,12 +203,13 @@ fn failures_html(ctx: &Context, rows: &[FailureRow], chart: &str) -> String {
                 escape(r.method),
                 r.diverged_step.map_or("-".into(), |k| k.to_string()),
                 r.reason.to_string(),
-                format_number(r.energy_max),
+                f.text(round_off.apply(r.energy_max)),
                 run_command(name, r.method, dt),
             ]
         })
         .collect();
-    html.push_str(&table(
+    html.push_str(&captioned_table(
+        &round_off.caption(),
         &[
             "method",
             "diverged at step",

@@ -3,7 +3,7 @@
 //! of CPU per 60 fps frame (docs/benchmarks.md, "Frame budget").
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::format_number;
+use crate::numbers::TableFormat;
 use crate::ReportError;
 use serde::Serialize;
 use timestep_precision::{
@@ -49,8 +49,8 @@ fn row(e: &BudgetEntry) -> BudgetRow {
     }
 }
 
-fn text(x: Option<f64>) -> String {
-    x.map_or("-".into(), format_number)
+fn text(f: TableFormat, x: Option<f64>) -> String {
+    x.map_or("-".into(), |x| f.text(x))
 }
 
 /// The verdict table: one row per budget, the winner, then each method's best.
@@ -62,6 +62,12 @@ fn verdict_table(t: &FrameBudget) -> String {
         .collect();
     let mut header = vec!["budget (ms/frame)", "winner (lowest error at 0.5 s)"];
     header.extend(methods.iter().copied());
+    let f = TableFormat::of(
+        t.budgets
+            .iter()
+            .flat_map(|b| b.best.iter())
+            .filter_map(|m| m.entry.as_ref().and_then(|e| row(e).error)),
+    );
     let rows: Vec<Vec<String>> = t
         .budgets
         .iter()
@@ -73,7 +79,7 @@ fn verdict_table(t: &FrameBudget) -> String {
             cells.extend(b.best.iter().map(|m| {
                 m.entry.as_ref().map_or("-".into(), |e| {
                     let r = row(e);
-                    format!("{} ({} m)", escape(&r.label), text(r.error))
+                    format!("{} ({} m)", escape(&r.label), text(f, r.error))
                 })
             }));
             cells
@@ -92,15 +98,25 @@ fn entries_table(rows: &[BudgetRow]) -> String {
         "KE ratio (1-2 s)",
         "diverged",
     ];
+    let f = TableFormat::of(rows.iter().flat_map(|r| {
+        [
+            Some(r.ms_per_frame),
+            r.error,
+            Some(r.max_strain),
+            r.kinetic_energy_ratio,
+        ]
+        .into_iter()
+        .flatten()
+    }));
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
             vec![
                 escape(&r.label),
-                format_number(r.ms_per_frame),
-                text(r.error),
-                format_number(r.max_strain),
-                text(r.kinetic_energy_ratio),
+                f.text(r.ms_per_frame),
+                text(f, r.error),
+                f.text(r.max_strain),
+                text(f, r.kinetic_energy_ratio),
                 if r.diverged { "yes" } else { "no" }.into(),
             ]
         })

@@ -2,8 +2,8 @@
 use super::energy::{all_methods, energy_lines, energy_window};
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
-use crate::html::{command, escape, figure, run_command, table};
-use crate::numbers::format_number;
+use crate::html::{captioned_table, command, escape, figure, run_command};
+use crate::numbers::{format_number, RoundOff, TableFormat};
 use crate::runs::Trace;
 use crate::ReportError;
 use serde::Serialize;
@@ -91,12 +91,15 @@ fn scene_ledger(
         numerical_chart,
         rows,
     };
-    let html = ledger_html(ctx, &ledger);
+    let round_off = RoundOff {
+        energy_scale: s.energy_scale(),
+    };
+    let html = ledger_html(ctx, &ledger, round_off);
     Ok((ledger, html))
 }
 
 /// One scene's part of the section: its two charts and its table of totals.
-fn ledger_html(ctx: &Context, ledger: &SceneLedger) -> String {
+fn ledger_html(ctx: &Context, ledger: &SceneLedger, round_off: RoundOff) -> String {
     let (name, dt) = (ledger.scene, ledger.dt);
     let (physical_chart, numerical_chart) = (&ledger.physical_chart, &ledger.numerical_chart);
     let mut html = format!(
@@ -112,21 +115,27 @@ fn ledger_html(ctx: &Context, ledger: &SceneLedger) -> String {
         numerical_chart,
         &format!("{name}: energy change not explained by damping (J) against time (s)"),
     ));
+    let energies = |r: &LedgerRow| {
+        [r.energy_change, r.physical_loss, r.numerical_change].map(|x| round_off.apply(x))
+    };
+    let f = TableFormat::of(ledger.rows.iter().flat_map(energies));
     let cells: Vec<Vec<String>> = ledger
         .rows
         .iter()
         .map(|r| {
+            let [change, physical, numerical] = energies(r).map(|x| f.text(x));
             vec![
                 escape(r.method),
-                format_number(r.energy_change),
-                format_number(r.physical_loss),
-                format_number(r.numerical_change),
+                change,
+                physical,
+                numerical,
                 r.diverged_step.map_or("-".into(), |k| k.to_string()),
                 run_command(name, r.method, dt),
             ]
         })
         .collect();
-    html.push_str(&table(
+    html.push_str(&captioned_table(
+        &round_off.caption(),
         &[
             "method",
             "energy change (J)",

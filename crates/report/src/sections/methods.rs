@@ -2,7 +2,7 @@
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::{format_number, LimitValue};
+use crate::numbers::{format_number, LimitValue, TableFormat};
 use crate::ReportError;
 use serde::Serialize;
 use std::time::Instant;
@@ -110,6 +110,10 @@ fn median_step_seconds(ctx: &Context, m: &dyn Integrator, s: &Scene) -> Result<f
 /// the embedded pairs).
 fn methods_html(ctx: &Context, all: &[&dyn Integrator], rows: &[MethodRow]) -> String {
     let plan = ctx.plan;
+    let f = TableFormat::of(
+        rows.iter()
+            .flat_map(|r| [r.step_seconds, r.stable_dt.value()]),
+    );
     let cells: Vec<Vec<String>> = rows
         .iter()
         .zip(all)
@@ -118,8 +122,8 @@ fn methods_html(ctx: &Context, all: &[&dyn Integrator], rows: &[MethodRow]) -> S
                 escape(r.method),
                 r.order.to_string(),
                 r.kind.to_string(),
-                format_number(r.step_seconds),
-                r.stable_dt.text(),
+                f.text(r.step_seconds),
+                f.limit(r.stable_dt),
                 escape(m.info().description),
             ]
         })

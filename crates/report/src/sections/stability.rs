@@ -1,7 +1,7 @@
 //! Stability: the overlay of every method's regions and the boundary intercepts.
 use super::{Context, Section};
 use crate::html::{command, escape, figure, table};
-use crate::numbers::LimitValue;
+use crate::numbers::{LimitValue, TableFormat};
 use crate::ReportError;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -84,15 +84,13 @@ pub fn build(ctx: &Context) -> Result<(StabilitySummary, Section), ReportError> 
 
 /// The section's text, the overlay and the intercept table.
 fn stability_html(rows: &[InterceptRow]) -> String {
+    let limits = |r: &InterceptRow| [r.real_limit, r.imag_limit, r.oscillator_wdt_limit];
+    let f = TableFormat::of(rows.iter().flat_map(limits).map(LimitValue::value));
     let cells: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
-            vec![
-                escape(r.method),
-                r.real_limit.text(),
-                r.imag_limit.text(),
-                r.oscillator_wdt_limit.text(),
-            ]
+            let [real, imag, wdt] = limits(r).map(|l| f.limit(l));
+            vec![escape(r.method), real, imag, wdt]
         })
         .collect();
     let mut html = String::from(

@@ -1,7 +1,7 @@
 //! The stable dt of each standard scene per method, predicted and measured side by side.
 use super::{scene, Context, Section};
 use crate::html::{command, escape, table};
-use crate::numbers::{format_number, LimitValue};
+use crate::numbers::{format_number, LimitValue, TableFormat};
 use crate::ReportError;
 use serde::Serialize;
 use timestep_stability::{dt_limits, DtLimitReport, Limit};
@@ -95,6 +95,12 @@ fn stable_dt_html(ctx: &Context, summary: &[SceneLimits]) -> String {
     for s in summary {
         header.push(format!("{} predicted / measured (s)", s.scene));
     }
+    let f = TableFormat::of(
+        summary
+            .iter()
+            .flat_map(|s| s.methods.iter())
+            .flat_map(|l| [l.predicted.value(), l.measured.value()]),
+    );
     let rows: Vec<Vec<String>> = ctx
         .methods
         .iter()
@@ -103,7 +109,11 @@ fn stable_dt_html(ctx: &Context, summary: &[SceneLimits]) -> String {
             let mut row = vec![escape(m.info().name)];
             for s in summary {
                 let l = &s.methods[k];
-                row.push(format!("{} / {}", l.predicted.text(), l.measured.text()));
+                row.push(format!(
+                    "{} / {}",
+                    f.limit(l.predicted),
+                    f.limit(l.measured)
+                ));
             }
             row
         })

@@ -3,7 +3,7 @@
 use super::stable_dt::Limits;
 use super::{scene, Context, Section};
 use crate::html::{command, escape, figure, table};
-use crate::numbers::format_number;
+use crate::numbers::{format_number, TableFormat};
 use crate::{Plan, ReportError};
 use serde::Serialize;
 use std::path::Path;
@@ -262,15 +262,16 @@ fn scene_html(s: &SceneWorkPrecision) -> String {
         format_number(s.reference_dt),
         format_number(s.reference_check)
     ));
+    let f = TableFormat::of(s.cheapest.iter().flat_map(|c| [c.level, c.dt, c.seconds]));
     let rows: Vec<Vec<String>> = s
         .cheapest
         .iter()
         .map(|c| {
             vec![
-                format_number(c.level),
+                f.text(c.level),
                 escape(&c.method),
-                format_number(c.dt),
-                format_number(c.seconds),
+                f.text(c.dt),
+                f.text(c.seconds),
                 if c.interpolated {
                     "interpolated"
                 } else {
@@ -290,15 +291,20 @@ fn scene_html(s: &SceneWorkPrecision) -> String {
         ],
         &rows,
     ));
+    let f = TableFormat::of(
+        s.points
+            .iter()
+            .flat_map(|p| [p.dt, p.error.unwrap_or(0.0), p.seconds]),
+    );
     let rows: Vec<Vec<String>> = s
         .points
         .iter()
         .map(|p| {
             vec![
                 escape(&p.method),
-                format_number(p.dt),
-                p.error.map_or("diverged".into(), format_number),
-                format_number(p.seconds),
+                f.text(p.dt),
+                p.error.map_or("diverged".into(), |e| f.text(e)),
+                f.text(p.seconds),
             ]
         })
         .collect();
