@@ -245,3 +245,53 @@ fn energies_within_round_off_of_zero_print_as_zero_and_say_the_bound() {
         }
     }
 }
+
+#[test]
+fn the_replay_names_each_panel_above_it_and_gives_both_commands() {
+    let plan = Plan::quick();
+    let html = section("replay");
+    let summary: serde_json::Value = serde_json::from_str(&read("summary.json")).unwrap();
+    let scenes = summary["replay"]["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), 2);
+    let dt = format!("--dt {:?}", plan.frame_dt);
+    let panels: Vec<&str> = html
+        .split("<figure class=\"replay-panel\"")
+        .skip(1)
+        .collect();
+    assert_eq!(panels.len(), 4);
+    let mut rest = html.as_str();
+    for (k, s) in scenes.iter().enumerate() {
+        let scene = s["scene"].as_str().unwrap();
+        for (r, m) in s["methods"].as_array().unwrap().iter().enumerate() {
+            let m = m.as_str().unwrap();
+            // Above the canvas: the method, its kind and order (from the registry), the step.
+            let panel = panels[2 * k + r];
+            let above = &panel[..panel.find("<canvas").expect("a canvas")];
+            let info = timestep_integrators::by_name(m).unwrap().info();
+            for want in [
+                format!("<b>{m}</b>"),
+                format!("{}, order {}", info.kind.as_str(), info.order),
+                "dt = 1/60 s".to_string(),
+            ] {
+                assert!(above.contains(&want), "{scene}, panel {r}: {above}");
+            }
+        }
+        // After the scene's panels: one Reproduce line with each panel's run and the report.
+        let at = rest
+            .find("<p class=\"cmd\">Reproduce:")
+            .expect("a Reproduce line");
+        let line = &rest[at..at + rest[at..].find("</p>").unwrap()];
+        for m in s["methods"].as_array().unwrap() {
+            let run = format!(
+                "timestep run --scene {scene} --method {} {dt} --out ",
+                m.as_str().unwrap()
+            );
+            assert!(line.contains(&run), "{line} lacks {run}");
+        }
+        assert!(
+            line.contains(&format!("timestep report{} --out", plan.flag())),
+            "{line}"
+        );
+        rest = &rest[at + 1..];
+    }
+}

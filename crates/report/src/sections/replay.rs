@@ -120,7 +120,7 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
         });
     }
     let json = serde_json::json!({ "dt": dt, "scenes": data });
-    let html = replay_html(dt, &summary, &json);
+    let html = replay_html(ctx, &summary, &json)?;
     Ok((
         ReplaySummary {
             dt,
@@ -134,8 +134,26 @@ pub fn build(ctx: &Context) -> Result<(ReplaySummary, Section), ReportError> {
     ))
 }
 
+/// The line above a panel: its method, the method's kind and order, the step and settings.
+fn panel_title(method: &str, dt: f64) -> Result<String, ReportError> {
+    let info = by_name(method)?.info();
+    Ok(format!(
+        "<p class=\"panel-title\"><b>{}</b> ({}, order {}) at dt = 1/60 s = {} s, \
+         default settings</p>",
+        escape(method),
+        info.kind.as_str(),
+        info.order,
+        format_number(dt)
+    ))
+}
+
 /// The section: the two canvases per scene, the frames as JSON and the player script.
-fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> String {
+fn replay_html(
+    ctx: &Context,
+    summary: &[SceneReplay],
+    json: &serde_json::Value,
+) -> Result<String, ReportError> {
+    let dt = ctx.plan.frame_dt;
     let mut html = format!(
         "<p>The cloth and the chain animated at dt = 1/60 s = {} s in real time (one frame per \
          step, 60 frames per second of wall time: frame k shows at k dt), {} on the left, {} \
@@ -162,10 +180,11 @@ fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> St
                 None => "stable".into(),
             };
             html.push_str(&format!(
-                "<figure class=\"replay-panel\" data-frame=\"0\"><canvas width=\"440\" height=\"360\" \
+                "<figure class=\"replay-panel\" data-frame=\"0\">{}<canvas width=\"440\" height=\"360\" \
                  data-scene=\"{k}\" data-run=\"{r}\"></canvas><div><input type=\"range\" min=\"0\" \
                  max=\"{last}\" value=\"0\" aria-label=\"frame of {m} on {scene}\"> <span \
                  class=\"frame\">frame 0 / {last}</span></div><figcaption>{m}: {} frames, {}</figcaption></figure>\n",
+                panel_title(method, dt)?,
                 s.frames[r],
                 fate,
                 m = escape(method),
@@ -174,19 +193,28 @@ fn replay_html(dt: f64, summary: &[SceneReplay], json: &serde_json::Value) -> St
             ));
         }
         html.push_str("</div>\n");
+        let runs: Vec<String> = s
+            .methods
+            .iter()
+            .map(|m| {
+                format!(
+                    "timestep run --scene {scene} --method {m} --dt {} --out {scene}-{m}-frames/frame.obj",
+                    dt_flag(dt),
+                    scene = s.scene
+                )
+            })
+            .collect();
         html.push_str(&command(&format!(
-            "timestep run --scene {} --method {} --dt {} --out {}-frames/frame.obj",
-            s.scene,
-            s.methods[1],
-            dt_flag(dt),
-            s.scene
+            "{} (the frames of each panel); timestep report{} --out DIR (this page)",
+            runs.join("; "),
+            ctx.plan.flag()
         )));
     }
     // `</` cannot appear inside the JSON (numbers and plain names only).
     html.push_str(&format!(
         "<script type=\"application/json\" id=\"replay-data\">{json}</script>\n<script>{SCRIPT}</script>\n"
     ));
-    html
+    Ok(html)
 }
 
 #[cfg(test)]
