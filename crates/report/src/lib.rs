@@ -30,7 +30,7 @@ pub mod sections;
 mod work;
 
 pub use error::ReportError;
-pub use numbers::{format_number, round4, LimitValue};
+pub use numbers::{format_number, round4, LimitValue, RoundOff, TableFormat};
 pub use page::PAGE_WIDTH_PX;
 pub use plan::Plan;
 pub use progress::Progress;

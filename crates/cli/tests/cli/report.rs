@@ -1,7 +1,7 @@
 //! `timestep report --quick`: the page, its sections, its charts and its numbers.
 use crate::util::*;
 use std::path::Path;
-use timestep_report::{format_number, SECTION_IDS};
+use timestep_report::{format_number, TableFormat, SECTION_IDS};
 
 /// Every number in a JSON value.
 fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
@@ -84,14 +84,24 @@ fn quick_report_has_every_section_chart_and_number() {
     pairs_in_tables(&summary, &page);
     doc_references_are_links(&dir, &page);
     cut_short_sweeps_are_named(&summary, &page);
-    // Every number of the summary appears in the page, as the page writes numbers.
+    // Every number of the summary appears in the page, as the page writes numbers: in its
+    // prose form or in one of the two table formats; an energy within round-off of zero
+    // (under 1e-10 J here; each table's caption states its bound) prints as 0.
     let mut all = Vec::new();
     numbers(&summary, &mut all);
     assert!(all.len() > 200, "only {} numbers", all.len());
     let missing: Vec<String> = all
         .iter()
+        .filter(|&&x| x.abs() >= 1e-10)
+        .filter(|&&x| {
+            let texts = [
+                format_number(x),
+                TableFormat::Plain.text(x),
+                TableFormat::Scientific.text(x),
+            ];
+            !texts.iter().any(|t| page.contains(t.as_str()))
+        })
         .map(|&x| format_number(x))
-        .filter(|t| !page.contains(t.as_str()))
         .collect();
     assert!(missing.is_empty(), "numbers not on the page: {missing:?}");
     // No network: no external scripts, styles or images.

@@ -8,7 +8,7 @@
 //! - physical loss, and the physical loss is never negative.
 use crate::util::*;
 use serde_json::Value;
-use timestep_report::format_number;
+use timestep_report::{format_number, TableFormat};
 
 /// One `<section>` of the page: its tables (rows of cell texts, header row first) and the
 /// words of everything outside them.
@@ -100,6 +100,9 @@ fn writes(text: &str, x: f64) -> bool {
     let t = text.trim_end_matches(" m").trim_start_matches('x');
     match t.parse::<f64>() {
         Ok(v) if v == x => true,
+        // An energy within round-off of zero prints as 0 (its table's caption states the
+        // bound, 64 f64 epsilons of the scene's energy scale: far under 1e-10 J here).
+        Ok(v) if v == 0.0 && x.abs() < 1e-10 => true,
         Ok(v) if x.is_finite() && x != 0.0 => (v - x).abs() <= 5e-4 * x.abs(),
         _ => false,
     }
@@ -329,7 +332,12 @@ fn every_number_of_the_summary_is_on_the_page_at_its_place() {
     let mut cheapest_levels = summary.clone();
     for wp in cheapest_levels["work_precision"].as_array_mut().unwrap() {
         for c in wp["cheapest"].as_array_mut().unwrap() {
-            let level = format_number(c["level"].as_f64().unwrap());
+            // The level keys its row, written in its table's one format (either of two).
+            let x = c["level"].as_f64().unwrap();
+            let level = [TableFormat::Plain.text(x), TableFormat::Scientific.text(x)]
+                .into_iter()
+                .find(|t| page.contains(&format!("<tr><td>{t}</td>")))
+                .unwrap_or_else(|| format_number(x));
             c["level"] = Value::String(level);
         }
     }
