@@ -459,8 +459,7 @@ mod tests {
             } else {
                 spring_pass_lanes::<true>(&a, 0, &x, &v, &mut out, each);
             }
-            let bits: Vec<u64> = out.iter().map(|f| f.to_bits()).collect();
-            (bits, ledger)
+            (crate::simd::bits(&out), ledger)
         };
         let baseline = run(false);
         assert_eq!(baseline.1.len(), 24);

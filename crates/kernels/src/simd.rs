@@ -15,3 +15,9 @@ pub(crate) fn has_avx2() -> bool {
         false
     }
 }
+
+/// The bits of each value, for the tests that compare the two copies.
+#[cfg(test)]
+pub(crate) fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}

@@ -274,7 +274,6 @@ mod tests {
             };
         }
         assert_ne!(baseline, stretched, "the pass projected something");
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&baseline), bits(&avx2));
+        assert_eq!(crate::simd::bits(&baseline), crate::simd::bits(&avx2));
     }
 }

@@ -109,24 +109,9 @@ impl XpbdConstraints {
     pub fn pass_in_order(&self, x: &mut [f64], x_prev: &[f64], lambda: &mut [f64], h: f64) {
         self.check_lengths(x, x_prev, lambda);
         let step = StepCoefficients::new(h);
+        let x = SharedPositions::new(x);
         for (s, lambda) in lambda.iter_mut().enumerate().take(self.len()) {
-            let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
-            let d = [x[a] - x[b], x[a + 1] - x[b + 1], x[a + 2] - x[b + 2]];
-            let r = [
-                (x[a] - x_prev[a]) - (x[b] - x_prev[b]),
-                (x[a + 1] - x_prev[a + 1]) - (x[b + 1] - x_prev[b + 1]),
-                (x[a + 2] - x_prev[a + 2]) - (x[b + 2] - x_prev[b + 2]),
-            ];
-            let (l, n, dlambda) = self.solve_one(s, d, r, *lambda, step);
-            if skipped(l, self.rest_length[s]) {
-                continue;
-            }
-            *lambda += dlambda;
-            let (si, sj) = (self.w_i[s] * dlambda, self.w_j[s] * dlambda);
-            for k in 0..3 {
-                x[a + k] += si * n[k];
-                x[b + k] -= sj * n[k];
-            }
+            self.project_one(s, x, x_prev, lambda, step);
         }
     }
 
@@ -317,7 +302,8 @@ impl XpbdConstraints {
         }
     }
 
-    /// Constraint `s` alone, by the operations of [`XpbdConstraints::pass_in_order`].
+    /// Constraint `s` alone: its ends, `solve_one`, then the update of `lambda` and both ends
+    /// (the scene-order pass, and the remainder of a coloured chunk).
     #[inline(always)]
     fn project_one(
         &self,
@@ -328,7 +314,8 @@ impl XpbdConstraints {
         step: StepCoefficients,
     ) {
         let (a, b) = (3 * self.i[s] as usize, 3 * self.j[s] as usize);
-        // SAFETY: as in `project_chunk`.
+        // SAFETY: `check_lengths` bounds every index; in a coloured chunk no other thread
+        // touches a or b (a colour shares no particle).
         let xa: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(a + k) });
         let xb: [f64; 3] = std::array::from_fn(|k| unsafe { x.get(b + k) });
         let d = [xa[0] - xb[0], xa[1] - xb[1], xa[2] - xb[2]];
@@ -445,7 +432,7 @@ mod tests {
             )
         };
         assert_ne!(xb, x, "the pass moved something");
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let bits = crate::simd::bits;
         assert_eq!((bits(&xb), bits(&lb)), (bits(&xa), bits(&la)));
     }
 }

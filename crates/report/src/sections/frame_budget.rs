@@ -141,7 +141,7 @@ pub fn build(ctx: &Context) -> Result<(BudgetSummary, Section), ReportError> {
         "<p>{} at 60 frames per second: each candidate runs {RUN_TIME} s; its error is the \
          largest particle distance to RK4 at 1/30720 s at t = {ERROR_TIME} s, its strain the \
          largest spring strain seen at a frame, its KE ratio the mean kinetic energy of the \
-         second half over the reference's (below 1: over-damped). CPU is the thread's time per \
+         second half over the reference's (below 1: over-damped). CPU is the process's CPU time (every thread of the run) per \
          frame on this machine; a budget fits an entry whose time is at most the budget.</p>\n",
         escape(&t.scene)
     );
