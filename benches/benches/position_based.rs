@@ -2,6 +2,8 @@
 //! by side in one run on cloth-64:
 //! - `step/xpbd/cloth-64` (one substep, 1/600 s) against `step/symplectic-euler/cloth-64`
 //!   (7e-5 s): one pass over the springs each, target <= 1.3x;
+//! - `step/symplectic-euler-{1,2}t/cloth-64`: the same step in pools of 1 and 2 threads
+//!   (issue 27: <= 120 us on 1 thread, <= 80 us on 2);
 //! - `step/projective-dynamics-{none,chebyshev,lbfgs}/cloth-64` at 1/60 s, 10 iterations:
 //!   target <= 10 ms and <= 55x `baseline/plain-loop/cloth-64`;
 //! - `setup/projective-dynamics/cloth-64`: `init` and the first step (the factorization and
@@ -36,6 +38,16 @@ fn position_based(c: &mut Criterion) {
             "step",
             "symplectic-euler".to_string(),
             step::step_body(SCENE, "symplectic-euler", EXPLICIT_DT, 2),
+        ),
+        (
+            "step",
+            "symplectic-euler-1t".to_string(),
+            step::step_body_in_pool(SCENE, "symplectic-euler", EXPLICIT_DT, 2, 1),
+        ),
+        (
+            "step",
+            "symplectic-euler-2t".to_string(),
+            step::step_body_in_pool(SCENE, "symplectic-euler", EXPLICIT_DT, 2, 2),
         ),
         (
             "step",

@@ -102,3 +102,34 @@ pub fn step_body(scene_name: &str, method: &'static str, dt: f64, warmup: usize)
         )
     })
 }
+
+/// [`step_body`] inside a rayon pool of `threads` threads (the spring kernels split from
+/// `timestep_kernels::PARALLEL_MIN_SPRINGS` springs on, in a pool of two or more).
+pub fn step_body_in_pool(
+    scene_name: &str,
+    method: &'static str,
+    dt: f64,
+    warmup: usize,
+    threads: usize,
+) -> Body {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool");
+    let sc = scene(scene_name);
+    let (mut stepper, start) = pool.install(|| warmed_stepper(&sc, method, dt, warmup));
+    let (mut state, mut taken) = (start.clone(), 0);
+    Box::new(move |iters| {
+        pool.install(|| {
+            time_steps(
+                stepper.as_mut(),
+                &sc.system,
+                &start,
+                &mut state,
+                &mut taken,
+                dt,
+                iters,
+            )
+        })
+    })
+}

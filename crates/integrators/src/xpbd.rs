@@ -148,10 +148,13 @@ impl Integrator for Xpbd {
         let (constraints, colour_starts) = match self.order {
             ConstraintOrder::Scene => (scene_order, None),
             ConstraintOrder::Coloured => {
-                let colouring = Colouring::greedy(
+                let (i, j) = (
                     scene_order.first_particles(),
                     scene_order.second_particles(),
                 );
+                // Within a colour by particle: the same bits as scene order (the colour's
+                // constraints are independent), nearer memory order.
+                let colouring = Colouring::greedy(i, j).by_particle(i, j);
                 (
                     scene_order.permuted(&colouring.order),
                     Some(colouring.starts),

@@ -8,7 +8,7 @@ use std::ops::Range;
 pub struct Colouring {
     /// Colour of each constraint, indexed as the input.
     pub colour: Vec<u32>,
-    /// The constraints by colour (stable: within a colour, in input order).
+    /// The constraints by colour (from [`Colouring::greedy`], within a colour in input order).
     pub order: Vec<u32>,
     /// `order[starts[c]..starts[c + 1]]` are the constraints of colour `c`; one more entry
     /// than there are colours.
@@ -65,6 +65,26 @@ impl Colouring {
             colour,
             order,
             starts,
+        }
+    }
+
+    /// The same colours with each colour's constraints visited by their lower particle index
+    /// (stable: ties in input order), `i`, `j` as given to [`Colouring::greedy`]. A colour's
+    /// constraints share no particle, so a pass gives the same bits in either order; this one
+    /// walks the particles in memory order, and the halves of a colour split in two (at a
+    /// position of the order) touch the two halves of the particles.
+    ///
+    /// # Panics
+    /// If `i` or `j` is shorter than the constraints coloured.
+    pub fn by_particle(&self, i: &[u32], j: &[u32]) -> Self {
+        let mut order = self.order.clone();
+        for c in 0..self.colours() {
+            order[self.range(c)].sort_by_key(|&s| i[s as usize].min(j[s as usize]));
+        }
+        Self {
+            colour: self.colour.clone(),
+            order,
+            starts: self.starts.clone(),
         }
     }
 

@@ -1,15 +1,17 @@
-//! The damped spring force over [`SpringArrays`]: each spring's force on its first end, its
-//! energy and its damping power computed per spring into a buffer, then gathered per
-//! particle over its incident springs in scene order.
+//! The damped spring force over [`SpringArrays`]: the scatter loop over the springs in scene
+//! order (`f_i += f_s; f_j += -f_s`, spring after spring), its square roots and divisions
+//! computed a few springs at a time in lanes. Its energy and damping power are summed over
+//! the springs in scene order.
 //!
-//! The gather adds a particle's contributions in the order a plain scatter loop over the
-//! springs (`f_i += f_s; f_j += -f_s`, spring after spring) adds them, so the forces have that
-//! loop's bits; the energy and the power are summed over the springs in scene order, as that
-//! loop sums them. Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and
-//! when called inside a rayon pool of more than one thread, the per-spring pass splits into
-//! ranges of springs and the gather into ranges of particles: every value is computed by the
-//! same operations in the same order, so the bits do not depend on the thread count.
+//! Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and when called
+//! inside a rayon pool of more than one thread, the forces split by particle
+//! ([`SpringPartition`](crate::SpringPartition): each thread adds its own particles' springs in
+//! scene order), and the energy ledger computes each spring's terms into a buffer over ranges
+//! of springs, then gathers them per particle over its incident springs in scene order. Every
+//! value is computed by the same operations in the same order, so the bits do not depend on
+//! the thread count.
 use crate::SpringArrays;
+#[cfg(feature = "parallel")]
 use std::sync::{Mutex, TryLockError};
 
 /// Below this fraction of the rest length a spring's ends count as coincident: no stiffness
@@ -106,6 +108,7 @@ fn spring_lanes(
     (energy, power)
 }
 
+#[cfg(feature = "parallel")]
 /// The per-spring pass over springs `first..first + out.len() / 3`: forces into `out` (3 per
 /// spring), [`FORCE_LANES`] springs at a time ([`spring_lanes`]), energy and power handed to
 /// `each` in scene order. Compiled for AVX2 too, chosen at run time (`crate::simd`).
@@ -126,6 +129,7 @@ fn spring_pass<const LEDGER: bool>(
     spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
 }
 
+#[cfg(feature = "parallel")]
 /// [`spring_pass_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -140,6 +144,7 @@ unsafe fn spring_pass_avx2<const LEDGER: bool>(
     spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
 }
 
+#[cfg(feature = "parallel")]
 #[inline(always)]
 fn spring_pass_lanes<const LEDGER: bool>(
     a: &SpringArrays,
@@ -168,6 +173,87 @@ fn spring_pass_lanes<const LEDGER: bool>(
             each(done + t, e, p);
         }
     }
+}
+
+/// The scatter loop with the per-spring terms [`FORCE_LANES`] springs at a time: each lane
+/// group computed packed ([`spring_lanes`]), then added to both ends spring after spring
+/// (`f_i += f_s`, `f_j += -f_s`) and summed into the energy and power in scene order, so the
+/// bits of [`scatter`] without its buffer-free loop's scalar square roots and divisions.
+/// Springs `springs` of `a`; an end `p` is added only when `owns(p)` (the two-thread split
+/// of [`crate::SpringPartition`]; always true on one thread), at `f[3 (p - base)..]`.
+#[inline(always)]
+pub(crate) fn scatter_lanes<const LEDGER: bool>(
+    a: &SpringArrays,
+    x: &[f64],
+    v: &[f64],
+    f: &mut [f64],
+    base: usize,
+    owns: impl Fn(usize) -> bool,
+) -> (f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx2() {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { scatter_lanes_avx2::<LEDGER>(a, x, v, f, base, owns) };
+    }
+    scatter_lanes_baseline::<LEDGER>(a, x, v, f, base, owns)
+}
+
+/// [`scatter_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scatter_lanes_avx2<const LEDGER: bool>(
+    a: &SpringArrays,
+    x: &[f64],
+    v: &[f64],
+    f: &mut [f64],
+    base: usize,
+    owns: impl Fn(usize) -> bool,
+) -> (f64, f64) {
+    scatter_lanes_baseline::<LEDGER>(a, x, v, f, base, owns)
+}
+
+#[inline(always)]
+fn scatter_lanes_baseline<const LEDGER: bool>(
+    a: &SpringArrays,
+    x: &[f64],
+    v: &[f64],
+    f: &mut [f64],
+    base: usize,
+    owns: impl Fn(usize) -> bool,
+) -> (f64, f64) {
+    let (mut u, mut power) = (0.0, 0.0);
+    let mut add = |s: usize, fs: &[f64]| {
+        for (end, sign) in [(a.i[s] as usize, 0u64), (a.j[s] as usize, 1 << 63)] {
+            if owns(end) {
+                let fp = &mut f[3 * (end - base)..3 * (end - base) + 3];
+                for c in 0..3 {
+                    // `+= -f_s` at the second end, as the scatter loop negates it.
+                    fp[c] += f64::from_bits(fs[c].to_bits() ^ sign);
+                }
+            }
+        }
+    };
+    let full = a.len() - a.len() % FORCE_LANES;
+    let mut out = [0.0; 3 * FORCE_LANES];
+    for s in (0..full).step_by(FORCE_LANES) {
+        let (e, p) = spring_lanes(a, s, x, v, &mut out);
+        for t in 0..FORCE_LANES {
+            add(s + t, &out[3 * t..3 * t + 3]);
+            if LEDGER {
+                u += e[t];
+                power += p[t];
+            }
+        }
+    }
+    for s in full..a.len() {
+        let (fs, e, p) = spring_force(a, s, x, v);
+        add(s, &fs);
+        if LEDGER {
+            u += e;
+            power += p;
+        }
+    }
+    (u, power)
 }
 
 /// Each particle's incident springs in scene order (compressed rows): entry `s << 1` for a
@@ -220,6 +306,7 @@ impl SpringIncidence {
 
 /// Add the per-spring forces `force` (3 per spring) to particles `first..` whose forces are
 /// `f` (flat), each over its incident springs in scene order (`-f_s` at a second end).
+#[cfg(feature = "parallel")]
 #[inline(always)]
 fn gather(inc: &SpringIncidence, force: &[f64], first: usize, f: &mut [f64]) {
     for (k, fp) in f.chunks_exact_mut(3).enumerate() {
@@ -237,26 +324,30 @@ fn gather(inc: &SpringIncidence, force: &[f64], first: usize, f: &mut [f64]) {
     }
 }
 
-/// Per-spring buffers of [`DampedSpringKernel`], sized once.
+/// Per-spring buffers of the two-thread energy ledger, sized once.
+#[cfg(feature = "parallel")]
 #[derive(Debug, Default)]
 struct Scratch {
     /// Each spring's force on its first end, flat `3 n_springs`.
     force: Vec<f64>,
-    /// Each spring's energy (J) and damping power (W), for the parallel pass.
-    #[cfg(feature = "parallel")]
+    /// Each spring's energy (J) and damping power (W).
     energy: Vec<f64>,
-    #[cfg(feature = "parallel")]
     power: Vec<f64>,
 }
 
 /// The damped spring force of a list of springs over a fixed number of particles: the
-/// springs, their incidence and the per-spring buffers (allocated once, at construction).
+/// springs, and under `parallel` their two-thread split, their incidence and the per-spring
+/// buffers of the ledger (allocated once, at construction).
 #[derive(Debug)]
 pub struct DampedSpringKernel {
     springs: SpringArrays,
     incidence: SpringIncidence,
+    /// The forces on two threads: each adds to its own half of the particles.
+    #[cfg(feature = "parallel")]
+    partition: crate::SpringPartition,
     /// Taken per call with `try_lock`; a call that finds it taken (the same kernel evaluated
-    /// on two threads at once) runs [`scatter`] instead, which needs no buffer.
+    /// on two threads at once) runs the one-thread loop instead, which needs no buffer.
+    #[cfg(feature = "parallel")]
     scratch: Mutex<Scratch>,
 }
 
@@ -266,18 +357,19 @@ impl DampedSpringKernel {
     /// # Panics
     /// If a spring's end is not below `particles`.
     pub fn new(springs: SpringArrays, particles: usize) -> Self {
+        #[cfg(feature = "parallel")]
         let n = springs.len();
-        let scratch = Scratch {
-            force: vec![0.0; 3 * n],
-            #[cfg(feature = "parallel")]
-            energy: vec![0.0; n],
-            #[cfg(feature = "parallel")]
-            power: vec![0.0; n],
-        };
         Self {
             incidence: SpringIncidence::new(&springs, particles),
+            #[cfg(feature = "parallel")]
+            partition: crate::SpringPartition::new(&springs, particles),
+            #[cfg(feature = "parallel")]
+            scratch: Mutex::new(Scratch {
+                force: vec![0.0; 3 * n],
+                energy: vec![0.0; n],
+                power: vec![0.0; n],
+            }),
             springs,
-            scratch: Mutex::new(scratch),
         }
     }
 
@@ -306,13 +398,6 @@ impl DampedSpringKernel {
     fn run<const LEDGER: bool>(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {
         let n = 3 * self.particles();
         let (x, v, f) = (&x[..n], &v[..n], &mut f[..n]);
-        let mut scratch = match self.scratch.try_lock() {
-            Ok(guard) => guard,
-            // The buffers are overwritten before they are read: a panic elsewhere left
-            // nothing to repair.
-            Err(TryLockError::Poisoned(poisoned)) => poisoned.into_inner(),
-            Err(TryLockError::WouldBlock) => return scatter(&self.springs, x, v, f),
-        };
         #[cfg(feature = "parallel")]
         // Only inside a pool: a call from outside would inject its jobs into the global pool,
         // whose queue allocates a block every few dozen jobs (a hot path allocates nothing).
@@ -320,15 +405,21 @@ impl DampedSpringKernel {
             && rayon::current_thread_index().is_some()
             && rayon::current_num_threads() > 1
         {
-            return self.run_parallel::<LEDGER>(&mut scratch, x, v, f);
+            if !LEDGER {
+                self.partition.add_forces(x, v, f);
+                return (0.0, 0.0);
+            }
+            match self.scratch.try_lock() {
+                Ok(mut scratch) => return self.run_parallel::<LEDGER>(&mut scratch, x, v, f),
+                // The buffers are overwritten before they are read: a panic elsewhere left
+                // nothing to repair.
+                Err(TryLockError::Poisoned(poisoned)) => {
+                    return self.run_parallel::<LEDGER>(&mut poisoned.into_inner(), x, v, f)
+                }
+                Err(TryLockError::WouldBlock) => {}
+            }
         }
-        let (mut u, mut power) = (0.0, 0.0);
-        spring_pass::<LEDGER>(&self.springs, 0, x, v, &mut scratch.force, |_, e, p| {
-            u += e;
-            power += p;
-        });
-        gather(&self.incidence, &scratch.force, 0, f);
-        (u, power)
+        scatter_lanes::<LEDGER>(&self.springs, x, v, f, 0, |_| true)
     }
 
     /// The parallel form of [`run`](Self::run): ranges of springs, then ranges of particles
@@ -428,13 +519,8 @@ mod tests {
     use super::*;
 
     /// 23 springs (five full lanes and a remainder) with rest lengths 0 and positive, one
-    /// with coincident ends: the per-spring pass compiled for the baseline and for AVX2 gives
-    /// the same bits, forces, energies and powers.
-    #[test]
-    fn the_avx2_copy_gives_the_baseline_bits() {
-        if !crate::simd::has_avx2() {
-            return;
-        }
+    /// with coincident ends.
+    fn problem() -> (SpringArrays, Vec<f64>, Vec<f64>) {
         let mut a = SpringArrays::default();
         for s in 0..23 {
             let rest = if s % 3 == 0 { 0.0 } else { 0.05 * s as f64 };
@@ -449,6 +535,47 @@ mod tests {
         a.push(5, 5, 10.0, 0.2, 1.0);
         let x: Vec<f64> = (0..72).map(|k| (k as f64 * 0.61).sin()).collect();
         let v: Vec<f64> = (0..72).map(|k| (k as f64 * 0.29).cos()).collect();
+        (a, x, v)
+    }
+
+    /// The lane scatter compiled for the baseline and for AVX2 gives the same bits: forces,
+    /// energy and power, over all particles and over an owned subset.
+    #[test]
+    fn the_avx2_scatter_gives_the_baseline_bits() {
+        if !crate::simd::has_avx2() {
+            return;
+        }
+        let (a, x, v) = problem();
+        let run = |avx2: bool, owned: fn(usize) -> bool| {
+            let mut f: Vec<f64> = (0..72).map(|k| k as f64).collect();
+            let (u, p) = if avx2 {
+                // SAFETY: the CPU has AVX2 (checked above).
+                unsafe { scatter_lanes_avx2::<true>(&a, &x, &v, &mut f, 0, owned) }
+            } else {
+                scatter_lanes_baseline::<true>(&a, &x, &v, &mut f, 0, owned)
+            };
+            (crate::simd::bits(&f), u.to_bits(), p.to_bits())
+        };
+        for owned in [(|_| true) as fn(usize) -> bool, |p| p % 3 == 1] {
+            let baseline = run(false, owned);
+            assert_ne!(
+                baseline.0,
+                run(false, |_| false).0,
+                "the springs moved a force"
+            );
+            assert_eq!(baseline, run(true, owned));
+        }
+    }
+
+    /// The ledger's per-spring pass compiled for the baseline and for AVX2 gives the same
+    /// bits, forces, energies and powers.
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn the_avx2_spring_pass_gives_the_baseline_bits() {
+        if !crate::simd::has_avx2() {
+            return;
+        }
+        let (a, x, v) = problem();
         let run = |avx2: bool| {
             let mut out = vec![0.0; 3 * a.len()];
             let mut ledger = Vec::new();

@@ -15,6 +15,8 @@ struct ReadmeDoctests;
 mod arrays;
 mod colouring;
 mod damped_force;
+#[cfg(feature = "parallel")]
+mod partition;
 mod pd_local;
 mod shared;
 mod simd;
@@ -27,6 +29,8 @@ pub use damped_force::{
     damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringIncidence,
     PARALLEL_MIN_SPRINGS,
 };
+#[cfg(feature = "parallel")]
+pub use partition::SpringPartition;
 pub use pd_local::{PdSprings, PINNED};
 pub use tethers::{Tethers, MAX_TETHERS_PER_PARTICLE, TETHER_SPLIT_MIN_PARTICLES};
 pub use xpbd_pass::{XpbdConstraints, COINCIDENT, XPBD_SPLIT_MIN_CONSTRAINTS};

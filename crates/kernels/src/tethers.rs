@@ -10,7 +10,7 @@ pub const MAX_TETHERS_PER_PARTICLE: usize = 4;
 /// Free particles a tether slot needs before the pass splits it across two threads of the
 /// current rayon pool (feature `parallel`). Measured on cloth-64 (docs/benchmarks.md,
 /// "Kernels: XPBD and tethers").
-pub const TETHER_SPLIT_MIN_PARTICLES: usize = 4096;
+pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 
 /// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
 /// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
@@ -114,24 +114,20 @@ impl Tethers {
         assert!(x.len() >= 3 * self.particles, "a position per particle");
         let x = SharedPositions::new(x);
         let per_slot = self.free.len();
-        for k in 0..self.slots {
-            self.project_slot(k * per_slot, 0..per_slot, x);
-        }
-    }
-
-    /// The tethers `base + f` for the free particles `f` of `range`, one slot's, in two
-    /// halves on two threads when there are enough.
-    fn project_slot(&self, base: usize, range: Range<usize>, x: SharedPositions) {
         #[cfg(feature = "parallel")]
-        if crate::shared::worth_splitting(range.len(), TETHER_SPLIT_MIN_PARTICLES) {
-            let mid = range.start + (range.len() / 2).next_multiple_of(LANES);
-            rayon::join(
-                || self.project_independent(base, range.start..mid, x),
-                || self.project_independent(base, mid..range.end, x),
+        if crate::shared::worth_splitting(per_slot, TETHER_SPLIT_MIN_PARTICLES) {
+            // Slot after slot, each in two halves ([`crate::shared::run_groups_in_order`]).
+            let mid = (per_slot / 2).next_multiple_of(LANES);
+            let halves = [0..mid, mid..per_slot];
+            return crate::shared::run_groups_in_order(
+                self.slots,
+                |_| 2,
+                |k, half| self.project_independent(k * per_slot, halves[half].clone(), x),
             );
-            return;
         }
-        self.project_independent(base, range, x);
+        for k in 0..self.slots {
+            self.project_independent(k * per_slot, 0..per_slot, x);
+        }
     }
 
     /// The tethers `base + f`, `f` in `range` (distinct free particles), `LANES` at a time

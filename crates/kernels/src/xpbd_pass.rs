@@ -5,6 +5,9 @@ use crate::shared::SharedPositions;
 use crate::SpringArrays;
 use std::ops::Range;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// Below this fraction of the rest length (or at exactly zero length for a constraint of rest
 /// length 0) a constraint's ends count as coincident and the constraint is skipped.
 pub const COINCIDENT: f64 = 1e-12;
@@ -12,7 +15,7 @@ pub const COINCIDENT: f64 = 1e-12;
 /// Constraints a colour needs before the coloured pass splits it across two threads of the
 /// current rayon pool (feature `parallel`). Measured on cloth-64 (docs/benchmarks.md,
 /// "Kernels: XPBD and tethers").
-pub const XPBD_SPLIT_MIN_CONSTRAINTS: usize = 1024;
+pub const XPBD_SPLIT_MIN_CONSTRAINTS: usize = 256;
 
 /// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
 /// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
@@ -141,10 +144,60 @@ impl XpbdConstraints {
         );
         let step = StepCoefficients::new(h);
         let x = SharedPositions::new(x);
+        #[cfg(feature = "parallel")]
+        if starts.windows(2).any(|w| Self::split(w[0]..w[1]).is_some())
+            && crate::shared::two_threads_available()
+        {
+            return self.pass_coloured_on_two(starts, x, x_prev, lambda, step);
+        }
         for w in starts.windows(2) {
             let range = w[0]..w[1];
-            self.project_colour(range.clone(), x, x_prev, &mut lambda[range], step);
+            self.project_independent(range.clone(), x, x_prev, &mut lambda[range], step);
         }
+    }
+
+    /// The halves of a colour large enough to split (at a multiple of `LANES`).
+    #[cfg(feature = "parallel")]
+    fn split(range: Range<usize>) -> Option<[Range<usize>; 2]> {
+        (range.len() >= XPBD_SPLIT_MIN_CONSTRAINTS).then(|| {
+            let mid = range.start + (range.len() / 2).next_multiple_of(LANES);
+            [range.start..mid, mid..range.end]
+        })
+    }
+
+    /// [`XpbdConstraints::pass_coloured`] on two threads: colour after colour, a large one
+    /// in two halves ([`crate::shared::run_groups_in_order`]).
+    #[cfg(feature = "parallel")]
+    fn pass_coloured_on_two(
+        &self,
+        starts: &[usize],
+        x: SharedPositions,
+        x_prev: &[f64],
+        lambda: &mut [f64],
+        step: StepCoefficients,
+    ) {
+        let lambda = SharedPositions::new(lambda);
+        let range = |c: usize, part: usize| {
+            let colour = starts[c]..starts[c + 1];
+            Self::split(colour.clone()).map_or(colour, |halves| halves[part].clone())
+        };
+        crate::shared::run_groups_in_order(
+            starts.len() - 1,
+            |c| {
+                if Self::split(starts[c]..starts[c + 1]).is_some() {
+                    2
+                } else {
+                    1
+                }
+            },
+            |c, part| {
+                let r = range(c, part);
+                // SAFETY: `check_lengths` bounds `r` in `lambda`; parts running at once are
+                // the halves of one colour (disjoint multipliers, no shared particle).
+                let lambda = unsafe { lambda.slice_mut(r.clone()) };
+                self.project_independent(r, x, x_prev, lambda, step);
+            },
+        );
     }
 
     fn check_lengths(&self, x: &[f64], x_prev: &[f64], lambda: &[f64]) {
@@ -156,28 +209,6 @@ impl XpbdConstraints {
             self.particles,
             self.len()
         );
-    }
-
-    /// One colour, in two halves on two threads when it is large enough.
-    fn project_colour(
-        &self,
-        range: Range<usize>,
-        x: SharedPositions,
-        x_prev: &[f64],
-        lambda: &mut [f64],
-        step: StepCoefficients,
-    ) {
-        #[cfg(feature = "parallel")]
-        if crate::shared::worth_splitting(range.len(), XPBD_SPLIT_MIN_CONSTRAINTS) {
-            let mid = range.start + (range.len() / 2).next_multiple_of(LANES);
-            let (low, high) = lambda.split_at_mut(mid - range.start);
-            rayon::join(
-                || self.project_independent(range.start..mid, x, x_prev, low, step),
-                || self.project_independent(mid..range.end, x, x_prev, high, step),
-            );
-            return;
-        }
-        self.project_independent(range, x, x_prev, lambda, step);
     }
 
     /// Constraints `range`, which share no particle, `LANES` at a time (the remainder one at
@@ -199,7 +230,8 @@ impl XpbdConstraints {
         self.project_lanes(range, x, x_prev, lambda, step);
     }
 
-    /// [`XpbdConstraints::project_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+    /// [`XpbdConstraints::project_lanes`]'s AVX2 form, in intrinsics (`avx2.rs`; the same
+    /// bits: `crate::simd`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn project_lanes_avx2(
@@ -210,7 +242,8 @@ impl XpbdConstraints {
         lambda: &mut [f64],
         step: StepCoefficients,
     ) {
-        self.project_lanes(range, x, x_prev, lambda, step);
+        // SAFETY: the caller's (AVX2, bounds, no other thread on these particles).
+        unsafe { self.project_quads(range, x, x_prev, lambda, step) };
     }
 
     #[inline(always)]
@@ -389,9 +422,9 @@ impl StepCoefficients {
 mod tests {
     use super::*;
 
-    /// A chain of 21 springs (no two share a particle when every other one is taken, so each
-    /// parity is independent), stretched: the lane pass compiled for the baseline and for AVX2
-    /// gives the same bits (two full chunks and a remainder).
+    /// 21 springs that share no particle, stretched, one with coincident ends: the lane pass
+    /// compiled for the baseline and the AVX2 intrinsics give the same bits (full chunks of
+    /// each and a remainder).
     #[test]
     fn the_avx2_copy_gives_the_baseline_bits() {
         if !crate::simd::has_avx2() {
@@ -406,11 +439,17 @@ mod tests {
             .collect();
         let c = XpbdConstraints::new(&springs, &w);
         let x_prev: Vec<f64> = (0..3 * 43).map(|k| (k as f64 * 0.7).cos()).collect();
-        let x: Vec<f64> = x_prev
+        let mut x: Vec<f64> = x_prev
             .iter()
             .enumerate()
             .map(|(k, p)| p + 0.01 * (k % 5) as f64)
             .collect();
+        // Constraint 5 (particles 10 and 11) with coincident ends: its group of four runs
+        // one at a time in the AVX2 copy; a zero of each sign beside it.
+        for k in 0..3 {
+            x[33 + k] = x[30 + k];
+        }
+        (x[36], x[39]) = (-0.0, 0.0);
         let step = StepCoefficients::new(1.0 / 600.0);
         let (mut xb, mut xa) = (x.clone(), x.clone());
         let (mut lb, mut la) = (vec![0.5; c.len()], vec![0.5; c.len()]);

@@ -130,3 +130,51 @@ fn kernel_has_the_same_bits_at_one_and_two_threads() {
         assert_eq!((ku.to_bits(), kp.to_bits()), (u.to_bits(), power.to_bits()));
     }
 }
+
+/// The forces alone (no ledger) above the parallel threshold, in pools of 1 and 2 threads:
+/// at 2 the particle split of `SpringPartition`, and still the plain loop's bits.
+#[test]
+fn forces_have_the_same_bits_at_one_and_two_threads() {
+    let n = 2000;
+    let (a, x, v) = problem(n, 3 * PARALLEL_MIN_SPRINGS / 2, 13);
+    let mut expected = start(n);
+    plain_loop(&a, &x, &v, &mut expected);
+    let kernel = DampedSpringKernel::new(a, n);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut f = start(n);
+        pool.install(|| kernel.add_forces(&x, &v, &mut f));
+        assert_eq!(bits(&f), bits(&expected), "{threads} threads");
+    }
+}
+
+/// The two-thread split on its own, over a chain in scene order and over random springs:
+/// each particle gets its springs in scene order, so the plain loop's bits, and the halves
+/// share only the springs across the split.
+#[cfg(feature = "parallel")]
+#[test]
+fn the_particle_split_gives_the_plain_loop_bits() {
+    use timestep_kernels::SpringPartition;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for (n, springs, seed) in [(50, 400, 3), (2000, 9000, 5), (7, 30, 9)] {
+        let (a, x, v) = problem(n, springs, seed);
+        let mut expected = start(n);
+        plain_loop(&a, &x, &v, &mut expected);
+        let part = SpringPartition::new(&a, n);
+        let mut f = start(n);
+        pool.install(|| part.add_forces(&x, &v, &mut f));
+        assert_eq!(bits(&f), bits(&expected), "{n} particles");
+        let split = part.split();
+        let across = (0..a.len())
+            .filter(|&s| ((a.i[s] as usize) < split) != ((a.j[s] as usize) < split))
+            .count();
+        let [low, high] = part.springs_per_half();
+        assert_eq!(low + high, a.len() + across);
+    }
+}

@@ -1,0 +1,116 @@
+//! The damped spring force on two threads with the bits of one: the particles split in two
+//! halves, each thread walks, in scene order, the springs with an end in its half and adds
+//! their forces to its own ends only. Each particle then receives its springs' forces in
+//! scene order, as the one-thread scatter loop adds them; a spring across the halves is
+//! computed by both threads (the same operations, so the same value).
+use crate::damped_force::scatter_lanes;
+use crate::SpringArrays;
+
+/// The springs of a [`DampedSpringKernel`](crate::DampedSpringKernel) split for two threads:
+/// half `h` holds, in scene order, the springs with an end among its particles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringPartition {
+    /// Particles `0..split` form the first half, `split..particles` the second.
+    split: usize,
+    particles: usize,
+    halves: [SpringArrays; 2],
+}
+
+impl SpringPartition {
+    /// The split of `springs` over `particles` particles at the particle that balances the
+    /// two halves' spring counts.
+    ///
+    /// # Panics
+    /// If a spring's end is not below `particles`.
+    pub fn new(springs: &SpringArrays, particles: usize) -> Self {
+        let split = balanced_split(springs, particles);
+        let half = |low: bool| {
+            let mut h = SpringArrays::default();
+            for s in 0..springs.len() {
+                let (i, j) = (springs.i[s] as usize, springs.j[s] as usize);
+                assert!(
+                    i < particles && j < particles,
+                    "spring {s} ends below {particles}"
+                );
+                if (i < split) == low || (j < split) == low {
+                    h.push(i, j, springs.k[s], springs.rest_length[s], springs.c[s]);
+                }
+            }
+            h
+        };
+        Self {
+            split,
+            particles,
+            halves: [half(true), half(false)],
+        }
+    }
+
+    /// The first particle of the second half.
+    pub fn split(&self) -> usize {
+        self.split
+    }
+
+    /// Springs each half walks (a spring across the halves counts in both).
+    pub fn springs_per_half(&self) -> [usize; 2] {
+        [self.halves[0].len(), self.halves[1].len()]
+    }
+
+    /// Add the forces at `x`, `v` (flat `3n`) to `f`, the halves on two threads of the current
+    /// rayon pool: the bits of [`scatter`](crate::scatter).
+    ///
+    /// # Panics
+    /// If a slice holds fewer than the partition's particles.
+    pub fn add_forces(&self, x: &[f64], v: &[f64], f: &mut [f64]) {
+        let (split, n) = (self.split, self.particles);
+        let (low, high) = f[..3 * n].split_at_mut(3 * split);
+        let [first, second] = &self.halves;
+        rayon::join(
+            || scatter_lanes::<false>(first, x, v, low, 0, |p| p < split),
+            || scatter_lanes::<false>(second, x, v, high, split, |p| p >= split),
+        );
+    }
+}
+
+/// The particle `p` that makes the springs with an end below `p` as many as those with an
+/// end at or above it, as near as a particle boundary allows.
+fn balanced_split(springs: &SpringArrays, particles: usize) -> usize {
+    // A spring counts for the halves of its lower and its higher end.
+    let mut low_ends = vec![0usize; particles + 1];
+    let mut high_ends = vec![0usize; particles + 1];
+    for (&i, &j) in springs.i.iter().zip(&springs.j) {
+        let (a, b) = (i.min(j) as usize, i.max(j) as usize);
+        low_ends[a.min(particles)] += 1;
+        high_ends[b.min(particles)] += 1;
+    }
+    // first(p): springs with an end below p (their lower end is); second(p): springs with an
+    // end at or above p (their higher end is).
+    let total = springs.len();
+    let (mut first, mut second) = (0usize, total);
+    let mut best = (usize::MAX, particles / 2);
+    for p in 0..=particles {
+        let gap = first.abs_diff(second);
+        if gap < best.0 {
+            best = (gap, p);
+        }
+        first += low_ends[p];
+        second -= high_ends[p];
+    }
+    best.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chain_splits_in_the_middle_and_shares_the_spring_across() {
+        let mut a = SpringArrays::default();
+        for p in 0..9 {
+            a.push(p, p + 1, 1.0, 1.0, 0.0);
+        }
+        let part = SpringPartition::new(&a, 10);
+        assert_eq!(part.split(), 5);
+        // Springs 0-1 .. 4-5 below (4-5 has its end 4 there), 4-5 .. 8-9 above.
+        assert_eq!(part.springs_per_half(), [5, 5]);
+    }
+}
