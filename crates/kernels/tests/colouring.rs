@@ -119,7 +119,53 @@ fn a_star_of_seventy_needs_seventy_colours() {
     check_lowest(&i, &j, &colouring).unwrap();
 }
 
+/// `by_particle`: the same colours, each colour's members the same set, visited by lower
+/// particle index (ties in input order).
+fn check_by_particle(i: &[u32], j: &[u32], greedy: &Colouring) -> Result<(), String> {
+    let sorted = greedy.by_particle(i, j);
+    if (&sorted.colour, &sorted.starts) != (&greedy.colour, &greedy.starts) {
+        return Err("by_particle changed the colours".into());
+    }
+    let low = |s: u32| i[s as usize].min(j[s as usize]);
+    for c in 0..greedy.colours() {
+        let (mut a, b) = (
+            sorted.order[sorted.range(c)].to_vec(),
+            &greedy.order[greedy.range(c)],
+        );
+        if !a.windows(2).all(|w| (low(w[0]), w[0]) < (low(w[1]), w[1])) {
+            return Err(format!(
+                "colour {c} is not by lower particle, then input order"
+            ));
+        }
+        a.sort_unstable();
+        if a != b {
+            return Err(format!("colour {c} holds other constraints"));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn a_grids_colours_by_particle_keep_their_members() {
+    // The grid's springs last to first: each colour's input order runs against the
+    // particles' order, so the sort moves them.
+    let (mut i, mut j) = grid(12);
+    (i.reverse(), j.reverse());
+    let greedy = Colouring::greedy(&i, &j);
+    check_by_particle(&i, &j, &greedy).unwrap();
+    assert_ne!(greedy.by_particle(&i, &j).order, greedy.order);
+}
+
 proptest! {
+    #[test]
+    fn random_graphs_colour_by_particle(
+        edges in proptest::collection::vec((0u32..40, 0u32..40), 0..300)
+    ) {
+        let i: Vec<u32> = edges.iter().map(|e| e.0).collect();
+        let j: Vec<u32> = edges.iter().map(|e| e.1).collect();
+        prop_assert_eq!(check_by_particle(&i, &j, &Colouring::greedy(&i, &j)), Ok(()));
+    }
+
     #[test]
     fn random_graphs_colour_independently_and_lowest(
         edges in proptest::collection::vec((0u32..40, 0u32..40), 0..300)

@@ -118,8 +118,19 @@ fn the_pass_in_scene_order_is_the_scalar_loop_to_the_bit() {
 
 /// The coloured pass of `c`'s constraints, three passes, from `c.x`.
 fn coloured_passes(c: &Cloth) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+    coloured_passes_in(c, false)
+}
+
+/// [`coloured_passes`], each colour in scene order or (`by_particle`) by particle.
+fn coloured_passes_in(c: &Cloth, by_particle: bool) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
     let scene = XpbdConstraints::new(&c.springs, &c.w);
-    let colouring = Colouring::greedy(scene.first_particles(), scene.second_particles());
+    let (i, j) = (scene.first_particles(), scene.second_particles());
+    let colouring = Colouring::greedy(i, j);
+    let colouring = if by_particle {
+        colouring.by_particle(i, j)
+    } else {
+        colouring
+    };
     let coloured = scene.permuted(&colouring.order);
     let (mut x, mut lambda) = (c.x.clone(), vec![0.0; coloured.len()]);
     for _ in 0..3 {
@@ -143,6 +154,22 @@ fn the_coloured_pass_is_the_scalar_loop_over_the_coloured_order_to_the_bit() {
     assert_eq!(lambda, mu);
 }
 
+#[test]
+fn each_colour_by_particle_gives_the_bits_of_scene_order() {
+    // A colour's constraints share no particle: the order inside a colour cannot matter.
+    // The springs last to first, so that a colour's scene order is not by particle.
+    let mut c = cloth(40);
+    let s = &mut c.springs;
+    (s.i.reverse(), s.j.reverse(), s.k.reverse());
+    (s.rest_length.reverse(), s.c.reverse());
+    let (scene_order, by_particle) = (coloured_passes_in(&c, false), coloured_passes_in(&c, true));
+    assert_ne!(
+        scene_order.2, by_particle.2,
+        "the two visit the constraints alike"
+    );
+    assert_eq!(scene_order.0, by_particle.0);
+}
+
 #[cfg(feature = "parallel")]
 #[test]
 fn the_coloured_pass_gives_the_same_bits_on_one_and_two_threads() {
@@ -153,7 +180,7 @@ fn the_coloured_pass_gives_the_same_bits_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| coloured_passes(&c))
+        pool.install(|| coloured_passes_in(&c, true))
     };
     let (one, two) = (in_pool(1), in_pool(2));
     assert_eq!(one.0, two.0);

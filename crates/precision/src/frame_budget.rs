@@ -437,19 +437,24 @@ pub fn frame_budget(
     budgets_ms: &[f64],
     progress: &mut dyn FnMut(&BudgetEntry),
 ) -> Result<FrameBudget, PrecisionError> {
+    let pool = StepPool::new();
     let rk4 = configured(crate::REFERENCE_METHOD, MethodSettings::default());
-    let (reference_seen, setup, diverged) =
-        measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME, RUN_TIME)?;
-    let label = format!("reference: rk4 x{REFERENCE_STEPS_PER_FRAME}");
-    let reference = entry(
-        label,
-        rk4.as_ref(),
-        REFERENCE_STEPS_PER_FRAME,
-        &reference_seen,
-        setup,
-        diverged,
-        None,
-    );
+    let (reference_seen, reference) = pool.install(|| {
+        let (seen, setup, diverged) =
+            measure(scene, rk4.as_ref(), REFERENCE_STEPS_PER_FRAME, RUN_TIME)?;
+        let label = format!("reference: rk4 x{REFERENCE_STEPS_PER_FRAME}");
+        let e = entry(
+            label,
+            rk4.as_ref(),
+            REFERENCE_STEPS_PER_FRAME,
+            &seen,
+            setup,
+            diverged,
+            None,
+        );
+        Ok::<_, PrecisionError>((seen, e))
+    })?;
+    let diverged = reference.diverged;
     let x_ref = reference_seen
         .positions_at_error_time
         .clone()
@@ -466,6 +471,31 @@ pub fn frame_budget(
     let probe_time = PROBE_FRAMES as f64 / FRAME_RATE;
     let mut entries = Vec::new();
     for c in candidates {
+        let e = pool.install(|| candidate_entry(scene, c, probe_time, stop_ms, (&x_ref, k_ref)))?;
+        progress(&e);
+        entries.push(e);
+    }
+    let budgets = budgets_ms.iter().map(|&b| verdict(&entries, b)).collect();
+    Ok(FrameBudget {
+        scene: scene.name.clone(),
+        frame: 1.0 / FRAME_RATE,
+        reference,
+        entries,
+        budgets,
+    })
+}
+
+/// Candidate `c`'s entry: a probe of `probe_time`, stopped there when a frame costs more than
+/// `stop_ms`, else the full run scored against `reference` (positions at the error time and
+/// the mean kinetic energy of the second second).
+fn candidate_entry(
+    scene: &Scene,
+    c: &BudgetCandidate,
+    probe_time: f64,
+    stop_ms: f64,
+    (x_ref, k_ref): (&[f64], f64),
+) -> Result<BudgetEntry, PrecisionError> {
+    {
         let (method, spf) = (c.method.as_ref(), c.steps_per_frame);
         let (probe, setup, diverged) = measure(scene, method, spf, probe_time)?;
         let probe_ms = 1e3 * probe.stepping_seconds / probe.frames.max(1) as f64;
@@ -479,7 +509,7 @@ pub fn frame_budget(
             }
         } else {
             let (seen, setup, diverged) = measure(scene, method, spf, RUN_TIME)?;
-            let reference = Some((x_ref.as_slice(), k_ref));
+            let reference = Some((x_ref, k_ref));
             entry(
                 c.label.clone(),
                 method,
@@ -490,17 +520,38 @@ pub fn frame_budget(
                 reference,
             )
         };
-        progress(&e);
-        entries.push(e);
+        Ok(e)
     }
-    let budgets = budgets_ms.iter().map(|&b| verdict(&entries, b)).collect();
-    Ok(FrameBudget {
-        scene: scene.name.clone(),
-        frame: 1.0 / FRAME_RATE,
-        reference,
-        entries,
-        budgets,
-    })
+}
+
+/// The rayon pool the table's runs step in (feature `parallel`): the current one, or, called
+/// outside any, one of rayon's default size (one thread per core, or `RAYON_NUM_THREADS`), as
+/// `timestep run` makes. The spring kernels split their work only inside a pool, and the bits
+/// do not depend on its size.
+struct StepPool {
+    #[cfg(feature = "parallel")]
+    own: Option<rayon::ThreadPool>,
+}
+
+impl StepPool {
+    fn new() -> Self {
+        Self {
+            // A pool that cannot be built leaves the runs on this thread (one thread).
+            #[cfg(feature = "parallel")]
+            own: rayon::current_thread_index()
+                .is_none()
+                .then(|| rayon::ThreadPoolBuilder::new().build().ok())
+                .flatten(),
+        }
+    }
+
+    fn install<T: Send>(&self, run: impl FnOnce() -> T + Send) -> T {
+        #[cfg(feature = "parallel")]
+        if let Some(pool) = &self.own {
+            return pool.install(run);
+        }
+        run()
+    }
 }
 
 /// The best entry of each method within `budget_ms`, and the winner (lowest error).

@@ -215,3 +215,65 @@ fn the_report_runs_each_of_its_listed_candidates_once_from_the_standard_list() {
         );
     }
 }
+
+/// Symplectic Euler that counts the steps it takes outside a rayon pool, where the spring
+/// kernels cannot split their work.
+#[cfg(feature = "parallel")]
+mod watched {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use timestep_integrators::{by_name, EvalStats, Integrator, IntegratorError, MethodInfo};
+    use timestep_integrators::{StepError, StepReport, Stepper};
+    use timestep_model::{State, System};
+
+    pub static OUTSIDE: AtomicUsize = AtomicUsize::new(0);
+    pub static INSIDE: AtomicUsize = AtomicUsize::new(0);
+
+    pub struct Watched;
+
+    impl Integrator for Watched {
+        fn info(&self) -> MethodInfo {
+            by_name("symplectic-euler").unwrap().info()
+        }
+        fn init(&self, system: &System) -> Result<Box<dyn Stepper>, IntegratorError> {
+            Ok(Box::new(WatchedStepper(
+                by_name("symplectic-euler").unwrap().init(system)?,
+            )))
+        }
+    }
+
+    struct WatchedStepper(Box<dyn Stepper>);
+
+    impl Stepper for WatchedStepper {
+        fn step(&mut self, s: &System, y: &mut State, h: f64) -> Result<StepReport, StepError> {
+            let count = match rayon::current_thread_index() {
+                Some(_) => &INSIDE,
+                None => &OUTSIDE,
+            };
+            count.fetch_add(1, Ordering::Relaxed);
+            self.0.step(s, y, h)
+        }
+        fn stats(&self) -> EvalStats {
+            self.0.stats()
+        }
+    }
+}
+
+/// Called from outside any rayon pool, the table still steps every run inside one (of
+/// rayon's default size, which its `threads` reports), as `timestep run` does: the kernels
+/// split their work only there.
+#[cfg(feature = "parallel")]
+#[test]
+fn the_runs_step_inside_a_rayon_pool() {
+    use std::sync::atomic::Ordering;
+    assert!(rayon::current_thread_index().is_none());
+    let scene = builtin("chain-4").unwrap();
+    let candidates = vec![BudgetCandidate {
+        label: "watched se x20".into(),
+        method: Box::new(watched::Watched),
+        steps_per_frame: 20,
+    }];
+    let table = frame_budget(&scene, &candidates, &[1e9], &mut |_| {}).unwrap();
+    assert_eq!(watched::OUTSIDE.load(Ordering::Relaxed), 0);
+    assert!(watched::INSIDE.load(Ordering::Relaxed) >= 20 * 120);
+    assert_eq!(table.entries[0].threads, rayon::current_num_threads());
+}
