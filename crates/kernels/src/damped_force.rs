@@ -23,10 +23,6 @@ pub const COINCIDENT: f64 = 1e-12;
 /// springs cost (docs/benchmarks.md, "Kernels: spring forces").
 pub const PARALLEL_MIN_SPRINGS: usize = 4096;
 
-/// Springs per task of the per-spring pass and particles per task of the gather.
-#[cfg(feature = "parallel")]
-const CHUNK: usize = 1024;
-
 /// The force on the first end, as `f_i = s d` for separation `d = x_i - x_j` and relative
 /// velocity `vr = v_i - v_j`, of a spring of stiffness `k`, rest length `rest` and damping
 /// `c`: the factor `s`, the spring's energy (J; `k/2 |d|^2` for `rest = 0`, else
@@ -108,94 +104,27 @@ fn spring_lanes(
     (energy, power)
 }
 
-#[cfg(feature = "parallel")]
-/// The per-spring pass over springs `first..first + out.len() / 3`: forces into `out` (3 per
-/// spring), [`FORCE_LANES`] springs at a time ([`spring_lanes`]), energy and power handed to
-/// `each` in scene order. Compiled for AVX2 too, chosen at run time (`crate::simd`).
-#[inline(always)]
-fn spring_pass<const LEDGER: bool>(
-    a: &SpringArrays,
-    first: usize,
-    x: &[f64],
-    v: &[f64],
-    out: &mut [f64],
-    each: impl FnMut(usize, f64, f64),
-) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx2() {
-        // SAFETY: the CPU has AVX2.
-        return unsafe { spring_pass_avx2::<LEDGER>(a, first, x, v, out, each) };
-    }
-    spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
-}
-
-#[cfg(feature = "parallel")]
-/// [`spring_pass_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn spring_pass_avx2<const LEDGER: bool>(
-    a: &SpringArrays,
-    first: usize,
-    x: &[f64],
-    v: &[f64],
-    out: &mut [f64],
-    each: impl FnMut(usize, f64, f64),
-) {
-    spring_pass_lanes::<LEDGER>(a, first, x, v, out, each);
-}
-
-#[cfg(feature = "parallel")]
-#[inline(always)]
-fn spring_pass_lanes<const LEDGER: bool>(
-    a: &SpringArrays,
-    first: usize,
-    x: &[f64],
-    v: &[f64],
-    out: &mut [f64],
-    mut each: impl FnMut(usize, f64, f64),
-) {
-    let springs = out.len() / 3;
-    let mut chunks = out.chunks_exact_mut(3 * FORCE_LANES);
-    for (q, o) in chunks.by_ref().enumerate() {
-        let (e, p) = spring_lanes(a, first + FORCE_LANES * q, x, v, o);
-        if LEDGER {
-            for t in 0..FORCE_LANES {
-                each(FORCE_LANES * q + t, e[t], p[t]);
-            }
-        }
-    }
-    let rest = chunks.into_remainder();
-    let done = springs - rest.len() / 3;
-    for (t, o) in rest.chunks_exact_mut(3).enumerate() {
-        let (fs, e, p) = spring_force(a, first + done + t, x, v);
-        o.copy_from_slice(&fs);
-        if LEDGER {
-            each(done + t, e, p);
-        }
-    }
-}
-
 /// The scatter loop with the per-spring terms [`FORCE_LANES`] springs at a time: each lane
 /// group computed packed ([`spring_lanes`]), then added to both ends spring after spring
-/// (`f_i += f_s`, `f_j += -f_s`) and summed into the energy and power in scene order, so the
-/// bits of [`scatter`] without its buffer-free loop's scalar square roots and divisions.
-/// Springs `springs` of `a`; an end `p` is added only when `owns(p)` (the two-thread split
-/// of [`crate::SpringPartition`]; always true on one thread), at `f[3 (p - base)..]`.
+/// (`f_i += f_s`, `f_j += -f_s`), and (with `LEDGER`) each spring's energy and damping power
+/// handed to `each(s, energy, power)` in scene order: the bits of [`scatter`]. Springs of
+/// `a`; an end `p` is added only when `owns(p)` (the two-thread split of
+/// [`crate::SpringPartition`]; always true on one thread), at `f[3 (p - base)..]`.
 #[inline(always)]
 pub(crate) fn scatter_lanes<const LEDGER: bool>(
     a: &SpringArrays,
     x: &[f64],
     v: &[f64],
-    f: &mut [f64],
-    base: usize,
+    (f, base): (&mut [f64], usize),
     owns: impl Fn(usize) -> bool,
-) -> (f64, f64) {
+    each: impl FnMut(usize, f64, f64),
+) {
     #[cfg(target_arch = "x86_64")]
     if crate::simd::has_avx2() {
         // SAFETY: the CPU has AVX2.
-        return unsafe { scatter_lanes_avx2::<LEDGER>(a, x, v, f, base, owns) };
+        return unsafe { scatter_lanes_avx2::<LEDGER>(a, x, v, (f, base), owns, each) };
     }
-    scatter_lanes_baseline::<LEDGER>(a, x, v, f, base, owns)
+    scatter_lanes_baseline::<LEDGER>(a, x, v, (f, base), owns, each)
 }
 
 /// [`scatter_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
@@ -205,11 +134,11 @@ unsafe fn scatter_lanes_avx2<const LEDGER: bool>(
     a: &SpringArrays,
     x: &[f64],
     v: &[f64],
-    f: &mut [f64],
-    base: usize,
+    f: (&mut [f64], usize),
     owns: impl Fn(usize) -> bool,
-) -> (f64, f64) {
-    scatter_lanes_baseline::<LEDGER>(a, x, v, f, base, owns)
+    each: impl FnMut(usize, f64, f64),
+) {
+    scatter_lanes_baseline::<LEDGER>(a, x, v, f, owns, each)
 }
 
 #[inline(always)]
@@ -217,11 +146,10 @@ fn scatter_lanes_baseline<const LEDGER: bool>(
     a: &SpringArrays,
     x: &[f64],
     v: &[f64],
-    f: &mut [f64],
-    base: usize,
+    (f, base): (&mut [f64], usize),
     owns: impl Fn(usize) -> bool,
-) -> (f64, f64) {
-    let (mut u, mut power) = (0.0, 0.0);
+    mut each: impl FnMut(usize, f64, f64),
+) {
     let mut add = |s: usize, fs: &[f64]| {
         for (end, sign) in [(a.i[s] as usize, 0u64), (a.j[s] as usize, 1 << 63)] {
             if owns(end) {
@@ -240,8 +168,7 @@ fn scatter_lanes_baseline<const LEDGER: bool>(
         for t in 0..FORCE_LANES {
             add(s + t, &out[3 * t..3 * t + 3]);
             if LEDGER {
-                u += e[t];
-                power += p[t];
+                each(s + t, e[t], p[t]);
             }
         }
     }
@@ -249,11 +176,9 @@ fn scatter_lanes_baseline<const LEDGER: bool>(
         let (fs, e, p) = spring_force(a, s, x, v);
         add(s, &fs);
         if LEDGER {
-            u += e;
-            power += p;
+            each(s, e, p);
         }
     }
-    (u, power)
 }
 
 /// Each particle's incident springs in scene order (compressed rows): entry `s << 1` for a
@@ -304,33 +229,11 @@ impl SpringIncidence {
     }
 }
 
-/// Add the per-spring forces `force` (3 per spring) to particles `first..` whose forces are
-/// `f` (flat), each over its incident springs in scene order (`-f_s` at a second end).
-#[cfg(feature = "parallel")]
-#[inline(always)]
-fn gather(inc: &SpringIncidence, force: &[f64], first: usize, f: &mut [f64]) {
-    for (k, fp) in f.chunks_exact_mut(3).enumerate() {
-        let mut acc = [fp[0], fp[1], fp[2]];
-        for &e in inc.of(first + k) {
-            let s = 3 * (e >> 1) as usize;
-            // The sign bit flipped at a second end: `-f_s` as the scatter loop negates it.
-            let flip = u64::from(e & 1) << 63;
-            let fs = &force[s..s + 3];
-            for c in 0..3 {
-                acc[c] += f64::from_bits(fs[c].to_bits() ^ flip);
-            }
-        }
-        fp.copy_from_slice(&acc);
-    }
-}
-
 /// Per-spring buffers of the two-thread energy ledger, sized once.
 #[cfg(feature = "parallel")]
 #[derive(Debug, Default)]
 struct Scratch {
-    /// Each spring's force on its first end, flat `3 n_springs`.
-    force: Vec<f64>,
-    /// Each spring's energy (J) and damping power (W).
+    /// Each spring's energy (J) and damping power (W), in scene order.
     energy: Vec<f64>,
     power: Vec<f64>,
 }
@@ -365,7 +268,6 @@ impl DampedSpringKernel {
             partition: crate::SpringPartition::new(&springs, particles),
             #[cfg(feature = "parallel")]
             scratch: Mutex::new(Scratch {
-                force: vec![0.0; 3 * n],
                 energy: vec![0.0; n],
                 power: vec![0.0; n],
             }),
@@ -410,69 +312,46 @@ impl DampedSpringKernel {
                 return (0.0, 0.0);
             }
             match self.scratch.try_lock() {
-                Ok(mut scratch) => return self.run_parallel::<LEDGER>(&mut scratch, x, v, f),
+                Ok(mut scratch) => return self.ledger_on_two(&mut scratch, x, v, f),
                 // The buffers are overwritten before they are read: a panic elsewhere left
                 // nothing to repair.
                 Err(TryLockError::Poisoned(poisoned)) => {
-                    return self.run_parallel::<LEDGER>(&mut poisoned.into_inner(), x, v, f)
+                    return self.ledger_on_two(&mut poisoned.into_inner(), x, v, f)
                 }
                 Err(TryLockError::WouldBlock) => {}
             }
         }
-        scatter_lanes::<LEDGER>(&self.springs, x, v, f, 0, |_| true)
+        let (mut u, mut power) = (0.0, 0.0);
+        let sum = |_, e, p| {
+            u += e;
+            power += p;
+        };
+        scatter_lanes::<LEDGER>(&self.springs, x, v, (f, 0), |_| true, sum);
+        (u, power)
     }
 
-    /// The parallel form of [`run`](Self::run): ranges of springs, then ranges of particles
-    /// beside the sums over the springs in scene order.
+    /// The ledger on two threads: the forces by [`SpringPartition`](crate::SpringPartition),
+    /// each spring's energy and power into the buffers at its scene index, then both summed
+    /// over the springs in scene order.
     #[cfg(feature = "parallel")]
-    fn run_parallel<const LEDGER: bool>(
+    fn ledger_on_two(
         &self,
         scratch: &mut Scratch,
         x: &[f64],
         v: &[f64],
         f: &mut [f64],
     ) -> (f64, f64) {
-        use rayon::prelude::*;
-        let Scratch {
-            force,
-            energy,
-            power,
-        } = scratch;
-        let springs = &self.springs;
-        force
-            .par_chunks_mut(3 * CHUNK)
-            .zip(
-                energy
-                    .par_chunks_mut(CHUNK)
-                    .zip(power.par_chunks_mut(CHUNK)),
-            )
-            .enumerate()
-            .for_each(|(chunk, (out, (es, ps)))| {
-                spring_pass::<LEDGER>(springs, chunk * CHUNK, x, v, out, |k, e, p| {
-                    (es[k], ps[k]) = (e, p);
-                });
-            });
-        let force = &*force;
-        let sums = || {
-            if !LEDGER {
-                return (0.0, 0.0);
-            }
-            let (mut u, mut pw) = (0.0, 0.0);
-            for (e, p) in energy.iter().zip(power.iter()) {
-                u += e;
-                pw += p;
-            }
-            (u, pw)
-        };
-        let forces = || {
-            f.par_chunks_mut(3 * CHUNK)
-                .enumerate()
-                .for_each(|(chunk, fc)| gather(&self.incidence, force, chunk * CHUNK, fc));
-        };
-        rayon::join(sums, forces).0
+        let Scratch { energy, power } = scratch;
+        self.partition
+            .add_forces_energy_and_power(x, v, f, (energy, power));
+        let (mut u, mut pw) = (0.0, 0.0);
+        for (e, p) in energy.iter().zip(power.iter()) {
+            u += e;
+            pw += p;
+        }
+        (u, pw)
     }
 }
-
 /// The plain loop over the springs in scene order, adding each spring's force to both ends
 /// (`f_i += f_s`, `f_j += -f_s`) and summing the energy and the power: the bits every other
 /// form of the kernel reproduces. Needs no buffer.
@@ -548,16 +427,19 @@ mod tests {
         let (a, x, v) = problem();
         let run = |avx2: bool, owned: fn(usize) -> bool| {
             let mut f: Vec<f64> = (0..72).map(|k| k as f64).collect();
-            let (u, p) = if avx2 {
+            let mut ledger = Vec::new();
+            let each = |s: usize, e: f64, p: f64| ledger.push((s, e.to_bits(), p.to_bits()));
+            if avx2 {
                 // SAFETY: the CPU has AVX2 (checked above).
-                unsafe { scatter_lanes_avx2::<true>(&a, &x, &v, &mut f, 0, owned) }
+                unsafe { scatter_lanes_avx2::<true>(&a, &x, &v, (&mut f, 0), owned, each) }
             } else {
-                scatter_lanes_baseline::<true>(&a, &x, &v, &mut f, 0, owned)
+                scatter_lanes_baseline::<true>(&a, &x, &v, (&mut f, 0), owned, each)
             };
-            (crate::simd::bits(&f), u.to_bits(), p.to_bits())
+            (crate::simd::bits(&f), ledger)
         };
         for owned in [(|_| true) as fn(usize) -> bool, |p| p % 3 == 1] {
             let baseline = run(false, owned);
+            assert_eq!(baseline.1.len(), 24);
             assert_ne!(
                 baseline.0,
                 run(false, |_| false).0,
@@ -565,31 +447,5 @@ mod tests {
             );
             assert_eq!(baseline, run(true, owned));
         }
-    }
-
-    /// The ledger's per-spring pass compiled for the baseline and for AVX2 gives the same
-    /// bits, forces, energies and powers.
-    #[cfg(feature = "parallel")]
-    #[test]
-    fn the_avx2_spring_pass_gives_the_baseline_bits() {
-        if !crate::simd::has_avx2() {
-            return;
-        }
-        let (a, x, v) = problem();
-        let run = |avx2: bool| {
-            let mut out = vec![0.0; 3 * a.len()];
-            let mut ledger = Vec::new();
-            let each = |s: usize, e: f64, p: f64| ledger.push((s, e.to_bits(), p.to_bits()));
-            if avx2 {
-                // SAFETY: the CPU has AVX2 (checked above).
-                unsafe { spring_pass_avx2::<true>(&a, 0, &x, &v, &mut out, each) };
-            } else {
-                spring_pass_lanes::<true>(&a, 0, &x, &v, &mut out, each);
-            }
-            (crate::simd::bits(&out), ledger)
-        };
-        let baseline = run(false);
-        assert_eq!(baseline.1.len(), 24);
-        assert_eq!(baseline, run(true));
     }
 }

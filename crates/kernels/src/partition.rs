@@ -4,6 +4,7 @@
 //! scene order, as the one-thread scatter loop adds them; a spring across the halves is
 //! computed by both threads (the same operations, so the same value).
 use crate::damped_force::scatter_lanes;
+use crate::shared::SharedPositions;
 use crate::SpringArrays;
 
 /// The springs of a [`DampedSpringKernel`](crate::DampedSpringKernel) split for two threads:
@@ -13,19 +14,29 @@ pub struct SpringPartition {
     /// Particles `0..split` form the first half, `split..particles` the second.
     split: usize,
     particles: usize,
+    /// Springs given (each half's energies are written at these indices).
+    springs: usize,
     halves: [SpringArrays; 2],
+    /// Each half's springs' indices in the springs given, [`OTHER_HALF`] set on a spring
+    /// whose first end lies in the other half (that half records its energy).
+    scene_index: [Vec<u32>; 2],
 }
+
+/// The bit of [`SpringPartition`]'s scene indices that marks a spring recorded by the other
+/// half.
+const OTHER_HALF: u32 = 1 << 31;
 
 impl SpringPartition {
     /// The split of `springs` over `particles` particles at the particle that balances the
     /// two halves' spring counts.
     ///
     /// # Panics
-    /// If a spring's end is not below `particles`.
+    /// If a spring's end is not below `particles`, or there are 2^31 springs or more.
     pub fn new(springs: &SpringArrays, particles: usize) -> Self {
+        assert!(springs.len() < 1 << 31, "fewer than 2^31 springs");
         let split = balanced_split(springs, particles);
         let half = |low: bool| {
-            let mut h = SpringArrays::default();
+            let (mut h, mut index) = (SpringArrays::default(), Vec::new());
             for s in 0..springs.len() {
                 let (i, j) = (springs.i[s] as usize, springs.j[s] as usize);
                 assert!(
@@ -34,14 +45,19 @@ impl SpringPartition {
                 );
                 if (i < split) == low || (j < split) == low {
                     h.push(i, j, springs.k[s], springs.rest_length[s], springs.c[s]);
+                    let other = if (i < split) == low { 0 } else { OTHER_HALF };
+                    index.push(s as u32 | other);
                 }
             }
-            h
+            (h, index)
         };
+        let ((low, low_index), (high, high_index)) = (half(true), half(false));
         Self {
             split,
             particles,
-            halves: [half(true), half(false)],
+            springs: springs.len(),
+            halves: [low, high],
+            scene_index: [low_index, high_index],
         }
     }
 
@@ -64,10 +80,61 @@ impl SpringPartition {
         let (split, n) = (self.split, self.particles);
         let (low, high) = f[..3 * n].split_at_mut(3 * split);
         let [first, second] = &self.halves;
+        let none = |_, _, _| {};
         rayon::join(
-            || scatter_lanes::<false>(first, x, v, low, 0, |p| p < split),
-            || scatter_lanes::<false>(second, x, v, high, split, |p| p >= split),
+            || scatter_lanes::<false>(first, x, v, (low, 0), |p| p < split, none),
+            || scatter_lanes::<false>(second, x, v, (high, split), |p| p >= split, none),
         );
+    }
+
+    /// [`add_forces`](Self::add_forces), writing each spring's energy (J) and damping power
+    /// (W) at its index in the springs given into `energy` and `power` (each spring once, by
+    /// the half of its first end).
+    ///
+    /// # Panics
+    /// If a slice holds fewer than the partition's particles or springs.
+    pub fn add_forces_energy_and_power(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+        (energy, power): (&mut [f64], &mut [f64]),
+    ) {
+        assert!(
+            energy.len() >= self.springs && power.len() >= self.springs,
+            "an energy and a power per spring"
+        );
+        let (split, n) = (self.split, self.particles);
+        let (low, high) = f[..3 * n].split_at_mut(3 * split);
+        let (e, p) = (SharedPositions::new(energy), SharedPositions::new(power));
+        let record = |index| recorder(index, e, p);
+        let [first, second] = &self.halves;
+        let [first_index, second_index] = &self.scene_index;
+        let (low_owns, high_owns) = (|p| p < split, |p| p >= split);
+        rayon::join(
+            || scatter_lanes::<true>(first, x, v, (low, 0), low_owns, record(first_index)),
+            || scatter_lanes::<true>(second, x, v, (high, split), high_owns, record(second_index)),
+        );
+    }
+}
+
+/// The callback of one half's lane scatter: spring `k` of the half, at scene index
+/// `index[k]`, has its energy and power written there unless the other half records it.
+fn recorder(
+    index: &[u32],
+    energy: SharedPositions,
+    power: SharedPositions,
+) -> impl FnMut(usize, f64, f64) + '_ {
+    move |k, e, p| {
+        let s = index[k];
+        if s & OTHER_HALF == 0 {
+            // SAFETY: `s` is below the springs' count (asserted by the caller); each
+            // spring's entry is written by one half only.
+            unsafe {
+                energy.set(s as usize, e);
+                power.set(s as usize, p);
+            }
+        }
     }
 }
 

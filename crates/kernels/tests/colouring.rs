@@ -150,7 +150,8 @@ fn a_grids_colours_by_particle_keep_their_members() {
     // The grid's springs last to first: each colour's input order runs against the
     // particles' order, so the sort moves them.
     let (mut i, mut j) = grid(12);
-    (i.reverse(), j.reverse());
+    i.reverse();
+    j.reverse();
     let greedy = Colouring::greedy(&i, &j);
     check_by_particle(&i, &j, &greedy).unwrap();
     assert_ne!(greedy.by_particle(&i, &j).order, greedy.order);

@@ -165,11 +165,23 @@ fn the_particle_split_gives_the_plain_loop_bits() {
     for (n, springs, seed) in [(50, 400, 3), (2000, 9000, 5), (7, 30, 9)] {
         let (a, x, v) = problem(n, springs, seed);
         let mut expected = start(n);
-        plain_loop(&a, &x, &v, &mut expected);
+        let (u, power) = plain_loop(&a, &x, &v, &mut expected);
         let part = SpringPartition::new(&a, n);
         let mut f = start(n);
         pool.install(|| part.add_forces(&x, &v, &mut f));
         assert_eq!(bits(&f), bits(&expected), "{n} particles");
+        // With the ledger: the same forces, and every spring's terms at its index (NaN
+        // where a spring went unrecorded), summed in scene order to the plain loop's sums.
+        let (mut e, mut p) = (vec![f64::NAN; a.len()], vec![f64::NAN; a.len()]);
+        let mut f = start(n);
+        pool.install(|| part.add_forces_energy_and_power(&x, &v, &mut f, (&mut e, &mut p)));
+        assert_eq!(bits(&f), bits(&expected), "{n} particles, ledger");
+        let (mut su, mut sp) = (0.0, 0.0);
+        for (e, p) in e.iter().zip(&p) {
+            su += e;
+            sp += p;
+        }
+        assert_eq!((su.to_bits(), sp.to_bits()), (u.to_bits(), power.to_bits()));
         let split = part.split();
         let across = (0..a.len())
             .filter(|&s| ((a.i[s] as usize) < split) != ((a.j[s] as usize) < split))

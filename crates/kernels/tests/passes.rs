@@ -160,8 +160,11 @@ fn each_colour_by_particle_gives_the_bits_of_scene_order() {
     // The springs last to first, so that a colour's scene order is not by particle.
     let mut c = cloth(40);
     let s = &mut c.springs;
-    (s.i.reverse(), s.j.reverse(), s.k.reverse());
-    (s.rest_length.reverse(), s.c.reverse());
+    s.i.reverse();
+    s.j.reverse();
+    s.k.reverse();
+    s.rest_length.reverse();
+    s.c.reverse();
     let (scene_order, by_particle) = (coloured_passes_in(&c, false), coloured_passes_in(&c, true));
     assert_ne!(
         scene_order.2, by_particle.2,
