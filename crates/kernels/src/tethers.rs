@@ -8,8 +8,8 @@ use std::ops::Range;
 pub const MAX_TETHERS_PER_PARTICLE: usize = 4;
 
 /// Free particles a tether slot needs before the pass splits it across two threads of the
-/// current rayon pool (feature `parallel`). Measured on cloth-64 (docs/benchmarks.md,
-/// "Kernels: XPBD and tethers").
+/// current rayon pool (feature `parallel`): cloth-64's slots of 4,094 gain (docs/benchmarks.md,
+/// "Kernels: the second pass").
 pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 
 /// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2

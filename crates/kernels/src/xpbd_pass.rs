@@ -13,8 +13,8 @@ mod avx2;
 pub const COINCIDENT: f64 = 1e-12;
 
 /// Constraints a colour needs before the coloured pass splits it across two threads of the
-/// current rayon pool (feature `parallel`). Measured on cloth-64 (docs/benchmarks.md,
-/// "Kernels: XPBD and tethers").
+/// current rayon pool (feature `parallel`): cloth-32's colours of about 490 gain
+/// (docs/benchmarks.md, "Kernels: the second pass").
 pub const XPBD_SPLIT_MIN_CONSTRAINTS: usize = 256;
 
 /// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2

@@ -437,7 +437,7 @@ pub fn frame_budget(
     budgets_ms: &[f64],
     progress: &mut dyn FnMut(&BudgetEntry),
 ) -> Result<FrameBudget, PrecisionError> {
-    let pool = StepPool::new();
+    let pool = crate::step_pool::StepPool::new();
     let rk4 = configured(crate::REFERENCE_METHOD, MethodSettings::default());
     let (reference_seen, reference) = pool.install(|| {
         let (seen, setup, diverged) =
@@ -521,36 +521,6 @@ fn candidate_entry(
             )
         };
         Ok(e)
-    }
-}
-
-/// The rayon pool the table's runs step in (feature `parallel`): the current one, or, called
-/// outside any, one of rayon's default size (one thread per core, or `RAYON_NUM_THREADS`), as
-/// `timestep run` makes. The spring kernels split their work only inside a pool, and the bits
-/// do not depend on its size.
-struct StepPool {
-    #[cfg(feature = "parallel")]
-    own: Option<rayon::ThreadPool>,
-}
-
-impl StepPool {
-    fn new() -> Self {
-        Self {
-            // A pool that cannot be built leaves the runs on this thread (one thread).
-            #[cfg(feature = "parallel")]
-            own: rayon::current_thread_index()
-                .is_none()
-                .then(|| rayon::ThreadPoolBuilder::new().build().ok())
-                .flatten(),
-        }
-    }
-
-    fn install<T: Send>(&self, run: impl FnOnce() -> T + Send) -> T {
-        #[cfg(feature = "parallel")]
-        if let Some(pool) = &self.own {
-            return pool.install(run);
-        }
-        run()
     }
 }
 

@@ -13,6 +13,7 @@ mod points;
 mod reference;
 mod run;
 mod scene_hash;
+mod step_pool;
 mod sweep;
 mod work_bound;
 

@@ -74,6 +74,21 @@ unsafe fn broadcast_lanes(v: __m256d) -> [__m256d; 4] {
     }
 }
 
+/// True when a lane of lengths `l` at rest lengths `rest` has coincident ends (the scalar
+/// `skipped`: `l <= COINCIDENT rest` or `l == 0`).
+#[inline(always)]
+unsafe fn any_coincident(l: __m256d, rest: __m256d) -> bool {
+    unsafe {
+        let short = _mm256_cmp_pd(
+            l,
+            _mm256_mul_pd(_mm256_set1_pd(COINCIDENT), rest),
+            _CMP_LE_OQ,
+        );
+        let zero = _mm256_cmp_pd(l, _mm256_setzero_pd(), _CMP_EQ_OQ);
+        _mm256_movemask_pd(_mm256_or_pd(short, zero)) != 0
+    }
+}
+
 impl XpbdConstraints {
     /// Constraints `range` (sharing no particle) four at a time, the remainder one at a time;
     /// `lambda` holds their multipliers from index 0.
@@ -112,11 +127,7 @@ impl XpbdConstraints {
                 let sq = |v| _mm256_mul_pd(v, v);
                 let l = _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(sq(dx), sq(dy)), sq(dz)));
                 let inv_l = _mm256_div_pd(_mm256_set1_pd(1.0), l);
-                let (nx, ny, nz) = (
-                    _mm256_mul_pd(dx, inv_l),
-                    _mm256_mul_pd(dy, inv_l),
-                    _mm256_mul_pd(dz, inv_l),
-                );
+                let [nx, ny, nz] = [dx, dy, dz].map(|d| _mm256_mul_pd(d, inv_l));
                 let mut motion = _mm256_add_pd(_mm256_setzero_pd(), _mm256_mul_pd(nx, rx));
                 motion = _mm256_add_pd(motion, _mm256_mul_pd(ny, ry));
                 motion = _mm256_add_pd(motion, _mm256_mul_pd(nz, rz));
@@ -124,15 +135,7 @@ impl XpbdConstraints {
                 let rest = load(&self.rest_length);
                 let alpha = _mm256_mul_pd(load(&self.inv_k), _mm256_set1_pd(step.inv_h2));
                 let gamma = _mm256_mul_pd(load(&self.c_over_k), _mm256_set1_pd(step.inv_h));
-                let coincident = _mm256_or_pd(
-                    _mm256_cmp_pd(
-                        l,
-                        _mm256_mul_pd(_mm256_set1_pd(COINCIDENT), rest),
-                        _CMP_LE_OQ,
-                    ),
-                    _mm256_cmp_pd(l, _mm256_setzero_pd(), _CMP_EQ_OQ),
-                );
-                if _mm256_movemask_pd(coincident) != 0 {
+                if any_coincident(l, rest) {
                     for t in 0..4 {
                         self.project_one(s + t, x, x_prev, &mut lambda[q + t], step);
                     }
