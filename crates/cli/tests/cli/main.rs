@@ -4,6 +4,7 @@ mod util;
 mod adaptive;
 mod advise;
 mod advise_repeatable;
+mod advise_tie;
 mod charts;
 mod convergence;
 mod determinism;
