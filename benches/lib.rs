@@ -79,6 +79,43 @@ pub fn time_steps(
     total
 }
 
+/// A benchmark body timing single steps of `stepper` on `system` at `dt` from `start` (see
+/// [`time_steps`]), every step inside `pool` when one is given.
+pub fn stepping_body(
+    system: timestep_model::System,
+    mut stepper: Box<dyn Stepper>,
+    start: State,
+    dt: f64,
+    pool: Option<rayon::ThreadPool>,
+) -> case::Body {
+    let (mut state, mut taken) = (start.clone(), 0);
+    Box::new(move |iters| {
+        let mut run = || {
+            time_steps(
+                stepper.as_mut(),
+                &system,
+                &start,
+                &mut state,
+                &mut taken,
+                dt,
+                iters,
+            )
+        };
+        match &pool {
+            Some(pool) => pool.install(run),
+            None => run(),
+        }
+    })
+}
+
+/// A rayon pool of `threads` threads for a benchmark body.
+pub fn bench_pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+}
+
 /// A force of a leaked scene that reports its pairs block by block (four `add_block` calls
 /// through the trait's default `add_pair`): the assembly path before `add_pair` existed, for
 /// side-by-side measurement (docs/benchmarks.md, issue 10).

@@ -9,7 +9,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use timestep_benches::groups::step;
 use timestep_benches::harness::{bench_group, scenes};
-use timestep_benches::{scene, time_steps, warmed_stepper};
+use timestep_benches::{bench_pool, scene, time_steps, warmed_stepper};
 use timestep_kernels::{
     damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringArrays, SpringIncidence,
 };
@@ -54,13 +54,6 @@ impl Force for ScatterSprings {
 /// Step of the symplectic Euler cases (s): stable on cloth-64 (limit about 2e-4 s).
 const DT: f64 = 5e-5;
 
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a rayon pool")
-}
-
 /// The bound's loop: per spring the loads of two ends' positions and velocities and the
 /// parameters, one square root and one division (`damped_terms`), one value stored.
 fn bound_loop(a: &SpringArrays, x: &[f64], v: &[f64], out: &mut [f64]) {
@@ -95,7 +88,7 @@ fn spring_kernels(c: &mut Criterion) {
         b.iter(|| gather_recomputing(&arrays, &incidence, x, v, black_box(&mut f)))
     });
     for threads in [1, 2] {
-        let p = pool(threads);
+        let p = bench_pool(threads);
         g.bench_function(format!("force/gather/{threads}-threads"), |b| {
             b.iter(|| p.install(|| black_box(kernel.add_forces_energy_and_power(x, v, &mut f))))
         });
@@ -114,7 +107,7 @@ fn spring_kernels(c: &mut Criterion) {
         ("step/symplectic-euler/2-threads", &sc.system, 2),
     ];
     for (id, system, threads) in cases {
-        let p = pool(threads);
+        let p = bench_pool(threads);
         let (mut stepper, start) = warmed_stepper(&sc, "symplectic-euler", DT, 20);
         let (mut state, mut taken) = (start.clone(), 0);
         g.bench_function(id, |b| {

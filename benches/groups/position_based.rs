@@ -1,7 +1,7 @@
 //! The bodies of `benches/benches/position_based.rs`: projective dynamics' step under each
 //! acceleration and its set-up, for the targets of docs/benchmarks.md, "Frame budget".
 use crate::case::Body;
-use crate::{scene, time_steps, warmed};
+use crate::{bench_pool, scene, stepping_body, warmed};
 use std::time::{Duration, Instant};
 use timestep_integrators::{Acceleration, ConstraintOrder, Integrator, ProjectiveDynamics, Xpbd};
 use timestep_kernels::Tethers;
@@ -17,19 +17,8 @@ pub fn step_body(scene_name: &str, iterations: usize, accelerate: Acceleration) 
         iterations,
         accelerate,
     };
-    let (mut stepper, start) = warmed(&sc, &method, FRAME, 2);
-    let (mut state, mut taken) = (start.clone(), 0);
-    Box::new(move |iters| {
-        time_steps(
-            stepper.as_mut(),
-            &sc.system,
-            &start,
-            &mut state,
-            &mut taken,
-            FRAME,
-            iters,
-        )
-    })
+    let (stepper, start) = warmed(&sc, &method, FRAME, 2);
+    stepping_body(sc.system, stepper, start, FRAME, None)
 }
 
 /// Time projective dynamics' set-up on `scene_name`: `init` (the pattern, the symbolic
@@ -72,25 +61,9 @@ pub fn xpbd_body(
         tethers,
         ..Xpbd::default()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a thread pool");
-    let (mut stepper, start) = pool.install(|| warmed(&sc, &method, FRAME / 10.0, 2));
-    let (mut state, mut taken) = (start.clone(), 0);
-    Box::new(move |iters| {
-        pool.install(|| {
-            time_steps(
-                stepper.as_mut(),
-                &sc.system,
-                &start,
-                &mut state,
-                &mut taken,
-                FRAME / 10.0,
-                iters,
-            )
-        })
-    })
+    let pool = bench_pool(threads);
+    let (stepper, start) = pool.install(|| warmed(&sc, &method, FRAME / 10.0, 2));
+    stepping_body(sc.system, stepper, start, FRAME / 10.0, Some(pool))
 }
 
 /// Time the tether pass alone (slack 1) on `scene_name` inside a pool of `threads` threads,
@@ -99,10 +72,7 @@ pub fn tether_pass_body(scene_name: &str, threads: usize) -> Body {
     let sc = scene(scene_name);
     let (_, stretched) = warmed(&sc, &Xpbd::default(), FRAME / 10.0, 60);
     let tethers = Tethers::new(&sc.initial.x, sc.system.particles().inverse_masses(), 1.0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a thread pool");
+    let pool = bench_pool(threads);
     let mut x = stretched.x.clone();
     Box::new(move |iters| {
         pool.install(|| {

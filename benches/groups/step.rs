@@ -1,6 +1,6 @@
 //! `step/{method}/{scene}`: the cost of one step, each method at a dt where it is stable.
 use crate::case::{Body, Case, Group, Skipped};
-use crate::{scene, time_steps, warmed_stepper};
+use crate::{bench_pool, scene, stepping_body, warmed_stepper};
 use std::cell::OnceCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -88,19 +88,8 @@ pub fn group(scenes: &[&str]) -> Group {
 /// restarting from it every [`crate::RESTART`] steps (untimed).
 pub fn step_body(scene_name: &str, method: &'static str, dt: f64, warmup: usize) -> Body {
     let sc = scene(scene_name);
-    let (mut stepper, start) = warmed_stepper(&sc, method, dt, warmup);
-    let (mut state, mut taken) = (start.clone(), 0);
-    Box::new(move |iters| {
-        time_steps(
-            stepper.as_mut(),
-            &sc.system,
-            &start,
-            &mut state,
-            &mut taken,
-            dt,
-            iters,
-        )
-    })
+    let (stepper, start) = warmed_stepper(&sc, method, dt, warmup);
+    stepping_body(sc.system, stepper, start, dt, None)
 }
 
 /// [`step_body`] inside a rayon pool of `threads` threads (the spring kernels split from
@@ -112,24 +101,8 @@ pub fn step_body_in_pool(
     warmup: usize,
     threads: usize,
 ) -> Body {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a thread pool");
+    let pool = bench_pool(threads);
     let sc = scene(scene_name);
-    let (mut stepper, start) = pool.install(|| warmed_stepper(&sc, method, dt, warmup));
-    let (mut state, mut taken) = (start.clone(), 0);
-    Box::new(move |iters| {
-        pool.install(|| {
-            time_steps(
-                stepper.as_mut(),
-                &sc.system,
-                &start,
-                &mut state,
-                &mut taken,
-                dt,
-                iters,
-            )
-        })
-    })
+    let (stepper, start) = pool.install(|| warmed_stepper(&sc, method, dt, warmup));
+    stepping_body(sc.system, stepper, start, dt, Some(pool))
 }

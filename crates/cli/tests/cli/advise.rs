@@ -5,7 +5,7 @@ use serde_json::Value;
 
 /// Every method of `timestep methods --json`, the adaptive pairs included (issue 22: the
 /// advice steps them at a fixed number of substeps per frame like the others).
-fn method_names() -> Vec<String> {
+pub(crate) fn method_names() -> Vec<String> {
     let list = timestep(&["methods", "--json"]).json();
     list.as_array()
         .unwrap()

@@ -53,6 +53,18 @@ fn plant_cost(cache: &Path, old: f64, new: f64) {
     std::fs::write(&file, planted).unwrap();
 }
 
+/// Plant per simulated second the best at half its calibrated cost and the loser at `ratio`
+/// times that.
+fn plant_pair(cache: &Path, best: &Value, loser: &Value, ratio: f64) {
+    let target = 0.5 * f(best, "cost_per_simulated_second");
+    plant_cost(cache, f(best, "step_seconds"), target * f(best, "dt"));
+    plant_cost(
+        cache,
+        f(loser, "step_seconds"),
+        ratio * target * f(loser, "dt"),
+    );
+}
+
 /// The recommendation and the first usable loser after it, neither with Newton iterations
 /// (whose cost the advice may rescale by counted iterations), from a first, calibrating run.
 fn calibrated_pair(cache: &Path) -> (Value, Value) {
@@ -73,14 +85,7 @@ fn calibrated_pair(cache: &Path) -> (Value, Value) {
 fn costs_within_ten_percent_tie_in_json_and_text() {
     let cache = fresh_cache_dir();
     let (best, loser) = calibrated_pair(&cache);
-    // Per simulated second: the best at half its cost, the loser 5% above that.
-    let target = 0.5 * f(&best, "cost_per_simulated_second");
-    plant_cost(&cache, f(&best, "step_seconds"), target * f(&best, "dt"));
-    plant_cost(
-        &cache,
-        f(&loser, "step_seconds"),
-        1.05 * target * f(&loser, "dt"),
-    );
+    plant_pair(&cache, &best, &loser, 1.05);
     let out = advise_json(&cache);
     let tie: Vec<&str> = out["tie"]
         .as_array()
@@ -88,7 +93,7 @@ fn costs_within_ten_percent_tie_in_json_and_text() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    let registry = registry();
+    let registry = crate::advise::method_names();
     let mut names = vec![
         best["method"].as_str().unwrap(),
         loser["method"].as_str().unwrap(),
@@ -121,29 +126,12 @@ fn costs_within_ten_percent_tie_in_json_and_text() {
     );
 }
 
-/// The methods in registry order (`timestep methods --json`).
-fn registry() -> Vec<String> {
-    let list = crate::util::timestep(&["methods", "--json"]).json();
-    list.as_array()
-        .unwrap()
-        .iter()
-        .map(|m| m["name"].as_str().unwrap().to_string())
-        .collect()
-}
-
 #[test]
 fn costs_twice_apart_do_not_tie() {
     let cache = fresh_cache_dir();
     let (best, loser) = calibrated_pair(&cache);
-    // Per simulated second: the best at half its cost, the loser at exactly twice that; every
-    // other candidate already cost at least the best's old cost, twice the new one.
-    let target = 0.5 * f(&best, "cost_per_simulated_second");
-    plant_cost(&cache, f(&best, "step_seconds"), target * f(&best, "dt"));
-    plant_cost(
-        &cache,
-        f(&loser, "step_seconds"),
-        2.0 * target * f(&loser, "dt"),
-    );
+    // Every other candidate already cost at least the best's old cost, twice the new one.
+    plant_pair(&cache, &best, &loser, 2.0);
     let out = advise_json(&cache);
     assert!(out["tie"].is_null(), "{out}");
     assert_eq!(out["recommendation"], best["method"], "{out}");
