@@ -93,7 +93,7 @@ pub fn render(summary: &Summary) -> String {
         }
     ));
     items.push(
-        "<li><b>cloth-64</b> is not run here (it would take the report past its 60 s); its \
+        "<li><b>cloth-64</b> is not run here (its frame budget alone takes about 7 minutes); its \
          frame-budget figures come from <code>timestep advise --scene cloth-64 --budget-ms 1,4,16</code>.</li>"
             .into(),
     );
