@@ -6,8 +6,8 @@
 //! Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and when called
 //! inside a rayon pool of more than one thread, the forces split by particle
 //! ([`SpringPartition`](crate::SpringPartition): each thread adds its own particles' springs in
-//! scene order), and the energy ledger computes each spring's terms into a buffer over ranges
-//! of springs, then gathers them per particle over its incident springs in scene order. Every
+//! scene order), and the energy ledger takes the same split, writing each spring's energy and
+//! power into a buffer at its scene index, then summing the buffers in scene order. Every
 //! value is computed by the same operations in the same order, so the bits do not depend on
 //! the thread count.
 use crate::SpringArrays;
@@ -239,12 +239,12 @@ struct Scratch {
 }
 
 /// The damped spring force of a list of springs over a fixed number of particles: the
-/// springs, and under `parallel` their two-thread split, their incidence and the per-spring
-/// buffers of the ledger (allocated once, at construction).
+/// springs, and under `parallel` their two-thread split and the per-spring buffers of the
+/// ledger (allocated once, at construction).
 #[derive(Debug)]
 pub struct DampedSpringKernel {
     springs: SpringArrays,
-    incidence: SpringIncidence,
+    particles: usize,
     /// The forces on two threads: each adds to its own half of the particles.
     #[cfg(feature = "parallel")]
     partition: crate::SpringPartition,
@@ -260,10 +260,18 @@ impl DampedSpringKernel {
     /// # Panics
     /// If a spring's end is not below `particles`.
     pub fn new(springs: SpringArrays, particles: usize) -> Self {
+        assert!(
+            springs
+                .i
+                .iter()
+                .chain(&springs.j)
+                .all(|&p| (p as usize) < particles),
+            "every spring's ends below {particles}"
+        );
         #[cfg(feature = "parallel")]
         let n = springs.len();
         Self {
-            incidence: SpringIncidence::new(&springs, particles),
+            particles,
             #[cfg(feature = "parallel")]
             partition: crate::SpringPartition::new(&springs, particles),
             #[cfg(feature = "parallel")]
@@ -282,7 +290,7 @@ impl DampedSpringKernel {
 
     /// Number of particles.
     pub fn particles(&self) -> usize {
-        self.incidence.particles()
+        self.particles
     }
 
     /// Add the forces at positions `x` and velocities `v` (flat `3n`) to `f` (N, flat `3n`).
@@ -352,6 +360,7 @@ impl DampedSpringKernel {
         (u, pw)
     }
 }
+
 /// The plain loop over the springs in scene order, adding each spring's force to both ends
 /// (`f_i += f_s`, `f_j += -f_s`) and summing the energy and the power: the bits every other
 /// form of the kernel reproduces. Needs no buffer.

@@ -183,13 +183,7 @@ impl XpbdConstraints {
         };
         crate::shared::run_groups_in_order(
             starts.len() - 1,
-            |c| {
-                if Self::split(starts[c]..starts[c + 1]).is_some() {
-                    2
-                } else {
-                    1
-                }
-            },
+            |c| Self::split(starts[c]..starts[c + 1]).map_or(1, |_| 2),
             |c, part| {
                 let r = range(c, part);
                 // SAFETY: `check_lengths` bounds `r` in `lambda`; parts running at once are

@@ -111,7 +111,9 @@ fn kernel_equals_the_plain_loop_to_the_bit() {
     assert_eq!(bits(&f), bits(&expected));
 }
 
-/// Above the parallel threshold, in pools of 1 and 2 threads: the plain loop's bits in both.
+/// Above the parallel threshold, in pools of 1 and 2 threads (at 2 the particle split of
+/// `SpringPartition`): the plain loop's bits in both, for the forces alone and with the
+/// ledger.
 #[test]
 fn kernel_has_the_same_bits_at_one_and_two_threads() {
     let n = 2000;
@@ -125,30 +127,22 @@ fn kernel_has_the_same_bits_at_one_and_two_threads() {
             .build()
             .unwrap();
         let mut f = start(n);
+        pool.install(|| kernel.add_forces(&x, &v, &mut f));
+        assert_eq!(bits(&f), bits(&expected), "{threads} threads, forces");
+        let mut f = start(n);
         let (ku, kp) = pool.install(|| kernel.add_forces_energy_and_power(&x, &v, &mut f));
-        assert_eq!(bits(&f), bits(&expected), "{threads} threads");
+        assert_eq!(bits(&f), bits(&expected), "{threads} threads, ledger");
         assert_eq!((ku.to_bits(), kp.to_bits()), (u.to_bits(), power.to_bits()));
     }
 }
 
-/// The forces alone (no ledger) above the parallel threshold, in pools of 1 and 2 threads:
-/// at 2 the particle split of `SpringPartition`, and still the plain loop's bits.
+/// A spring with an end beyond the particles is refused when the kernel is built, by name.
 #[test]
-fn forces_have_the_same_bits_at_one_and_two_threads() {
-    let n = 2000;
-    let (a, x, v) = problem(n, 3 * PARALLEL_MIN_SPRINGS / 2, 13);
-    let mut expected = start(n);
-    plain_loop(&a, &x, &v, &mut expected);
-    let kernel = DampedSpringKernel::new(a, n);
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let mut f = start(n);
-        pool.install(|| kernel.add_forces(&x, &v, &mut f));
-        assert_eq!(bits(&f), bits(&expected), "{threads} threads");
-    }
+#[should_panic(expected = "every spring's ends below 3")]
+fn a_spring_past_the_particles_is_refused() {
+    let mut a = SpringArrays::default();
+    a.push(0, 3, 1.0, 1.0, 0.0);
+    DampedSpringKernel::new(a, 3);
 }
 
 /// The two-thread split on its own, over a chain in scene order and over random springs:

@@ -495,33 +495,30 @@ fn candidate_entry(
     stop_ms: f64,
     (x_ref, k_ref): (&[f64], f64),
 ) -> Result<BudgetEntry, PrecisionError> {
-    {
-        let (method, spf) = (c.method.as_ref(), c.steps_per_frame);
-        let (probe, setup, diverged) = measure(scene, method, spf, probe_time)?;
-        let probe_ms = 1e3 * probe.stepping_seconds / probe.frames.max(1) as f64;
-        let e = if probe_ms > stop_ms && !diverged {
-            let e = entry(c.label.clone(), method, spf, &probe, setup, false, None);
-            BudgetEntry {
-                error: None,
-                kinetic_energy_ratio: None,
-                stopped_early: true,
-                ..e
-            }
-        } else {
-            let (seen, setup, diverged) = measure(scene, method, spf, RUN_TIME)?;
-            let reference = Some((x_ref, k_ref));
-            entry(
-                c.label.clone(),
-                method,
-                spf,
-                &seen,
-                setup,
-                diverged,
-                reference,
-            )
-        };
-        Ok(e)
-    }
+    let (method, spf) = (c.method.as_ref(), c.steps_per_frame);
+    let (probe, setup, diverged) = measure(scene, method, spf, probe_time)?;
+    let probe_ms = 1e3 * probe.stepping_seconds / probe.frames.max(1) as f64;
+    Ok(if probe_ms > stop_ms && !diverged {
+        let e = entry(c.label.clone(), method, spf, &probe, setup, false, None);
+        BudgetEntry {
+            error: None,
+            kinetic_energy_ratio: None,
+            stopped_early: true,
+            ..e
+        }
+    } else {
+        let (seen, setup, diverged) = measure(scene, method, spf, RUN_TIME)?;
+        let reference = Some((x_ref, k_ref));
+        entry(
+            c.label.clone(),
+            method,
+            spf,
+            &seen,
+            setup,
+            diverged,
+            reference,
+        )
+    })
 }
 
 /// The best entry of each method within `budget_ms`, and the winner (lowest error).
