@@ -14,14 +14,18 @@ use crate::SpringArrays;
 #[cfg(feature = "parallel")]
 use std::sync::{Mutex, TryLockError};
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// Below this fraction of the rest length a spring's ends count as coincident: no stiffness
 /// force (there is no direction).
 pub const COINCIDENT: f64 = 1e-12;
 
 /// Spring count from which the passes split across threads (`parallel` feature). Below it one
-/// thread is faster: a split costs a few microseconds of rayon overhead, about what 1,000
-/// springs cost (docs/benchmarks.md, "Kernels: spring forces").
-pub const PARALLEL_MIN_SPRINGS: usize = 4096;
+/// thread is faster: a split costs a rayon `join` and a wake-up per evaluation, which on this
+/// 2-core machine outweighed the halved work of cloth-32 (5,826 springs) and paid on cloth-40
+/// (9,202) and up (docs/benchmarks.md, "Kernels: spring forces").
+pub const PARALLEL_MIN_SPRINGS: usize = 8192;
 
 /// The force on the first end, as `f_i = s d` for separation `d = x_i - x_j` and relative
 /// velocity `vr = v_i - v_j`, of a spring of stiffness `k`, rest length `rest` and damping
@@ -127,7 +131,10 @@ pub(crate) fn scatter_lanes<const LEDGER: bool>(
     scatter_lanes_baseline::<LEDGER>(a, x, v, (f, base), owns, each)
 }
 
-/// [`scatter_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+/// [`scatter_lanes`] in AVX2 intrinsics (`avx2.rs`; the same bits).
+///
+/// # Safety
+/// The CPU has AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn scatter_lanes_avx2<const LEDGER: bool>(
@@ -138,7 +145,29 @@ unsafe fn scatter_lanes_avx2<const LEDGER: bool>(
     owns: impl Fn(usize) -> bool,
     each: impl FnMut(usize, f64, f64),
 ) {
-    scatter_lanes_baseline::<LEDGER>(a, x, v, f, owns, each)
+    // SAFETY: the caller's (the CPU has AVX2).
+    unsafe { avx2::scatter_lanes::<LEDGER>(a, x, v, f, owns, each) }
+}
+
+/// Spring `s`'s force `fs` on its first end added there and its negation at the second end
+/// (`f_i += f_s`, `f_j += -f_s`), each end only when `owns` it, at `f[3 (p - base)..]`.
+#[inline(always)]
+fn add_to_ends(
+    a: &SpringArrays,
+    s: usize,
+    fs: &[f64],
+    (f, base): (&mut [f64], usize),
+    owns: &impl Fn(usize) -> bool,
+) {
+    for (end, sign) in [(a.i[s] as usize, 0u64), (a.j[s] as usize, 1 << 63)] {
+        if owns(end) {
+            let fp = &mut f[3 * (end - base)..3 * (end - base) + 3];
+            for c in 0..3 {
+                // `+= -f_s` at the second end, as the scatter loop negates it.
+                fp[c] += f64::from_bits(fs[c].to_bits() ^ sign);
+            }
+        }
+    }
 }
 
 #[inline(always)]
@@ -150,17 +179,7 @@ fn scatter_lanes_baseline<const LEDGER: bool>(
     owns: impl Fn(usize) -> bool,
     mut each: impl FnMut(usize, f64, f64),
 ) {
-    let mut add = |s: usize, fs: &[f64]| {
-        for (end, sign) in [(a.i[s] as usize, 0u64), (a.j[s] as usize, 1 << 63)] {
-            if owns(end) {
-                let fp = &mut f[3 * (end - base)..3 * (end - base) + 3];
-                for c in 0..3 {
-                    // `+= -f_s` at the second end, as the scatter loop negates it.
-                    fp[c] += f64::from_bits(fs[c].to_bits() ^ sign);
-                }
-            }
-        }
-    };
+    let mut add = |s: usize, fs: &[f64]| add_to_ends(a, s, fs, (&mut *f, base), &owns);
     let full = a.len() - a.len() % FORCE_LANES;
     let mut out = [0.0; 3 * FORCE_LANES];
     for s in (0..full).step_by(FORCE_LANES) {
@@ -406,8 +425,8 @@ pub fn gather_recomputing(
 mod tests {
     use super::*;
 
-    /// 23 springs (five full lanes and a remainder) with rest lengths 0 and positive, one
-    /// with coincident ends.
+    /// 26 springs (six full lane groups and a remainder of two) with rest lengths 0 and
+    /// positive, one with coincident ends.
     fn problem() -> (SpringArrays, Vec<f64>, Vec<f64>) {
         let mut a = SpringArrays::default();
         for s in 0..23 {
@@ -421,6 +440,8 @@ mod tests {
             );
         }
         a.push(5, 5, 10.0, 0.2, 1.0);
+        a.push(2, 9, 30.0, 0.0, 0.5);
+        a.push(9, 4, 40.0, 0.3, 0.25);
         let x: Vec<f64> = (0..72).map(|k| (k as f64 * 0.61).sin()).collect();
         let v: Vec<f64> = (0..72).map(|k| (k as f64 * 0.29).cos()).collect();
         (a, x, v)
@@ -448,7 +469,7 @@ mod tests {
         };
         for owned in [(|_| true) as fn(usize) -> bool, |p| p % 3 == 1] {
             let baseline = run(false, owned);
-            assert_eq!(baseline.1.len(), 24);
+            assert_eq!(baseline.1.len(), 26);
             assert_ne!(
                 baseline.0,
                 run(false, |_| false).0,

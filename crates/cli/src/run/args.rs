@@ -82,7 +82,7 @@ pub struct RunArgs {
     #[arg(long = "linear-solver", value_enum)]
     pub(crate) linear_solver: Option<LinearSolverArg>,
     /// Threads of the run: a rayon pool of N threads, across which the damped spring force
-    /// splits (from 4,096 springs on; default: rayon's global pool), the implicit methods'
+    /// splits (from 8,192 springs on; default: rayon's global pool), the implicit methods'
     /// Cholesky factorizations run (faer's parallel kernels on the large supernodes; default
     /// 1), and xpbd's passes split (large colours and tether slots; default 2, see
     /// docs/methods.md, "XPBD"). Not for projective-dynamics. The results are the same bits for

@@ -7,59 +7,9 @@
 //! the scalar loop (`the_avx2_copy_gives_the_baseline_bits`).
 use super::{StepCoefficients, XpbdConstraints, COINCIDENT};
 use crate::shared::SharedPositions;
+use crate::simd::avx2::{from_lanes, load3, store3, to_lanes};
 use std::arch::x86_64::*;
 use std::ops::Range;
-
-/// `[p[0], p[1], p[2], 0]`, reading three doubles.
-#[inline(always)]
-unsafe fn load3(p: *const f64) -> __m256d {
-    unsafe {
-        let low = _mm_loadu_pd(p);
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(low), _mm_load_sd(p.add(2)), 1)
-    }
-}
-
-/// `p[0..3] = v[0..3]`, writing three doubles.
-#[inline(always)]
-unsafe fn store3(p: *mut f64, v: __m256d) {
-    unsafe {
-        _mm_storeu_pd(p, _mm256_castpd256_pd128(v));
-        _mm_store_sd(p.add(2), _mm256_extractf128_pd(v, 1));
-    }
-}
-
-/// Four `[x, y, z, _]` vectors as `[x0..x3]`, `[y0..y3]`, `[z0..z3]`.
-#[inline(always)]
-unsafe fn to_lanes(v: [__m256d; 4]) -> [__m256d; 3] {
-    unsafe {
-        let xz01 = _mm256_unpacklo_pd(v[0], v[1]);
-        let y01 = _mm256_unpackhi_pd(v[0], v[1]);
-        let xz23 = _mm256_unpacklo_pd(v[2], v[3]);
-        let y23 = _mm256_unpackhi_pd(v[2], v[3]);
-        [
-            _mm256_permute2f128_pd(xz01, xz23, 0x20),
-            _mm256_permute2f128_pd(y01, y23, 0x20),
-            _mm256_permute2f128_pd(xz01, xz23, 0x31),
-        ]
-    }
-}
-
-/// Lanes `[x0..x3]`, `[y0..y3]`, `[z0..z3]` as four `[x, y, z, z]` vectors.
-#[inline(always)]
-unsafe fn from_lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
-    unsafe {
-        let xy02 = _mm256_unpacklo_pd(x, y);
-        let xy13 = _mm256_unpackhi_pd(x, y);
-        let zz02 = _mm256_unpacklo_pd(z, z);
-        let zz13 = _mm256_unpackhi_pd(z, z);
-        [
-            _mm256_permute2f128_pd(xy02, zz02, 0x20),
-            _mm256_permute2f128_pd(xy13, zz13, 0x20),
-            _mm256_permute2f128_pd(xy02, zz02, 0x31),
-            _mm256_permute2f128_pd(xy13, zz13, 0x31),
-        ]
-    }
-}
 
 /// Each lane of `v` in all four lanes.
 #[inline(always)]

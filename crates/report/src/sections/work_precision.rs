@@ -71,12 +71,18 @@ pub fn scenes(plan: &Plan) -> [&'static str; 3] {
     ["oscillator", "pendulum", plan.cloth]
 }
 
+/// Runs longer than this (s) are timed once, by the run that gives their error.
+pub const REPORT_SLOW_RUN: f64 = 0.02;
+
 /// The options of the section's sweeps (their dts aside), the reference cached in `out`.
 pub fn sweep_options(plan: &Plan, out: &Path) -> SweepOptions {
     let quick = plan.mode == "quick";
     SweepOptions {
         budget: if quick { 0.05 } else { 0.2 },
         repeats: 1,
+        // A run over 20 ms is timed by the run that gives its error: its first-run effects
+        // (caches, page faults) are a small part of it, and the report takes half the time.
+        slow_run: REPORT_SLOW_RUN,
         points: if quick { 4 } else { 8 },
         measure: plan.measure,
         // A cheaper reference than `timestep work-precision`'s: fewer halvings, a short
@@ -159,7 +165,7 @@ pub fn build(
         "<p>Speed against accuracy: for each method, dt halves from 0.9 x its measured stable \
          dt (capped at 1/30 s), and each run gives the max over particles of the position \
          error at t_end against a converged rk4 reference (metres) and its wall time, set-up \
-         included (seconds, one timed run after the untimed one that gives the error, one run at a time; `timestep work-precision` takes the median of 3). The embedded \
+         included (seconds, one run at a time: a run over 20 ms is timed by the run that gives its error, a shorter one by one more run after it; `timestep work-precision` takes the median of 3). The embedded \
          pairs (bs3, dopri5, tsit5) control their own steps: they are swept over rtol = atol = \
          1e-2, 1e-3, ... instead, each point at its mean step. Lower left is \
          better. Crosses on the top edge: diverged runs. The sweep of a method stops once one \
