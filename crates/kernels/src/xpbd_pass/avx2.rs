@@ -11,6 +11,13 @@ use crate::simd::avx2::{from_lanes, load3, store3, to_lanes};
 use std::arch::x86_64::*;
 use std::ops::Range;
 
+/// How far two ends moved apart since the step's start: `(x_a - p_a) - (x_b - p_b)`, with the
+/// start positions read at `pa` and `pb`.
+#[inline(always)]
+unsafe fn moved_apart(xa: __m256d, xb: __m256d, pa: *const f64, pb: *const f64) -> __m256d {
+    unsafe { _mm256_sub_pd(_mm256_sub_pd(xa, load3(pa)), _mm256_sub_pd(xb, load3(pb))) }
+}
+
 /// Each lane of `v` in all four lanes.
 #[inline(always)]
 unsafe fn broadcast_lanes(v: __m256d) -> [__m256d; 4] {
@@ -39,7 +46,61 @@ unsafe fn any_coincident(l: __m256d, rest: __m256d) -> bool {
     }
 }
 
+/// Four constraints' ends (offsets of their first doubles), positions, separations
+/// `x_a - x_b` and motions apart since the step's start (`[x, y, z, _]` each).
+struct Quad {
+    a: [usize; 4],
+    b: [usize; 4],
+    xa: [__m256d; 4],
+    xb: [__m256d; 4],
+    d: [__m256d; 4],
+    r: [__m256d; 4],
+}
+
 impl XpbdConstraints {
+    /// Constraints `s..s + 4`: their [`Quad`] read from `x` and the start positions `p`.
+    /// Straight-line code: a closure or `array::map` over vectors here would be a function of
+    /// its own without AVX2, called per lane.
+    ///
+    /// # Safety
+    /// The CPU has AVX2; the constraint arrays hold `s..s + 4` and every end is below the
+    /// particles `x` and `p` hold.
+    #[inline(always)]
+    unsafe fn load_quad(&self, s: usize, x: *const f64, p: *const f64) -> Quad {
+        let (si, sj) = (&self.i[s..s + 4], &self.j[s..s + 4]);
+        let end = |q: u32| 3 * q as usize;
+        let a = [end(si[0]), end(si[1]), end(si[2]), end(si[3])];
+        let b = [end(sj[0]), end(sj[1]), end(sj[2]), end(sj[3])];
+        // SAFETY: the caller's bounds.
+        unsafe {
+            let xa = [
+                load3(x.add(a[0])),
+                load3(x.add(a[1])),
+                load3(x.add(a[2])),
+                load3(x.add(a[3])),
+            ];
+            let xb = [
+                load3(x.add(b[0])),
+                load3(x.add(b[1])),
+                load3(x.add(b[2])),
+                load3(x.add(b[3])),
+            ];
+            let d = [
+                _mm256_sub_pd(xa[0], xb[0]),
+                _mm256_sub_pd(xa[1], xb[1]),
+                _mm256_sub_pd(xa[2], xb[2]),
+                _mm256_sub_pd(xa[3], xb[3]),
+            ];
+            let r = [
+                moved_apart(xa[0], xb[0], p.add(a[0]), p.add(b[0])),
+                moved_apart(xa[1], xb[1], p.add(a[1]), p.add(b[1])),
+                moved_apart(xa[2], xb[2], p.add(a[2]), p.add(b[2])),
+                moved_apart(xa[3], xb[3], p.add(a[3]), p.add(b[3])),
+            ];
+            Quad { a, b, xa, xb, d, r }
+        }
+    }
+
     /// Constraints `range` (sharing no particle) four at a time, the remainder one at a time;
     /// `lambda` holds their multipliers from index 0.
     ///
@@ -59,32 +120,31 @@ impl XpbdConstraints {
         let mut s = range.start;
         while s + 4 <= range.end {
             let q = s - range.start;
-            let a: [usize; 4] = std::array::from_fn(|t| 3 * self.i[s + t] as usize);
-            let b: [usize; 4] = std::array::from_fn(|t| 3 * self.j[s + t] as usize);
             // SAFETY: the caller's bounds (every end is below the particles `x` holds), and
             // the constraint arrays hold `s..s + 4`.
             unsafe {
-                let xa = a.map(|a| load3(xp.add(a)));
-                let xb = b.map(|b| load3(xp.add(b)));
-                let d: [__m256d; 4] = std::array::from_fn(|t| _mm256_sub_pd(xa[t], xb[t]));
-                let r: [__m256d; 4] = std::array::from_fn(|t| {
-                    let moved_a = _mm256_sub_pd(xa[t], load3(pp.add(a[t])));
-                    let moved_b = _mm256_sub_pd(xb[t], load3(pp.add(b[t])));
-                    _mm256_sub_pd(moved_a, moved_b)
-                });
+                let Quad { a, b, xa, xb, d, r } = self.load_quad(s, xp, pp);
                 let [dx, dy, dz] = to_lanes(d);
                 let [rx, ry, rz] = to_lanes(r);
-                let sq = |v| _mm256_mul_pd(v, v);
-                let l = _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(sq(dx), sq(dy)), sq(dz)));
+                let l2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                    _mm256_mul_pd(dz, dz),
+                );
+                let l = _mm256_sqrt_pd(l2);
                 let inv_l = _mm256_div_pd(_mm256_set1_pd(1.0), l);
-                let [nx, ny, nz] = [dx, dy, dz].map(|d| _mm256_mul_pd(d, inv_l));
+                let (nx, ny, nz) = (
+                    _mm256_mul_pd(dx, inv_l),
+                    _mm256_mul_pd(dy, inv_l),
+                    _mm256_mul_pd(dz, inv_l),
+                );
                 let mut motion = _mm256_add_pd(_mm256_setzero_pd(), _mm256_mul_pd(nx, rx));
                 motion = _mm256_add_pd(motion, _mm256_mul_pd(ny, ry));
                 motion = _mm256_add_pd(motion, _mm256_mul_pd(nz, rz));
-                let load = |v: &[f64]| _mm256_loadu_pd(v.as_ptr().add(s));
-                let rest = load(&self.rest_length);
-                let alpha = _mm256_mul_pd(load(&self.inv_k), _mm256_set1_pd(step.inv_h2));
-                let gamma = _mm256_mul_pd(load(&self.c_over_k), _mm256_set1_pd(step.inv_h));
+                let rest = _mm256_loadu_pd(self.rest_length.as_ptr().add(s));
+                let inv_k = _mm256_loadu_pd(self.inv_k.as_ptr().add(s));
+                let c_over_k = _mm256_loadu_pd(self.c_over_k.as_ptr().add(s));
+                let alpha = _mm256_mul_pd(inv_k, _mm256_set1_pd(step.inv_h2));
+                let gamma = _mm256_mul_pd(c_over_k, _mm256_set1_pd(step.inv_h));
                 if any_coincident(l, rest) {
                     for t in 0..4 {
                         self.project_one(s + t, x, x_prev, &mut lambda[q + t], step);
@@ -96,12 +156,15 @@ impl XpbdConstraints {
                 let mut num = _mm256_add_pd(_mm256_sub_pd(l, rest), _mm256_mul_pd(alpha, lam));
                 num = _mm256_add_pd(num, _mm256_mul_pd(gamma, motion));
                 let one_plus_gamma = _mm256_add_pd(_mm256_set1_pd(1.0), gamma);
-                let den = _mm256_add_pd(_mm256_mul_pd(one_plus_gamma, load(&self.w_sum)), alpha);
+                let w_sum = _mm256_loadu_pd(self.w_sum.as_ptr().add(s));
+                let den = _mm256_add_pd(_mm256_mul_pd(one_plus_gamma, w_sum), alpha);
                 // -(num) / den: the sign flipped, as the scalar negation.
                 let dlambda = _mm256_div_pd(_mm256_xor_pd(num, _mm256_set1_pd(-0.0)), den);
                 _mm256_storeu_pd(lambda.as_mut_ptr().add(q), _mm256_add_pd(lam, dlambda));
-                let si = broadcast_lanes(_mm256_mul_pd(load(&self.w_i), dlambda));
-                let sj = broadcast_lanes(_mm256_mul_pd(load(&self.w_j), dlambda));
+                let w_i = _mm256_loadu_pd(self.w_i.as_ptr().add(s));
+                let w_j = _mm256_loadu_pd(self.w_j.as_ptr().add(s));
+                let si = broadcast_lanes(_mm256_mul_pd(w_i, dlambda));
+                let sj = broadcast_lanes(_mm256_mul_pd(w_j, dlambda));
                 let n = from_lanes(nx, ny, nz);
                 for t in 0..4 {
                     store3(
