@@ -14,6 +14,9 @@ pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 
 /// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
 /// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 const LANES: usize = 8;
 
 /// Every free particle's tethers, slot by slot: slot `k` holds each free particle's `k`-th
@@ -141,11 +144,16 @@ impl Tethers {
         self.project_lanes(base, range, x);
     }
 
-    /// [`Tethers::project_lanes`] compiled for AVX2 (the same bits: `crate::simd`).
+    /// [`Tethers::project_lanes`]'s AVX2 form, in intrinsics (`tethers/avx2.rs`; the same
+    /// bits).
+    ///
+    /// # Safety
+    /// The CPU has AVX2; the bounds of [`Tethers::project_lanes`].
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn project_lanes_avx2(&self, base: usize, range: Range<usize>, x: SharedPositions) {
-        self.project_lanes(base, range, x);
+        // SAFETY: the caller's.
+        unsafe { self.project_quads_avx2(base, range, x) }
     }
 
     #[inline(always)]
@@ -238,8 +246,9 @@ fn distance(x0: &[f64], i: usize, p: usize) -> f64 {
 mod tests {
     use super::*;
 
-    /// 30 particles on a jittered line, 3 pinned, stretched to twice the pose: the tether
-    /// pass compiled for the baseline and for AVX2 gives the same bits (chunks and remainder).
+    /// 30 particles on a jittered line, 3 pinned, every other one pulled out to twice the pose
+    /// and the others in to half: the portable tether pass and the AVX2 one give the same bits
+    /// (taut and slack lanes, chunks and remainder).
     #[test]
     fn the_avx2_copy_gives_the_baseline_bits() {
         if !crate::simd::has_avx2() {
@@ -254,7 +263,10 @@ mod tests {
             w[p] = 0.0;
         }
         let tethers = Tethers::new(&x0, &w, 1.0);
-        let stretched: Vec<f64> = x0.iter().map(|&p| 2.0 * p).collect();
+        // Even particles pulled out to twice the pose (taut), odd ones in to half (slack).
+        let stretched: Vec<f64> = (0..3 * n)
+            .map(|c| x0[c] * if (c / 3) % 2 == 0 { 2.0 } else { 0.5 })
+            .collect();
         let (mut baseline, mut avx2) = (stretched.clone(), stretched.clone());
         let per_slot = tethers.free.len();
         for k in 0..tethers.slots {
@@ -269,7 +281,12 @@ mod tests {
                 tethers.project_lanes_avx2(k * per_slot, range, SharedPositions::new(&mut avx2))
             };
         }
-        assert_ne!(baseline, stretched, "the pass projected something");
+        let moved = (0..n).filter(|&p| baseline[3 * p..3 * p + 3] != stretched[3 * p..3 * p + 3]);
+        let moved = moved.count();
+        assert!(
+            moved > 0 && moved < n - 3,
+            "some tethers taut, some slack: {moved} of {n} particles moved"
+        );
         assert_eq!(crate::simd::bits(&baseline), crate::simd::bits(&avx2));
     }
 }
