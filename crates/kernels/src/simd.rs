@@ -1,7 +1,8 @@
-//! The kernels' lane loops compiled twice: for the baseline x86-64 the build targets (SSE2, two
-//! `f64` a register) and for AVX2 (four), chosen at run time. Only add, multiply, divide and
-//! square root run in lanes, which AVX2 computes with the same IEEE rounding as SSE2 (no FMA
-//! is enabled), so the two give the same bits.
+//! Each kernel's lane loop in two forms, chosen at run time: the portable loop for the baseline
+//! x86-64 the build targets (SSE2, two `f64` a register), and AVX2 intrinsics (four; the
+//! `avx2.rs` beside each kernel). Only add, subtract, multiply, divide, square root and selects
+//! run in lanes, which AVX2 computes with the same IEEE rounding as SSE2 (no FMA is used), so
+//! the two give the same bits.
 
 /// True when the kernels may run their AVX2 copies (checked once, then a cached load).
 #[inline(always)]
