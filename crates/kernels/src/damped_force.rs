@@ -179,21 +179,35 @@ fn scatter_lanes_baseline<const LEDGER: bool>(
     owns: impl Fn(usize) -> bool,
     mut each: impl FnMut(usize, f64, f64),
 ) {
-    let mut add = |s: usize, fs: &[f64]| add_to_ends(a, s, fs, (&mut *f, base), &owns);
     let full = a.len() - a.len() % FORCE_LANES;
     let mut out = [0.0; 3 * FORCE_LANES];
     for s in (0..full).step_by(FORCE_LANES) {
         let (e, p) = spring_lanes(a, s, x, v, &mut out);
         for t in 0..FORCE_LANES {
-            add(s + t, &out[3 * t..3 * t + 3]);
+            add_to_ends(a, s + t, &out[3 * t..3 * t + 3], (&mut *f, base), &owns);
             if LEDGER {
                 each(s + t, e[t], p[t]);
             }
         }
     }
-    for s in full..a.len() {
+    scatter_one_at_a_time::<LEDGER>(a, full, x, v, (f, base), &owns, &mut each);
+}
+
+/// Springs `from..` of `a` one at a time, as the lane loops' remainder: each added to both
+/// ends ([`add_to_ends`]), and with `LEDGER` its energy and power handed to `each`.
+#[inline(always)]
+fn scatter_one_at_a_time<const LEDGER: bool>(
+    a: &SpringArrays,
+    from: usize,
+    x: &[f64],
+    v: &[f64],
+    (f, base): (&mut [f64], usize),
+    owns: &impl Fn(usize) -> bool,
+    each: &mut impl FnMut(usize, f64, f64),
+) {
+    for s in from..a.len() {
         let (fs, e, p) = spring_force(a, s, x, v);
-        add(s, &fs);
+        add_to_ends(a, s, &fs, (&mut *f, base), owns);
         if LEDGER {
             each(s, e, p);
         }

@@ -31,6 +31,44 @@ pub(crate) mod avx2 {
         }
     }
 
+    /// The triples at `p + at[0]`, ..., `p + at[3]` (offsets in doubles), as [`load3`] reads
+    /// each. Written out: an `array::map` here would be a function of its own without AVX2.
+    #[inline(always)]
+    pub(crate) unsafe fn load3_each(p: *const f64, at: [usize; 4]) -> [__m256d; 4] {
+        unsafe {
+            [
+                load3(p.add(at[0])),
+                load3(p.add(at[1])),
+                load3(p.add(at[2])),
+                load3(p.add(at[3])),
+            ]
+        }
+    }
+
+    /// `a[t] - b[t]` for each of four vectors.
+    #[inline(always)]
+    pub(crate) unsafe fn sub_each(a: [__m256d; 4], b: [__m256d; 4]) -> [__m256d; 4] {
+        unsafe {
+            [
+                _mm256_sub_pd(a[0], b[0]),
+                _mm256_sub_pd(a[1], b[1]),
+                _mm256_sub_pd(a[2], b[2]),
+                _mm256_sub_pd(a[3], b[3]),
+            ]
+        }
+    }
+
+    /// `(x x + y y) + z z` per lane, in the scalar loops' order.
+    #[inline(always)]
+    pub(crate) unsafe fn squared_length(x: __m256d, y: __m256d, z: __m256d) -> __m256d {
+        unsafe {
+            _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)),
+                _mm256_mul_pd(z, z),
+            )
+        }
+    }
+
     /// `p[0..3] = v[0..3]`, writing three doubles.
     #[inline(always)]
     pub(crate) unsafe fn store3(p: *mut f64, v: __m256d) {

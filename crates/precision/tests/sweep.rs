@@ -1,5 +1,7 @@
 //! Sweeps: observed orders on `oscillator`, the reference check, diverged points, the budget,
 //! and the output files (points.json round-trips, every SVG parses as XML).
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 use timestep_integrators::{by_name, registry, Integrator};
 use timestep_precision::{
     sweep, work_precision_chart, write_outputs, Edge, PointsFile, PrecisionError, SweepOptions,
@@ -316,4 +318,44 @@ fn position_based_methods_start_at_one_frame_and_projective_dynamics_sweeps_its_
         .collect();
     assert_eq!(by_iterations, expected);
     assert!(wp.method_points("xpbd").all(|p| p.iterations.is_none()));
+}
+
+/// Symplectic Euler that counts the runs it starts (one `init` a run).
+struct CountedRuns(Arc<AtomicUsize>);
+
+impl Integrator for CountedRuns {
+    fn info(&self) -> timestep_integrators::MethodInfo {
+        timestep_integrators::SymplecticEuler.info()
+    }
+
+    fn init(
+        &self,
+        system: &timestep_model::System,
+    ) -> Result<Box<dyn timestep_integrators::Stepper>, timestep_integrators::IntegratorError> {
+        self.0.fetch_add(1, Ordering::Relaxed);
+        timestep_integrators::SymplecticEuler.init(system)
+    }
+}
+
+/// `slow_run` (the report's `REPORT_SLOW_RUN`, docs/report.md): a point whose first run takes
+/// longer is timed by that run alone; a quicker one runs `repeats` more times.
+#[test]
+fn a_run_over_slow_run_is_timed_by_the_run_that_gives_its_error() {
+    let scene = builtin("chain-4").unwrap();
+    for (slow_run, runs_a_point) in [(1e9, 2), (1e-12, 1)] {
+        let runs = Arc::new(AtomicUsize::new(0));
+        let counted: Box<dyn Integrator> = Box::new(CountedRuns(Arc::clone(&runs)));
+        let opts = SweepOptions {
+            t_end: Some(0.2),
+            dts: Some(vec![1e-3, 5e-4]),
+            repeats: 1,
+            slow_run,
+            ..SweepOptions::default()
+        };
+        let wp = sweep(&scene, std::slice::from_ref(&counted), &opts).unwrap();
+        let points = wp.method_points("symplectic-euler").count();
+        assert_eq!(points, 2, "both dts measured");
+        let runs = runs.load(Ordering::Relaxed);
+        assert_eq!(runs, runs_a_point * points, "slow_run {slow_run}");
+    }
 }

@@ -5,8 +5,10 @@
 //! operations of the scalar code, no FMA), the forces transposed back and added to both ends
 //! spring after spring, in scene order. So the bits are those of the scalar loop
 //! (`the_avx2_scatter_gives_the_baseline_bits`).
-use super::{add_to_ends, spring_force, COINCIDENT};
-use crate::simd::avx2::{from_lanes, load3, store3, to_lanes};
+use super::{scatter_one_at_a_time, COINCIDENT};
+use crate::simd::avx2::{
+    from_lanes, load3, load3_each, squared_length, store3, sub_each, to_lanes,
+};
 use crate::SpringArrays;
 use std::arch::x86_64::*;
 
@@ -24,10 +26,7 @@ unsafe fn damped_terms_lanes(
     unsafe {
         let zero = _mm256_setzero_pd();
         let sign = _mm256_set1_pd(-0.0);
-        let l2 = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-            _mm256_mul_pd(dz, dz),
-        );
+        let l2 = squared_length(dx, dy, dz);
         let l = _mm256_sqrt_pd(l2);
         let inv = _mm256_div_pd(_mm256_set1_pd(1.0), l);
         let inv = _mm256_blendv_pd(inv, zero, _mm256_cmp_pd(l, zero, _CMP_EQ_OQ));
@@ -86,7 +85,7 @@ struct Group {
 /// Springs `s..s + 4`: their [`Group`] at `x`, `v` (`n` particles each).
 ///
 /// # Safety
-/// The CPU has AVX2; the spring arrays hold `s..s + 4`.
+/// The CPU has AVX2.
 #[inline(always)]
 unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usize) -> Group {
     let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
@@ -96,28 +95,20 @@ unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usi
     if top as usize >= n {
         out_of_range(s, n);
     }
-    // SAFETY: every end is below `n` (checked), so its three doubles are in `x` and `v`; the
-    // spring arrays hold `s..s + 4` (the caller's). Straight-line code: a closure or
-    // `array::map` over vectors would be a function of its own without AVX2, called per lane.
+    let (i3, j3) = (i.map(|p| 3 * p), j.map(|p| 3 * p));
+    // The fields are public, so each is sliced (and its length checked) on its own.
+    let (k, rest, c) = (&a.k[s..s + 4], &a.rest_length[s..s + 4], &a.c[s..s + 4]);
+    // SAFETY: every end is below `n` (checked), so its three doubles are in `x` and `v`; `k`,
+    // `rest` and `c` hold four doubles each.
     unsafe {
-        let d = to_lanes([
-            _mm256_sub_pd(load3(x.add(3 * i[0])), load3(x.add(3 * j[0]))),
-            _mm256_sub_pd(load3(x.add(3 * i[1])), load3(x.add(3 * j[1]))),
-            _mm256_sub_pd(load3(x.add(3 * i[2])), load3(x.add(3 * j[2]))),
-            _mm256_sub_pd(load3(x.add(3 * i[3])), load3(x.add(3 * j[3]))),
-        ]);
-        let vr = to_lanes([
-            _mm256_sub_pd(load3(v.add(3 * i[0])), load3(v.add(3 * j[0]))),
-            _mm256_sub_pd(load3(v.add(3 * i[1])), load3(v.add(3 * j[1]))),
-            _mm256_sub_pd(load3(v.add(3 * i[2])), load3(v.add(3 * j[2]))),
-            _mm256_sub_pd(load3(v.add(3 * i[3])), load3(v.add(3 * j[3]))),
-        ]);
+        let d = to_lanes(sub_each(load3_each(x, i3), load3_each(x, j3)));
+        let vr = to_lanes(sub_each(load3_each(v, i3), load3_each(v, j3)));
         let [scale, energy, power] = damped_terms_lanes(
             d,
             vr,
-            _mm256_loadu_pd(a.k.as_ptr().add(s)),
-            _mm256_loadu_pd(a.rest_length.as_ptr().add(s)),
-            _mm256_loadu_pd(a.c.as_ptr().add(s)),
+            _mm256_loadu_pd(k.as_ptr()),
+            _mm256_loadu_pd(rest.as_ptr()),
+            _mm256_loadu_pd(c.as_ptr()),
         );
         let fs = from_lanes(
             _mm256_mul_pd(d[0], scale),
@@ -172,7 +163,7 @@ unsafe fn add_group<const LEDGER: bool>(
 
 /// The lane scatter of `super::scatter_lanes` (its arguments, its bits). Each group of four
 /// springs is computed before the previous one is added to `f` (its loads read `x` and `v`
-/// only), so its square roots and divisions overlap the adds; the adds stay in scene order.
+/// only); the adds stay in scene order.
 ///
 /// # Safety
 /// The CPU has AVX2.
@@ -189,7 +180,7 @@ pub(super) unsafe fn scatter_lanes<const LEDGER: bool>(
     let full = a.len() - a.len() % 4;
     let (xp, vp) = (x.as_ptr(), v.as_ptr());
     if full > 0 {
-        // SAFETY: the CPU has AVX2; `s + 4 <= full <= a.len()` for every group.
+        // SAFETY: the CPU has AVX2 (the caller's); `group` checks its own bounds.
         unsafe {
             let mut pending = group(a, 0, xp, vp, n);
             for s in (4..full).step_by(4) {
@@ -200,11 +191,5 @@ pub(super) unsafe fn scatter_lanes<const LEDGER: bool>(
             add_group::<LEDGER>(full - 4, pending, (&mut *f, base), &owns, &mut each);
         }
     }
-    for s in full..a.len() {
-        let (fs, e, p) = spring_force(a, s, x, v);
-        add_to_ends(a, s, &fs, (&mut *f, base), &owns);
-        if LEDGER {
-            each(s, e, p);
-        }
-    }
+    scatter_one_at_a_time::<LEDGER>(a, full, x, v, (f, base), &owns, &mut each);
 }

@@ -6,7 +6,7 @@
 //! (`the_avx2_copy_gives_the_baseline_bits`).
 use super::Tethers;
 use crate::shared::SharedPositions;
-use crate::simd::avx2::{from_lanes, load3, store3, to_lanes};
+use crate::simd::avx2::{from_lanes, load3_each, squared_length, store3, sub_each, to_lanes};
 use std::arch::x86_64::*;
 use std::ops::Range;
 
@@ -49,30 +49,11 @@ impl Tethers {
             // SAFETY: the caller's bounds; the tether arrays hold `f..f + 4`. Straight-line
             // code: a closure over vectors here would be a function of its own without AVX2.
             unsafe {
-                let xi = [
-                    load3(xp.add(a[0])),
-                    load3(xp.add(a[1])),
-                    load3(xp.add(a[2])),
-                    load3(xp.add(a[3])),
-                ];
-                let xpin = [
-                    load3(xp.add(p[0])),
-                    load3(xp.add(p[1])),
-                    load3(xp.add(p[2])),
-                    load3(xp.add(p[3])),
-                ];
-                let [dx, dy, dz] = to_lanes([
-                    _mm256_sub_pd(xi[0], xpin[0]),
-                    _mm256_sub_pd(xi[1], xpin[1]),
-                    _mm256_sub_pd(xi[2], xpin[2]),
-                    _mm256_sub_pd(xi[3], xpin[3]),
-                ]);
+                let (xi, xpin) = (load3_each(xp, a), load3_each(xp, p));
+                let [dx, dy, dz] = to_lanes(sub_each(xi, xpin));
                 let [ix, iy, iz] = to_lanes(xi);
                 let [px, py, pz] = to_lanes(xpin);
-                let l2 = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                    _mm256_mul_pd(dz, dz),
-                );
+                let l2 = squared_length(dx, dy, dz);
                 let l = _mm256_sqrt_pd(l2);
                 let rest = _mm256_loadu_pd(self.rest_length.as_ptr().add(base + f));
                 let scale = _mm256_div_pd(rest, l);

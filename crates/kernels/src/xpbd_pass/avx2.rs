@@ -7,16 +7,9 @@
 //! the scalar loop (`the_avx2_copy_gives_the_baseline_bits`).
 use super::{StepCoefficients, XpbdConstraints, COINCIDENT};
 use crate::shared::SharedPositions;
-use crate::simd::avx2::{from_lanes, load3, store3, to_lanes};
+use crate::simd::avx2::{from_lanes, load3_each, squared_length, store3, sub_each, to_lanes};
 use std::arch::x86_64::*;
 use std::ops::Range;
-
-/// How far two ends moved apart since the step's start: `(x_a - p_a) - (x_b - p_b)`, with the
-/// start positions read at `pa` and `pb`.
-#[inline(always)]
-unsafe fn moved_apart(xa: __m256d, xb: __m256d, pa: *const f64, pb: *const f64) -> __m256d {
-    unsafe { _mm256_sub_pd(_mm256_sub_pd(xa, load3(pa)), _mm256_sub_pd(xb, load3(pb))) }
-}
 
 /// Each lane of `v` in all four lanes.
 #[inline(always)]
@@ -73,30 +66,13 @@ impl XpbdConstraints {
         let b = [end(sj[0]), end(sj[1]), end(sj[2]), end(sj[3])];
         // SAFETY: the caller's bounds.
         unsafe {
-            let xa = [
-                load3(x.add(a[0])),
-                load3(x.add(a[1])),
-                load3(x.add(a[2])),
-                load3(x.add(a[3])),
-            ];
-            let xb = [
-                load3(x.add(b[0])),
-                load3(x.add(b[1])),
-                load3(x.add(b[2])),
-                load3(x.add(b[3])),
-            ];
-            let d = [
-                _mm256_sub_pd(xa[0], xb[0]),
-                _mm256_sub_pd(xa[1], xb[1]),
-                _mm256_sub_pd(xa[2], xb[2]),
-                _mm256_sub_pd(xa[3], xb[3]),
-            ];
-            let r = [
-                moved_apart(xa[0], xb[0], p.add(a[0]), p.add(b[0])),
-                moved_apart(xa[1], xb[1], p.add(a[1]), p.add(b[1])),
-                moved_apart(xa[2], xb[2], p.add(a[2]), p.add(b[2])),
-                moved_apart(xa[3], xb[3], p.add(a[3]), p.add(b[3])),
-            ];
+            let (xa, xb) = (load3_each(x, a), load3_each(x, b));
+            let d = sub_each(xa, xb);
+            // How far the ends moved apart since the step's start: `(x_a - p_a) - (x_b - p_b)`.
+            let r = sub_each(
+                sub_each(xa, load3_each(p, a)),
+                sub_each(xb, load3_each(p, b)),
+            );
             Quad { a, b, xa, xb, d, r }
         }
     }
@@ -126,10 +102,7 @@ impl XpbdConstraints {
                 let Quad { a, b, xa, xb, d, r } = self.load_quad(s, xp, pp);
                 let [dx, dy, dz] = to_lanes(d);
                 let [rx, ry, rz] = to_lanes(r);
-                let l2 = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                    _mm256_mul_pd(dz, dz),
-                );
+                let l2 = squared_length(dx, dy, dz);
                 let l = _mm256_sqrt_pd(l2);
                 let inv_l = _mm256_div_pd(_mm256_set1_pd(1.0), l);
                 let (nx, ny, nz) = (

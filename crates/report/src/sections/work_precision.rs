@@ -81,7 +81,8 @@ pub fn sweep_options(plan: &Plan, out: &Path) -> SweepOptions {
         budget: if quick { 0.05 } else { 0.2 },
         repeats: 1,
         // A run over 20 ms is timed by the run that gives its error: its first-run effects
-        // (caches, page faults) are a small part of it, and the report takes half the time.
+        // (caches, page faults) are a small part of it, and the section runs it once, not
+        // twice (23.4 to 17.4 s of the full report, docs/report.md).
         slow_run: REPORT_SLOW_RUN,
         points: if quick { 4 } else { 8 },
         measure: plan.measure,
