@@ -4,14 +4,16 @@
 //! `kernels/*`: the damped spring force of cloth-64 (23,938 springs) and a symplectic Euler
 //! step on it, through timestep-kernels' gather in rayon pools of 1 and 2 threads, side by
 //! side with the scatter loop the model ran before (docs/benchmarks.md, "Kernels: spring
-//! forces"). `KERNELS_ONLY=1` skips the `step` group.
+//! forces"), and the springs' potential energy (the pass of every run's energy test) beside
+//! its plain loop. `KERNELS_ONLY=1` skips the `step` group.
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use timestep_benches::groups::step;
 use timestep_benches::harness::{bench_group, scenes};
 use timestep_benches::{bench_pool, scene, time_steps, warmed_stepper};
 use timestep_kernels::{
-    damped_terms, gather_recomputing, scatter, DampedSpringKernel, SpringArrays, SpringIncidence,
+    damped_terms, gather_recomputing, potential_energy_plain, scatter, DampedSpringKernel,
+    SpringArrays, SpringIncidence,
 };
 use timestep_model::{DampedSpringForce, Force, ForceKind, Gravity, ModelError, Snapshot, System};
 
@@ -86,6 +88,12 @@ fn spring_kernels(c: &mut Criterion) {
     });
     g.bench_function("force/gather-recomputing", |b| {
         b.iter(|| gather_recomputing(&arrays, &incidence, x, v, black_box(&mut f)))
+    });
+    g.bench_function("energy/plain", |b| {
+        b.iter(|| black_box(potential_energy_plain(&arrays, black_box(x))))
+    });
+    g.bench_function("energy/kernel", |b| {
+        b.iter(|| black_box(kernel.potential_energy(black_box(x))))
     });
     for threads in [1, 2] {
         let p = bench_pool(threads);

@@ -331,6 +331,12 @@ impl DampedSpringKernel {
         self.run::<false>(x, v, f);
     }
 
+    /// The springs' potential energy (J) at positions `x` (flat `3n`), summed in scene order
+    /// ([`potential_energy`](crate::potential_energy)).
+    pub fn potential_energy(&self, x: &[f64]) -> f64 {
+        crate::potential_energy(&self.springs, &x[..3 * self.particles])
+    }
+
     /// [`add_forces`](Self::add_forces), returning the potential energy (J) and the damping
     /// power (W), each summed over the springs in scene order.
     pub fn add_forces_energy_and_power(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {

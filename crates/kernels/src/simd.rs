@@ -45,6 +45,21 @@ pub(crate) mod avx2 {
         }
     }
 
+    /// `[p[0], p[1], p[2], p[3]]` at `p + at[0]`, ..., `p + at[3]` (offsets in doubles): the
+    /// triples of [`load3_each`] with the next double in the fourth lane, one load each (no
+    /// insert). For a triple that is not the last of its array.
+    #[inline(always)]
+    pub(crate) unsafe fn load4_each(p: *const f64, at: [usize; 4]) -> [__m256d; 4] {
+        unsafe {
+            [
+                _mm256_loadu_pd(p.add(at[0])),
+                _mm256_loadu_pd(p.add(at[1])),
+                _mm256_loadu_pd(p.add(at[2])),
+                _mm256_loadu_pd(p.add(at[3])),
+            ]
+        }
+    }
+
     /// `a[t] - b[t]` for each of four vectors.
     #[inline(always)]
     pub(crate) unsafe fn sub_each(a: [__m256d; 4], b: [__m256d; 4]) -> [__m256d; 4] {

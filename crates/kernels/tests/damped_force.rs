@@ -1,7 +1,7 @@
 //! The damped spring kernel against a plain scalar loop over the springs, to the bit.
 use timestep_kernels::{
-    gather_recomputing, scatter, DampedSpringKernel, SpringArrays, SpringIncidence,
-    PARALLEL_MIN_SPRINGS,
+    gather_recomputing, potential_energy, potential_energy_plain, scatter, DampedSpringKernel,
+    SpringArrays, SpringIncidence, PARALLEL_MIN_SPRINGS,
 };
 
 /// A deterministic pseudo-random sequence in [0, 1) (xorshift), so the test needs no crate.
@@ -109,6 +109,11 @@ fn kernel_equals_the_plain_loop_to_the_bit() {
     let mut f = start(n);
     gather_recomputing(&a, &SpringIncidence::new(&a, n), &x, &v, &mut f);
     assert_eq!(bits(&f), bits(&expected));
+
+    // The energy pass alone (the energy test's) gives the ledger's energy.
+    assert_eq!(kernel.potential_energy(&x).to_bits(), u.to_bits());
+    assert_eq!(potential_energy(&a, &x).to_bits(), u.to_bits());
+    assert_eq!(potential_energy_plain(&a, &x).to_bits(), u.to_bits());
 }
 
 /// Above the parallel threshold, in pools of 1 and 2 threads (at 2 the particle split of

@@ -1,5 +1,6 @@
 //! The damped spring force's lane scatter in AVX2 intrinsics, four springs a register: each
-//! end's position and velocity loaded as one `[x, y, z, _]` vector, the differences taken in
+//! end's position and velocity loaded as one `[x, y, z, _]` vector (one four-double load,
+//! short of the last particle), the differences taken in
 //! that form and transposed to structure-of-arrays lanes, `damped_terms` computed by its
 //! operations in its order (add, subtract, multiply, divide, square root and selects: the IEEE
 //! operations of the scalar code, no FMA), the forces transposed back and added to both ends
@@ -7,7 +8,7 @@
 //! (`the_avx2_scatter_gives_the_baseline_bits`).
 use super::{scatter_one_at_a_time, COINCIDENT};
 use crate::simd::avx2::{
-    from_lanes, load3, load3_each, squared_length, store3, sub_each, to_lanes,
+    from_lanes, load3, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
 };
 use crate::SpringArrays;
 use std::arch::x86_64::*;
@@ -98,11 +99,22 @@ unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usi
     let (i3, j3) = (i.map(|p| 3 * p), j.map(|p| 3 * p));
     // The fields are public, so each is sliced (and its length checked) on its own.
     let (k, rest, c) = (&a.k[s..s + 4], &a.rest_length[s..s + 4], &a.c[s..s + 4]);
-    // SAFETY: every end is below `n` (checked), so its three doubles are in `x` and `v`; `k`,
-    // `rest` and `c` hold four doubles each.
+    // SAFETY: every end is below `n` (checked), so its three doubles are in `x` and `v`, and
+    // four when it is below `n - 1`; `k`, `rest` and `c` hold four doubles each.
     unsafe {
-        let d = to_lanes(sub_each(load3_each(x, i3), load3_each(x, j3)));
-        let vr = to_lanes(sub_each(load3_each(v, i3), load3_each(v, j3)));
+        // Four doubles a load where no end is the last particle (the fourth lane is dropped).
+        let (d, vr) = if (top as usize) + 1 < n {
+            (
+                sub_each(load4_each(x, i3), load4_each(x, j3)),
+                sub_each(load4_each(v, i3), load4_each(v, j3)),
+            )
+        } else {
+            (
+                sub_each(load3_each(x, i3), load3_each(x, j3)),
+                sub_each(load3_each(v, i3), load3_each(v, j3)),
+            )
+        };
+        let (d, vr) = (to_lanes(d), to_lanes(vr));
         let [scale, energy, power] = damped_terms_lanes(
             d,
             vr,

@@ -7,7 +7,9 @@
 //! the scalar loop (`the_avx2_copy_gives_the_baseline_bits`).
 use super::{StepCoefficients, XpbdConstraints, COINCIDENT};
 use crate::shared::SharedPositions;
-use crate::simd::avx2::{from_lanes, load3_each, squared_length, store3, sub_each, to_lanes};
+use crate::simd::avx2::{
+    from_lanes, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
+};
 use std::arch::x86_64::*;
 use std::ops::Range;
 
@@ -57,22 +59,31 @@ impl XpbdConstraints {
     ///
     /// # Safety
     /// The CPU has AVX2; the constraint arrays hold `s..s + 4` and every end is below the
-    /// particles `x` and `p` hold.
+    /// particles `x` and `p` hold; `p` holds `p_len` doubles.
     #[inline(always)]
-    unsafe fn load_quad(&self, s: usize, x: *const f64, p: *const f64) -> Quad {
+    unsafe fn load_quad(&self, s: usize, x: *const f64, (p, p_len): (*const f64, usize)) -> Quad {
         let (si, sj) = (&self.i[s..s + 4], &self.j[s..s + 4]);
         let end = |q: u32| 3 * q as usize;
         let a = [end(si[0]), end(si[1]), end(si[2]), end(si[3])];
         let b = [end(sj[0]), end(sj[1]), end(sj[2]), end(sj[3])];
-        // SAFETY: the caller's bounds.
+        let top = a[0]
+            .max(a[1])
+            .max(a[2])
+            .max(a[3])
+            .max(b[0].max(b[1]).max(b[2]).max(b[3]));
+        // SAFETY: the caller's bounds; four doubles of `p` where the end is not its last.
         unsafe {
             let (xa, xb) = (load3_each(x, a), load3_each(x, b));
             let d = sub_each(xa, xb);
+            // The start positions in one load each short of the last particle (`p` is read
+            // only; `x`, which other threads write beside, is read three doubles an end).
+            let (pa, pb) = if top + 4 <= p_len {
+                (load4_each(p, a), load4_each(p, b))
+            } else {
+                (load3_each(p, a), load3_each(p, b))
+            };
             // How far the ends moved apart since the step's start: `(x_a - p_a) - (x_b - p_b)`.
-            let r = sub_each(
-                sub_each(xa, load3_each(p, a)),
-                sub_each(xb, load3_each(p, b)),
-            );
+            let r = sub_each(sub_each(xa, pa), sub_each(xb, pb));
             Quad { a, b, xa, xb, d, r }
         }
     }
@@ -99,7 +110,7 @@ impl XpbdConstraints {
             // SAFETY: the caller's bounds (every end is below the particles `x` holds), and
             // the constraint arrays hold `s..s + 4`.
             unsafe {
-                let Quad { a, b, xa, xb, d, r } = self.load_quad(s, xp, pp);
+                let Quad { a, b, xa, xb, d, r } = self.load_quad(s, xp, (pp, x_prev.len()));
                 let [dx, dy, dz] = to_lanes(d);
                 let [rx, ry, rz] = to_lanes(r);
                 let l2 = squared_length(dx, dy, dz);

@@ -380,6 +380,9 @@ impl Force for DampedSpringForce {
     }
 
     fn potential_energy(&self, st: &Snapshot) -> f64 {
+        if let Some(kernel) = self.kernel(st.mass.len()) {
+            return kernel.potential_energy(st.x);
+        }
         let mut u = 0.0;
         for s in &self.springs {
             u += s

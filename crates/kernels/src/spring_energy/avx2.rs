@@ -1,0 +1,74 @@
+//! The springs' potential energy in AVX2 intrinsics, four springs a register: each end's
+//! position loaded as one `[x, y, z, _]` vector (one four-double load, short of the last
+//! particle), the separations transposed to lanes, the
+//! energies computed by the scalar operations in their order (no FMA), then added to the sum
+//! one after the other in scene order: the bits of the plain loop.
+use super::add_one_at_a_time;
+use crate::simd::avx2::{load3_each, load4_each, squared_length, sub_each, to_lanes};
+use crate::SpringArrays;
+use std::arch::x86_64::*;
+
+/// The panic of a spring group with an end past the particles (kept out of the loop).
+#[cold]
+#[inline(never)]
+fn out_of_range(s: usize, n: usize) -> ! {
+    panic!("springs {s}..{} end below the {n} particles of x", s + 4)
+}
+
+/// The energies of springs `s..s + 4` at `x` (`n` particles).
+///
+/// # Safety
+/// The CPU has AVX2.
+#[inline(always)]
+unsafe fn energies(a: &SpringArrays, s: usize, x: *const f64, n: usize) -> [f64; 4] {
+    let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
+    let top = (si[0].max(si[1]).max(si[2]).max(si[3])).max(sj[0].max(sj[1]).max(sj[2]).max(sj[3]));
+    if top as usize >= n {
+        out_of_range(s, n);
+    }
+    let i3 = [si[0], si[1], si[2], si[3]].map(|p| 3 * p as usize);
+    let j3 = [sj[0], sj[1], sj[2], sj[3]].map(|p| 3 * p as usize);
+    let (k, rest) = (&a.k[s..s + 4], &a.rest_length[s..s + 4]);
+    let mut out = [0.0; 4];
+    // SAFETY: every end is below `n` (checked), so its three doubles are in `x`, and four when
+    // it is below `n - 1`; `k`, `rest` and `out` hold four doubles each.
+    unsafe {
+        // Four doubles a load where no end is the last particle (the fourth lane is dropped).
+        let d = if (top as usize) + 1 < n {
+            sub_each(load4_each(x, i3), load4_each(x, j3))
+        } else {
+            sub_each(load3_each(x, i3), load3_each(x, j3))
+        };
+        let [dx, dy, dz] = to_lanes(d);
+        let (k, rest) = (_mm256_loadu_pd(k.as_ptr()), _mm256_loadu_pd(rest.as_ptr()));
+        let l2 = squared_length(dx, dy, dz);
+        let e = _mm256_sub_pd(_mm256_sqrt_pd(l2), rest);
+        let linear = _mm256_cmp_pd(rest, _mm256_setzero_pd(), _CMP_EQ_OQ);
+        let energy = _mm256_mul_pd(
+            _mm256_mul_pd(_mm256_set1_pd(0.5), k),
+            _mm256_blendv_pd(_mm256_mul_pd(e, e), l2, linear),
+        );
+        _mm256_storeu_pd(out.as_mut_ptr(), energy);
+    }
+    out
+}
+
+/// `super::potential_energy` (its arguments, its bits).
+///
+/// # Safety
+/// The CPU has AVX2.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn potential_energy(a: &SpringArrays, x: &[f64]) -> f64 {
+    let n = x.len() / 3;
+    let full = a.len() - a.len() % 4;
+    let mut u = 0.0;
+    for s in (0..full).step_by(4) {
+        // SAFETY: the CPU has AVX2 (the caller's); `energies` checks its own bounds.
+        let e = unsafe { energies(a, s, x.as_ptr(), n) };
+        u += e[0];
+        u += e[1];
+        u += e[2];
+        u += e[3];
+    }
+    add_one_at_a_time(a, full, x, u)
+}
