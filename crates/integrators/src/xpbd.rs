@@ -4,7 +4,8 @@
 use crate::method::check_step;
 use crate::spring_constraints::SpringConstraints;
 use crate::{
-    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepReport, Stepper,
+    EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepIntoReport,
+    StepReport, Stepper,
 };
 use timestep_kernels::{Colouring, SpringArrays, Tethers, XpbdConstraints};
 use timestep_model::{State, System};
@@ -96,6 +97,8 @@ struct XpbdStepper {
     f: Vec<f64>,
     x_prev: Vec<f64>,
     lambda: Vec<f64>,
+    /// The start state of [`Stepper::step`] (its buffers kept between steps).
+    spare: State,
     evals: u64,
 }
 
@@ -171,12 +174,60 @@ impl Integrator for Xpbd {
             split,
             f: vec![0.0; n],
             x_prev: vec![0.0; n],
+            spare: State::default(),
             evals: 0,
         }))
     }
 }
 
 impl XpbdStepper {
+    /// `v = v_from + h F_other / m` (`v_from` without other forces) into `v`, returning the
+    /// kinetic energy of `from`, `System::kinetic_energy`'s sum term for term.
+    fn kick(
+        &self,
+        from: &State,
+        v: &mut [f64],
+        (m, w): (&[f64], &[f64]),
+        h: f64,
+        other: bool,
+    ) -> f64 {
+        let mut kinetic = 0.0;
+        let old = from.v.chunks_exact(3).zip(self.f.chunks_exact(3));
+        for ((vn, (vo, f)), (&mi, &wi)) in v.chunks_exact_mut(3).zip(old).zip(m.iter().zip(w)) {
+            if mi.is_finite() {
+                kinetic += 0.5 * mi * (vo[0] * vo[0] + vo[1] * vo[1] + vo[2] * vo[2]);
+            }
+            for k in 0..3 {
+                vn[k] = if other {
+                    vo[k] + h * (f[k] * wi)
+                } else {
+                    vo[k]
+                };
+            }
+        }
+        kinetic
+    }
+
+    /// `v = (x - x_prev) / h` for free particles; true when every value of `x` and `v` is
+    /// finite (`probe` sums `a * 0` over them: 0 while all are finite, NaN from the first inf
+    /// or NaN on).
+    fn velocities_from_motion(&self, x: &[f64], v: &mut [f64], w: &[f64], h: f64) -> bool {
+        let inv_h = 1.0 / h;
+        let mut probe = 0.0;
+        let moved = x.chunks_exact(3).zip(self.x_prev.chunks_exact(3));
+        for ((v, (x, xp)), &wi) in v.chunks_exact_mut(3).zip(moved).zip(w) {
+            let mut zeros = [0.0; 3];
+            for k in 0..3 {
+                if wi > 0.0 {
+                    v[k] = (x[k] - xp[k]) * inv_h;
+                }
+                zeros[k] = v[k] * 0.0 + x[k] * 0.0;
+            }
+            probe += (zeros[0] + zeros[1]) + zeros[2];
+        }
+        probe == 0.0
+    }
+
     /// One Gauss-Seidel pass over the constraints (step 3 of `docs/methods.md`, "XPBD").
     fn pass(&mut self, x: &mut [f64], h: f64) {
         match &self.colour_starts {
@@ -202,6 +253,7 @@ impl XpbdStepper {
 }
 
 impl Stepper for XpbdStepper {
+    /// [`step_into`](Stepper::step_into) from a copy of `state` kept in a spare buffer.
     fn step(
         &mut self,
         system: &System,
@@ -209,59 +261,62 @@ impl Stepper for XpbdStepper {
         h: f64,
     ) -> Result<StepReport, StepError> {
         check_step(system, state, h)?;
-        let w = system.particles().inverse_masses();
+        let mut from = std::mem::take(&mut self.spare);
+        std::mem::swap(&mut from, state);
+        let report = self.step_into(system, &from, state, h);
+        self.spare = from;
+        report.map(|r| r.report)
+    }
+
+    /// One substep from `from` into `to`, with `from`'s kinetic energy summed in the first
+    /// update loop and `to`'s finiteness checked in the last (no passes of `simulate`'s own).
+    fn step_into(
+        &mut self,
+        system: &System,
+        from: &State,
+        to: &mut State,
+        h: f64,
+    ) -> Result<StepIntoReport, StepError> {
+        check_step(system, from, h)?;
+        if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
+            to.clone_from(from);
+        }
+        let particles = system.particles();
+        let (m, w) = (particles.masses(), particles.inverse_masses());
         // 1. Every force that is not a spring, once at (x, v, t): v += h F_other / m.
-        if self.split.has_other_forces(true) {
+        let other = self.split.has_other_forces(true);
+        if other {
             self.f.fill(0.0);
             self.split
-                .add_other_forces(system, &state.x, &state.v, state.t, true, &mut self.f);
+                .add_other_forces(system, &from.x, &from.v, from.t, true, &mut self.f);
             self.evals += 1;
-            for ((v, f), &wi) in state
-                .v
-                .chunks_exact_mut(3)
-                .zip(self.f.chunks_exact(3))
-                .zip(w)
-            {
-                for k in 0..3 {
-                    v[k] += h * (f[k] * wi);
-                }
-            }
         }
+        let kinetic = self.kick(from, &mut to.v, (m, w), h, other);
         // 2. Predict: x_prev = x, x += h v for free particles.
-        self.x_prev.copy_from_slice(&state.x);
-        for ((x, v), &wi) in state
-            .x
-            .chunks_exact_mut(3)
-            .zip(state.v.chunks_exact(3))
-            .zip(w)
-        {
-            if wi > 0.0 {
-                for k in 0..3 {
-                    x[k] += h * v[k];
-                }
+        self.x_prev.copy_from_slice(&from.x);
+        let start = from.x.chunks_exact(3).zip(to.v.chunks_exact(3));
+        for ((xn, (xo, v)), &wi) in to.x.chunks_exact_mut(3).zip(start).zip(w) {
+            for k in 0..3 {
+                xn[k] = if wi > 0.0 { xo[k] + h * v[k] } else { xo[k] };
             }
         }
         // 3. lambda = 0, then the passes.
         self.lambda.fill(0.0);
         for _ in 0..self.iterations {
-            self.pass(&mut state.x, h);
+            self.pass(&mut to.x, h);
         }
         // 4. Tethers, when on (the pose the first step starts from is their initial pose).
         let x_prev = std::mem::take(&mut self.x_prev);
-        self.tether_pass(&x_prev, w, &mut state.x);
+        self.tether_pass(&x_prev, w, &mut to.x);
         self.x_prev = x_prev;
         // 5. v = (x - x_prev) / h for free particles.
-        let inv_h = 1.0 / h;
-        let moved = state.x.chunks_exact(3).zip(self.x_prev.chunks_exact(3));
-        for ((v, (x, xp)), &wi) in state.v.chunks_exact_mut(3).zip(moved).zip(w) {
-            if wi > 0.0 {
-                for k in 0..3 {
-                    v[k] = (x[k] - xp[k]) * inv_h;
-                }
-            }
-        }
-        state.t += h;
-        Ok(StepReport::default())
+        let finite = self.velocities_from_motion(&to.x, &mut to.v, w, h);
+        to.t = from.t + h;
+        Ok(StepIntoReport {
+            report: StepReport::default(),
+            start_kinetic_energy: Some(kinetic),
+            end_finite: Some(finite),
+        })
     }
 
     fn stats(&self) -> EvalStats {

@@ -260,7 +260,13 @@ fn energy_rise_is_reported_at_the_same_step_as_with_two_passes() {
 #[test]
 fn a_stable_run_matches_two_passes_to_the_last_step() {
     let scene = builtin("cloth-4").unwrap();
-    for method in ["symplectic-euler", "rk4", "midpoint", "velocity-verlet"] {
+    for method in [
+        "symplectic-euler",
+        "rk4",
+        "midpoint",
+        "velocity-verlet",
+        "xpbd",
+    ] {
         let options = RunOptions::new(1e-3, 0.3, Some(scene.energy_scale()));
         let s = four_ways(&scene.system, &scene.initial, method, &options, None, None);
         assert!(
@@ -371,11 +377,19 @@ fn a_state_that_overflows_rolls_back_to_the_step_before_like_two_passes() {
 }
 
 #[test]
-fn symplectic_euler_step_into_is_its_step_with_kinetic_energy_and_finiteness() {
+fn fused_step_into_is_the_step_with_kinetic_energy_and_finiteness() {
+    for method in ["symplectic-euler", "xpbd"] {
+        fused_step_into(method);
+    }
+}
+
+/// `method`'s `step_into` against its `step`, with the kinetic energy and finiteness it
+/// reports (both override it: one pass over the particles reads and checks them).
+fn fused_step_into(method: &str) {
     // cloth-4 has two pinned corners (infinite mass, left out of the kinetic energy).
     let scene = builtin("cloth-4").unwrap();
     let system = &scene.system;
-    let integrator = by_name("symplectic-euler").unwrap();
+    let integrator = by_name(method).unwrap();
     let (mut in_place, mut into) = (
         integrator.init(system).unwrap(),
         integrator.init(system).unwrap(),
@@ -387,7 +401,7 @@ fn symplectic_euler_step_into_is_its_step_with_kinetic_energy_and_finiteness() {
         let from = state.clone();
         let expected = in_place.step(system, &mut state, 1e-3).unwrap();
         let got = into.step_into(system, &from, &mut to, 1e-3).unwrap();
-        assert_eq!(bits(0, &to), bits(0, &state), "the new state");
+        assert_eq!(bits(0, &to), bits(0, &state), "{method}: the new state");
         assert_eq!(got.report, expected);
         let kinetic = got.start_kinetic_energy.expect("measured");
         assert_eq!(kinetic.to_bits(), system.kinetic_energy(&from).to_bits());

@@ -294,8 +294,9 @@ impl Controller for FixedRun<'_, '_> {
     }
 }
 
-/// The energy of `before`, the state the step of `result` started from: from the step's
-/// report when it computed the potential energy with its forces.
+/// The energy of `before`, the state the step of `result` started from: its kinetic and
+/// potential parts from the step's report when the step computed them (the kinetic energy in
+/// its update loop, the potential energy with its forces).
 fn energy_before(
     system: &System,
     result: &Result<StepIntoReport, StepError>,
@@ -305,10 +306,9 @@ fn energy_before(
         Ok(r) => (r.report.start_potential_energy, r.start_kinetic_energy),
         Err(_) => (None, None),
     };
-    match potential {
-        Some(u) => kinetic.unwrap_or_else(|| system.kinetic_energy(before)) + u,
-        None => system.total_energy(before),
-    }
+    // `System::total_energy`'s sum: kinetic + potential, each from the report when it has it.
+    let kinetic = kinetic.unwrap_or_else(|| system.kinetic_energy(before));
+    kinetic + potential.unwrap_or_else(|| system.potential_energy(before))
 }
 
 impl FixedRun<'_, '_> {
