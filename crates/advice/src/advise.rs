@@ -157,7 +157,8 @@ fn both<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + 
 }
 
 /// Advice for `scene` over `methods`, each stepped at a fixed number of substeps per frame.
-/// Untimed work first (spectrum, measured limits of the methods predicted "inf", reference),
+/// Untimed work first (spectrum, then side by side the measured limits of the methods
+/// predicted "inf" and the reference),
 /// then the step costs one at a time, then the finalists in order of predicted cost until one
 /// is stable (and accurate enough) and a runner-up, then (with a tolerance) the accuracy of
 /// the rest, the ranking with its tie rule, and the energy ledger of the recommendation.
@@ -174,18 +175,23 @@ pub fn advise_with(
         .check(&format!("advice for {}", scene.name), options.max_steps)
         .map_err(AdviceError::Precision)?;
     let cache = SceneCache::new(scene, options);
-    let (decided, screened) = screen(scene, methods, &analysis, options, &cache)?;
-    // Untimed: the reference, before any timing.
-    let accuracy = match options.tolerance {
-        Some(tolerance) => {
-            let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
-            let dir = cache.reference_dir();
-            let check = AccuracyCheck::new(scene, t_end, tolerance, dir.as_deref())?;
-            check.resolves()?;
-            Some(check)
-        }
-        None => None,
+    // Untimed, before any timing and side by side: the limit searches and the reference.
+    let reference = || {
+        let Some(tolerance) = options.tolerance else {
+            return Ok(None);
+        };
+        let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
+        let dir = cache.reference_dir();
+        let check = AccuracyCheck::new(scene, t_end, tolerance, dir.as_deref())?;
+        check.resolves()?;
+        Ok::<_, AdviceError>(Some(check))
     };
+    let (screened, accuracy) = both(
+        || screen(scene, methods, &analysis, options, &cache),
+        reference,
+    );
+    let (decided, screened) = screened?;
+    let accuracy = accuracy?;
     let mut selection = Selection {
         scene,
         methods,
