@@ -225,3 +225,18 @@ pub(crate) fn check_step(system: &System, state: &State, dt: f64) -> Result<(), 
     }
     Ok(())
 }
+
+/// [`check_step`] of `from` for a `step_into`, then `to` sized like `from` (a copy of it when
+/// its lengths differ: no allocation once they match).
+pub(crate) fn check_step_into(
+    system: &System,
+    from: &State,
+    to: &mut State,
+    dt: f64,
+) -> Result<(), StepError> {
+    check_step(system, from, dt)?;
+    if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
+        to.clone_from(from);
+    }
+    Ok(())
+}

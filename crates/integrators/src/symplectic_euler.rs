@@ -1,4 +1,4 @@
-use crate::method::check_step;
+use crate::method::{check_step, check_step_into};
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepIntoReport,
     StepReport, Stepper,
@@ -74,10 +74,7 @@ impl Stepper for SymplecticEulerStepper {
         to: &mut State,
         dt: f64,
     ) -> Result<StepIntoReport, StepError> {
-        check_step(system, from, dt)?;
-        if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
-            to.clone_from(from);
-        }
+        check_step_into(system, from, to, dt)?;
         let (potential, power) =
             system.forces_potential_and_damping_power_at(&from.x, &from.v, from.t, &mut self.f);
         self.evals += 1;

@@ -1,7 +1,7 @@
 //! XPBD: springs as compliant distance constraints, Gauss-Seidel passes per substep
 //! (Macklin, Müller, Chentanez 2016; Macklin et al. 2019, "Small Steps in Physics
 //! Simulation"). Formulas in `docs/methods.md`, section "XPBD".
-use crate::method::check_step;
+use crate::method::{check_step, check_step_into};
 use crate::spring_constraints::SpringConstraints;
 use crate::{
     EvalStats, Integrator, IntegratorError, MethodInfo, MethodKind, StepError, StepIntoReport,
@@ -277,10 +277,7 @@ impl Stepper for XpbdStepper {
         to: &mut State,
         h: f64,
     ) -> Result<StepIntoReport, StepError> {
-        check_step(system, from, h)?;
-        if to.x.len() != from.x.len() || to.v.len() != from.v.len() {
-            to.clone_from(from);
-        }
+        check_step_into(system, from, to, h)?;
         let particles = system.particles();
         let (m, w) = (particles.masses(), particles.inverse_masses());
         // 1. Every force that is not a spring, once at (x, v, t): v += h F_other / m.
