@@ -176,19 +176,9 @@ pub fn advise_with(
         .map_err(AdviceError::Precision)?;
     let cache = SceneCache::new(scene, options);
     // Untimed, before any timing and side by side: the limit searches and the reference.
-    let reference = || {
-        let Some(tolerance) = options.tolerance else {
-            return Ok(None);
-        };
-        let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
-        let dir = cache.reference_dir();
-        let check = AccuracyCheck::new(scene, t_end, tolerance, dir.as_deref())?;
-        check.resolves()?;
-        Ok::<_, AdviceError>(Some(check))
-    };
     let (screened, accuracy) = both(
         || screen(scene, methods, &analysis, options, &cache),
-        reference,
+        || reference_check(scene, options, &cache),
     );
     let (decided, screened) = screened?;
     let accuracy = accuracy?;
@@ -242,6 +232,23 @@ pub fn advise_with(
         accuracy,
         candidates,
     })
+}
+
+/// With a tolerance, the accuracy check against the reference (made or read from the cache),
+/// refused when the reference does not resolve the tolerance; `None` without one.
+fn reference_check(
+    scene: &Scene,
+    options: &AdviceOptions,
+    cache: &SceneCache,
+) -> Result<Option<AccuracyCheck>, AdviceError> {
+    let Some(tolerance) = options.tolerance else {
+        return Ok(None);
+    };
+    let t_end = accuracy_t_end(scene, options.frame, options.accuracy_t_end);
+    let dir = cache.reference_dir();
+    let check = AccuracyCheck::new(scene, t_end, tolerance, dir.as_deref())?;
+    check.resolves()?;
+    Ok(Some(check))
 }
 
 /// A candidate decided (or the winner), with the index of its method.
