@@ -4,16 +4,16 @@
 //! `kernels/*`: the damped spring force of cloth-64 (23,938 springs) and a symplectic Euler
 //! step on it, through timestep-kernels' gather in rayon pools of 1 and 2 threads, side by
 //! side with the scatter loop the model ran before (docs/benchmarks.md, "Kernels: spring
-//! forces"), and the springs' potential energy (the pass of every run's energy test) beside
-//! its plain loop. `KERNELS_ONLY=1` skips the `step` group.
+//! forces"), and the springs' potential energy (the pass of every run's energy test) and
+//! damping forces (the energy ledger's) beside their plain loops. `KERNELS_ONLY=1` skips the `step` group.
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use timestep_benches::groups::step;
 use timestep_benches::harness::{bench_group, scenes};
 use timestep_benches::{bench_pool, scene, time_steps, warmed_stepper};
 use timestep_kernels::{
-    damped_terms, gather_recomputing, potential_energy_plain, scatter, DampedSpringKernel,
-    SpringArrays, SpringIncidence,
+    add_damping_forces_plain, damped_terms, gather_recomputing, potential_energy_plain, scatter,
+    DampedSpringKernel, SpringArrays, SpringIncidence,
 };
 use timestep_model::{DampedSpringForce, Force, ForceKind, Gravity, ModelError, Snapshot, System};
 
@@ -94,6 +94,12 @@ fn spring_kernels(c: &mut Criterion) {
     });
     g.bench_function("energy/kernel", |b| {
         b.iter(|| black_box(kernel.potential_energy(black_box(x))))
+    });
+    g.bench_function("damping/plain", |b| {
+        b.iter(|| add_damping_forces_plain(&arrays, x, v, black_box(&mut f)))
+    });
+    g.bench_function("damping/kernel", |b| {
+        b.iter(|| kernel.add_damping_forces(x, v, black_box(&mut f)))
     });
     for threads in [1, 2] {
         let p = bench_pool(threads);

@@ -253,7 +253,8 @@ impl XpbdStepper {
 }
 
 impl Stepper for XpbdStepper {
-    /// [`step_into`](Stepper::step_into) from a copy of `state` kept in a spare buffer.
+    /// [`step_into`](Stepper::step_into) from `state`, whose buffers change places with a spare
+    /// pair (no copy): the new state is written into the spare.
     fn step(
         &mut self,
         system: &System,

@@ -337,6 +337,13 @@ impl DampedSpringKernel {
         crate::potential_energy(&self.springs, &x[..3 * self.particles])
     }
 
+    /// Add the springs' damping forces alone at `x`, `v` (flat `3n`) to `f`, spring after
+    /// spring in scene order ([`add_damping_forces`](crate::add_damping_forces)).
+    pub fn add_damping_forces(&self, x: &[f64], v: &[f64], f: &mut [f64]) {
+        let n = 3 * self.particles;
+        crate::add_damping_forces(&self.springs, &x[..n], &v[..n], &mut f[..n]);
+    }
+
     /// [`add_forces`](Self::add_forces), returning the potential energy (J) and the damping
     /// power (W), each summed over the springs in scene order.
     pub fn add_forces_energy_and_power(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {

@@ -20,6 +20,7 @@ mod partition;
 mod pd_local;
 mod shared;
 mod simd;
+mod spring_damping;
 mod spring_energy;
 mod tethers;
 mod xpbd_pass;
@@ -33,6 +34,7 @@ pub use damped_force::{
 #[cfg(feature = "parallel")]
 pub use partition::SpringPartition;
 pub use pd_local::{PdSprings, PINNED};
+pub use spring_damping::{add_damping_forces, add_damping_forces_plain};
 pub use spring_energy::{potential_energy, potential_energy_plain};
 pub use tethers::{Tethers, MAX_TETHERS_PER_PARTICLE, TETHER_SPLIT_MIN_PARTICLES};
 pub use xpbd_pass::{XpbdConstraints, COINCIDENT, XPBD_SPLIT_MIN_CONSTRAINTS};

@@ -1,7 +1,8 @@
 //! The damped spring kernel against a plain scalar loop over the springs, to the bit.
 use timestep_kernels::{
-    gather_recomputing, potential_energy, potential_energy_plain, scatter, DampedSpringKernel,
-    SpringArrays, SpringIncidence, PARALLEL_MIN_SPRINGS,
+    add_damping_forces, add_damping_forces_plain, gather_recomputing, potential_energy,
+    potential_energy_plain, scatter, DampedSpringKernel, SpringArrays, SpringIncidence,
+    PARALLEL_MIN_SPRINGS,
 };
 
 /// A deterministic pseudo-random sequence in [0, 1) (xorshift), so the test needs no crate.
@@ -75,6 +76,25 @@ fn plain_loop(a: &SpringArrays, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f6
     (u, power)
 }
 
+/// The damping forces alone, spring after spring, written from their formula (the model's
+/// `SpringDamping`): the reference.
+fn damping_loop(a: &SpringArrays, x: &[f64], v: &[f64], f: &mut [f64]) {
+    for s in 0..a.len() {
+        let (i, j, c) = (a.i[s] as usize, a.j[s] as usize, a.c[s]);
+        let d: Vec<f64> = (0..3).map(|m| x[3 * i + m] - x[3 * j + m]).collect();
+        let vr: Vec<f64> = (0..3).map(|m| v[3 * i + m] - v[3 * j + m]).collect();
+        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if c == 0.0 || l == 0.0 {
+            continue;
+        }
+        let scale = -c * ((vr[0] * d[0] + vr[1] * d[1] + vr[2] * d[2]) / l) / l;
+        for m in 0..3 {
+            f[3 * i + m] += d[m] * scale;
+            f[3 * j + m] -= d[m] * scale;
+        }
+    }
+}
+
 fn bits(a: &[f64]) -> Vec<u64> {
     a.iter().map(|x| x.to_bits()).collect()
 }
@@ -108,6 +128,18 @@ fn kernel_equals_the_plain_loop_to_the_bit() {
 
     let mut f = start(n);
     gather_recomputing(&a, &SpringIncidence::new(&a, n), &x, &v, &mut f);
+    assert_eq!(bits(&f), bits(&expected));
+
+    // The damping forces alone (the energy ledger's) against their formula.
+    let mut expected = start(n);
+    damping_loop(&a, &x, &v, &mut expected);
+    for damping in [add_damping_forces, add_damping_forces_plain] {
+        let mut f = start(n);
+        damping(&a, &x, &v, &mut f);
+        assert_eq!(bits(&f), bits(&expected));
+    }
+    let mut f = start(n);
+    kernel.add_damping_forces(&x, &v, &mut f);
     assert_eq!(bits(&f), bits(&expected));
 
     // The energy pass alone (the energy test's) gives the ledger's energy.

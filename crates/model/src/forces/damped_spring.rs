@@ -306,8 +306,12 @@ impl Force for DampedSpringForce {
         (u, Some(power))
     }
 
-    // The damping alone, as `SpringDamping::add_forces` computes it.
+    // The damping alone, as `SpringDamping::add_forces` computes it (through the kernel: the
+    // same operations, four springs a register).
     fn add_damping_forces(&self, st: &Snapshot, f: &mut [f64]) {
+        if let Some(kernel) = self.kernel(st.mass.len()) {
+            return kernel.add_damping_forces(st.x, st.v, f);
+        }
         for s in self.springs.iter().filter(|s| s.c != 0.0) {
             let (i, j) = (s.spring.i, s.spring.j);
             let d = vec3(st.x, i) - vec3(st.x, j);

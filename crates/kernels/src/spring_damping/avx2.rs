@@ -1,0 +1,108 @@
+//! The springs' damping forces in AVX2 intrinsics, four springs a register: each end's
+//! position and velocity loaded as one `[x, y, z, _]` vector (one four-double load short of
+//! the last particle), transposed to lanes, `((-c (vr . d / l)) / l)` by the scalar
+//! operations in their order (no FMA), the forces transposed back and added to both ends
+//! spring after spring in scene order, a spring without damper or with coincident ends
+//! skipped: the bits of the plain loop.
+use super::add_from;
+use crate::simd::avx2::{
+    from_lanes, load3, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
+};
+use crate::SpringArrays;
+use std::arch::x86_64::*;
+
+/// The panic of a spring group with an end past the particles (kept out of the loop).
+#[cold]
+#[inline(never)]
+fn out_of_range(s: usize, n: usize) -> ! {
+    panic!(
+        "springs {s}..{} end below the {n} particles of x, v and f",
+        s + 4
+    )
+}
+
+/// `f[at..at + 3] += add`, the slice bounds checked.
+#[inline(always)]
+unsafe fn add3(f: &mut [f64], at: usize, add: __m256d) {
+    let fp = &mut f[at..at + 3];
+    // SAFETY: `fp` holds three doubles.
+    unsafe { store3(fp.as_mut_ptr(), _mm256_add_pd(load3(fp.as_ptr()), add)) }
+}
+
+/// `super::add_damping_forces` (its arguments, its bits).
+///
+/// # Safety
+/// The CPU has AVX2.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn add_damping_forces(a: &SpringArrays, x: &[f64], v: &[f64], f: &mut [f64]) {
+    let n = x.len().min(v.len()).min(f.len()) / 3;
+    let full = a.len() - a.len() % 4;
+    let (xp, vp) = (x.as_ptr(), v.as_ptr());
+    for s in (0..full).step_by(4) {
+        let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
+        let top = (si[0].max(si[1]).max(si[2]).max(si[3]))
+            .max(sj[0].max(sj[1]).max(sj[2]).max(sj[3])) as usize;
+        if top >= n {
+            out_of_range(s, n);
+        }
+        let i3 = [
+            3 * si[0] as usize,
+            3 * si[1] as usize,
+            3 * si[2] as usize,
+            3 * si[3] as usize,
+        ];
+        let j3 = [
+            3 * sj[0] as usize,
+            3 * sj[1] as usize,
+            3 * sj[2] as usize,
+            3 * sj[3] as usize,
+        ];
+        let c = &a.c[s..s + 4];
+        // SAFETY: the CPU has AVX2 (the caller's); every end is below `n` (checked), so its
+        // three doubles are in `x`, `v` and `f`, and four in `x` and `v` when it is below
+        // `n - 1`; `c` holds four doubles.
+        unsafe {
+            let (d, vr) = if top + 1 < n {
+                (
+                    sub_each(load4_each(xp, i3), load4_each(xp, j3)),
+                    sub_each(load4_each(vp, i3), load4_each(vp, j3)),
+                )
+            } else {
+                (
+                    sub_each(load3_each(xp, i3), load3_each(xp, j3)),
+                    sub_each(load3_each(vp, i3), load3_each(vp, j3)),
+                )
+            };
+            let [dx, dy, dz] = to_lanes(d);
+            let [vx, vy, vz] = to_lanes(vr);
+            let c = _mm256_loadu_pd(c.as_ptr());
+            let l = _mm256_sqrt_pd(squared_length(dx, dy, dz));
+            let zero = _mm256_setzero_pd();
+            let skip = _mm256_or_pd(
+                _mm256_cmp_pd(c, zero, _CMP_EQ_OQ),
+                _mm256_cmp_pd(l, zero, _CMP_EQ_OQ),
+            );
+            let skip = _mm256_movemask_pd(skip);
+            let along = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(vx, dx), _mm256_mul_pd(vy, dy)),
+                _mm256_mul_pd(vz, dz),
+            );
+            let minus = _mm256_set1_pd(-0.0);
+            let neg_c = _mm256_xor_pd(c, minus);
+            let scale = _mm256_div_pd(_mm256_mul_pd(neg_c, _mm256_div_pd(along, l)), l);
+            let fs = from_lanes(
+                _mm256_mul_pd(dx, scale),
+                _mm256_mul_pd(dy, scale),
+                _mm256_mul_pd(dz, scale),
+            );
+            for t in 0..4 {
+                if skip & (1 << t) == 0 {
+                    add3(f, i3[t], fs[t]);
+                    // `+= -f_s` at the second end, as the plain loop negates it.
+                    add3(f, j3[t], _mm256_xor_pd(fs[t], minus));
+                }
+            }
+        }
+    }
+    add_from(a, full, x, v, f);
+}
