@@ -93,6 +93,25 @@ pub(crate) mod avx2 {
         }
     }
 
+    /// `f[at..at + 3] += add`, the slice bounds checked (a spring pass's add to one end).
+    #[inline(always)]
+    pub(crate) unsafe fn add3(f: &mut [f64], at: usize, add: __m256d) {
+        let fp = &mut f[at..at + 3];
+        // SAFETY: `fp` holds three doubles.
+        unsafe { store3(fp.as_mut_ptr(), _mm256_add_pd(load3(fp.as_ptr()), add)) }
+    }
+
+    /// The panic of a group of four springs from `s` with an end past the `n` particles of
+    /// its arrays (kept out of the loops).
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn springs_out_of_range(s: usize, n: usize) -> ! {
+        panic!(
+            "springs {s}..{} end below the {n} particles of the arrays",
+            s + 4
+        )
+    }
+
     /// Four `[x, y, z, _]` vectors as `[x0..x3]`, `[y0..y3]`, `[z0..z3]`.
     #[inline(always)]
     pub(crate) unsafe fn to_lanes(v: [__m256d; 4]) -> [__m256d; 3] {

@@ -8,7 +8,8 @@
 //! (`the_avx2_scatter_gives_the_baseline_bits`).
 use super::{scatter_one_at_a_time, COINCIDENT};
 use crate::simd::avx2::{
-    from_lanes, load3, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
+    add3, from_lanes, load3_each, load4_each, springs_out_of_range, squared_length, sub_each,
+    to_lanes,
 };
 use crate::SpringArrays;
 use std::arch::x86_64::*;
@@ -56,24 +57,6 @@ unsafe fn damped_terms_lanes(
     }
 }
 
-/// The panic of a spring group with an end past the particles (kept out of the loop).
-#[cold]
-#[inline(never)]
-fn out_of_range(s: usize, n: usize) -> ! {
-    panic!(
-        "springs {s}..{} end below the {n} particles of x and v",
-        s + 4
-    )
-}
-
-/// `f[3 (p - base)..][..3] += add`, the slice bounds checked.
-#[inline(always)]
-unsafe fn add3(f: &mut [f64], at: usize, add: __m256d) {
-    let fp = &mut f[at..at + 3];
-    // SAFETY: `fp` holds three doubles.
-    unsafe { store3(fp.as_mut_ptr(), _mm256_add_pd(load3(fp.as_ptr()), add)) }
-}
-
 /// Four springs' forces on their first ends (`[x, y, z, _]` each), energies and damping
 /// powers, and their ends.
 struct Group {
@@ -94,7 +77,7 @@ unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usi
     let j = [sj[0], sj[1], sj[2], sj[3]].map(|p| p as usize);
     let top = (si[0].max(si[1]).max(si[2]).max(si[3])).max(sj[0].max(sj[1]).max(sj[2]).max(sj[3]));
     if top as usize >= n {
-        out_of_range(s, n);
+        springs_out_of_range(s, n);
     }
     let (i3, j3) = (i.map(|p| 3 * p), j.map(|p| 3 * p));
     // The fields are public, so each is sliced (and its length checked) on its own.

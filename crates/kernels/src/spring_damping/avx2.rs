@@ -6,28 +6,11 @@
 //! skipped: the bits of the plain loop.
 use super::add_from;
 use crate::simd::avx2::{
-    from_lanes, load3, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
+    add3, from_lanes, load3_each, load4_each, springs_out_of_range, squared_length, sub_each,
+    to_lanes,
 };
 use crate::SpringArrays;
 use std::arch::x86_64::*;
-
-/// The panic of a spring group with an end past the particles (kept out of the loop).
-#[cold]
-#[inline(never)]
-fn out_of_range(s: usize, n: usize) -> ! {
-    panic!(
-        "springs {s}..{} end below the {n} particles of x, v and f",
-        s + 4
-    )
-}
-
-/// `f[at..at + 3] += add`, the slice bounds checked.
-#[inline(always)]
-unsafe fn add3(f: &mut [f64], at: usize, add: __m256d) {
-    let fp = &mut f[at..at + 3];
-    // SAFETY: `fp` holds three doubles.
-    unsafe { store3(fp.as_mut_ptr(), _mm256_add_pd(load3(fp.as_ptr()), add)) }
-}
 
 /// `super::add_damping_forces` (its arguments, its bits).
 ///
@@ -43,7 +26,7 @@ pub(super) unsafe fn add_damping_forces(a: &SpringArrays, x: &[f64], v: &[f64], 
         let top = (si[0].max(si[1]).max(si[2]).max(si[3]))
             .max(sj[0].max(sj[1]).max(sj[2]).max(sj[3])) as usize;
         if top >= n {
-            out_of_range(s, n);
+            springs_out_of_range(s, n);
         }
         let i3 = [
             3 * si[0] as usize,

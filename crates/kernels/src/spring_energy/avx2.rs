@@ -4,16 +4,11 @@
 //! energies computed by the scalar operations in their order (no FMA), then added to the sum
 //! one after the other in scene order: the bits of the plain loop.
 use super::add_one_at_a_time;
-use crate::simd::avx2::{load3_each, load4_each, squared_length, sub_each, to_lanes};
+use crate::simd::avx2::{
+    load3_each, load4_each, springs_out_of_range, squared_length, sub_each, to_lanes,
+};
 use crate::SpringArrays;
 use std::arch::x86_64::*;
-
-/// The panic of a spring group with an end past the particles (kept out of the loop).
-#[cold]
-#[inline(never)]
-fn out_of_range(s: usize, n: usize) -> ! {
-    panic!("springs {s}..{} end below the {n} particles of x", s + 4)
-}
 
 /// The energies of springs `s..s + 4` at `x` (`n` particles).
 ///
@@ -24,7 +19,7 @@ unsafe fn energies(a: &SpringArrays, s: usize, x: *const f64, n: usize) -> [f64;
     let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
     let top = (si[0].max(si[1]).max(si[2]).max(si[3])).max(sj[0].max(sj[1]).max(sj[2]).max(sj[3]));
     if top as usize >= n {
-        out_of_range(s, n);
+        springs_out_of_range(s, n);
     }
     let i3 = [si[0], si[1], si[2], si[3]].map(|p| 3 * p as usize);
     let j3 = [sj[0], sj[1], sj[2], sj[3]].map(|p| 3 * p as usize);
