@@ -261,6 +261,7 @@ impl Stepper for XpbdStepper {
         state: &mut State,
         h: f64,
     ) -> Result<StepReport, StepError> {
+        // Checked before the exchange too, so that a refused step leaves `state` as it was.
         check_step(system, state, h)?;
         let mut from = std::mem::take(&mut self.spare);
         std::mem::swap(&mut from, state);

@@ -60,6 +60,68 @@ pub(crate) mod avx2 {
         }
     }
 
+    /// [`load4_each`] where `four` (no triple is the last of its array), else [`load3_each`].
+    #[inline(always)]
+    pub(crate) unsafe fn load_each(p: *const f64, at: [usize; 4], four: bool) -> [__m256d; 4] {
+        unsafe {
+            if four {
+                load4_each(p, at)
+            } else {
+                load3_each(p, at)
+            }
+        }
+    }
+
+    /// The ends of four springs in flat `3n` arrays: each end's particle, the offset of its
+    /// first double, and whether four-double loads may read them all (no end is the last
+    /// particle).
+    pub(crate) struct Ends {
+        pub(crate) i: [usize; 4],
+        pub(crate) j: [usize; 4],
+        pub(crate) i3: [usize; 4],
+        pub(crate) j3: [usize; 4],
+        pub(crate) four: bool,
+    }
+
+    /// The [`Ends`] of springs `s..s + 4` (`first[s]`-`second[s]`, ...) over `n` particles.
+    ///
+    /// # Panics
+    /// If `s + 4` passes either array, or an end is not below `n`.
+    #[inline(always)]
+    pub(crate) fn ends_of_four(first: &[u32], second: &[u32], s: usize, n: usize) -> Ends {
+        let (si, sj) = (&first[s..s + 4], &second[s..s + 4]);
+        let i = [
+            si[0] as usize,
+            si[1] as usize,
+            si[2] as usize,
+            si[3] as usize,
+        ];
+        let j = [
+            sj[0] as usize,
+            sj[1] as usize,
+            sj[2] as usize,
+            sj[3] as usize,
+        ];
+        let top = (i[0].max(i[1]).max(i[2]).max(i[3])).max(j[0].max(j[1]).max(j[2]).max(j[3]));
+        if top >= n {
+            springs_out_of_range(s, n);
+        }
+        Ends {
+            i3: [3 * i[0], 3 * i[1], 3 * i[2], 3 * i[3]],
+            j3: [3 * j[0], 3 * j[1], 3 * j[2], 3 * j[3]],
+            i,
+            j,
+            four: top + 1 < n,
+        }
+    }
+
+    /// `p_i - p_j` for the four springs of `e` (`[x, y, z, _]` each), `p` holding the `n`
+    /// particles `e` was made for ([`load_each`]).
+    #[inline(always)]
+    pub(crate) unsafe fn differences(p: *const f64, e: &Ends) -> [__m256d; 4] {
+        unsafe { sub_each(load_each(p, e.i3, e.four), load_each(p, e.j3, e.four)) }
+    }
+
     /// `a[t] - b[t]` for each of four vectors.
     #[inline(always)]
     pub(crate) unsafe fn sub_each(a: [__m256d; 4], b: [__m256d; 4]) -> [__m256d; 4] {

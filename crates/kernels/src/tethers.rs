@@ -12,11 +12,11 @@ pub const MAX_TETHERS_PER_PARTICLE: usize = 4;
 /// "Kernels: the second pass").
 pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 
-/// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
-/// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
+/// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
+/// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
 const LANES: usize = 8;
 
 /// Every free particle's tethers, slot by slot: slot `k` holds each free particle's `k`-th

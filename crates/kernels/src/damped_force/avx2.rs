@@ -7,10 +7,7 @@
 //! spring after spring, in scene order. So the bits are those of the scalar loop
 //! (`the_avx2_scatter_gives_the_baseline_bits`).
 use super::{scatter_one_at_a_time, COINCIDENT};
-use crate::simd::avx2::{
-    add3, from_lanes, load3_each, load4_each, springs_out_of_range, squared_length, sub_each,
-    to_lanes,
-};
+use crate::simd::avx2::{add3, differences, ends_of_four, from_lanes, squared_length, to_lanes};
 use crate::SpringArrays;
 use std::arch::x86_64::*;
 
@@ -72,31 +69,13 @@ struct Group {
 /// The CPU has AVX2.
 #[inline(always)]
 unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usize) -> Group {
-    let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
-    let i = [si[0], si[1], si[2], si[3]].map(|p| p as usize);
-    let j = [sj[0], sj[1], sj[2], sj[3]].map(|p| p as usize);
-    let top = (si[0].max(si[1]).max(si[2]).max(si[3])).max(sj[0].max(sj[1]).max(sj[2]).max(sj[3]));
-    if top as usize >= n {
-        springs_out_of_range(s, n);
-    }
-    let (i3, j3) = (i.map(|p| 3 * p), j.map(|p| 3 * p));
+    let e = ends_of_four(&a.i, &a.j, s, n);
     // The fields are public, so each is sliced (and its length checked) on its own.
     let (k, rest, c) = (&a.k[s..s + 4], &a.rest_length[s..s + 4], &a.c[s..s + 4]);
-    // SAFETY: every end is below `n` (checked), so its three doubles are in `x` and `v`, and
-    // four when it is below `n - 1`; `k`, `rest` and `c` hold four doubles each.
+    // SAFETY: every end is below `n` (`ends_of_four`), and `e.four` only when the fourth
+    // doubles are in `x` and `v` too; `k`, `rest` and `c` hold four doubles each.
     unsafe {
-        // Four doubles a load where no end is the last particle (the fourth lane is dropped).
-        let (d, vr) = if (top as usize) + 1 < n {
-            (
-                sub_each(load4_each(x, i3), load4_each(x, j3)),
-                sub_each(load4_each(v, i3), load4_each(v, j3)),
-            )
-        } else {
-            (
-                sub_each(load3_each(x, i3), load3_each(x, j3)),
-                sub_each(load3_each(v, i3), load3_each(v, j3)),
-            )
-        };
+        let (d, vr) = (differences(x, &e), differences(v, &e));
         let (d, vr) = (to_lanes(d), to_lanes(vr));
         let [scale, energy, power] = damped_terms_lanes(
             d,
@@ -111,7 +90,7 @@ unsafe fn group(a: &SpringArrays, s: usize, x: *const f64, v: *const f64, n: usi
             _mm256_mul_pd(d[2], scale),
         );
         Group {
-            ends: [i, j],
+            ends: [e.i, e.j],
             fs,
             energy,
             power,

@@ -5,10 +5,7 @@
 //! spring after spring in scene order, a spring without damper or with coincident ends
 //! skipped: the bits of the plain loop.
 use super::add_from;
-use crate::simd::avx2::{
-    add3, from_lanes, load3_each, load4_each, springs_out_of_range, squared_length, sub_each,
-    to_lanes,
-};
+use crate::simd::avx2::{add3, differences, ends_of_four, from_lanes, squared_length, to_lanes};
 use crate::SpringArrays;
 use std::arch::x86_64::*;
 
@@ -22,40 +19,13 @@ pub(super) unsafe fn add_damping_forces(a: &SpringArrays, x: &[f64], v: &[f64], 
     let full = a.len() - a.len() % 4;
     let (xp, vp) = (x.as_ptr(), v.as_ptr());
     for s in (0..full).step_by(4) {
-        let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
-        let top = (si[0].max(si[1]).max(si[2]).max(si[3]))
-            .max(sj[0].max(sj[1]).max(sj[2]).max(sj[3])) as usize;
-        if top >= n {
-            springs_out_of_range(s, n);
-        }
-        let i3 = [
-            3 * si[0] as usize,
-            3 * si[1] as usize,
-            3 * si[2] as usize,
-            3 * si[3] as usize,
-        ];
-        let j3 = [
-            3 * sj[0] as usize,
-            3 * sj[1] as usize,
-            3 * sj[2] as usize,
-            3 * sj[3] as usize,
-        ];
+        let e = ends_of_four(&a.i, &a.j, s, n);
         let c = &a.c[s..s + 4];
-        // SAFETY: the CPU has AVX2 (the caller's); every end is below `n` (checked), so its
-        // three doubles are in `x`, `v` and `f`, and four in `x` and `v` when it is below
-        // `n - 1`; `c` holds four doubles.
+        // SAFETY: the CPU has AVX2 (the caller's); every end is below `n` (`ends_of_four`), so
+        // its three doubles are in `x`, `v` and `f`, and `e.four` only when the fourth are in
+        // `x` and `v` too; `c` holds four doubles.
         unsafe {
-            let (d, vr) = if top + 1 < n {
-                (
-                    sub_each(load4_each(xp, i3), load4_each(xp, j3)),
-                    sub_each(load4_each(vp, i3), load4_each(vp, j3)),
-                )
-            } else {
-                (
-                    sub_each(load3_each(xp, i3), load3_each(xp, j3)),
-                    sub_each(load3_each(vp, i3), load3_each(vp, j3)),
-                )
-            };
+            let (d, vr) = (differences(xp, &e), differences(vp, &e));
             let [dx, dy, dz] = to_lanes(d);
             let [vx, vy, vz] = to_lanes(vr);
             let c = _mm256_loadu_pd(c.as_ptr());
@@ -78,11 +48,11 @@ pub(super) unsafe fn add_damping_forces(a: &SpringArrays, x: &[f64], v: &[f64], 
                 _mm256_mul_pd(dy, scale),
                 _mm256_mul_pd(dz, scale),
             );
-            for t in 0..4 {
+            for (t, fs) in fs.into_iter().enumerate() {
                 if skip & (1 << t) == 0 {
-                    add3(f, i3[t], fs[t]);
+                    add3(f, e.i3[t], fs);
                     // `+= -f_s` at the second end, as the plain loop negates it.
-                    add3(f, j3[t], _mm256_xor_pd(fs[t], minus));
+                    add3(f, e.j3[t], _mm256_xor_pd(fs, minus));
                 }
             }
         }

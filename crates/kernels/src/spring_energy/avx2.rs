@@ -4,9 +4,7 @@
 //! energies computed by the scalar operations in their order (no FMA), then added to the sum
 //! one after the other in scene order: the bits of the plain loop.
 use super::add_one_at_a_time;
-use crate::simd::avx2::{
-    load3_each, load4_each, springs_out_of_range, squared_length, sub_each, to_lanes,
-};
+use crate::simd::avx2::{differences, ends_of_four, squared_length, to_lanes};
 use crate::SpringArrays;
 use std::arch::x86_64::*;
 
@@ -16,24 +14,13 @@ use std::arch::x86_64::*;
 /// The CPU has AVX2.
 #[inline(always)]
 unsafe fn energies(a: &SpringArrays, s: usize, x: *const f64, n: usize) -> [f64; 4] {
-    let (si, sj) = (&a.i[s..s + 4], &a.j[s..s + 4]);
-    let top = (si[0].max(si[1]).max(si[2]).max(si[3])).max(sj[0].max(sj[1]).max(sj[2]).max(sj[3]));
-    if top as usize >= n {
-        springs_out_of_range(s, n);
-    }
-    let i3 = [si[0], si[1], si[2], si[3]].map(|p| 3 * p as usize);
-    let j3 = [sj[0], sj[1], sj[2], sj[3]].map(|p| 3 * p as usize);
+    let e = ends_of_four(&a.i, &a.j, s, n);
     let (k, rest) = (&a.k[s..s + 4], &a.rest_length[s..s + 4]);
     let mut out = [0.0; 4];
-    // SAFETY: every end is below `n` (checked), so its three doubles are in `x`, and four when
-    // it is below `n - 1`; `k`, `rest` and `out` hold four doubles each.
+    // SAFETY: every end is below `n` (`ends_of_four`), and `e.four` only when the fourth
+    // doubles are in `x` too; `k`, `rest` and `out` hold four doubles each.
     unsafe {
-        // Four doubles a load where no end is the last particle (the fourth lane is dropped).
-        let d = if (top as usize) + 1 < n {
-            sub_each(load4_each(x, i3), load4_each(x, j3))
-        } else {
-            sub_each(load3_each(x, i3), load3_each(x, j3))
-        };
+        let d = differences(x, &e);
         let [dx, dy, dz] = to_lanes(d);
         let (k, rest) = (_mm256_loadu_pd(k.as_ptr()), _mm256_loadu_pd(rest.as_ptr()));
         let l2 = squared_length(dx, dy, dz);

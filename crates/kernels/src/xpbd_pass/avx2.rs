@@ -8,7 +8,7 @@
 use super::{StepCoefficients, XpbdConstraints, COINCIDENT};
 use crate::shared::SharedPositions;
 use crate::simd::avx2::{
-    from_lanes, load3_each, load4_each, squared_length, store3, sub_each, to_lanes,
+    ends_of_four, from_lanes, load3_each, load_each, squared_length, store3, sub_each, to_lanes,
 };
 use std::arch::x86_64::*;
 use std::ops::Range;
@@ -62,26 +62,15 @@ impl XpbdConstraints {
     /// particles `x` and `p` hold; `p` holds `p_len` doubles.
     #[inline(always)]
     unsafe fn load_quad(&self, s: usize, x: *const f64, (p, p_len): (*const f64, usize)) -> Quad {
-        let (si, sj) = (&self.i[s..s + 4], &self.j[s..s + 4]);
-        let end = |q: u32| 3 * q as usize;
-        let a = [end(si[0]), end(si[1]), end(si[2]), end(si[3])];
-        let b = [end(sj[0]), end(sj[1]), end(sj[2]), end(sj[3])];
-        let top = a[0]
-            .max(a[1])
-            .max(a[2])
-            .max(a[3])
-            .max(b[0].max(b[1]).max(b[2]).max(b[3]));
-        // SAFETY: the caller's bounds; four doubles of `p` where the end is not its last.
+        let e = ends_of_four(&self.i, &self.j, s, p_len / 3);
+        let (a, b) = (e.i3, e.j3);
+        // SAFETY: the caller's bounds; four doubles of `p` where `e.four`.
         unsafe {
             let (xa, xb) = (load3_each(x, a), load3_each(x, b));
             let d = sub_each(xa, xb);
             // The start positions in one load each short of the last particle (`p` is read
             // only; `x`, which other threads write beside, is read three doubles an end).
-            let (pa, pb) = if top + 4 <= p_len {
-                (load4_each(p, a), load4_each(p, b))
-            } else {
-                (load3_each(p, a), load3_each(p, b))
-            };
+            let (pa, pb) = (load_each(p, a, e.four), load_each(p, b, e.four));
             // How far the ends moved apart since the step's start: `(x_a - p_a) - (x_b - p_b)`.
             let r = sub_each(sub_each(xa, pa), sub_each(xb, pb));
             Quad { a, b, xa, xb, d, r }
