@@ -357,13 +357,35 @@ impl Selection<'_> {
 
     /// With a tolerance: run every candidate still in the running against the reference, so
     /// that none is ranked usable without a measured error; those that miss are decided so.
+    /// The accuracy runs are untimed: with the `parallel` feature they run side by side, and
+    /// their results are taken in the order of the loop below.
     fn check_the_rest(&mut self, check: &AccuracyCheck) -> Result<(), AdviceError> {
+        let (cache, scene, methods) = (self.cache, self.scene, self.methods);
+        let run = |p: &Pending| {
+            let method = methods[p.method].as_ref();
+            (
+                p.method,
+                accuracy_run(cache, check, scene, method, p.candidate.dt),
+            )
+        };
+        #[cfg(feature = "parallel")]
+        let runs: Vec<_> = {
+            use rayon::prelude::*;
+            self.pending.par_iter().map(run).collect()
+        };
+        #[cfg(not(feature = "parallel"))]
+        let runs: Vec<_> = self.pending.iter().map(run).collect();
+        let mut by_method: Vec<_> = methods.iter().map(|_| None).collect();
+        for (method, result) in runs {
+            by_method[method] = Some(result);
+        }
         let mut i = 0;
         while i < self.pending.len() {
             let p = &mut self.pending[i];
-            let method = self.methods[p.method].as_ref();
-            let (a, split, work) =
-                accuracy_run(self.cache, check, self.scene, method, p.candidate.dt)?;
+            let result = by_method[p.method]
+                .take()
+                .expect("a run per pending candidate");
+            let (a, split, work) = result?;
             p.candidate.accuracy = Some(a);
             p.candidate.energy = Some(split);
             p.candidate.run = Some(work);

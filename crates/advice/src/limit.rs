@@ -12,7 +12,10 @@ use timestep_stability::{measure_limit_up_to, predicted_dt, Limit, LimitQuestion
 /// The candidates from the spectrum: those decided already (unstable at every dt, or needing
 /// more substeps than allowed), and the others at their substeps. A method linear theory calls
 /// unconditionally stable gets its limit measured here, before any timing (`confirm` on):
-/// its nonlinear limit can be far below the frame (implicit midpoint on cloth-16: 1.2e-2 s).
+/// its nonlinear limit can be far below the frame (implicit midpoint on cloth-16: 1.2e-2 s);
+/// with a tolerance, every method the prediction leaves in the running does.
+/// With the `parallel` feature the methods are screened side by side (untimed work; each
+/// search is deterministic and the candidates are kept in registry order).
 pub(crate) fn screen(
     scene: &Scene,
     methods: &[Box<dyn Integrator>],
@@ -20,32 +23,63 @@ pub(crate) fn screen(
     options: &AdviceOptions,
     cache: &SceneCache,
 ) -> Result<(Vec<Decided>, Vec<Pending>), AdviceError> {
-    let frame = options.frame;
+    let one = |index: usize| screen_one(scene, methods, index, analysis, options, cache);
+    #[cfg(feature = "parallel")]
+    let screened: Vec<_> = {
+        use rayon::prelude::*;
+        (0..methods.len()).into_par_iter().map(one).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let screened: Vec<_> = (0..methods.len()).map(one).collect();
     let mut decided = Vec::new();
     let mut pending = Vec::new();
-    for (index, method) in methods.iter().enumerate() {
-        let limit = predicted_dt(method.as_ref(), analysis.omega_max, analysis.zeta)?;
-        let mut c = Candidate::new(method.as_ref(), 1, frame, limit);
-        c.registry_index = index;
-        let unbounded = matches!(limit, Limit::Infinite | Limit::NotApplicable);
-        let in_running = if unbounded && options.confirm {
-            measure(scene, method.as_ref(), &mut c, analysis, options, cache)?
-        } else {
-            set_substeps_from(&mut c, limit, analysis, options)
-        };
-        let p = Pending {
-            method: index,
-            candidate: c,
-            retries: 0,
-            checked: false,
-        };
+    for result in screened {
+        let (in_running, p) = result?;
         if in_running {
             pending.push(p);
         } else {
-            decided.push((index, p.candidate));
+            decided.push((p.method, p.candidate));
         }
     }
     Ok((decided, pending))
+}
+
+/// Method `index` screened: its candidate at the substeps of its predicted (or, when linear
+/// theory calls it unconditionally stable, measured) limit, and whether it is still in the
+/// running.
+fn screen_one(
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    index: usize,
+    analysis: &ModeAnalysis,
+    options: &AdviceOptions,
+    cache: &SceneCache,
+) -> Result<(bool, Pending), AdviceError> {
+    let method = methods[index].as_ref();
+    let limit = predicted_dt(method, analysis.omega_max, analysis.zeta)?;
+    let mut c = Candidate::new(method, 1, options.frame, limit);
+    c.registry_index = index;
+    let unbounded = matches!(limit, Limit::Infinite | Limit::NotApplicable);
+    let in_running = if unbounded && options.confirm {
+        measure(scene, method, &mut c, analysis, options, cache)?
+    } else {
+        let in_running = set_substeps_from(&mut c, limit, analysis, options);
+        // With a tolerance nearly every candidate still in the running becomes a finalist,
+        // whose limit is measured then: measure them all here, side by side, rather than one
+        // by one between timings.
+        if in_running && options.confirm && options.tolerance.is_some() {
+            measure(scene, method, &mut c, analysis, options, cache)?
+        } else {
+            in_running
+        }
+    };
+    let p = Pending {
+        method: index,
+        candidate: c,
+        retries: 0,
+        checked: false,
+    };
+    Ok((in_running, p))
 }
 
 /// Set the substeps of `c` for `limit`: false when that decides it (unstable at every dt,

@@ -330,3 +330,31 @@ fn bad_frames_and_tolerances_are_typed_errors() {
         "safety must be in (0, 1], got 1.5"
     );
 }
+
+#[test]
+fn with_a_tolerance_every_candidate_in_the_running_has_its_limit_measured() {
+    // The limit searches run before any timing (side by side with `parallel`), so even the
+    // candidates that lose on cost show a measured limit; the ones the prediction decides
+    // (unstable at every dt) are not searched.
+    let scene = builtin("oscillator").unwrap();
+    let options = AdviceOptions {
+        tolerance: Some(1e-3),
+        ..AdviceOptions::default()
+    };
+    let advice = advise(&scene, &options).unwrap();
+    let costed: Vec<_> = advice
+        .candidates
+        .iter()
+        .filter(|c| c.cost_per_simulated_second.is_some())
+        .collect();
+    assert!(costed.len() >= 10, "{costed:#?}");
+    for c in costed {
+        assert!(c.measured_dt.is_some(), "{c:?}");
+    }
+    for name in ["forward-euler", "heun", "midpoint"] {
+        let c = advice.candidates.iter().find(|c| c.method == name).unwrap();
+        assert_eq!(c.verdict, Verdict::Unstable, "{c:?}");
+        assert_eq!(c.measured_dt, None, "{c:?}");
+        assert_eq!(c.limit_source(), LimitSource::Predicted, "{c:?}");
+    }
+}
