@@ -8,7 +8,7 @@ use crate::limit::{measure, screen};
 use crate::rank::{
     limit_text, limit_used_text, lose_on_cost, miss, rank, tie_noise, win, within_noise,
 };
-use crate::runs::{accuracy_run, confirm, ledger};
+use crate::runs::{accuracy_run, accuracy_runs, confirm, ledger};
 use crate::{AdviceError, AdviceOptions};
 use timestep_integrators::{embedded_pairs, registry, Integrator};
 use timestep_scenes::Scene;
@@ -361,24 +361,7 @@ impl Selection<'_> {
     /// their results are taken in the order of the loop below.
     fn check_the_rest(&mut self, check: &AccuracyCheck) -> Result<(), AdviceError> {
         let (cache, scene, methods) = (self.cache, self.scene, self.methods);
-        let run = |p: &Pending| {
-            let method = methods[p.method].as_ref();
-            (
-                p.method,
-                accuracy_run(cache, check, scene, method, p.candidate.dt),
-            )
-        };
-        #[cfg(feature = "parallel")]
-        let runs: Vec<_> = {
-            use rayon::prelude::*;
-            self.pending.par_iter().map(run).collect()
-        };
-        #[cfg(not(feature = "parallel"))]
-        let runs: Vec<_> = self.pending.iter().map(run).collect();
-        let mut by_method: Vec<_> = methods.iter().map(|_| None).collect();
-        for (method, result) in runs {
-            by_method[method] = Some(result);
-        }
+        let mut by_method = accuracy_runs(cache, check, scene, methods, &self.pending);
         let mut i = 0;
         while i < self.pending.len() {
             let p = &mut self.pending[i];

@@ -2,6 +2,7 @@
 //! ledger), read from the cache when an earlier run of the same binary made them: their
 //! results are the same bits every time, so only the first advice pays for them.
 use crate::accuracy::{ledger_run, AccuracyCheck};
+use crate::advise::Pending;
 use crate::cache::{hex, unhex, SceneCache};
 use crate::candidate::{Accuracy, Candidate, Confirmation, EnergySplit, RunWork};
 use crate::rank::instability_text;
@@ -79,6 +80,39 @@ pub(crate) fn accuracy_run(
     fields.extend(ledger_fields(&split, &work));
     cache.put_run("accuracy", &parts, &fields);
     Ok((a, split, work))
+}
+
+/// A run's accuracy, energy split and work.
+type AccuracyResult = Result<(Accuracy, EnergySplit, RunWork), PrecisionError>;
+
+/// [`accuracy_run`] of every `pending` candidate at its dt (untimed, so side by side with the
+/// `parallel` feature), each at its method's index of `methods`.
+pub(crate) fn accuracy_runs(
+    cache: &SceneCache,
+    check: &AccuracyCheck,
+    scene: &Scene,
+    methods: &[Box<dyn Integrator>],
+    pending: &[Pending],
+) -> Vec<Option<AccuracyResult>> {
+    let run = |p: &Pending| {
+        let method = methods[p.method].as_ref();
+        (
+            p.method,
+            accuracy_run(cache, check, scene, method, p.candidate.dt),
+        )
+    };
+    #[cfg(feature = "parallel")]
+    let runs: Vec<_> = {
+        use rayon::prelude::*;
+        pending.par_iter().map(run).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let runs: Vec<_> = pending.iter().map(run).collect();
+    let mut by_method: Vec<_> = methods.iter().map(|_| None).collect();
+    for (method, result) in runs {
+        by_method[method] = Some(result);
+    }
+    by_method
 }
 
 /// The energy-ledger run of `method` at `dt` to `t_end`, or its cached result.
