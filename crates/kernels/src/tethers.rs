@@ -7,9 +7,9 @@ use std::ops::Range;
 /// Most pinned particles a free particle is tethered to.
 pub const MAX_TETHERS_PER_PARTICLE: usize = 4;
 
-/// Free particles a tether slot needs before the pass splits it across two threads of the
-/// current rayon pool (feature `parallel`): cloth-64's slots of 4,094 gain (docs/benchmarks.md,
-/// "Kernels: the second pass").
+/// Free particles (a tether slot's length) from which the pass splits them in two halves across
+/// two threads of the current rayon pool (feature `parallel`): cloth-64's 4,094 gain
+/// (docs/benchmarks.md, "Kernels: the second pass").
 pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 
 #[cfg(target_arch = "x86_64")]
@@ -107,9 +107,10 @@ impl Tethers {
 
     /// The tether pass over positions `x` (flat `3n`): for each free particle in index order,
     /// for each of its tethers in order, `l = |x_i - x_p|` and, if `l > D`,
-    /// `x_i = x_p + (D / l) (x_i - x_p)`. Pinned particles are read, never written. A slot
-    /// of [`TETHER_SPLIT_MIN_PARTICLES`] or more is split across two threads of the current
-    /// rayon pool (feature `parallel`); the bits are the same.
+    /// `x_i = x_p + (D / l) (x_i - x_p)`. Pinned particles are read, never written. From
+    /// [`TETHER_SPLIT_MIN_PARTICLES`] free particles on, they split in two halves across two
+    /// threads of the current rayon pool (feature `parallel`), each thread all the tethers of
+    /// its half; the bits are the same.
     ///
     /// # Panics
     /// If `x` is shorter than the particles the tethers were set up for.
@@ -119,41 +120,32 @@ impl Tethers {
         let per_slot = self.free.len();
         #[cfg(feature = "parallel")]
         if crate::shared::worth_splitting(per_slot, TETHER_SPLIT_MIN_PARTICLES) {
-            // Slot after slot, each in two halves ([`crate::shared::run_groups_in_order`]).
+            // The free particles in two halves, each thread all the tethers of its own.
             let mid = (per_slot / 2).next_multiple_of(LANES);
-            let halves = [0..mid, mid..per_slot];
+            let halves = [0..mid.min(per_slot), mid.min(per_slot)..per_slot];
             return crate::shared::run_groups_in_order(
-                self.slots,
+                1,
                 |_| 2,
-                |k, half| self.project_independent(k * per_slot, halves[half].clone(), x),
+                |_, half| self.project_particles(halves[half].clone(), x),
             );
         }
-        for k in 0..self.slots {
-            self.project_independent(k * per_slot, 0..per_slot, x);
-        }
+        self.project_particles(0..per_slot, x);
     }
 
-    /// The tethers `base + f`, `f` in `range` (distinct free particles), `LANES` at a time
-    /// (the remainder one at a time, by the same operations).
-    fn project_independent(&self, base: usize, range: Range<usize>, x: SharedPositions) {
+    /// The tethers of the free particles `range` (indices into `free`): with AVX2 each
+    /// particle's in registers from slot to slot ([`Tethers::project_particles_avx2`]), else
+    /// slot after slot over the range, `LANES` at a time. Each particle sees its tethers in
+    /// order either way (the particles are distinct, the pins only read): the same bits.
+    fn project_particles(&self, range: Range<usize>, x: SharedPositions) {
         #[cfg(target_arch = "x86_64")]
         if crate::simd::has_avx2() {
             // SAFETY: the CPU has AVX2.
-            return unsafe { self.project_lanes_avx2(base, range, x) };
+            return unsafe { self.project_particles_avx2(range, x) };
         }
-        self.project_lanes(base, range, x);
-    }
-
-    /// [`Tethers::project_lanes`]'s AVX2 form, in intrinsics (`tethers/avx2.rs`; the same
-    /// bits).
-    ///
-    /// # Safety
-    /// The CPU has AVX2; the bounds of [`Tethers::project_lanes`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn project_lanes_avx2(&self, base: usize, range: Range<usize>, x: SharedPositions) {
-        // SAFETY: the caller's.
-        unsafe { self.project_quads_avx2(base, range, x) }
+        let per_slot = self.free.len();
+        for k in 0..self.slots {
+            self.project_lanes(k * per_slot, range.clone(), x);
+        }
     }
 
     #[inline(always)]
@@ -247,8 +239,9 @@ mod tests {
     use super::*;
 
     /// 30 particles on a jittered line, 3 pinned, every other one pulled out to twice the pose
-    /// and the others in to half: the portable tether pass and the AVX2 one give the same bits
-    /// (taut and slack lanes, chunks and remainder).
+    /// and the others in to half: the portable tether pass (slot after slot) and the AVX2 one
+    /// (each particle's three tethers in registers) give the same bits (taut and slack lanes,
+    /// chunks and remainder).
     #[test]
     fn the_avx2_copy_gives_the_baseline_bits() {
         if !crate::simd::has_avx2() {
@@ -270,17 +263,11 @@ mod tests {
         let (mut baseline, mut avx2) = (stretched.clone(), stretched.clone());
         let per_slot = tethers.free.len();
         for k in 0..tethers.slots {
-            let range = 0..per_slot;
-            tethers.project_lanes(
-                k * per_slot,
-                range.clone(),
-                SharedPositions::new(&mut baseline),
-            );
-            // SAFETY: the CPU has AVX2 (checked above).
-            unsafe {
-                tethers.project_lanes_avx2(k * per_slot, range, SharedPositions::new(&mut avx2))
-            };
+            let shared = SharedPositions::new(&mut baseline);
+            tethers.project_lanes(k * per_slot, 0..per_slot, shared);
         }
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { tethers.project_particles_avx2(0..per_slot, SharedPositions::new(&mut avx2)) };
         let moved = (0..n).filter(|&p| baseline[3 * p..3 * p + 3] != stretched[3 * p..3 * p + 3]);
         let moved = moved.count();
         assert!(

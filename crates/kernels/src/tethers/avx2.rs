@@ -1,12 +1,13 @@
-//! The tether pass's independent loop in AVX2 intrinsics, four tethers a register: each free
-//! particle's and its pin's position loaded as one `[x, y, z, _]` vector, the separations
-//! transposed to lanes, the length and the scale `D / l` by `project_chunk`'s operations in
-//! its order (no FMA), the projected or the unchanged position chosen by a select, transposed
-//! back and stored three doubles a particle. So the bits are those of the portable loop
+//! The tether pass in AVX2 intrinsics, four free particles a register: their positions
+//! loaded once as `[x, y, z, _]` vectors and transposed to lanes, then for each slot their
+//! pins' positions, the separations, the length and the scale `D / l` by `project_chunk`'s
+//! operations in its order (no FMA) and the projected or the unchanged position chosen by a
+//! select, kept in registers from slot to slot, transposed back and stored three doubles a
+//! particle at the end. So the bits are those of the portable slot-by-slot loop
 //! (`the_avx2_copy_gives_the_baseline_bits`).
 use super::Tethers;
 use crate::shared::SharedPositions;
-use crate::simd::avx2::{from_lanes, load3_each, squared_length, store3, sub_each, to_lanes};
+use crate::simd::avx2::{from_lanes, load3_each, squared_length, store3, to_lanes};
 use std::arch::x86_64::*;
 use std::ops::Range;
 
@@ -26,52 +27,57 @@ unsafe fn pick(
 }
 
 impl Tethers {
-    /// The tethers `base + f`, `f` in `range` (distinct free particles), four at a time, the
-    /// remainder one at a time.
+    /// The free particles `range` (distinct), four at a time: each quad's positions loaded
+    /// once, its tethers applied slot after slot in registers (each particle's in order), then
+    /// stored once; the remainder one tether at a time. Each particle sees the operations of
+    /// the slot-by-slot pass in the same order, so the same bits.
     ///
     /// # Safety
     /// The CPU has AVX2; every index is below the particles `x` holds (asserted in
     /// `project`); no other thread writes these free particles meanwhile.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn project_quads_avx2(
-        &self,
-        base: usize,
-        range: Range<usize>,
-        x: SharedPositions,
-    ) {
+    pub(super) unsafe fn project_particles_avx2(&self, range: Range<usize>, x: SharedPositions) {
         let xp = x.ptr();
+        let per_slot = self.free.len();
+        let end = |p: u32| 3 * p as usize;
         let mut f = range.start;
         while f + 4 <= range.end {
-            let (free, pin) = (&self.free[f..f + 4], &self.pin[base + f..base + f + 4]);
-            let end = |p: u32| 3 * p as usize;
+            let free = &self.free[f..f + 4];
             let a = [end(free[0]), end(free[1]), end(free[2]), end(free[3])];
-            let p = [end(pin[0]), end(pin[1]), end(pin[2]), end(pin[3])];
-            // SAFETY: the caller's bounds; the tether arrays hold `f..f + 4`. Straight-line
-            // code: a closure over vectors here would be a function of its own without AVX2.
+            // SAFETY: the caller's bounds; the tether arrays hold `f..f + 4` in every slot.
+            // Straight-line code: a closure over vectors here would be a function of its own
+            // without AVX2.
             unsafe {
-                let (xi, xpin) = (load3_each(xp, a), load3_each(xp, p));
-                let [dx, dy, dz] = to_lanes(sub_each(xi, xpin));
-                let [ix, iy, iz] = to_lanes(xi);
-                let [px, py, pz] = to_lanes(xpin);
-                let l2 = squared_length(dx, dy, dz);
-                let l = _mm256_sqrt_pd(l2);
-                let rest = _mm256_loadu_pd(self.rest_length.as_ptr().add(base + f));
-                let scale = _mm256_div_pd(rest, l);
-                let taut = _mm256_cmp_pd(l, rest, _CMP_GT_OQ);
-                let out = from_lanes(
-                    pick(taut, px, scale, dx, ix),
-                    pick(taut, py, scale, dy, iy),
-                    pick(taut, pz, scale, dz, iz),
-                );
-                store3(xp.add(a[0]), out[0]);
-                store3(xp.add(a[1]), out[1]);
-                store3(xp.add(a[2]), out[2]);
-                store3(xp.add(a[3]), out[3]);
+                let [mut ix, mut iy, mut iz] = to_lanes(load3_each(xp, a));
+                for k in 0..self.slots {
+                    let at = k * per_slot + f;
+                    let pin = &self.pin[at..at + 4];
+                    let p = [end(pin[0]), end(pin[1]), end(pin[2]), end(pin[3])];
+                    let [px, py, pz] = to_lanes(load3_each(xp, p));
+                    let (dx, dy, dz) = (
+                        _mm256_sub_pd(ix, px),
+                        _mm256_sub_pd(iy, py),
+                        _mm256_sub_pd(iz, pz),
+                    );
+                    let l = _mm256_sqrt_pd(squared_length(dx, dy, dz));
+                    let rest = _mm256_loadu_pd(self.rest_length.as_ptr().add(at));
+                    let scale = _mm256_div_pd(rest, l);
+                    let taut = _mm256_cmp_pd(l, rest, _CMP_GT_OQ);
+                    ix = pick(taut, px, scale, dx, ix);
+                    iy = pick(taut, py, scale, dy, iy);
+                    iz = pick(taut, pz, scale, dz, iz);
+                }
+                let out = from_lanes(ix, iy, iz);
+                for (t, &at) in a.iter().enumerate() {
+                    store3(xp.add(at), out[t]);
+                }
             }
             f += 4;
         }
         for f in f..range.end {
-            self.project_one(base, f, x);
+            for k in 0..self.slots {
+                self.project_one(k * per_slot, f, x);
+            }
         }
     }
 }
