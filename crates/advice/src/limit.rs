@@ -44,9 +44,9 @@ pub(crate) fn screen(
     Ok((decided, pending))
 }
 
-/// Method `index` screened: its candidate at the substeps of its predicted (or, when linear
-/// theory calls it unconditionally stable, measured) limit, and whether it is still in the
-/// running.
+/// Method `index` screened: its candidate at the substeps of its predicted limit, or of its
+/// measured one (linear theory calls it unconditionally stable, or a tolerance is given and
+/// the prediction leaves it in the running), and whether it is still in the running.
 fn screen_one(
     scene: &Scene,
     methods: &[Box<dyn Integrator>],

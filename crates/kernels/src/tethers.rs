@@ -15,8 +15,9 @@ pub const TETHER_SPLIT_MIN_PARTICLES: usize = 2048;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
-/// Solved together: gathered, solved lanes at a time, then scattered. Eight (two AVX2
-/// registers a value) measured faster than four on cloth-64 (docs/benchmarks.md, "Kernels").
+/// Tethers the portable pass solves together (gathered, solved lanes at a time, then
+/// scattered; eight measured faster than four on cloth-64, docs/benchmarks.md, "Kernels"), and
+/// the multiple the two-thread split falls on. The AVX2 pass takes four particles a register.
 const LANES: usize = 8;
 
 /// Every free particle's tethers, slot by slot: slot `k` holds each free particle's `k`-th
@@ -122,7 +123,7 @@ impl Tethers {
         if crate::shared::worth_splitting(per_slot, TETHER_SPLIT_MIN_PARTICLES) {
             // The free particles in two halves, each thread all the tethers of its own.
             let mid = (per_slot / 2).next_multiple_of(LANES);
-            let halves = [0..mid.min(per_slot), mid.min(per_slot)..per_slot];
+            let halves = [0..mid, mid..per_slot];
             return crate::shared::run_groups_in_order(
                 1,
                 |_| 2,
