@@ -11,11 +11,10 @@
 //! value is computed by the same operations in the same order, so the bits do not depend on
 //! the thread count.
 use crate::SpringArrays;
-#[cfg(feature = "parallel")]
-use std::sync::{Mutex, TryLockError};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 #[cfg(target_arch = "x86_64")]
-mod avx2;
+pub(crate) mod avx2;
 
 /// Below this fraction of the rest length a spring's ends count as coincident: no stiffness
 /// force (there is no direction).
@@ -64,6 +63,62 @@ fn spring_force(a: &SpringArrays, s: usize, x: &[f64], v: &[f64]) -> ([f64; 3], 
     let vr = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
     let (scale, e, p) = damped_terms(d, vr, a.k[s], a.rest_length[s], a.c[s]);
     ([d[0] * scale, d[1] * scale, d[2] * scale], e, p)
+}
+
+/// One particle's force in the first three of four doubles aligned to 32 bytes (the fourth
+/// is scratch), so that a spring's force is added to it by one load, one add and one store.
+#[repr(C, align(32))]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct PaddedForce(pub(crate) [f64; 4]);
+
+impl PaddedForce {
+    /// `f` (flat `3n`) into `pad`, one particle a slot.
+    pub(crate) fn load(pad: &mut [PaddedForce], f: &[f64]) {
+        for (slot, fp) in pad.iter_mut().zip(f.chunks_exact(3)) {
+            slot.0 = [fp[0], fp[1], fp[2], 0.0];
+        }
+    }
+
+    /// `pad` back into `f` (flat `3n`).
+    pub(crate) fn store(pad: &[PaddedForce], f: &mut [f64]) {
+        for (slot, fp) in pad.iter().zip(f.chunks_exact_mut(3)) {
+            fp.copy_from_slice(&slot.0[..3]);
+        }
+    }
+}
+
+/// Springs checked once for the padded scatter: every end below `particles`, and for each
+/// full group of four springs whether four-double loads may read its ends (none is the last
+/// particle).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct CheckedSprings {
+    pub(crate) particles: usize,
+    pub(crate) springs: usize,
+    pub(crate) wide: Vec<bool>,
+}
+
+impl CheckedSprings {
+    /// The check of `a` over `particles` particles.
+    ///
+    /// # Panics
+    /// If a spring's end is not below `particles`.
+    pub(crate) fn new(a: &SpringArrays, particles: usize) -> Self {
+        let below = |p: &u32| (*p as usize) < particles;
+        assert!(
+            a.i.iter().all(below) && a.j.iter().all(below),
+            "every spring's ends below {particles}"
+        );
+        let wide =
+            a.i.chunks_exact(4)
+                .zip(a.j.chunks_exact(4))
+                .map(|(i, j)| i.iter().chain(j).all(|&p| p as usize + 1 < particles))
+                .collect();
+        Self {
+            particles,
+            springs: a.len(),
+            wide,
+        }
+    }
 }
 
 /// Springs solved together in the per-spring pass: gathered into lanes, `damped_terms` for all
@@ -285,6 +340,11 @@ pub struct DampedSpringKernel {
     /// on two threads at once) runs the one-thread loop instead, which needs no buffer.
     #[cfg(feature = "parallel")]
     scratch: Mutex<Scratch>,
+    /// The one-thread pass's padded forces (one slot a particle), taken with `try_lock` as
+    /// `scratch` is; a call that finds it taken scatters into `f` itself (the same bits).
+    padded: Mutex<Vec<PaddedForce>>,
+    /// `springs` checked for the padded scatter.
+    checked: CheckedSprings,
 }
 
 impl DampedSpringKernel {
@@ -312,6 +372,8 @@ impl DampedSpringKernel {
                 energy: vec![0.0; n],
                 power: vec![0.0; n],
             }),
+            padded: Mutex::new(vec![PaddedForce::default(); particles]),
+            checked: CheckedSprings::new(&springs, particles),
             springs,
         }
     }
@@ -350,10 +412,25 @@ impl DampedSpringKernel {
         self.run::<true>(x, v, f)
     }
 
+    /// The padded forces when the CPU has AVX2 and no other call holds them.
+    fn padded(&self) -> Option<MutexGuard<'_, Vec<PaddedForce>>> {
+        if !crate::simd::has_avx2() {
+            return None;
+        }
+        match self.padded.try_lock() {
+            Ok(padded) => Some(padded),
+            // The slots are loaded from `f` before they are read: nothing to repair.
+            Err(TryLockError::Poisoned(poisoned)) => Some(poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => None,
+        }
+    }
+
     #[inline(always)]
     fn run<const LEDGER: bool>(&self, x: &[f64], v: &[f64], f: &mut [f64]) -> (f64, f64) {
         let n = 3 * self.particles();
         let (x, v, f) = (&x[..n], &v[..n], &mut f[..n]);
+        #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
+        let mut pad = self.padded();
         #[cfg(feature = "parallel")]
         // Only inside a pool: a call from outside would inject its jobs into the global pool,
         // whose queue allocates a block every few dozen jobs (a hot path allocates nothing).
@@ -362,15 +439,22 @@ impl DampedSpringKernel {
             && rayon::current_num_threads() > 1
         {
             if !LEDGER {
-                self.partition.add_forces(x, v, f);
+                match pad.as_deref_mut() {
+                    #[cfg(target_arch = "x86_64")]
+                    Some(pad) => self.partition.add_forces_padded(x, v, f, pad),
+                    _ => self.partition.add_forces(x, v, f),
+                }
                 return (0.0, 0.0);
             }
             match self.scratch.try_lock() {
-                Ok(mut scratch) => return self.ledger_on_two(&mut scratch, x, v, f),
+                Ok(mut scratch) => {
+                    return self.ledger_on_two(&mut scratch, x, v, f, pad.as_deref_mut())
+                }
                 // The buffers are overwritten before they are read: a panic elsewhere left
                 // nothing to repair.
                 Err(TryLockError::Poisoned(poisoned)) => {
-                    return self.ledger_on_two(&mut poisoned.into_inner(), x, v, f)
+                    let mut scratch = poisoned.into_inner();
+                    return self.ledger_on_two(&mut scratch, x, v, f, pad.as_deref_mut());
                 }
                 Err(TryLockError::WouldBlock) => {}
             }
@@ -380,13 +464,31 @@ impl DampedSpringKernel {
             u += e;
             power += p;
         };
+        #[cfg(target_arch = "x86_64")]
+        if let Some(pad) = pad.as_deref_mut() {
+            PaddedForce::load(pad, f);
+            // SAFETY: `padded` gave the slots, so the CPU has AVX2; `checked` was made from
+            // `springs`.
+            unsafe {
+                avx2::scatter_padded::<LEDGER, { avx2::ALL }>(
+                    &self.springs,
+                    &self.checked,
+                    x,
+                    v,
+                    (pad, 0),
+                    sum,
+                )
+            };
+            PaddedForce::store(pad, f);
+            return (u, power);
+        }
         scatter_lanes::<LEDGER>(&self.springs, x, v, (f, 0), |_| true, sum);
         (u, power)
     }
 
-    /// The ledger on two threads: the forces by [`SpringPartition`](crate::SpringPartition),
-    /// each spring's energy and power into the buffers at its scene index, then both summed
-    /// over the springs in scene order.
+    /// The ledger on two threads: the forces by [`SpringPartition`](crate::SpringPartition)
+    /// (through `pad` when given), each spring's energy and power into the buffers at its
+    /// scene index, then both summed over the springs in scene order.
     #[cfg(feature = "parallel")]
     fn ledger_on_two(
         &self,
@@ -394,10 +496,19 @@ impl DampedSpringKernel {
         x: &[f64],
         v: &[f64],
         f: &mut [f64],
+        pad: Option<&mut Vec<PaddedForce>>,
     ) -> (f64, f64) {
         let Scratch { energy, power } = scratch;
-        self.partition
-            .add_forces_energy_and_power(x, v, f, (energy, power));
+        match pad {
+            #[cfg(target_arch = "x86_64")]
+            Some(pad) => {
+                self.partition
+                    .add_forces_energy_and_power_padded(x, v, f, (energy, power), pad)
+            }
+            _ => self
+                .partition
+                .add_forces_energy_and_power(x, v, f, (energy, power)),
+        }
         let (mut u, mut pw) = (0.0, 0.0);
         for (e, p) in energy.iter().zip(power.iter()) {
             u += e;

@@ -3,7 +3,7 @@
 //! their forces to its own ends only. Each particle then receives its springs' forces in
 //! scene order, as the one-thread scatter loop adds them; a spring across the halves is
 //! computed by both threads (the same operations, so the same value).
-use crate::damped_force::scatter_lanes;
+use crate::damped_force::{scatter_lanes, CheckedSprings, PaddedForce};
 use crate::shared::SharedPositions;
 use crate::SpringArrays;
 
@@ -20,6 +20,8 @@ pub struct SpringPartition {
     /// Each half's springs' indices in the springs given, [`OTHER_HALF`] set on a spring
     /// whose first end lies in the other half (that half records its energy).
     scene_index: [Vec<u32>; 2],
+    /// Each half's springs checked for the padded scatter.
+    checked: [CheckedSprings; 2],
 }
 
 /// The bit of [`SpringPartition`]'s scene indices that marks a spring recorded by the other
@@ -56,6 +58,10 @@ impl SpringPartition {
             split,
             particles,
             springs: springs.len(),
+            checked: [
+                CheckedSprings::new(&low, particles),
+                CheckedSprings::new(&high, particles),
+            ],
             halves: [low, high],
             scene_index: [low_index, high_index],
         }
@@ -114,6 +120,101 @@ impl SpringPartition {
         rayon::join(
             || scatter_lanes::<true>(first, x, v, (low, 0), low_owns, record(first_index)),
             || scatter_lanes::<true>(second, x, v, (high, split), high_owns, record(second_index)),
+        );
+    }
+}
+
+impl SpringPartition {
+    /// [`add_forces`](Self::add_forces) through padded forces, `pad` one slot a particle
+    /// (each thread copies its half of `f` in and out): the same adds, the same bits.
+    ///
+    /// # Panics
+    /// If a slice holds fewer than the partition's particles.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn add_forces_padded(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+        pad: &mut [PaddedForce],
+    ) {
+        let none = |_, _, _| {};
+        self.run_padded::<false>(x, v, f, pad, [none, none]);
+    }
+
+    /// [`add_forces_energy_and_power`](Self::add_forces_energy_and_power) through padded
+    /// forces, as [`add_forces_padded`](Self::add_forces_padded).
+    ///
+    /// # Panics
+    /// If a slice holds fewer than the partition's particles or springs.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn add_forces_energy_and_power_padded(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+        (energy, power): (&mut [f64], &mut [f64]),
+        pad: &mut [PaddedForce],
+    ) {
+        assert!(
+            energy.len() >= self.springs && power.len() >= self.springs,
+            "an energy and a power per spring"
+        );
+        let (e, p) = (SharedPositions::new(energy), SharedPositions::new(power));
+        let [first_index, second_index] = &self.scene_index;
+        let each = [recorder(first_index, e, p), recorder(second_index, e, p)];
+        self.run_padded::<true>(x, v, f, pad, each);
+    }
+
+    /// Both halves on two threads of the current rayon pool, each loading its particles'
+    /// forces into its part of `pad`, scattering its springs there and storing them back.
+    #[cfg(target_arch = "x86_64")]
+    fn run_padded<const LEDGER: bool>(
+        &self,
+        x: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+        pad: &mut [PaddedForce],
+        [each_low, each_high]: [impl FnMut(usize, f64, f64) + Send; 2],
+    ) {
+        use crate::damped_force::avx2::{scatter_padded, BELOW, FROM};
+        let (split, n) = (self.split, self.particles);
+        let (low, high) = f[..3 * n].split_at_mut(3 * split);
+        let (pad_low, pad_high) = pad[..n].split_at_mut(split);
+        let [first, second] = &self.halves;
+        let [first_checked, second_checked] = &self.checked;
+        rayon::join(
+            || {
+                PaddedForce::load(pad_low, low);
+                // SAFETY: padded forces run only where the CPU has AVX2 (the caller's);
+                // `first_checked` was made from `first`.
+                unsafe {
+                    scatter_padded::<LEDGER, BELOW>(
+                        first,
+                        first_checked,
+                        x,
+                        v,
+                        (&mut *pad_low, 0),
+                        each_low,
+                    )
+                };
+                PaddedForce::store(pad_low, low);
+            },
+            || {
+                PaddedForce::load(pad_high, high);
+                // SAFETY: as above.
+                unsafe {
+                    scatter_padded::<LEDGER, FROM>(
+                        second,
+                        second_checked,
+                        x,
+                        v,
+                        (&mut *pad_high, split),
+                        each_high,
+                    )
+                };
+                PaddedForce::store(pad_high, high);
+            },
         );
     }
 }

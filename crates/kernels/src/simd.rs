@@ -190,14 +190,15 @@ pub(crate) mod avx2 {
         }
     }
 
-    /// Lanes `[x0..x3]`, `[y0..y3]`, `[z0..z3]` as four `[x, y, z, z]` vectors.
+    /// Lanes `[x0..x3]`, `[y0..y3]`, `[z0..z3]` as four `[x, y, z, 0]` vectors.
     #[inline(always)]
     pub(crate) unsafe fn from_lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
         unsafe {
             let xy02 = _mm256_unpacklo_pd(x, y);
             let xy13 = _mm256_unpackhi_pd(x, y);
-            let zz02 = _mm256_unpacklo_pd(z, z);
-            let zz13 = _mm256_unpackhi_pd(z, z);
+            let zero = _mm256_setzero_pd();
+            let zz02 = _mm256_unpacklo_pd(z, zero);
+            let zz13 = _mm256_unpackhi_pd(z, zero);
             [
                 _mm256_permute2f128_pd(xy02, zz02, 0x20),
                 _mm256_permute2f128_pd(xy13, zz13, 0x20),
