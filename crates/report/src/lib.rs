@@ -38,6 +38,7 @@ pub use runs::{trace, Trace};
 pub use sections::SECTION_IDS;
 pub use work::report_bound;
 
+use sections::Section;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,6 +116,9 @@ pub struct PhaseTime {
     pub phase: &'static str,
     /// Wall time (s).
     pub seconds: f64,
+    /// True for the untimed phases, which run side by side (their times overlap; the report's
+    /// `seconds` is the wall time of all of it).
+    pub side_by_side: bool,
 }
 
 /// Create `out` if needed and check that files can be written in it, before any work.
@@ -152,14 +156,16 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
         methods: &methods,
         progress: Progress::new(options.progress),
     };
-    let mut phases: Vec<PhaseTime> = Vec::new();
-    let (stability, stability_section) = timed(&mut phases, "stability regions", || {
-        sections::stability::build(&ctx)
-    })?;
-    let (stable_dt, limits, stable_section) = timed(&mut phases, "stable dt (bisection)", || {
-        sections::stable_dt::build(&ctx)
-    })?;
-    // Timed work runs alone, after the parallel phases above.
+    let Untimed {
+        mut phases,
+        stable: (stable_dt, limits, stable_section),
+        ledger: (ledger, ledger_section),
+        stability: (stability, stability_section),
+        energy: (energy, phase_portrait, [energy_section, phase_section]),
+        failures: (failures, failures_section),
+        replay: (replay, replay_section),
+    } = untimed_work(&ctx)?;
+    // Timed work runs alone, after the untimed work above.
     let (methods_summary, methods_section) = timed(&mut phases, "step costs (timed)", || {
         sections::methods::build(&ctx, &limits)
     })?;
@@ -169,16 +175,6 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     let (frame_budget, budget_section) = timed(&mut phases, "frame budget (timed)", || {
         sections::frame_budget::build(&ctx)
     })?;
-    let (energy, phase_portrait, [energy_section, phase_section]) =
-        timed(&mut phases, "energy and phase portrait", || {
-            sections::energy::build(&ctx)
-        })?;
-    let (failures, failures_section) =
-        timed(&mut phases, "failures", || sections::failures::build(&ctx))?;
-    let (ledger, ledger_section) = timed(&mut phases, "energy ledger", || {
-        sections::ledger::build(&ctx, &limits)
-    })?;
-    let (replay, replay_section) = timed(&mut phases, "replay", || sections::replay::build(&ctx))?;
     let sections = vec![
         methods_section,
         stability_section,
@@ -213,6 +209,74 @@ pub fn build_report(options: &ReportOptions) -> Result<Summary, ReportError> {
     Ok(summary)
 }
 
+/// What the untimed phases give: each section's figures and HTML, and the phases' times.
+struct Untimed {
+    phases: Vec<PhaseTime>,
+    stable: (
+        Vec<sections::stable_dt::SceneLimits>,
+        sections::stable_dt::Limits,
+        Section,
+    ),
+    ledger: (Vec<sections::ledger::SceneLedger>, Section),
+    stability: (sections::stability::StabilitySummary, Section),
+    energy: (
+        Vec<sections::energy::EnergyChart>,
+        sections::energy::PhaseSummary,
+        [Section; 2],
+    ),
+    failures: (sections::failures::FailureSummary, Section),
+    replay: (sections::replay::ReplaySummary, Section),
+}
+
+/// The untimed work, in two branches side by side on the pool's threads (each also parallel
+/// across methods inside): the bisections, then the ledger that starts from their limits;
+/// beside them the regions, the work-precision references (cached in `out` for the timed
+/// sweeps), and the energy, failure and replay runs. Every phase is marked `side_by_side`.
+fn untimed_work(ctx: &sections::Context) -> Result<Untimed, ReportError> {
+    let (bisections, beside) = rayon::join(
+        || {
+            let mut phases = Vec::new();
+            let stable = timed(&mut phases, "stable dt (bisection)", || {
+                sections::stable_dt::build(ctx)
+            })?;
+            let ledger = timed(&mut phases, "energy ledger", || {
+                sections::ledger::build(ctx, &stable.1)
+            })?;
+            Ok::<_, ReportError>((phases, stable, ledger))
+        },
+        || {
+            let mut phases = Vec::new();
+            let stability = timed(&mut phases, "stability regions", || {
+                sections::stability::build(ctx)
+            })?;
+            timed(&mut phases, "work-precision references", || {
+                sections::work_precision::references(ctx)
+            })?;
+            let energy = timed(&mut phases, "energy and phase portrait", || {
+                sections::energy::build(ctx)
+            })?;
+            let failures = timed(&mut phases, "failures", || sections::failures::build(ctx))?;
+            let replay = timed(&mut phases, "replay", || sections::replay::build(ctx))?;
+            Ok::<_, ReportError>((phases, stability, energy, failures, replay))
+        },
+    );
+    let (mut phases, stable, ledger) = bisections?;
+    let (beside_phases, stability, energy, failures, replay) = beside?;
+    phases.extend(beside_phases);
+    for p in &mut phases {
+        p.side_by_side = true;
+    }
+    Ok(Untimed {
+        phases,
+        stable,
+        ledger,
+        stability,
+        energy,
+        failures,
+        replay,
+    })
+}
+
 /// Run one phase of the report, recording its wall time in `phases`.
 fn timed<T>(
     phases: &mut Vec<PhaseTime>,
@@ -224,6 +288,7 @@ fn timed<T>(
     phases.push(PhaseTime {
         phase,
         seconds: since.elapsed().as_secs_f64(),
+        side_by_side: false,
     });
     Ok(value)
 }

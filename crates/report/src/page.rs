@@ -38,14 +38,20 @@ pub fn render(plan: &Plan, sections: &[Section], summary: &Summary) -> String {
         format_number(seconds),
         plan.flag()
     ));
-    let phases: Vec<String> = summary
-        .phases
-        .iter()
-        .map(|p| format!("{} {} s", escape(p.phase), format_number(p.seconds)))
-        .collect();
+    let phases = |side_by_side: bool| -> String {
+        let listed: Vec<String> = summary
+            .phases
+            .iter()
+            .filter(|p| p.side_by_side == side_by_side)
+            .map(|p| format!("{} {} s", escape(p.phase), format_number(p.seconds)))
+            .collect();
+        listed.join("; ")
+    };
     h.push_str(&format!(
-        "<p class=\"cmd\">Where the time went: {}.</p>\n",
-        phases.join("; ")
+        "<p class=\"cmd\">Where the time went: side by side (untimed, the times overlap) {}; \
+         then one at a time (timed) {}.</p>\n",
+        phases(true),
+        phases(false)
     ));
     h.push_str(&crate::answer::render(summary));
     h.push_str("<nav>");

@@ -1,27 +1,27 @@
 //! Progress bars for the long phases: on a terminal unless `--quiet`, hidden otherwise.
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 
-/// Makes one bar per phase.
-#[derive(Debug, Clone, Copy)]
+/// Makes one bar per phase, each on its own line (phases run side by side).
+#[derive(Debug, Clone)]
 pub struct Progress {
-    enabled: bool,
+    bars: Option<MultiProgress>,
 }
 
 impl Progress {
     /// Bars on stderr when `show` and stderr is a terminal.
     pub fn new(show: bool) -> Self {
         Self {
-            enabled: show && std::io::stderr().is_terminal(),
+            bars: (show && std::io::stderr().is_terminal()).then(MultiProgress::new),
         }
     }
 
     /// A bar of `len` units for the phase `message` (hidden when disabled).
     pub fn phase(&self, message: &str, len: usize) -> ProgressBar {
-        if !self.enabled {
+        let Some(bars) = &self.bars else {
             return ProgressBar::hidden();
-        }
-        let bar = ProgressBar::new(len as u64);
+        };
+        let bar = bars.add(ProgressBar::new(len as u64));
         if let Ok(style) = ProgressStyle::with_template("{msg:40} [{bar:30}] {pos}/{len} {elapsed}")
         {
             bar.set_style(style.progress_chars("=> "));

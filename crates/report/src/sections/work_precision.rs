@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::path::Path;
 use timestep_integrators::pair_names;
 use timestep_precision::{
-    cheapest, start_dt, sweep, write_work_precision_svg, ReferenceOptions, SweepOptions,
+    cheapest, start_dt, sweep, write_work_precision_svg, Reference, ReferenceOptions, SweepOptions,
     WorkPrecision, ERROR_LEVELS,
 };
 
@@ -74,6 +74,12 @@ pub fn scenes(plan: &Plan) -> [&'static str; 3] {
 /// Runs longer than this (s) are timed once, by the run that gives their error.
 pub const REPORT_SLOW_RUN: f64 = 0.02;
 
+/// The wall-time budget (s) of one reference check run: in effect none. A budget would stop
+/// the halvings at a step that depends on the machine's load (two full reports in a row
+/// resolved cloth-16 at 2.6e-5 and 5.2e-5 s under the 2 s budget this replaced), and so every
+/// error of the section; the four halvings bound the work instead.
+pub const REPORT_REFERENCE_BUDGET: f64 = 1e9;
+
 /// The options of the section's sweeps (their dts aside), the reference cached in `out`.
 pub fn sweep_options(plan: &Plan, out: &Path) -> SweepOptions {
     let quick = plan.mode == "quick";
@@ -86,12 +92,12 @@ pub fn sweep_options(plan: &Plan, out: &Path) -> SweepOptions {
         slow_run: REPORT_SLOW_RUN,
         points: if quick { 4 } else { 8 },
         measure: plan.measure,
-        // A cheaper reference than `timestep work-precision`'s: fewer halvings, a short
-        // budget per check run (coarser resolution on the cloth, shown as the dashed floor).
+        // A cheaper reference than `timestep work-precision`'s: fewer halvings, and no
+        // wall-time budget per check run (`REPORT_REFERENCE_BUDGET`).
         reference: ReferenceOptions {
             tolerance: 1e-8,
             max_halvings: 4,
-            budget: if quick { 0.5 } else { 2.0 },
+            budget: REPORT_REFERENCE_BUDGET,
             ..ReferenceOptions::default()
         },
         cache_dir: Some(out.to_path_buf()),
@@ -155,6 +161,18 @@ fn scene_sweep(
     joined.starts.extend(wp.starts);
     joined.stopped_early.extend(wp.stopped_early);
     Ok(joined)
+}
+
+/// The rk4 references of the section's scenes, computed (or found) and cached in the report
+/// directory, where the timed sweeps then load them: they are untimed work.
+pub fn references(ctx: &Context) -> Result<(), ReportError> {
+    let opts = sweep_options(ctx.plan, ctx.out);
+    for name in scenes(ctx.plan) {
+        let s = scene(name)?;
+        let t_end = opts.validate(&s)?;
+        Reference::obtain(&s, t_end, opts.cache_dir.as_deref(), &opts.reference)?;
+    }
+    Ok(())
 }
 
 /// The sweeps, charts and cheapest tables of the three scenes.
@@ -325,4 +343,28 @@ fn scene_html(s: &SceneWorkPrecision) -> String {
         "timestep work-precision --scene {name} --method all --out wp-{name}"
     )));
     html
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each scene's reference (the quick report's scenes) ends its halvings by the tolerance
+    /// or by running out of them, never by a check run's wall time: the same reference on
+    /// every run, at any load. Seen failing with a budget of 1e-9 s.
+    #[test]
+    fn the_references_stop_by_tolerance_or_halvings_not_by_time() {
+        let plan = Plan::quick();
+        let opts = sweep_options(&plan, Path::new("unused")).reference;
+        for name in scenes(&plan) {
+            let s = scene(name).unwrap();
+            let r = Reference::obtain(&s, s.t_end, None, &opts).unwrap();
+            assert!(
+                r.check_difference <= opts.tolerance || r.halvings == opts.max_halvings,
+                "{name}: {} halvings, check {}",
+                r.halvings,
+                r.check_difference
+            );
+        }
+    }
 }
