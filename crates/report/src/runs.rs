@@ -63,9 +63,10 @@ pub fn trace(
         t_end,
         DEFAULT_MAX_STEPS,
         &mut |_, s, _| {
-            ledger.observe(system, s);
+            let energy = system.total_energy(s);
+            ledger.observe_with(system, s, energy, None);
             times.push(s.t);
-            energies.push(system.total_energy(s));
+            energies.push(energy);
             physical_loss.push(ledger.physical_loss());
             numerical_change.push(ledger.numerical_change());
             if keep_states {
