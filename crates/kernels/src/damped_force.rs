@@ -1,7 +1,9 @@
 //! The damped spring force over [`SpringArrays`]: the scatter loop over the springs in scene
 //! order (`f_i += f_s; f_j += -f_s`, spring after spring), its square roots and divisions
-//! computed a few springs at a time in lanes. Its energy and damping power are summed over
-//! the springs in scene order.
+//! computed a few springs at a time in lanes; with AVX2 the adds go into a padded copy of the
+//! forces (four doubles a particle: one load, one add, one store an end), loaded from `f`
+//! before and stored back after, the same adds in the same order. Its energy and damping
+//! power are summed over the springs in scene order.
 //!
 //! Under the `parallel` feature, from [`PARALLEL_MIN_SPRINGS`] springs on and when called
 //! inside a rayon pool of more than one thread, the forces split by particle
@@ -327,8 +329,9 @@ struct Scratch {
 }
 
 /// The damped spring force of a list of springs over a fixed number of particles: the
-/// springs, and under `parallel` their two-thread split and the per-spring buffers of the
-/// ledger (allocated once, at construction).
+/// springs (checked once), the padded forces the AVX2 loop adds into, and under `parallel`
+/// their two-thread split and the per-spring buffers of the ledger (all allocated once, at
+/// construction).
 #[derive(Debug)]
 pub struct DampedSpringKernel {
     springs: SpringArrays,
