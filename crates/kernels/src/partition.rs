@@ -129,7 +129,7 @@ impl SpringPartition {
     /// (each thread copies its half of `f` in and out): the same adds, the same bits.
     ///
     /// # Panics
-    /// If a slice holds fewer than the partition's particles.
+    /// If a slice holds fewer than the partition's particles, or the CPU has no AVX2.
     #[cfg(target_arch = "x86_64")]
     pub(crate) fn add_forces_padded(
         &self,
@@ -146,7 +146,8 @@ impl SpringPartition {
     /// forces, as [`add_forces_padded`](Self::add_forces_padded).
     ///
     /// # Panics
-    /// If a slice holds fewer than the partition's particles or springs.
+    /// If a slice holds fewer than the partition's particles or springs, or the CPU has no
+    /// AVX2.
     #[cfg(target_arch = "x86_64")]
     pub(crate) fn add_forces_energy_and_power_padded(
         &self,
@@ -178,6 +179,9 @@ impl SpringPartition {
         [each_low, each_high]: [impl FnMut(usize, f64, f64) + Send; 2],
     ) {
         use crate::damped_force::avx2::{scatter_padded, BELOW, FROM};
+        // The padded scatter is AVX2 code (a cached check; the kernel hands out its padded
+        // forces only where it holds).
+        assert!(crate::simd::has_avx2(), "the padded scatter needs AVX2");
         let (split, n) = (self.split, self.particles);
         let (low, high) = f[..3 * n].split_at_mut(3 * split);
         let (pad_low, pad_high) = pad[..n].split_at_mut(split);
@@ -186,8 +190,8 @@ impl SpringPartition {
         rayon::join(
             || {
                 PaddedForce::load(pad_low, low);
-                // SAFETY: padded forces run only where the CPU has AVX2 (the caller's);
-                // `first_checked` was made from `first`.
+                // SAFETY: the CPU has AVX2 (asserted above); `first_checked` was made
+                // from `first`.
                 unsafe {
                     scatter_padded::<LEDGER, BELOW>(
                         first,
