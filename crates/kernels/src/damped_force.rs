@@ -566,6 +566,33 @@ pub fn gather_recomputing(
 mod tests {
     use super::*;
 
+    /// A group of four springs may take 32-byte loads of its ends only when none of them is
+    /// the last particle (the fourth double past it would lie outside `x` and `v`); the
+    /// remainder past the last full group has no flag. Seen failing with the last particle
+    /// allowed.
+    #[test]
+    fn only_groups_clear_of_the_last_particle_load_wide() {
+        let mut a = SpringArrays::default();
+        for (i, j) in [
+            (0, 1),
+            (1, 2),
+            (2, 3),
+            (3, 8),
+            (4, 5),
+            (5, 9),
+            (6, 7),
+            (7, 8),
+            (9, 0),
+        ] {
+            a.push(i, j, 1.0, 1.0, 0.0);
+        }
+        let checked = CheckedSprings::new(&a, 10);
+        assert_eq!(checked.wide, [true, false]);
+        assert_eq!((checked.particles, checked.springs), (10, 9));
+        let refused = std::panic::catch_unwind(|| CheckedSprings::new(&a, 9));
+        assert!(refused.is_err(), "an end at particle 9 of 9 is refused");
+    }
+
     /// 26 springs (six full lane groups and a remainder of two) with rest lengths 0 and
     /// positive, one with coincident ends.
     fn problem() -> (SpringArrays, Vec<f64>, Vec<f64>) {
