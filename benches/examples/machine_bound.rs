@@ -1,7 +1,8 @@
 //! What this CPU's packed square root and division cost, the two operations a spring kernel
 //! cannot avoid (docs/benchmarks.md, "Kernels: the fifth pass"): the throughput of `vsqrtpd`
 //! and `vdivpd` on four doubles (eight independent chains, so latency hides) and their
-//! latency (one chain), in ns, least of five rounds.
+//! latency (one chain), in ns, least of five rounds; and the two scene-order sums of 23,938
+//! energies and powers (cloth-64's springs) that the two-thread ledger makes after its join.
 //!
 //! `cargo run --release -p timestep-benches --example machine_bound`
 use std::time::Instant;
@@ -10,13 +11,36 @@ use std::time::Instant;
 const ROUNDS: usize = 4_000_000;
 
 fn main() {
+    println!(
+        "scene-order sums of 23,938 energies and powers: {:.1} us (least of 2,000)",
+        ledger_sums(23_938, 2_000) * 1e6
+    );
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked above).
         unsafe { avx2::report() };
         return;
     }
-    println!("machine_bound: needs an x86-64 CPU with AVX2");
+    println!("machine_bound: the packed operations need an x86-64 CPU with AVX2");
+}
+
+/// Least seconds, over `rounds` timings, of summing `n` energies and `n` powers one after
+/// another (`u += e; p += w`, the kernel's ledger after its two-thread join).
+fn ledger_sums(n: usize, rounds: usize) -> f64 {
+    let energy: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
+    let power: Vec<f64> = (0..n).map(|k| (k as f64 * 0.11).cos()).collect();
+    (0..rounds)
+        .map(|_| {
+            let t = Instant::now();
+            let (mut u, mut p) = (0.0, 0.0);
+            for (e, w) in std::hint::black_box(&energy).iter().zip(&power) {
+                u += e;
+                p += w;
+            }
+            std::hint::black_box((u, p));
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -12,6 +12,7 @@
 //! power into a buffer at its scene index, then summing the buffers in scene order. Every
 //! value is computed by the same operations in the same order, so the bits do not depend on
 //! the thread count.
+use crate::padded::{CheckedSprings, PaddedForce};
 use crate::SpringArrays;
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
@@ -65,62 +66,6 @@ fn spring_force(a: &SpringArrays, s: usize, x: &[f64], v: &[f64]) -> ([f64; 3], 
     let vr = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
     let (scale, e, p) = damped_terms(d, vr, a.k[s], a.rest_length[s], a.c[s]);
     ([d[0] * scale, d[1] * scale, d[2] * scale], e, p)
-}
-
-/// One particle's force in the first three of four doubles aligned to 32 bytes (the fourth
-/// is scratch), so that a spring's force is added to it by one load, one add and one store.
-#[repr(C, align(32))]
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct PaddedForce(pub(crate) [f64; 4]);
-
-impl PaddedForce {
-    /// `f` (flat `3n`) into `pad`, one particle a slot.
-    pub(crate) fn load(pad: &mut [PaddedForce], f: &[f64]) {
-        for (slot, fp) in pad.iter_mut().zip(f.chunks_exact(3)) {
-            slot.0 = [fp[0], fp[1], fp[2], 0.0];
-        }
-    }
-
-    /// `pad` back into `f` (flat `3n`).
-    pub(crate) fn store(pad: &[PaddedForce], f: &mut [f64]) {
-        for (slot, fp) in pad.iter().zip(f.chunks_exact_mut(3)) {
-            fp.copy_from_slice(&slot.0[..3]);
-        }
-    }
-}
-
-/// Springs checked once for the padded scatter: every end below `particles`, and for each
-/// full group of four springs whether four-double loads may read its ends (none is the last
-/// particle).
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct CheckedSprings {
-    pub(crate) particles: usize,
-    pub(crate) springs: usize,
-    pub(crate) wide: Vec<bool>,
-}
-
-impl CheckedSprings {
-    /// The check of `a` over `particles` particles.
-    ///
-    /// # Panics
-    /// If a spring's end is not below `particles`.
-    pub(crate) fn new(a: &SpringArrays, particles: usize) -> Self {
-        let below = |p: &u32| (*p as usize) < particles;
-        assert!(
-            a.i.iter().all(below) && a.j.iter().all(below),
-            "every spring's ends below {particles}"
-        );
-        let wide =
-            a.i.chunks_exact(4)
-                .zip(a.j.chunks_exact(4))
-                .map(|(i, j)| i.iter().chain(j).all(|&p| p as usize + 1 < particles))
-                .collect();
-        Self {
-            particles,
-            springs: a.len(),
-            wide,
-        }
-    }
 }
 
 /// Springs solved together in the per-spring pass: gathered into lanes, `damped_terms` for all
@@ -178,32 +123,20 @@ pub(crate) fn scatter_lanes<const LEDGER: bool>(
     v: &[f64],
     (f, base): (&mut [f64], usize),
     owns: impl Fn(usize) -> bool,
-    each: impl FnMut(usize, f64, f64),
+    mut each: impl FnMut(usize, f64, f64),
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx2() {
-        // SAFETY: the CPU has AVX2.
-        return unsafe { scatter_lanes_avx2::<LEDGER>(a, x, v, (f, base), owns, each) };
+    let full = a.len() - a.len() % FORCE_LANES;
+    let mut out = [0.0; 3 * FORCE_LANES];
+    for s in (0..full).step_by(FORCE_LANES) {
+        let (e, p) = spring_lanes(a, s, x, v, &mut out);
+        for t in 0..FORCE_LANES {
+            add_to_ends(a, s + t, &out[3 * t..3 * t + 3], (&mut *f, base), &owns);
+            if LEDGER {
+                each(s + t, e[t], p[t]);
+            }
+        }
     }
-    scatter_lanes_baseline::<LEDGER>(a, x, v, (f, base), owns, each)
-}
-
-/// [`scatter_lanes`] in AVX2 intrinsics (`avx2.rs`; the same bits).
-///
-/// # Safety
-/// The CPU has AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn scatter_lanes_avx2<const LEDGER: bool>(
-    a: &SpringArrays,
-    x: &[f64],
-    v: &[f64],
-    f: (&mut [f64], usize),
-    owns: impl Fn(usize) -> bool,
-    each: impl FnMut(usize, f64, f64),
-) {
-    // SAFETY: the caller's (the CPU has AVX2).
-    unsafe { avx2::scatter_lanes::<LEDGER>(a, x, v, f, owns, each) }
+    scatter_one_at_a_time::<LEDGER>(a, full, x, v, (f, base), &owns, &mut each);
 }
 
 /// Spring `s`'s force `fs` on its first end added there and its negation at the second end
@@ -225,29 +158,6 @@ fn add_to_ends(
             }
         }
     }
-}
-
-#[inline(always)]
-fn scatter_lanes_baseline<const LEDGER: bool>(
-    a: &SpringArrays,
-    x: &[f64],
-    v: &[f64],
-    (f, base): (&mut [f64], usize),
-    owns: impl Fn(usize) -> bool,
-    mut each: impl FnMut(usize, f64, f64),
-) {
-    let full = a.len() - a.len() % FORCE_LANES;
-    let mut out = [0.0; 3 * FORCE_LANES];
-    for s in (0..full).step_by(FORCE_LANES) {
-        let (e, p) = spring_lanes(a, s, x, v, &mut out);
-        for t in 0..FORCE_LANES {
-            add_to_ends(a, s + t, &out[3 * t..3 * t + 3], (&mut *f, base), &owns);
-            if LEDGER {
-                each(s + t, e[t], p[t]);
-            }
-        }
-    }
-    scatter_one_at_a_time::<LEDGER>(a, full, x, v, (f, base), &owns, &mut each);
 }
 
 /// Springs `from..` of `a` one at a time, as the lane loops' remainder: each added to both
@@ -356,14 +266,8 @@ impl DampedSpringKernel {
     /// # Panics
     /// If a spring's end is not below `particles`.
     pub fn new(springs: SpringArrays, particles: usize) -> Self {
-        assert!(
-            springs
-                .i
-                .iter()
-                .chain(&springs.j)
-                .all(|&p| (p as usize) < particles),
-            "every spring's ends below {particles}"
-        );
+        // First, so that a spring past the particles is refused by this check's message.
+        let checked = CheckedSprings::new(&springs, particles);
         #[cfg(feature = "parallel")]
         let n = springs.len();
         Self {
@@ -376,7 +280,7 @@ impl DampedSpringKernel {
                 power: vec![0.0; n],
             }),
             padded: Mutex::new(vec![PaddedForce::default(); particles]),
-            checked: CheckedSprings::new(&springs, particles),
+            checked,
             springs,
         }
     }
@@ -566,33 +470,6 @@ pub fn gather_recomputing(
 mod tests {
     use super::*;
 
-    /// A group of four springs may take 32-byte loads of its ends only when none of them is
-    /// the last particle (the fourth double past it would lie outside `x` and `v`); the
-    /// remainder past the last full group has no flag. Seen failing with the last particle
-    /// allowed.
-    #[test]
-    fn only_groups_clear_of_the_last_particle_load_wide() {
-        let mut a = SpringArrays::default();
-        for (i, j) in [
-            (0, 1),
-            (1, 2),
-            (2, 3),
-            (3, 8),
-            (4, 5),
-            (5, 9),
-            (6, 7),
-            (7, 8),
-            (9, 0),
-        ] {
-            a.push(i, j, 1.0, 1.0, 0.0);
-        }
-        let checked = CheckedSprings::new(&a, 10);
-        assert_eq!(checked.wide, [true, false]);
-        assert_eq!((checked.particles, checked.springs), (10, 9));
-        let refused = std::panic::catch_unwind(|| CheckedSprings::new(&a, 9));
-        assert!(refused.is_err(), "an end at particle 9 of 9 is refused");
-    }
-
     /// 26 springs (six full lane groups and a remainder of two) with rest lengths 0 and
     /// positive, one with coincident ends.
     fn problem() -> (SpringArrays, Vec<f64>, Vec<f64>) {
@@ -615,35 +492,79 @@ mod tests {
         (a, x, v)
     }
 
-    /// The lane scatter compiled for the baseline and for AVX2 gives the same bits: forces,
-    /// energy and power, over all particles and over an owned subset.
+    /// Forces, energies and powers of `a`'s springs added over particles `range` (forces
+    /// starting from `start`), by the padded AVX2 scatter over the `OWNED` particles: the
+    /// bits of the forces and, in scene order, of each spring's energy and power.
+    fn padded_run<const OWNED: u8>(
+        a: &SpringArrays,
+        (x, v): (&[f64], &[f64]),
+        start: &[f64],
+        range: std::ops::Range<usize>,
+    ) -> (Vec<u64>, Vec<(usize, u64, u64)>) {
+        let checked = CheckedSprings::new(a, x.len() / 3);
+        let mut f = start[3 * range.start..3 * range.end].to_vec();
+        let mut pad = vec![PaddedForce::default(); range.len()];
+        PaddedForce::load(&mut pad, &f);
+        let mut ledger = Vec::new();
+        let each = |s: usize, e: f64, p: f64| ledger.push((s, e.to_bits(), p.to_bits()));
+        // SAFETY: the caller checked AVX2; `checked` was made from `a`.
+        unsafe {
+            avx2::scatter_padded::<true, OWNED>(a, &checked, x, v, (&mut pad, range.start), each)
+        };
+        PaddedForce::store(&pad, &mut f);
+        (crate::simd::bits(&f), ledger)
+    }
+
+    /// The padded AVX2 scatter gives the portable lane loop's bits: forces, energy and power,
+    /// over all particles and over either side of a split (the two threads' halves), with
+    /// groups that load wide, groups that hold the last particle, and a remainder. Seen
+    /// failing with the second end's negation dropped in the lanes and in the remainder.
     #[test]
-    fn the_avx2_scatter_gives_the_baseline_bits() {
+    fn the_avx2_scatter_gives_the_portable_bits() {
         if !crate::simd::has_avx2() {
             return;
         }
         let (a, x, v) = problem();
-        let run = |avx2: bool, owned: fn(usize) -> bool| {
-            let mut f: Vec<f64> = (0..72).map(|k| k as f64).collect();
+        let start: Vec<f64> = (0..72).map(|k| k as f64).collect();
+        let portable = |range: std::ops::Range<usize>| {
+            let mut f = start[3 * range.start..3 * range.end].to_vec();
             let mut ledger = Vec::new();
             let each = |s: usize, e: f64, p: f64| ledger.push((s, e.to_bits(), p.to_bits()));
-            if avx2 {
-                // SAFETY: the CPU has AVX2 (checked above).
-                unsafe { scatter_lanes_avx2::<true>(&a, &x, &v, (&mut f, 0), owned, each) }
-            } else {
-                scatter_lanes_baseline::<true>(&a, &x, &v, (&mut f, 0), owned, each)
-            };
+            let owns = |p: usize| range.contains(&p);
+            scatter_lanes::<true>(&a, &x, &v, (&mut f, range.start), owns, each);
             (crate::simd::bits(&f), ledger)
         };
-        for owned in [(|_| true) as fn(usize) -> bool, |p| p % 3 == 1] {
-            let baseline = run(false, owned);
-            assert_eq!(baseline.1.len(), 26);
-            assert_ne!(
-                baseline.0,
-                run(false, |_| false).0,
-                "the springs moved a force"
-            );
-            assert_eq!(baseline, run(true, owned));
-        }
+        let (xv, split) = ((&x[..], &v[..]), 10);
+        let all = portable(0..24);
+        assert_eq!(all.1.len(), 26);
+        assert_ne!(
+            all.0,
+            crate::simd::bits(&start),
+            "the springs moved a force"
+        );
+        assert_eq!(padded_run::<{ avx2::ALL }>(&a, xv, &start, 0..24), all);
+        let below = padded_run::<{ avx2::BELOW }>(&a, xv, &start, 0..split);
+        assert_eq!(below, portable(0..split));
+        let from = padded_run::<{ avx2::FROM }>(&a, xv, &start, split..24);
+        assert_eq!(from, portable(split..24));
+    }
+
+    /// A call that finds the padded forces taken (the same kernel evaluated on another
+    /// thread) runs the portable loop: the same forces, energy and power to the bit. Seen
+    /// failing with the fallback's energy sum dropped.
+    #[test]
+    fn a_kernel_whose_padded_forces_are_taken_gives_the_same_bits() {
+        let (a, x, v) = problem();
+        let kernel = DampedSpringKernel::new(a, 24);
+        let run = || {
+            let mut f: Vec<f64> = (0..72).map(|k| k as f64).collect();
+            let (u, p) = kernel.add_forces_energy_and_power(&x, &v, &mut f);
+            (crate::simd::bits(&f), u.to_bits(), p.to_bits())
+        };
+        let free = run();
+        let held = kernel.padded.lock().unwrap();
+        let taken = run();
+        drop(held);
+        assert_eq!(free, taken);
     }
 }

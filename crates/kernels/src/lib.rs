@@ -15,6 +15,7 @@ struct ReadmeDoctests;
 mod arrays;
 mod colouring;
 mod damped_force;
+mod padded;
 #[cfg(feature = "parallel")]
 mod partition;
 mod pd_local;

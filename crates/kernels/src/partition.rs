@@ -3,7 +3,8 @@
 //! their forces to its own ends only. Each particle then receives its springs' forces in
 //! scene order, as the one-thread scatter loop adds them; a spring across the halves is
 //! computed by both threads (the same operations, so the same value).
-use crate::damped_force::{scatter_lanes, CheckedSprings, PaddedForce};
+use crate::damped_force::scatter_lanes;
+use crate::padded::{CheckedSprings, PaddedForce};
 use crate::shared::SharedPositions;
 use crate::SpringArrays;
 
@@ -178,49 +179,52 @@ impl SpringPartition {
         pad: &mut [PaddedForce],
         [each_low, each_high]: [impl FnMut(usize, f64, f64) + Send; 2],
     ) {
-        use crate::damped_force::avx2::{scatter_padded, BELOW, FROM};
+        use crate::damped_force::avx2::{BELOW, FROM};
         // The padded scatter is AVX2 code (a cached check; the kernel hands out its padded
         // forces only where it holds).
         assert!(crate::simd::has_avx2(), "the padded scatter needs AVX2");
         let (split, n) = (self.split, self.particles);
         let (low, high) = f[..3 * n].split_at_mut(3 * split);
         let (pad_low, pad_high) = pad[..n].split_at_mut(split);
-        let [first, second] = &self.halves;
-        let [first_checked, second_checked] = &self.checked;
+        let ([first, second], [first_checked, second_checked]) = (&self.halves, &self.checked);
         rayon::join(
+            || half::<LEDGER, BELOW>((first, first_checked), x, v, (low, pad_low, 0), each_low),
             || {
-                PaddedForce::load(pad_low, low);
-                // SAFETY: the CPU has AVX2 (asserted above); `first_checked` was made
-                // from `first`.
-                unsafe {
-                    scatter_padded::<LEDGER, BELOW>(
-                        first,
-                        first_checked,
-                        x,
-                        v,
-                        (&mut *pad_low, 0),
-                        each_low,
-                    )
-                };
-                PaddedForce::store(pad_low, low);
-            },
-            || {
-                PaddedForce::load(pad_high, high);
-                // SAFETY: as above.
-                unsafe {
-                    scatter_padded::<LEDGER, FROM>(
-                        second,
-                        second_checked,
-                        x,
-                        v,
-                        (&mut *pad_high, split),
-                        each_high,
-                    )
-                };
-                PaddedForce::store(pad_high, high);
+                half::<LEDGER, FROM>(
+                    (second, second_checked),
+                    x,
+                    v,
+                    (high, pad_high, split),
+                    each_high,
+                )
             },
         );
     }
+}
+
+/// One half of [`SpringPartition::run_padded`]: its forces `f` (particles from `base`) loaded
+/// into `pad`, its springs scattered there over the `OWNED` particles, and stored back.
+#[cfg(target_arch = "x86_64")]
+fn half<const LEDGER: bool, const OWNED: u8>(
+    (springs, checked): (&SpringArrays, &CheckedSprings),
+    x: &[f64],
+    v: &[f64],
+    (f, pad, base): (&mut [f64], &mut [PaddedForce], usize),
+    each: impl FnMut(usize, f64, f64),
+) {
+    PaddedForce::load(pad, f);
+    // SAFETY: the CPU has AVX2 (`run_padded` asserts it); `checked` was made from `springs`.
+    unsafe {
+        crate::damped_force::avx2::scatter_padded::<LEDGER, OWNED>(
+            springs,
+            checked,
+            x,
+            v,
+            (&mut *pad, base),
+            each,
+        )
+    };
+    PaddedForce::store(pad, f);
 }
 
 /// The callback of one half's lane scatter: spring `k` of the half, at scene index

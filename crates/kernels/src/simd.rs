@@ -72,12 +72,9 @@ pub(crate) mod avx2 {
         }
     }
 
-    /// The ends of four springs in flat `3n` arrays: each end's particle, the offset of its
-    /// first double, and whether four-double loads may read them all (no end is the last
-    /// particle).
+    /// The ends of four springs in flat `3n` arrays: the offset of each end's first double,
+    /// and whether four-double loads may read them all (no end is the last particle).
     pub(crate) struct Ends {
-        pub(crate) i: [usize; 4],
-        pub(crate) j: [usize; 4],
         pub(crate) i3: [usize; 4],
         pub(crate) j3: [usize; 4],
         pub(crate) four: bool,
@@ -109,8 +106,6 @@ pub(crate) mod avx2 {
         Ends {
             i3: [3 * i[0], 3 * i[1], 3 * i[2], 3 * i[3]],
             j3: [3 * j[0], 3 * j[1], 3 * j[2], 3 * j[3]],
-            i,
-            j,
             four: top + 1 < n,
         }
     }

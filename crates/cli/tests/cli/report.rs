@@ -51,6 +51,25 @@ fn quick_report_has_every_section_chart_and_number() {
         summary["sections"].as_array().unwrap().len(),
         SECTION_IDS.len()
     );
+    // The untimed phases ran side by side and are marked so; the page lists them apart from
+    // the timed ones, which ran one at a time after them (docs/report.md).
+    let phases = summary["phases"].as_array().unwrap();
+    let side = |name: &str| {
+        let p = phases.iter().find(|p| p["phase"] == name).expect(name);
+        p["side_by_side"].as_bool().unwrap()
+    };
+    assert!(side("stable dt (bisection)") && side("work-precision references"));
+    assert!(!side("work-precision (timed)") && !side("frame budget (timed)"));
+    let side_by_side = page
+        .find("side by side (untimed")
+        .expect("the untimed phases");
+    let timed = page
+        .find("then one at a time (timed)")
+        .expect("the timed phases");
+    let stable = page
+        .find("stable dt (bisection) ")
+        .expect("stable dt's time");
+    assert!(side_by_side < stable && stable < timed);
     // The JSON on stdout is the summary written beside the page.
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
